@@ -1,0 +1,2057 @@
+/* elastori.h - interactive form finding of elastic origami - v0.1.0
+   Single-file C99 library (libc and libm only; CBLAS optional). MIT licence at the end.
+
+   WHAT IT DOES
+     A triangulated sheet whose hinges are angular springs, held in equilibrium by force
+     densities on its bars (every edge keeps its rest length), with pin supports whose
+     positions are unknowns (T. Tachi, "Interactive Form-Finding of Elastic Origami").
+     Each frame the library projects the user's drag onto the tangent space of the
+     constraint manifold with a generalized inverse and corrects the result with a
+     minimum-norm Newton-Raphson iteration, so every returned state is an exact
+     equilibrium (to the tolerance) with its support reactions.
+
+   USAGE
+     In exactly one C or C++ file:
+         #define ELASTORI_IMPLEMENTATION
+         #include "elastori.h"
+     Elsewhere just #include "elastori.h".
+
+         elastori_scene_params sp = {ELASTORI_SCENE_MIURA, 4, 4};      (zeros mean defaults)
+         ... elastori_scene_counts / elastori_scene_generate fill an elastori_model_desc ...
+         elastori_model *m;
+         if (elastori_model_create(&desc, NULL, &m, &err) != ELASTORI_OK) puts(err.message);
+         elastori_set_support(m, 0, 1);
+         elastori_set_drag(m, 12, target_xyz);
+         for (;;) { elastori_step(m, NULL, &info); elastori_get_positions(m, xyz); }
+     examples/host_loop.c is the complete version of this snippet.
+
+   CONFIGURATION (define before including the implementation)
+     ELASTORI_FLOAT       real type is float (default double). Every public real is elastori_real.
+     ELASTORI_STATIC      all functions static (private copy per translation unit).
+     ELASTORI_USE_BLAS    the dense back-end's reflector kernels call CBLAS (?gemv, ?ger).
+     ELASTORI_SQRT, ELASTORI_FABS, ELASTORI_ATAN2, ELASTORI_SIN, ELASTORI_COS, ELASTORI_TAN
+                          replace the libm calls (e.g. with a host's own).
+     ELASTORI_ASSERT(x)   checks of the library's own invariants (default: no-op).
+
+   MEMORY
+     Nothing is allocated after creation; elastori_step never allocates. Either
+       - elastori_model_size() gives a byte count (an upper bound computed from the mesh) and
+         elastori_model_init() builds the model inside your buffer (8-byte aligned), or
+       - elastori_model_create() takes an elastori_allocator (NULL: malloc/free) with a user
+         context, and allocates exactly what the model uses.
+     elastori_model_memory() reports the bytes a model uses. There is no global state: models
+     are independent and may live in different threads.
+
+   ERRORS
+     Functions return elastori_result. Creation functions fill an optional elastori_error
+     with a message naming the input and position at fault; later calls leave their message
+     in elastori_model_error(). The library never aborts and never prints. A failed call
+     leaves the model (or your buffer) as it was, or hands back nothing.
+     The outcome of a frame (converged, budget spent, infeasible, non-finite) is not an error:
+     it is elastori_info.status.
+
+   MODEL, CONVENTIONS AND UNITS
+     Vertices (2D or 3D), faces (polygons, counter-clockwise seen from their normal side).
+     Polygons are fan-triangulated from their first corner; the added diagonals are bending
+     edges. Edge kinds: BOUNDARY (one triangle), CREASE (polygon side; default stiffness 0 =
+     free), BENDING (added diagonal; default stiffness 1) and RIGID (its fold angle is held at
+     the rest angle by a constraint, its moment an unknown: rigid panels make a rigid-origami
+     simulator). Angles are in degrees in the FOLD convention: valley positive, flat 0.
+     Hinge moment M = -k (l / hbar) (rho - rho0), hbar the harmonic mean of the two triangle
+     heights over the edge at rest (paper eq. 4); bending energy E = sum k l/hbar (rho-rho0)^2/2.
+     Unknowns z = (x, w, mu): positions, one force density per edge, one moment per rigid hinge.
+     Equations: equilibrium F_u = B_u + sum_v w_uv (x_v - x_u) = 0 at every vertex that is not a
+     support, (|x_v - x_u|^2 - l0^2)/2 = 0 on every edge, x_u = p at anchors, rho = rho0 at rigid
+     hinges. Reaction at a support u: R_u = -F_u.
+     Units: positions in yours; stiffness k in moment units (force x length per radian); force
+     densities w in force per length; reactions in force.
+     Internally x is measured in mean rest edge lengths lbar from the rest centroid, k in units of
+     kref (the mean positive stiffness at creation, 1 if none), and the force-density scale s
+     (settings) sets the metric of the projection: the projection is Euclidean in
+     (x / lbar, s w lbar^2 / kref, s mu / kref). Smaller s: force densities are cheaper to
+     change, so the sheet follows the drag more closely (paper section 6).
+
+   REVISION HISTORY
+     0.1.0  model, generators, residual and exact Jacobian, dense back-end, stepping.
+*/
+#ifndef ELASTORI_H
+#define ELASTORI_H
+
+#include <stddef.h>
+
+#ifdef ELASTORI_STATIC
+#define ELASTORI_API static
+#else
+#define ELASTORI_API extern
+#endif
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+#ifdef ELASTORI_FLOAT
+typedef float elastori_real;
+#else
+typedef double elastori_real;
+#endif
+
+typedef enum elastori_result {
+    ELASTORI_OK = 0,
+    ELASTORI_ERROR_INVALID_ARGUMENT, /* a NULL pointer, an index out of range, a bad setting */
+    ELASTORI_ERROR_INVALID_MESH,     /* the mesh cannot be modelled (message says where) */
+    ELASTORI_ERROR_NON_FINITE,       /* NaN or Inf in the input */
+    ELASTORI_ERROR_OUT_OF_MEMORY,    /* the allocator returned NULL */
+    ELASTORI_ERROR_BUFFER_TOO_SMALL, /* the caller's buffer cannot hold the model */
+    ELASTORI_ERROR_CAPACITY          /* more anchors than the model was created for */
+} elastori_result;
+
+typedef enum elastori_status {
+    ELASTORI_STATUS_CONVERGED = 0,   /* every residual below the tolerance */
+    ELASTORI_STATUS_BUDGET_SPENT,    /* Newton budget used up first; the next frame goes on */
+    ELASTORI_STATUS_INFEASIBLE,      /* the constraints contradict each other (e.g. anchors vs.
+                                        lengths): the state is the least-squares nearest one */
+    ELASTORI_STATUS_NON_FINITE       /* a non-finite value appeared; the frame was undone */
+} elastori_status;
+
+typedef enum elastori_edge_kind {
+    ELASTORI_EDGE_DEFAULT = 0, /* as derived from the mesh */
+    ELASTORI_EDGE_BOUNDARY,
+    ELASTORI_EDGE_CREASE,
+    ELASTORI_EDGE_BENDING,
+    ELASTORI_EDGE_RIGID
+} elastori_edge_kind;
+
+typedef enum elastori_solver {
+    ELASTORI_SOLVER_DENSE = 0 /* complete orthogonal decomposition (Householder QR, pivoting) */
+} elastori_solver;
+
+typedef struct elastori_error {
+    elastori_result code;
+    char message[224];
+} elastori_error;
+
+typedef struct elastori_allocator {
+    void *(*alloc)(size_t bytes, void *user); /* must return 8-byte aligned memory */
+    void (*free)(void *ptr, size_t bytes, void *user);
+    void *user;
+} elastori_allocator;
+
+/* Everything needed to build a model. Zero-initialize, then fill what you have.
+   field               default       meaning
+   vertex_count, dim   required      dim 2 (z = 0) or 3
+   coords              required      dim * vertex_count reals: the rest state (lengths, heights)
+   face_count          required
+   face_sizes          NULL          corners per face; NULL: all faces are triangles
+   face_vertices       required      corners of all faces, concatenated, counter-clockwise
+   diagonal_kind       BENDING       kind of the diagonals added by triangulation (or RIGID)
+   crease_stiffness    0             stiffness of interior polygon sides (0: free creases)
+   bending_stiffness   1             stiffness of added diagonals (0 means the default 1)
+   edge_count ...      0             per-edge overrides, edges named by their two vertices:
+     edge_vertices     2 * edge_count indices
+     edge_kinds        NULL: kinds unchanged (BOUNDARY edges stay boundary)
+     edge_stiffness    NULL: default of the kind; must be >= 0
+     edge_rest_angle   NULL: 0; degrees, FOLD sign
+   max_anchors         16            anchors that may be set at one time
+   solver              DENSE                                                               */
+typedef struct elastori_model_desc {
+    int vertex_count;
+    int dim;
+    const elastori_real *coords;
+    int face_count;
+    const int *face_sizes;
+    const int *face_vertices;
+    elastori_edge_kind diagonal_kind;
+    elastori_real crease_stiffness;
+    elastori_real bending_stiffness;
+    int edge_count;
+    const int *edge_vertices;
+    const elastori_edge_kind *edge_kinds;
+    const elastori_real *edge_stiffness;
+    const elastori_real *edge_rest_angle;
+    int max_anchors;
+    elastori_solver solver;
+} elastori_model_desc;
+
+/* Per-frame settings. Zero-initialize (or pass NULL) for the defaults.
+   field                 default (double / float)   meaning
+   tolerance             1e-12 / 2e-5    relative residual: equilibrium over kref/lbar, lengths and
+                                         anchors over lbar, rigid angles in radians
+   max_newton            20              Newton iterations per sub-step
+   sub_steps             1               a frame's drag is split into this many projected steps
+   max_step              0.1             largest drag displacement per frame, in mean edge lengths
+   force_density_scale   1               metric of the projection (see UNITS above)
+   rank_tolerance        1e-10 / 1e-5    |R_kk| <= rank_tolerance |R_00| ends the rank           */
+typedef struct elastori_settings {
+    elastori_real tolerance;
+    int max_newton;
+    int sub_steps;
+    elastori_real max_step;
+    elastori_real force_density_scale;
+    elastori_real rank_tolerance;
+} elastori_settings;
+
+typedef struct elastori_info {
+    elastori_status status;
+    int newton_iterations;           /* summed over sub-steps */
+    int factorizations;
+    int rank;                        /* of C at the last factorization (0 if none) */
+    int nullity;                     /* unknowns - rank */
+    elastori_real equilibrium_residual; /* max_u |F_u| / (kref / lbar), non-support u */
+    elastori_real length_residual;      /* max_e |l_e - l0_e| / lbar */
+    elastori_real anchor_residual;      /* max |x_u - p_u| / lbar */
+    elastori_real rigid_residual;       /* max |rho - rho0| over rigid hinges, radians */
+    elastori_real drag_applied;         /* norm of the drag d0 (mean edge lengths) */
+    elastori_real drag_projected;       /* norm of its projection d (same units) */
+} elastori_info;
+
+/* Scene generators (vertex numbering):
+   MIURA m x n (a, b, sector_deg, tilt_deg; defaults 1, 1, 60, 30; flat = 1 for tilt 0): vertex (i, j), i = 0..m,
+     j = 0..n, has index j (m + 1) + i and lies at (i S, j L + V [i odd], H [j odd]) (DESIGN.md 5).
+     Quads (i,j),(i+1,j),(i+1,j+1),(i,j+1), diagonal (i,j)-(i+1,j+1).
+   EGGBOX m x n (pitch 1, height 0.4): vertex (i, j) at (i p, j p, h ((i mod 2) + (j mod 2))),
+     numbered and split as MIURA.
+   QUAD_GRID m x n (pitch 1): a flat grid numbered as MIURA whose interior sides are bending
+     edges too (crease_stiffness = bending stiffness), for the kinematic surface of Fig. 7.
+   FAN m rulings, n rings (radius 1, span_deg 180): vertex 0 is the centre (the point crease),
+     ring r = 1..n, ruling k = 0..m has index 1 + (r - 1)(m + 1) + k, at radius r R / n, angle
+     k span / m. Triangles at the centre, quads between rings; every interior edge bends.
+   RIBBON m segments (length 10, width 1, skew_deg 0): vertex (i, j), j = 0, 1, index j (m+1) + i,
+     at (i length / m + j width tan(skew), j width, 0); rulings (i,0)-(i,1) and the diagonals bend. */
+typedef enum elastori_scene_kind {
+    ELASTORI_SCENE_MIURA = 1,
+    ELASTORI_SCENE_EGGBOX,
+    ELASTORI_SCENE_QUAD_GRID,
+    ELASTORI_SCENE_FAN,
+    ELASTORI_SCENE_RIBBON
+} elastori_scene_kind;
+
+typedef struct elastori_scene_params {
+    elastori_scene_kind kind;
+    int m, n;
+    elastori_real a, b, sector_deg, tilt_deg; /* Miura */
+    elastori_real pitch, height;             /* eggbox, quad grid */
+    elastori_real radius, span_deg;          /* fan */
+    elastori_real length, width, skew_deg;   /* ribbon */
+    int flat;                                /* Miura: tilt 0; eggbox: height 0 (bifurcation) */
+} elastori_scene_params;
+
+typedef struct elastori_model elastori_model;
+
+/* --- scenes --- */
+ELASTORI_API elastori_result elastori_scene_counts(const elastori_scene_params *p, int *vertex_count,
+                                                   int *face_count, int *index_count, elastori_error *err);
+/* Fills coords (3 * vertex_count), face_sizes (face_count), face_vertices (index_count) and
+   points desc at them (the rest of desc is reset to the scene's defaults). */
+ELASTORI_API elastori_result elastori_scene_generate(const elastori_scene_params *p, elastori_real *coords,
+                                                     int *face_sizes, int *face_vertices,
+                                                     elastori_model_desc *desc, elastori_error *err);
+
+/* --- lifetime --- */
+ELASTORI_API elastori_result elastori_model_size(const elastori_model_desc *desc, size_t *bytes, elastori_error *err);
+ELASTORI_API elastori_result elastori_model_init(const elastori_model_desc *desc, void *buffer, size_t bytes,
+                                                 elastori_model **out, elastori_error *err);
+ELASTORI_API elastori_result elastori_model_create(const elastori_model_desc *desc, const elastori_allocator *alloc,
+                                                   elastori_model **out, elastori_error *err);
+ELASTORI_API void elastori_model_destroy(elastori_model *m); /* only for elastori_model_create */
+ELASTORI_API size_t elastori_model_memory(const elastori_model *m);
+ELASTORI_API const char *elastori_result_string(elastori_result r);
+ELASTORI_API const char *elastori_status_string(elastori_status s);
+ELASTORI_API const char *elastori_model_error(const elastori_model *m);
+
+/* --- sizes and topology --- */
+ELASTORI_API int elastori_vertex_count(const elastori_model *m);
+ELASTORI_API int elastori_edge_count(const elastori_model *m);
+ELASTORI_API int elastori_triangle_count(const elastori_model *m);
+ELASTORI_API int elastori_hinge_count(const elastori_model *m);        /* interior edges */
+ELASTORI_API int elastori_active_hinge_count(const elastori_model *m); /* k > 0 or rigid */
+ELASTORI_API int elastori_unknown_count(const elastori_model *m);
+ELASTORI_API int elastori_equation_count(const elastori_model *m);     /* with current supports */
+ELASTORI_API elastori_result elastori_edge_info(const elastori_model *m, int e, int *u, int *v,
+                                                elastori_edge_kind *kind, elastori_real *stiffness,
+                                                elastori_real *rest_angle_deg);
+ELASTORI_API int elastori_find_edge(const elastori_model *m, int u, int v); /* -1 if none */
+ELASTORI_API const int *elastori_triangles(const elastori_model *m);   /* 3 per triangle, CCW */
+
+/* --- boundary conditions and parameters (changeable between frames) --- */
+ELASTORI_API elastori_result elastori_set_support(elastori_model *m, int v, int on);
+ELASTORI_API elastori_result elastori_set_anchor(elastori_model *m, int v, const elastori_real p[3]);
+ELASTORI_API elastori_result elastori_clear_anchor(elastori_model *m, int v);
+ELASTORI_API elastori_result elastori_set_drag(elastori_model *m, int v, const elastori_real target[3]);
+ELASTORI_API elastori_result elastori_clear_drag(elastori_model *m, int v);
+ELASTORI_API void elastori_clear_drags(elastori_model *m);
+ELASTORI_API elastori_result elastori_set_stiffness(elastori_model *m, int e, elastori_real k);
+ELASTORI_API elastori_result elastori_set_rest_angle(elastori_model *m, int e, elastori_real deg);
+ELASTORI_API int elastori_is_support(const elastori_model *m, int v);
+ELASTORI_API int elastori_is_anchor(const elastori_model *m, int v);
+
+/* --- the per-frame call --- */
+ELASTORI_API elastori_result elastori_step(elastori_model *m, const elastori_settings *s, elastori_info *info);
+ELASTORI_API elastori_settings elastori_default_settings(void);
+
+/* --- results, in the caller's units --- */
+ELASTORI_API void elastori_get_positions(const elastori_model *m, elastori_real *xyz);       /* 3 V */
+ELASTORI_API void elastori_get_force_densities(const elastori_model *m, elastori_real *w);   /* E */
+ELASTORI_API void elastori_get_axial_forces(const elastori_model *m, elastori_real *f);      /* E, w l */
+ELASTORI_API void elastori_get_reactions(const elastori_model *m, elastori_real *r);         /* 3 V, 0 off supports */
+ELASTORI_API void elastori_get_fold_angles(const elastori_model *m, elastori_real *deg);     /* E, 0 on boundary */
+ELASTORI_API elastori_real elastori_bending_energy(const elastori_model *m);
+ELASTORI_API elastori_result elastori_set_positions(elastori_model *m, const elastori_real *xyz);
+/* Residuals of the current state (fills the residual fields of info; status CONVERGED if all
+   are below settings->tolerance). */
+ELASTORI_API elastori_result elastori_evaluate(elastori_model *m, const elastori_settings *s, elastori_info *info);
+/* Rank and nullity of C at the current state (one factorization). */
+ELASTORI_API elastori_result elastori_rank(elastori_model *m, const elastori_settings *s, int *rank, int *nullity);
+
+/* --- internal-unit access (tests, exporters, other solvers) ---
+   z has elastori_unknown_count() entries: x / lbar from the rest centroid (3 V), force densities
+   s w lbar^2 / kref (E), rigid moments s mu / kref; r has elastori_equation_count() rows in the
+   order: equilibrium of each non-support vertex (3, ascending), lengths (E), anchors (3 each, by
+   vertex), rigid hinges. C is stored column-major (ld = rows). */
+ELASTORI_API void elastori_get_z(const elastori_model *m, elastori_real *z);
+ELASTORI_API elastori_result elastori_set_z(elastori_model *m, const elastori_real *z);
+ELASTORI_API elastori_result elastori_residual(elastori_model *m, const elastori_real *z, elastori_real *r);
+ELASTORI_API elastori_result elastori_jacobian_dense(elastori_model *m, const elastori_real *z, elastori_real *C);
+/* d = (I - C+ C) d0 at the current state, in internal units. */
+ELASTORI_API elastori_result elastori_project(elastori_model *m, const elastori_settings *s,
+                                              const elastori_real *d0, elastori_real *d);
+/* dz = -C+ r (minimum-norm least-squares Newton step) at the current state. */
+ELASTORI_API elastori_result elastori_newton_step(elastori_model *m, const elastori_settings *s, elastori_real *dz);
+
+#ifdef __cplusplus
+}
+#endif
+#endif /* ELASTORI_H */
+
+/* ======================================================================================== */
+#ifdef ELASTORI_IMPLEMENTATION
+#ifndef ELASTORI_IMPLEMENTATION_DONE
+#define ELASTORI_IMPLEMENTATION_DONE
+
+#include <math.h>
+#include <string.h>
+#include <stdio.h>  /* snprintf only: messages are formatted into caller-visible buffers */
+#include <stdlib.h> /* malloc/free for the default allocator */
+#include <stdarg.h>
+#include <stdint.h>
+
+#ifdef ELASTORI_FLOAT
+#define ELASTORI__EPS 1.1920929e-07f
+#ifndef ELASTORI_SQRT
+#define ELASTORI_SQRT(x) sqrtf(x)
+#endif
+#ifndef ELASTORI_FABS
+#define ELASTORI_FABS(x) fabsf(x)
+#endif
+#ifndef ELASTORI_ATAN2
+#define ELASTORI_ATAN2(y, x) atan2f(y, x)
+#endif
+#ifndef ELASTORI_SIN
+#define ELASTORI_SIN(x) sinf(x)
+#endif
+#ifndef ELASTORI_COS
+#define ELASTORI_COS(x) cosf(x)
+#endif
+#ifndef ELASTORI_TAN
+#define ELASTORI_TAN(x) tanf(x)
+#endif
+#else
+#define ELASTORI__EPS 2.220446049250313e-16
+#ifndef ELASTORI_SQRT
+#define ELASTORI_SQRT(x) sqrt(x)
+#endif
+#ifndef ELASTORI_FABS
+#define ELASTORI_FABS(x) fabs(x)
+#endif
+#ifndef ELASTORI_ATAN2
+#define ELASTORI_ATAN2(y, x) atan2(y, x)
+#endif
+#ifndef ELASTORI_SIN
+#define ELASTORI_SIN(x) sin(x)
+#endif
+#ifndef ELASTORI_COS
+#define ELASTORI_COS(x) cos(x)
+#endif
+#ifndef ELASTORI_TAN
+#define ELASTORI_TAN(x) tan(x)
+#endif
+#endif
+
+#ifndef ELASTORI_ASSERT
+#define ELASTORI_ASSERT(x) ((void)0)
+#endif
+
+#ifdef ELASTORI_USE_BLAS
+#include <cblas.h>
+#endif
+
+#ifdef ELASTORI_STATIC
+#define ELASTORI_DEF static
+#else
+#define ELASTORI_DEF
+#endif
+
+typedef elastori_real elastori__r;
+#define ELASTORI__PI ((elastori__r)3.14159265358979323846)
+#define ELASTORI__DEG ((elastori__r)(180.0 / 3.14159265358979323846))
+
+/* ---------------------------------------------------------------------------------------- */
+/* Small helpers: errors, finiteness, 3-vectors                                              */
+/* ---------------------------------------------------------------------------------------- */
+
+static elastori_result elastori__fail(elastori_error *err, elastori_result code, const char *fmt, ...) {
+    if (err) {
+        va_list ap;
+        va_start(ap, fmt);
+        err->code = code;
+        vsnprintf(err->message, sizeof err->message, fmt, ap);
+        va_end(ap);
+    }
+    return code;
+}
+
+static int elastori__finite(elastori__r x) { return x == x && x - x == 0; }
+
+static void elastori__sub(elastori__r *o, const elastori__r *a, const elastori__r *b) {
+    o[0] = a[0] - b[0]; o[1] = a[1] - b[1]; o[2] = a[2] - b[2];
+}
+static elastori__r elastori__dot(const elastori__r *a, const elastori__r *b) {
+    return a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
+}
+static void elastori__cross(elastori__r *o, const elastori__r *a, const elastori__r *b) {
+    elastori__r t0 = a[1] * b[2] - a[2] * b[1], t1 = a[2] * b[0] - a[0] * b[2], t2 = a[0] * b[1] - a[1] * b[0];
+    o[0] = t0; o[1] = t1; o[2] = t2;
+}
+static elastori__r elastori__norm3(const elastori__r *a) { return ELASTORI_SQRT(elastori__dot(a, a)); }
+
+static elastori__r elastori__vnorm(const elastori__r *v, int n) {
+    /* scaled to avoid overflow for the huge values a diverging iterate can reach */
+    elastori__r scale = 0, ssq = 1;
+    int i;
+    for (i = 0; i < n; ++i) {
+        elastori__r a = ELASTORI_FABS(v[i]);
+        if (a == 0) continue;
+        if (a > scale) { ssq = 1 + ssq * (scale / a) * (scale / a); scale = a; }
+        else ssq += (a / scale) * (a / scale);
+    }
+    return scale * ELASTORI_SQRT(ssq);
+}
+
+static int elastori__all_finite(const elastori__r *v, int n) {
+    int i;
+    for (i = 0; i < n; ++i) if (!elastori__finite(v[i])) return 0;
+    return 1;
+}
+
+/* ---------------------------------------------------------------------------------------- */
+/* Memory: a bump arena over one block, with overflow-checked sizes                          */
+/* ---------------------------------------------------------------------------------------- */
+
+typedef struct elastori__arena {
+    unsigned char *base; /* NULL: only count */
+    size_t size, used, peak;
+    int overflow;
+} elastori__arena;
+
+static void *elastori__take(elastori__arena *a, size_t count, size_t elem) {
+    size_t start = (a->used + 7u) & ~(size_t)7u, bytes;
+    void *p;
+    if (start < a->used || (elem && count > ((size_t)-1 - start) / elem)) { a->overflow = 1; return NULL; }
+    bytes = count * elem;
+    if (a->base && start + bytes > a->size) { a->overflow = 1; return NULL; }
+    p = a->base ? (void *)(a->base + start) : NULL;
+    a->used = start + bytes;
+    if (a->used > a->peak) a->peak = a->used;
+    return p;
+}
+
+/* ---------------------------------------------------------------------------------------- */
+/* The model                                                                                 */
+/* ---------------------------------------------------------------------------------------- */
+
+typedef struct elastori__hinge {
+    int edge;
+    int v[4];        /* edge start a, edge end b, wing c of triangle (a,b,c), wing d of (b,a,d) */
+    elastori__r c;   /* l / hbar at rest: moment = -k c (rho - rho0) */
+} elastori__hinge;
+
+struct elastori_model {
+    int nv, ne, nt, nh;      /* vertices, edges, triangles, hinges (interior edges) */
+    int nrigid, nactive;     /* rigid hinges; hinges with k > 0 (not rigid) */
+    int n;                   /* unknowns 3 nv + ne + nrigid */
+    int max_anchors, nanchors, nsupports;
+    int *tri;                /* 3 nt */
+    int *edge_v;             /* 2 ne */
+    int *edge_hinge;         /* ne: hinge index or -1 on the boundary */
+    elastori_edge_kind *edge_kind;
+    elastori__r *edge_k;     /* caller's stiffness */
+    elastori__r *edge_rest;  /* rest angle, radians, FOLD sign */
+    elastori__r *l0;         /* rest length, internal units */
+    elastori__hinge *hinge;  /* nh */
+    elastori__r *rho;        /* nh: tracked (unwrapped) fold angle, radians */
+    int *active;             /* hinge indices with k > 0, not rigid */
+    int *rigid;              /* hinge indices of rigid hinges */
+    unsigned char *support;  /* nv */
+    int *anchor_of;          /* nv: anchor slot or -1 */
+    int *anchor_vertex;      /* max_anchors */
+    elastori__r *anchor_p;   /* 3 max_anchors, internal units */
+    unsigned char *dragged;  /* nv */
+    elastori__r *drag_p;     /* 3 nv, internal units */
+    elastori__r *z;          /* n: the state */
+    elastori__r lbar, kref, origin[3];
+    elastori__r scale;       /* force-density scale s of the current state */
+    /* workspace */
+    elastori__r *z_backup, *z_trial, *r, *r_trial, *dz, *d0;
+    elastori__r *CT;         /* dense: n x m_max, C transposed, column-major */
+    elastori__r *qr_tau, *qr_norm, *qr_norm0, *qr_work;
+    int *qr_perm;
+    int m_max, qr_rank, qr_m, qr_cod;
+    elastori__r qr_inconsistency;
+    size_t memory;
+    const elastori_allocator *alloc_used;
+    elastori_allocator alloc;
+    int owns_memory;
+    char error[224];
+};
+
+static elastori_result elastori__model_fail(elastori_model *m, elastori_result code, const char *fmt, ...) {
+    va_list ap;
+    va_start(ap, fmt);
+    vsnprintf(m->error, sizeof m->error, fmt, ap);
+    va_end(ap);
+    return code;
+}
+
+static int elastori__rows(const elastori_model *m) {
+    return 3 * (m->nv - m->nsupports) + m->ne + 3 * m->nanchors + m->nrigid;
+}
+
+static elastori_settings elastori__settings(const elastori_settings *s) {
+    elastori_settings o = elastori_default_settings();
+    if (s) {
+        if (s->tolerance > 0) o.tolerance = s->tolerance;
+        if (s->max_newton > 0) o.max_newton = s->max_newton;
+        if (s->sub_steps > 0) o.sub_steps = s->sub_steps;
+        if (s->max_step > 0) o.max_step = s->max_step;
+        if (s->force_density_scale > 0) o.force_density_scale = s->force_density_scale;
+        if (s->rank_tolerance > 0) o.rank_tolerance = s->rank_tolerance;
+    }
+    return o;
+}
+
+ELASTORI_DEF elastori_settings elastori_default_settings(void) {
+    elastori_settings s;
+    memset(&s, 0, sizeof s);
+#ifdef ELASTORI_FLOAT
+    s.tolerance = 2e-5f;
+    s.rank_tolerance = 1e-5f;
+#else
+    s.tolerance = 1e-12;
+    s.rank_tolerance = 1e-10;
+#endif
+    s.max_newton = 20;
+    s.sub_steps = 1;
+    s.max_step = (elastori__r)0.1;
+    s.force_density_scale = 1;
+    return s;
+}
+
+ELASTORI_DEF const char *elastori_result_string(elastori_result r) {
+    switch (r) {
+    case ELASTORI_OK: return "ok";
+    case ELASTORI_ERROR_INVALID_ARGUMENT: return "invalid argument";
+    case ELASTORI_ERROR_INVALID_MESH: return "invalid mesh";
+    case ELASTORI_ERROR_NON_FINITE: return "non-finite input";
+    case ELASTORI_ERROR_OUT_OF_MEMORY: return "out of memory";
+    case ELASTORI_ERROR_BUFFER_TOO_SMALL: return "buffer too small";
+    case ELASTORI_ERROR_CAPACITY: return "capacity exceeded";
+    }
+    return "unknown result";
+}
+
+ELASTORI_DEF const char *elastori_status_string(elastori_status s) {
+    switch (s) {
+    case ELASTORI_STATUS_CONVERGED: return "converged";
+    case ELASTORI_STATUS_BUDGET_SPENT: return "budget spent";
+    case ELASTORI_STATUS_INFEASIBLE: return "infeasible";
+    case ELASTORI_STATUS_NON_FINITE: return "non-finite";
+    }
+    return "unknown status";
+}
+
+/* ---------------------------------------------------------------------------------------- */
+/* Scenes                                                                                    */
+/* ---------------------------------------------------------------------------------------- */
+
+static elastori__r elastori__or(elastori__r v, elastori__r def) { return v != 0 ? v : def; }
+
+ELASTORI_DEF elastori_result elastori_scene_counts(const elastori_scene_params *p, int *nv, int *nf, int *ni,
+                                                   elastori_error *err) {
+    long long v, f, idx;
+    if (!p || !nv || !nf || !ni) return elastori__fail(err, ELASTORI_ERROR_INVALID_ARGUMENT, "scene: NULL argument");
+    if (p->m < 1 || (p->kind != ELASTORI_SCENE_RIBBON && p->n < 1 && p->kind != ELASTORI_SCENE_FAN))
+        return elastori__fail(err, ELASTORI_ERROR_INVALID_ARGUMENT, "scene: m = %d, n = %d must be >= 1", p->m, p->n);
+    switch (p->kind) {
+    case ELASTORI_SCENE_MIURA:
+    case ELASTORI_SCENE_EGGBOX:
+    case ELASTORI_SCENE_QUAD_GRID:
+        v = (long long)(p->m + 1) * (p->n + 1); f = (long long)p->m * p->n; idx = 4 * f; break;
+    case ELASTORI_SCENE_FAN: {
+        long long rings = p->n > 0 ? p->n : 1;
+        if (p->m < 2) return elastori__fail(err, ELASTORI_ERROR_INVALID_ARGUMENT, "scene: a fan needs m >= 2 rulings");
+        v = 1 + rings * (p->m + 1); f = rings * p->m; idx = 3 * p->m + 4 * (rings - 1) * p->m; break;
+    }
+    case ELASTORI_SCENE_RIBBON:
+        v = 2LL * (p->m + 1); f = p->m; idx = 4 * f; break;
+    default:
+        return elastori__fail(err, ELASTORI_ERROR_INVALID_ARGUMENT, "scene: unknown kind %d", (int)p->kind);
+    }
+    if (v > 100000000LL || idx > 400000000LL)
+        return elastori__fail(err, ELASTORI_ERROR_INVALID_ARGUMENT, "scene: %lld vertices is too many", v);
+    *nv = (int)v; *nf = (int)f; *ni = (int)idx;
+    return ELASTORI_OK;
+}
+
+static void elastori__grid_quads(int m, int n, int *sizes, int *fv) {
+    int i, j, q = 0;
+    for (j = 0; j < n; ++j)
+        for (i = 0; i < m; ++i, ++q) {
+            int v00 = j * (m + 1) + i;
+            sizes[q] = 4;
+            fv[4 * q + 0] = v00; fv[4 * q + 1] = v00 + 1;
+            fv[4 * q + 2] = v00 + m + 2; fv[4 * q + 3] = v00 + m + 1;
+        }
+}
+
+ELASTORI_DEF elastori_result elastori_scene_generate(const elastori_scene_params *p, elastori_real *x, int *sizes,
+                                                     int *fv, elastori_model_desc *desc, elastori_error *err) {
+    int nv, nf, ni, i, j, m, n;
+    elastori_result res = elastori_scene_counts(p, &nv, &nf, &ni, err);
+    if (res != ELASTORI_OK) return res;
+    if (!x || !sizes || !fv || !desc) return elastori__fail(err, ELASTORI_ERROR_INVALID_ARGUMENT, "scene: NULL buffer");
+    m = p->m; n = p->n;
+    memset(desc, 0, sizeof *desc);
+    switch (p->kind) {
+    case ELASTORI_SCENE_MIURA: {
+        elastori__r a = elastori__or(p->a, 1), b = elastori__or(p->b, 1);
+        elastori__r g = elastori__or(p->sector_deg, 60) / ELASTORI__DEG;
+        elastori__r t = p->flat ? 0 : elastori__or(p->tilt_deg, 30) / ELASTORI__DEG;
+        elastori__r st = ELASTORI_SIN(t), ct = ELASTORI_COS(t), sg = ELASTORI_SIN(g), tg = ELASTORI_TAN(g);
+        elastori__r root = ELASTORI_SQRT(1 + ct * ct * tg * tg);
+        elastori__r H = a * st * sg, S = b * ct * tg / root, L = a * ELASTORI_SQRT(1 - st * st * sg * sg), V = b / root;
+        for (j = 0; j <= n; ++j)
+            for (i = 0; i <= m; ++i) {
+                elastori__r *o = x + 3 * (j * (m + 1) + i);
+                o[0] = i * S; o[1] = j * L + ((i & 1) ? V : 0); o[2] = (j & 1) ? H : 0;
+            }
+        elastori__grid_quads(m, n, sizes, fv);
+        break;
+    }
+    case ELASTORI_SCENE_EGGBOX:
+    case ELASTORI_SCENE_QUAD_GRID: {
+        elastori__r pitch = elastori__or(p->pitch, 1);
+        elastori__r h = p->kind == ELASTORI_SCENE_EGGBOX && !p->flat ? elastori__or(p->height, (elastori__r)0.4) : 0;
+        for (j = 0; j <= n; ++j)
+            for (i = 0; i <= m; ++i) {
+                elastori__r *o = x + 3 * (j * (m + 1) + i);
+                o[0] = i * pitch; o[1] = j * pitch; o[2] = h * (elastori__r)((i & 1) + (j & 1));
+            }
+        elastori__grid_quads(m, n, sizes, fv);
+        if (p->kind == ELASTORI_SCENE_QUAD_GRID) desc->crease_stiffness = 1;
+        break;
+    }
+    case ELASTORI_SCENE_FAN: {
+        int rings = n > 0 ? n : 1, r, k, q = 0, c = 0;
+        elastori__r R = elastori__or(p->radius, 1), span = elastori__or(p->span_deg, 180) / ELASTORI__DEG;
+        x[0] = x[1] = x[2] = 0;
+        for (r = 1; r <= rings; ++r)
+            for (k = 0; k <= m; ++k) {
+                elastori__r *o = x + 3 * (1 + (r - 1) * (m + 1) + k), ang = span * (elastori__r)k / (elastori__r)m;
+                o[0] = R * (elastori__r)r / (elastori__r)rings * ELASTORI_COS(ang);
+                o[1] = R * (elastori__r)r / (elastori__r)rings * ELASTORI_SIN(ang);
+                o[2] = 0;
+            }
+        for (k = 0; k < m; ++k, ++q) { sizes[q] = 3; fv[c++] = 0; fv[c++] = 1 + k; fv[c++] = 2 + k; }
+        for (r = 1; r < rings; ++r)
+            for (k = 0; k < m; ++k, ++q) {
+                int in = 1 + (r - 1) * (m + 1) + k, out = in + m + 1;
+                sizes[q] = 4; fv[c++] = in; fv[c++] = out; fv[c++] = out + 1; fv[c++] = in + 1;
+            }
+        desc->crease_stiffness = 1;
+        break;
+    }
+    case ELASTORI_SCENE_RIBBON: {
+        elastori__r len = elastori__or(p->length, 10), wid = elastori__or(p->width, 1);
+        elastori__r sk = ELASTORI_TAN(p->skew_deg / ELASTORI__DEG);
+        for (j = 0; j <= 1; ++j)
+            for (i = 0; i <= m; ++i) {
+                elastori__r *o = x + 3 * (j * (m + 1) + i);
+                o[0] = len * (elastori__r)i / (elastori__r)m + (elastori__r)j * wid * sk; o[1] = (elastori__r)j * wid; o[2] = 0;
+            }
+        elastori__grid_quads(m, 1, sizes, fv);
+        desc->crease_stiffness = 1;
+        break;
+    }
+    }
+    desc->vertex_count = nv; desc->dim = 3; desc->coords = x;
+    desc->face_count = nf; desc->face_sizes = sizes; desc->face_vertices = fv;
+    return ELASTORI_OK;
+}
+
+/* ---------------------------------------------------------------------------------------- */
+/* Model building: validation, triangulation, edges, hinges, rest constants                  */
+/* ---------------------------------------------------------------------------------------- */
+
+typedef struct elastori__counts {
+    long long nt, nhalf, nrigid_max;
+} elastori__counts;
+
+static elastori_result elastori__check_desc(const elastori_model_desc *d, elastori__counts *c, elastori_error *err) {
+    long long off = 0;
+    int f, i;
+    if (!d) return elastori__fail(err, ELASTORI_ERROR_INVALID_ARGUMENT, "model: desc is NULL");
+    if (d->vertex_count < 3) return elastori__fail(err, ELASTORI_ERROR_INVALID_MESH, "model: vertex_count = %d (need >= 3)", d->vertex_count);
+    if (d->vertex_count > 50000000) return elastori__fail(err, ELASTORI_ERROR_INVALID_MESH, "model: vertex_count = %d is too large", d->vertex_count);
+    if (d->dim != 2 && d->dim != 3) return elastori__fail(err, ELASTORI_ERROR_INVALID_ARGUMENT, "model: dim = %d (need 2 or 3)", d->dim);
+    if (!d->coords || !d->face_vertices) return elastori__fail(err, ELASTORI_ERROR_INVALID_ARGUMENT, "model: coords or face_vertices is NULL");
+    if (d->face_count < 1) return elastori__fail(err, ELASTORI_ERROR_INVALID_MESH, "model: face_count = %d (need >= 1)", d->face_count);
+    if (d->max_anchors < 0 || d->max_anchors > d->vertex_count + 16) return elastori__fail(err, ELASTORI_ERROR_INVALID_ARGUMENT, "model: max_anchors = %d out of range", d->max_anchors);
+    if (d->edge_count < 0 || (d->edge_count > 0 && !d->edge_vertices)) return elastori__fail(err, ELASTORI_ERROR_INVALID_ARGUMENT, "model: edge_count = %d without edge_vertices", d->edge_count);
+    if (d->diagonal_kind != ELASTORI_EDGE_DEFAULT && d->diagonal_kind != ELASTORI_EDGE_BENDING && d->diagonal_kind != ELASTORI_EDGE_RIGID)
+        return elastori__fail(err, ELASTORI_ERROR_INVALID_ARGUMENT, "model: diagonal_kind must be BENDING or RIGID");
+    if (!elastori__finite(d->crease_stiffness) || d->crease_stiffness < 0 || !elastori__finite(d->bending_stiffness) || d->bending_stiffness < 0)
+        return elastori__fail(err, ELASTORI_ERROR_INVALID_ARGUMENT, "model: crease/bending stiffness must be finite and >= 0");
+    if ((int)d->solver != ELASTORI_SOLVER_DENSE) return elastori__fail(err, ELASTORI_ERROR_INVALID_ARGUMENT, "model: unknown solver %d", (int)d->solver);
+    for (i = 0; i < d->dim * d->vertex_count; ++i)
+        if (!elastori__finite(d->coords[i]))
+            return elastori__fail(err, ELASTORI_ERROR_NON_FINITE, "model: coords of vertex %d are not finite", i / d->dim);
+    c->nt = 0; c->nrigid_max = 0;
+    for (f = 0; f < d->face_count; ++f) {
+        int k = d->face_sizes ? d->face_sizes[f] : 3, a, b;
+        if (k < 3 || k > 1000000) return elastori__fail(err, ELASTORI_ERROR_INVALID_MESH, "model: face %d has %d corners", f, k);
+        for (a = 0; a < k; ++a) {
+            int v = d->face_vertices[off + a];
+            if (v < 0 || v >= d->vertex_count)
+                return elastori__fail(err, ELASTORI_ERROR_INVALID_MESH, "model: face %d corner %d names vertex %d (have %d)", f, a, v, d->vertex_count);
+            for (b = 0; b < a; ++b)
+                if (d->face_vertices[off + b] == v)
+                    return elastori__fail(err, ELASTORI_ERROR_INVALID_MESH, "model: face %d names vertex %d twice", f, v);
+        }
+        c->nt += k - 2;
+        if (d->diagonal_kind == ELASTORI_EDGE_RIGID) c->nrigid_max += k - 3;
+        off += k;
+        if (c->nt > 100000000LL) return elastori__fail(err, ELASTORI_ERROR_INVALID_MESH, "model: too many triangles");
+    }
+    for (i = 0; i < d->edge_count; ++i) {
+        int u = d->edge_vertices[2 * i], v = d->edge_vertices[2 * i + 1];
+        if (u < 0 || v < 0 || u >= d->vertex_count || v >= d->vertex_count || u == v)
+            return elastori__fail(err, ELASTORI_ERROR_INVALID_MESH, "model: edge override %d names vertices %d, %d", i, u, v);
+        if (d->edge_kinds && (d->edge_kinds[i] < ELASTORI_EDGE_DEFAULT || d->edge_kinds[i] > ELASTORI_EDGE_RIGID))
+            return elastori__fail(err, ELASTORI_ERROR_INVALID_ARGUMENT, "model: edge override %d has unknown kind %d", i, (int)d->edge_kinds[i]);
+        if (d->edge_kinds && d->edge_kinds[i] == ELASTORI_EDGE_RIGID) c->nrigid_max++;
+        if (d->edge_stiffness && (!elastori__finite(d->edge_stiffness[i]) || d->edge_stiffness[i] < 0))
+            return elastori__fail(err, ELASTORI_ERROR_INVALID_ARGUMENT, "model: edge override %d: stiffness must be finite and >= 0", i);
+        if (d->edge_rest_angle && (!elastori__finite(d->edge_rest_angle[i]) || ELASTORI_FABS(d->edge_rest_angle[i]) > 360))
+            return elastori__fail(err, ELASTORI_ERROR_INVALID_ARGUMENT, "model: edge override %d: rest angle must be finite, |angle| <= 360", i);
+    }
+    c->nhalf = 3 * c->nt;
+    return ELASTORI_OK;
+}
+
+/* Lays out every array of the model in the arena; with a NULL base it only counts. The same
+   function sizes and builds, so the two cannot disagree. */
+static void elastori__layout(elastori_model *m, elastori__arena *a, int nv, int ne, int nt, int nh, int nrigid, int max_anchors) {
+    int n = 3 * nv + ne + nrigid;
+    int m_max = 3 * nv + ne + 3 * max_anchors + nrigid;
+    m->tri = (int *)elastori__take(a, (size_t)3 * (size_t)nt, sizeof(int));
+    m->edge_v = (int *)elastori__take(a, (size_t)2 * (size_t)ne, sizeof(int));
+    m->edge_hinge = (int *)elastori__take(a, (size_t)ne, sizeof(int));
+    m->edge_kind = (elastori_edge_kind *)elastori__take(a, (size_t)ne, sizeof(elastori_edge_kind));
+    m->edge_k = (elastori__r *)elastori__take(a, (size_t)ne, sizeof(elastori__r));
+    m->edge_rest = (elastori__r *)elastori__take(a, (size_t)ne, sizeof(elastori__r));
+    m->l0 = (elastori__r *)elastori__take(a, (size_t)ne, sizeof(elastori__r));
+    m->hinge = (elastori__hinge *)elastori__take(a, (size_t)nh, sizeof(elastori__hinge));
+    m->rho = (elastori__r *)elastori__take(a, (size_t)nh, sizeof(elastori__r));
+    m->active = (int *)elastori__take(a, (size_t)nh, sizeof(int));
+    m->rigid = (int *)elastori__take(a, (size_t)(nrigid > 0 ? nrigid : 1), sizeof(int));
+    m->support = (unsigned char *)elastori__take(a, (size_t)nv, 1);
+    m->anchor_of = (int *)elastori__take(a, (size_t)nv, sizeof(int));
+    m->anchor_vertex = (int *)elastori__take(a, (size_t)max_anchors + 1, sizeof(int));
+    m->anchor_p = (elastori__r *)elastori__take(a, (size_t)3 * ((size_t)max_anchors + 1), sizeof(elastori__r));
+    m->dragged = (unsigned char *)elastori__take(a, (size_t)nv, 1);
+    m->drag_p = (elastori__r *)elastori__take(a, (size_t)3 * (size_t)nv, sizeof(elastori__r));
+    m->z = (elastori__r *)elastori__take(a, (size_t)n, sizeof(elastori__r));
+    m->z_backup = (elastori__r *)elastori__take(a, (size_t)n, sizeof(elastori__r));
+    m->z_trial = (elastori__r *)elastori__take(a, (size_t)n, sizeof(elastori__r));
+    m->dz = (elastori__r *)elastori__take(a, (size_t)n, sizeof(elastori__r));
+    m->d0 = (elastori__r *)elastori__take(a, (size_t)n, sizeof(elastori__r));
+    m->r = (elastori__r *)elastori__take(a, (size_t)m_max, sizeof(elastori__r));
+    m->r_trial = (elastori__r *)elastori__take(a, (size_t)m_max, sizeof(elastori__r));
+    /* dense back-end */
+    if (n > 0 && (size_t)m_max > ((size_t)-1) / sizeof(elastori__r) / (size_t)n) { a->overflow = 1; return; }
+    m->CT = (elastori__r *)elastori__take(a, (size_t)n * (size_t)m_max, sizeof(elastori__r));
+    m->qr_tau = (elastori__r *)elastori__take(a, (size_t)m_max, sizeof(elastori__r));
+    m->qr_norm = (elastori__r *)elastori__take(a, (size_t)m_max, sizeof(elastori__r));
+    m->qr_norm0 = (elastori__r *)elastori__take(a, (size_t)m_max, sizeof(elastori__r));
+    m->qr_work = (elastori__r *)elastori__take(a, (size_t)(n > m_max ? n : m_max), sizeof(elastori__r));
+    m->qr_perm = (int *)elastori__take(a, (size_t)m_max, sizeof(int));
+    m->n = n;
+    m->m_max = m_max;
+}
+
+/* Scratch used only while the edges are found: one bucket entry per half-edge. */
+typedef struct elastori__half {
+    int hi, tri, corner, is_side;
+} elastori__half;
+
+static int elastori__max_anchors(const elastori_model_desc *d) { return d->max_anchors > 0 ? d->max_anchors : 16; }
+
+ELASTORI_DEF elastori_result elastori_model_size(const elastori_model_desc *desc, size_t *bytes, elastori_error *err) {
+    elastori__counts c;
+    elastori_model tmp;
+    elastori__arena a;
+    size_t scratch;
+    elastori_result res;
+    if (!bytes) return elastori__fail(err, ELASTORI_ERROR_INVALID_ARGUMENT, "model_size: bytes is NULL");
+    res = elastori__check_desc(desc, &c, err);
+    if (res != ELASTORI_OK) return res;
+    memset(&a, 0, sizeof a);
+    memset(&tmp, 0, sizeof tmp);
+    (void)elastori__take(&a, 1, sizeof(elastori_model));
+    /* edges <= half-edges, interior edges <= half-edges / 2: an upper bound for any mesh */
+    elastori__layout(&tmp, &a, desc->vertex_count, (int)c.nhalf, (int)c.nt, (int)(c.nhalf / 2),
+                     (int)(c.nrigid_max < c.nhalf / 2 ? c.nrigid_max : c.nhalf / 2), elastori__max_anchors(desc));
+    scratch = (size_t)(desc->vertex_count + 1) * sizeof(int) * 2 + (size_t)c.nhalf * (sizeof(elastori__half) + sizeof(int)) + 64;
+    if (a.overflow || a.used > ((size_t)-1) - scratch) return elastori__fail(err, ELASTORI_ERROR_INVALID_MESH, "model_size: size overflows");
+    *bytes = a.used + scratch;
+    return ELASTORI_OK;
+}
+
+/* Triangulates the faces into m->tri and records, per triangle corner, whether the edge leaving
+   it is a side of the input polygon (1) or an added diagonal (0). */
+static void elastori__triangulate(const elastori_model_desc *d, int *tri, unsigned char *side) {
+    long long off = 0;
+    int f, t = 0, k, i;
+    for (f = 0; f < d->face_count; ++f) {
+        const int *fv = d->face_vertices + off;
+        k = d->face_sizes ? d->face_sizes[f] : 3;
+        for (i = 1; i + 1 < k; ++i, ++t) {
+            tri[3 * t] = fv[0]; tri[3 * t + 1] = fv[i]; tri[3 * t + 2] = fv[i + 1];
+            side[3 * t] = (unsigned char)(i == 1);         /* fv0 -> fvi */
+            side[3 * t + 1] = 1;                           /* fvi -> fvi+1 */
+            side[3 * t + 2] = (unsigned char)(i + 2 == k); /* fvi+1 -> fv0 */
+        }
+        off += k;
+    }
+}
+
+static void elastori__load_point(const elastori_model_desc *d, int v, elastori__r *p) {
+    p[0] = d->coords[d->dim * v]; p[1] = d->coords[d->dim * v + 1]; p[2] = d->dim == 3 ? d->coords[d->dim * v + 2] : 0;
+}
+
+static elastori__r elastori__hinge_c_rest(const elastori__r *x, const int *v);
+
+static void elastori__refresh_active(elastori_model *m) {
+    int h;
+    m->nactive = 0;
+    for (h = 0; h < m->nh; ++h) {
+        int e = m->hinge[h].edge;
+        if (m->edge_kind[e] != ELASTORI_EDGE_RIGID && m->edge_k[e] > 0) m->active[m->nactive++] = h;
+    }
+}
+
+static elastori__r elastori__fold_angle(const elastori__r *x, const int *v, elastori__r ref);
+
+/* Builds the model into the arena; on failure returns the error and the arena content is junk. */
+static elastori_result elastori__build(const elastori_model_desc *d, elastori_model *m, elastori__arena *a,
+                                       const elastori__counts *c, elastori_error *err) {
+    int nv = d->vertex_count, nt = (int)c->nt, nhalf = (int)c->nhalf, ne, nh, nrigid, t, i, e;
+    int *bucket_start, *edge_of_half;
+    elastori__half *half;
+    unsigned char *side;
+    size_t mark;
+    elastori__r ksum = 0, lsum = 0;
+    int kcount = 0;
+    /* first pass: topology in scratch at the top of the arena's current use */
+    mark = a->used;
+    bucket_start = (int *)elastori__take(a, (size_t)nv + 2, sizeof(int));
+    half = (elastori__half *)elastori__take(a, (size_t)nhalf, sizeof(elastori__half));
+    edge_of_half = (int *)elastori__take(a, (size_t)nhalf, sizeof(int));
+    side = (unsigned char *)elastori__take(a, (size_t)nhalf, 1);
+    {
+        int *tri_tmp = (int *)elastori__take(a, (size_t)3 * (size_t)nt, sizeof(int));
+        int *first_edge_half; /* per edge: one half-edge, to recover its triangles */
+        if (a->overflow) return elastori__fail(err, ELASTORI_ERROR_BUFFER_TOO_SMALL, "model: buffer of %lu bytes is too small", (unsigned long)a->size);
+        elastori__triangulate(d, tri_tmp, side);
+        /* bucket half-edges by their lower vertex (counting sort) */
+        memset(bucket_start, 0, ((size_t)nv + 2) * sizeof(int));
+        for (i = 0; i < nhalf; ++i) {
+            int u = tri_tmp[i], w = tri_tmp[3 * (i / 3) + (i % 3 + 1) % 3];
+            bucket_start[(u < w ? u : w) + 2]++;
+        }
+        for (i = 0; i < nv; ++i) bucket_start[i + 2] += bucket_start[i + 1];
+        for (i = 0; i < nhalf; ++i) {
+            int u = tri_tmp[i], w = tri_tmp[3 * (i / 3) + (i % 3 + 1) % 3];
+            int lo = u < w ? u : w, slot = bucket_start[lo + 1]++;
+            half[slot].hi = u < w ? w : u; half[slot].tri = i / 3; half[slot].corner = i % 3; half[slot].is_side = side[i];
+        }
+        /* number edges: within a bucket, equal hi means the same edge */
+        ne = 0;
+        for (i = 0; i < nv; ++i) {
+            int s = bucket_start[i], q, r;
+            for (q = s; q < bucket_start[i + 1]; ++q) {
+                edge_of_half[q] = -1;
+                for (r = s; r < q; ++r)
+                    if (half[r].hi == half[q].hi) { edge_of_half[q] = edge_of_half[r]; break; }
+                if (edge_of_half[q] < 0) edge_of_half[q] = ne++;
+            }
+        }
+        /* count triangles per edge, check manifoldness and orientation */
+        first_edge_half = (int *)elastori__take(a, (size_t)ne * 2, sizeof(int));
+        if (a->overflow) return elastori__fail(err, ELASTORI_ERROR_BUFFER_TOO_SMALL, "model: buffer of %lu bytes is too small", (unsigned long)a->size);
+        for (e = 0; e < 2 * ne; ++e) first_edge_half[e] = -1;
+        nh = 0;
+        for (i = 0; i < nhalf; ++i) {
+            int q = edge_of_half[i], slot = 3 * half[i].tri + half[i].corner;
+            if (first_edge_half[2 * q] < 0) first_edge_half[2 * q] = slot;
+            else if (first_edge_half[2 * q + 1] < 0) {
+                int s0 = first_edge_half[2 * q];
+                if (tri_tmp[s0] == tri_tmp[slot])
+                    return elastori__fail(err, ELASTORI_ERROR_INVALID_MESH,
+                                          "model: triangles %d and %d have opposite orientation across edge %d-%d",
+                                          s0 / 3, slot / 3, tri_tmp[s0], tri_tmp[3 * (s0 / 3) + (s0 % 3 + 1) % 3]);
+                first_edge_half[2 * q + 1] = slot;
+                nh++;
+            } else
+                return elastori__fail(err, ELASTORI_ERROR_INVALID_MESH, "model: edge %d-%d is shared by more than two triangles (non-manifold)",
+                                      tri_tmp[slot], tri_tmp[3 * (slot / 3) + (slot % 3 + 1) % 3]);
+        }
+        nrigid = 0;
+        /* the final layout needs counts: copy what we need out of the scratch first */
+        {
+            /* is an edge a polygon side? (any of its half-edges) and its kind */
+            unsigned char *is_side_edge = (unsigned char *)elastori__take(a, (size_t)ne, 1);
+            int *ov_kind = (int *)elastori__take(a, (size_t)ne, sizeof(int)); /* override index or -1 */
+            size_t scratch_end;
+            if (a->overflow) return elastori__fail(err, ELASTORI_ERROR_BUFFER_TOO_SMALL, "model: buffer of %lu bytes is too small", (unsigned long)a->size);
+            memset(is_side_edge, 0, (size_t)ne);
+            for (i = 0; i < nhalf; ++i) if (half[i].is_side) is_side_edge[edge_of_half[i]] = 1;
+            for (e = 0; e < ne; ++e) ov_kind[e] = -1;
+            for (i = 0; i < d->edge_count; ++i) {
+                int u = d->edge_vertices[2 * i], v = d->edge_vertices[2 * i + 1], lo = u < v ? u : v, hi = u < v ? v : u, q, found = -1;
+                for (q = bucket_start[lo]; q < bucket_start[lo + 1]; ++q) if (half[q].hi == hi) { found = edge_of_half[q]; break; }
+                if (found < 0) return elastori__fail(err, ELASTORI_ERROR_INVALID_MESH, "model: edge override %d (%d-%d) is not an edge of the faces", i, u, v);
+                ov_kind[found] = i;
+            }
+            /* final kinds decide the number of rigid hinges */
+            {
+                elastori_edge_kind *kind_tmp = (elastori_edge_kind *)elastori__take(a, (size_t)ne, sizeof(elastori_edge_kind));
+                if (a->overflow) return elastori__fail(err, ELASTORI_ERROR_BUFFER_TOO_SMALL, "model: buffer of %lu bytes is too small", (unsigned long)a->size);
+                for (e = 0; e < ne; ++e) {
+                    elastori_edge_kind k;
+                    int interior = first_edge_half[2 * e + 1] >= 0;
+                    if (!interior) k = ELASTORI_EDGE_BOUNDARY;
+                    else if (is_side_edge[e]) k = ELASTORI_EDGE_CREASE;
+                    else k = d->diagonal_kind == ELASTORI_EDGE_RIGID ? ELASTORI_EDGE_RIGID : ELASTORI_EDGE_BENDING;
+                    if (ov_kind[e] >= 0 && d->edge_kinds) {
+                        elastori_edge_kind want = d->edge_kinds[ov_kind[e]];
+                        if (want == ELASTORI_EDGE_RIGID && !interior)
+                            return elastori__fail(err, ELASTORI_ERROR_INVALID_MESH, "model: edge override %d asks a boundary edge to be rigid", ov_kind[e]);
+                        if (interior && want != ELASTORI_EDGE_DEFAULT) {
+                            if (want == ELASTORI_EDGE_BOUNDARY)
+                                return elastori__fail(err, ELASTORI_ERROR_INVALID_MESH, "model: edge override %d marks an interior edge as boundary", ov_kind[e]);
+                            k = want;
+                        }
+                    }
+                    kind_tmp[e] = k;
+                    if (k == ELASTORI_EDGE_RIGID) nrigid++;
+                }
+                scratch_end = a->used;
+                if (scratch_end < mark) return ELASTORI_ERROR_INVALID_MESH; /* cannot happen */
+                /* Lay out the model after the scratch, then move it down over the scratch is not
+                   possible in place; instead lay out after the scratch and keep the scratch. The
+                   scratch is small next to the dense workspace. */
+                elastori__layout(m, a, nv, ne, nt, nh, nrigid, elastori__max_anchors(d));
+                if (a->overflow) return elastori__fail(err, ELASTORI_ERROR_BUFFER_TOO_SMALL, "model: buffer of %lu bytes is too small", (unsigned long)a->size);
+                m->nv = nv; m->ne = ne; m->nt = nt; m->nh = nh; m->nrigid = nrigid; m->max_anchors = elastori__max_anchors(d);
+                memcpy(m->tri, tri_tmp, (size_t)3 * (size_t)nt * sizeof(int));
+                for (e = 0; e < ne; ++e) {
+                    int s0 = first_edge_half[2 * e];
+                    int u = tri_tmp[s0], v = tri_tmp[3 * (s0 / 3) + (s0 % 3 + 1) % 3];
+                    elastori__r k = 0;
+                    m->edge_v[2 * e] = u; m->edge_v[2 * e + 1] = v;
+                    m->edge_kind[e] = kind_tmp[e];
+                    if (kind_tmp[e] == ELASTORI_EDGE_CREASE) k = d->crease_stiffness;
+                    else if (kind_tmp[e] == ELASTORI_EDGE_BENDING) k = d->bending_stiffness > 0 ? d->bending_stiffness : 1;
+                    if (ov_kind[e] >= 0 && d->edge_stiffness) k = d->edge_stiffness[ov_kind[e]];
+                    if (kind_tmp[e] == ELASTORI_EDGE_BOUNDARY || kind_tmp[e] == ELASTORI_EDGE_RIGID) k = kind_tmp[e] == ELASTORI_EDGE_RIGID ? k : 0;
+                    m->edge_k[e] = k;
+                    m->edge_rest[e] = (ov_kind[e] >= 0 && d->edge_rest_angle) ? d->edge_rest_angle[ov_kind[e]] / ELASTORI__DEG : 0;
+                    if (kind_tmp[e] == ELASTORI_EDGE_BOUNDARY) m->edge_rest[e] = 0;
+                }
+                /* hinges: a = edge start in the first triangle, c its wing; d the other wing */
+                nh = 0; nrigid = 0;
+                for (e = 0; e < ne; ++e) {
+                    int s0 = first_edge_half[2 * e], s1 = first_edge_half[2 * e + 1];
+                    m->edge_hinge[e] = -1;
+                    if (s1 < 0) continue;
+                    {
+                        elastori__hinge *h = &m->hinge[nh];
+                        h->edge = e;
+                        h->v[0] = tri_tmp[s0];
+                        h->v[1] = tri_tmp[3 * (s0 / 3) + (s0 % 3 + 1) % 3];
+                        h->v[2] = tri_tmp[3 * (s0 / 3) + (s0 % 3 + 2) % 3];
+                        h->v[3] = tri_tmp[3 * (s1 / 3) + (s1 % 3 + 2) % 3];
+                        if (m->edge_kind[e] == ELASTORI_EDGE_RIGID) m->rigid[nrigid++] = nh;
+                        m->edge_hinge[e] = nh++;
+                    }
+                }
+            }
+        }
+    }
+    (void)mark;
+    /* rest geometry: lbar, origin, internal coordinates, zero-length and zero-area checks */
+    {
+        elastori__r *x = m->z, cen[3] = {0, 0, 0}, p[3];
+        for (i = 0; i < nv; ++i) { elastori__load_point(d, i, p); cen[0] += p[0]; cen[1] += p[1]; cen[2] += p[2]; }
+        for (i = 0; i < 3; ++i) m->origin[i] = cen[i] / (elastori__r)nv;
+        for (i = 0; i < nv; ++i) {
+            elastori__load_point(d, i, p);
+            x[3 * i] = p[0] - m->origin[0]; x[3 * i + 1] = p[1] - m->origin[1]; x[3 * i + 2] = p[2] - m->origin[2];
+        }
+        for (e = 0; e < ne; ++e) {
+            elastori__r dv[3];
+            elastori__sub(dv, x + 3 * m->edge_v[2 * e + 1], x + 3 * m->edge_v[2 * e]);
+            m->l0[e] = elastori__norm3(dv);
+            lsum += m->l0[e];
+        }
+        m->lbar = lsum / (elastori__r)ne;
+        if (!(m->lbar > 0) || !elastori__finite(m->lbar)) return elastori__fail(err, ELASTORI_ERROR_INVALID_MESH, "model: all edges have zero length");
+        for (e = 0; e < ne; ++e) {
+            if (!(m->l0[e] > 1e3 * ELASTORI__EPS * m->lbar))
+                return elastori__fail(err, ELASTORI_ERROR_INVALID_MESH, "model: edge %d-%d has zero length (duplicated vertices?)", m->edge_v[2 * e], m->edge_v[2 * e + 1]);
+            m->l0[e] /= m->lbar;
+        }
+        for (i = 0; i < 3 * nv; ++i) x[i] /= m->lbar;
+        for (t = 0; t < nt; ++t) {
+            elastori__r e1[3], e2[3], nn[3], l1, l2;
+            elastori__sub(e1, x + 3 * m->tri[3 * t + 1], x + 3 * m->tri[3 * t]);
+            elastori__sub(e2, x + 3 * m->tri[3 * t + 2], x + 3 * m->tri[3 * t]);
+            elastori__cross(nn, e1, e2);
+            l1 = elastori__dot(e1, e1); l2 = elastori__dot(e2, e2);
+            if (!(elastori__norm3(nn) > 1e2 * ELASTORI__EPS * (l1 > l2 ? l1 : l2)))
+                return elastori__fail(err, ELASTORI_ERROR_INVALID_MESH, "model: triangle %d (%d, %d, %d) has zero area", t,
+                                      m->tri[3 * t], m->tri[3 * t + 1], m->tri[3 * t + 2]);
+        }
+    }
+    for (e = 0; e < ne; ++e) if (m->edge_kind[e] != ELASTORI_EDGE_BOUNDARY && m->edge_k[e] > 0) { ksum += m->edge_k[e]; kcount++; }
+    m->kref = kcount ? ksum / (elastori__r)kcount : 1;
+    for (i = 0; i < nh; ++i) {
+        m->hinge[i].c = elastori__hinge_c_rest(m->z, m->hinge[i].v);
+        m->rho[i] = elastori__fold_angle(m->z, m->hinge[i].v, 0);
+    }
+    elastori__refresh_active(m);
+    memset(m->support, 0, (size_t)nv);
+    memset(m->dragged, 0, (size_t)nv);
+    for (i = 0; i < nv; ++i) m->anchor_of[i] = -1;
+    memset(m->z + 3 * nv, 0, (size_t)(m->n - 3 * nv) * sizeof(elastori__r));
+    m->scale = 1;
+    m->nsupports = 0; m->nanchors = 0;
+    m->error[0] = 0;
+    return ELASTORI_OK;
+}
+
+static elastori_result elastori__init_in(const elastori_model_desc *desc, void *buffer, size_t bytes, elastori_model **out,
+                                         elastori_error *err) {
+    elastori__counts c;
+    elastori__arena a;
+    elastori_model *m;
+    elastori_result res;
+    if (!out) return elastori__fail(err, ELASTORI_ERROR_INVALID_ARGUMENT, "model_init: out is NULL");
+    *out = NULL;
+    res = elastori__check_desc(desc, &c, err);
+    if (res != ELASTORI_OK) return res;
+    if (!buffer || ((uintptr_t)buffer & 7u)) return elastori__fail(err, ELASTORI_ERROR_INVALID_ARGUMENT, "model_init: buffer is NULL or not 8-byte aligned");
+    memset(&a, 0, sizeof a);
+    a.base = (unsigned char *)buffer; a.size = bytes;
+    m = (elastori_model *)elastori__take(&a, 1, sizeof(elastori_model));
+    if (!m) return elastori__fail(err, ELASTORI_ERROR_BUFFER_TOO_SMALL, "model_init: buffer of %lu bytes is too small", (unsigned long)bytes);
+    memset(m, 0, sizeof *m);
+    res = elastori__build(desc, m, &a, &c, err);
+    if (res != ELASTORI_OK) return res;
+    m->memory = a.peak;
+    *out = m;
+    return ELASTORI_OK;
+}
+
+ELASTORI_DEF elastori_result elastori_model_init(const elastori_model_desc *desc, void *buffer, size_t bytes, elastori_model **out,
+                                                 elastori_error *err) {
+    return elastori__init_in(desc, buffer, bytes, out, err);
+}
+
+static void *elastori__default_alloc(size_t bytes, void *user) { (void)user; return malloc(bytes); }
+static void elastori__default_free(void *p, size_t bytes, void *user) { (void)user; (void)bytes; free(p); }
+
+ELASTORI_DEF elastori_result elastori_model_create(const elastori_model_desc *desc, const elastori_allocator *alloc,
+                                                   elastori_model **out, elastori_error *err) {
+    elastori_allocator al;
+    size_t bound, exact;
+    void *buf, *buf2;
+    elastori_model *m;
+    elastori_result res;
+    if (!out) return elastori__fail(err, ELASTORI_ERROR_INVALID_ARGUMENT, "model_create: out is NULL");
+    *out = NULL;
+    if (alloc) al = *alloc;
+    else { al.alloc = elastori__default_alloc; al.free = elastori__default_free; al.user = NULL; }
+    if (!al.alloc || !al.free) return elastori__fail(err, ELASTORI_ERROR_INVALID_ARGUMENT, "model_create: allocator without alloc/free");
+    res = elastori_model_size(desc, &bound, err);
+    if (res != ELASTORI_OK) return res;
+    buf = al.alloc(bound, al.user);
+    if (!buf) return elastori__fail(err, ELASTORI_ERROR_OUT_OF_MEMORY, "model_create: could not allocate %lu bytes", (unsigned long)bound);
+    res = elastori__init_in(desc, buf, bound, &m, err);
+    if (res != ELASTORI_OK) { al.free(buf, bound, al.user); return res; }
+    /* the bound counts every half-edge as an edge; rebuild in exactly the bytes used */
+    exact = m->memory;
+    if (exact < bound / 8 * 7) {
+        buf2 = al.alloc(exact, al.user);
+        if (buf2) {
+            elastori_model *m2;
+            if (elastori__init_in(desc, buf2, exact, &m2, NULL) == ELASTORI_OK) {
+                al.free(buf, bound, al.user);
+                buf = buf2; bound = exact; m = m2;
+            } else al.free(buf2, exact, al.user);
+        }
+    }
+    m->owns_memory = 1;
+    m->alloc = al;
+    m->memory = bound;
+    *out = m;
+    return ELASTORI_OK;
+}
+
+ELASTORI_DEF void elastori_model_destroy(elastori_model *m) {
+    if (m && m->owns_memory) {
+        elastori_allocator al = m->alloc;
+        al.free(m, m->memory, al.user);
+    }
+}
+
+ELASTORI_DEF size_t elastori_model_memory(const elastori_model *m) { return m ? m->memory : 0; }
+ELASTORI_DEF const char *elastori_model_error(const elastori_model *m) { return m ? m->error : "model is NULL"; }
+ELASTORI_DEF int elastori_vertex_count(const elastori_model *m) { return m->nv; }
+ELASTORI_DEF int elastori_edge_count(const elastori_model *m) { return m->ne; }
+ELASTORI_DEF int elastori_triangle_count(const elastori_model *m) { return m->nt; }
+ELASTORI_DEF int elastori_hinge_count(const elastori_model *m) { return m->nh; }
+ELASTORI_DEF int elastori_active_hinge_count(const elastori_model *m) { return m->nactive + m->nrigid; }
+ELASTORI_DEF int elastori_unknown_count(const elastori_model *m) { return m->n; }
+ELASTORI_DEF int elastori_equation_count(const elastori_model *m) { return elastori__rows(m); }
+ELASTORI_DEF const int *elastori_triangles(const elastori_model *m) { return m->tri; }
+
+ELASTORI_DEF elastori_result elastori_edge_info(const elastori_model *m, int e, int *u, int *v, elastori_edge_kind *kind,
+                                                elastori_real *k, elastori_real *rest) {
+    if (!m || e < 0 || e >= m->ne) return ELASTORI_ERROR_INVALID_ARGUMENT;
+    if (u) *u = m->edge_v[2 * e];
+    if (v) *v = m->edge_v[2 * e + 1];
+    if (kind) *kind = m->edge_kind[e];
+    if (k) *k = m->edge_k[e];
+    if (rest) *rest = m->edge_rest[e] * ELASTORI__DEG;
+    return ELASTORI_OK;
+}
+
+ELASTORI_DEF int elastori_find_edge(const elastori_model *m, int u, int v) {
+    int e;
+    for (e = 0; e < m->ne; ++e) {
+        int a = m->edge_v[2 * e], b = m->edge_v[2 * e + 1];
+        if ((a == u && b == v) || (a == v && b == u)) return e;
+    }
+    return -1;
+}
+
+/* ---------------------------------------------------------------------------------------- */
+/* Boundary conditions                                                                       */
+/* ---------------------------------------------------------------------------------------- */
+
+static int elastori__check_point(const elastori_real *p) {
+    return p && elastori__finite(p[0]) && elastori__finite(p[1]) && elastori__finite(p[2]);
+}
+static void elastori__to_internal(const elastori_model *m, const elastori_real *p, elastori__r *q) {
+    int i;
+    for (i = 0; i < 3; ++i) q[i] = (p[i] - m->origin[i]) / m->lbar;
+}
+
+ELASTORI_DEF elastori_result elastori_set_support(elastori_model *m, int v, int on) {
+    if (!m) return ELASTORI_ERROR_INVALID_ARGUMENT;
+    if (v < 0 || v >= m->nv) return elastori__model_fail(m, ELASTORI_ERROR_INVALID_ARGUMENT, "set_support: vertex %d out of range [0, %d)", v, m->nv);
+    if (!!on != !!m->support[v]) { m->nsupports += on ? 1 : -1; m->support[v] = (unsigned char)!!on; }
+    return ELASTORI_OK;
+}
+ELASTORI_DEF int elastori_is_support(const elastori_model *m, int v) { return m && v >= 0 && v < m->nv && m->support[v]; }
+ELASTORI_DEF int elastori_is_anchor(const elastori_model *m, int v) { return m && v >= 0 && v < m->nv && m->anchor_of[v] >= 0; }
+
+ELASTORI_DEF elastori_result elastori_set_anchor(elastori_model *m, int v, const elastori_real p[3]) {
+    int slot;
+    if (!m) return ELASTORI_ERROR_INVALID_ARGUMENT;
+    if (v < 0 || v >= m->nv) return elastori__model_fail(m, ELASTORI_ERROR_INVALID_ARGUMENT, "set_anchor: vertex %d out of range [0, %d)", v, m->nv);
+    if (!elastori__check_point(p)) return elastori__model_fail(m, ELASTORI_ERROR_NON_FINITE, "set_anchor: position of vertex %d is NULL or not finite", v);
+    slot = m->anchor_of[v];
+    if (slot < 0) {
+        /* anchors are kept sorted by vertex so that the rows have a fixed order */
+        int i;
+        if (m->nanchors >= m->max_anchors)
+            return elastori__model_fail(m, ELASTORI_ERROR_CAPACITY, "set_anchor: vertex %d would be anchor %d; the model holds %d (desc.max_anchors)", v, m->nanchors + 1, m->max_anchors);
+        for (i = m->nanchors; i > 0 && m->anchor_vertex[i - 1] > v; --i) {
+            m->anchor_vertex[i] = m->anchor_vertex[i - 1];
+            memcpy(m->anchor_p + 3 * i, m->anchor_p + 3 * (i - 1), 3 * sizeof(elastori__r));
+            m->anchor_of[m->anchor_vertex[i]] = i;
+        }
+        slot = i;
+        m->anchor_vertex[slot] = v; m->anchor_of[v] = slot; m->nanchors++;
+    }
+    elastori__to_internal(m, p, m->anchor_p + 3 * slot);
+    return ELASTORI_OK;
+}
+
+ELASTORI_DEF elastori_result elastori_clear_anchor(elastori_model *m, int v) {
+    int i;
+    if (!m) return ELASTORI_ERROR_INVALID_ARGUMENT;
+    if (v < 0 || v >= m->nv) return elastori__model_fail(m, ELASTORI_ERROR_INVALID_ARGUMENT, "clear_anchor: vertex %d out of range [0, %d)", v, m->nv);
+    if (m->anchor_of[v] < 0) return ELASTORI_OK;
+    for (i = m->anchor_of[v]; i + 1 < m->nanchors; ++i) {
+        m->anchor_vertex[i] = m->anchor_vertex[i + 1];
+        memcpy(m->anchor_p + 3 * i, m->anchor_p + 3 * (i + 1), 3 * sizeof(elastori__r));
+        m->anchor_of[m->anchor_vertex[i]] = i;
+    }
+    m->anchor_of[v] = -1; m->nanchors--;
+    return ELASTORI_OK;
+}
+
+ELASTORI_DEF elastori_result elastori_set_drag(elastori_model *m, int v, const elastori_real target[3]) {
+    if (!m) return ELASTORI_ERROR_INVALID_ARGUMENT;
+    if (v < 0 || v >= m->nv) return elastori__model_fail(m, ELASTORI_ERROR_INVALID_ARGUMENT, "set_drag: vertex %d out of range [0, %d)", v, m->nv);
+    if (!elastori__check_point(target)) return elastori__model_fail(m, ELASTORI_ERROR_NON_FINITE, "set_drag: target of vertex %d is NULL or not finite", v);
+    elastori__to_internal(m, target, m->drag_p + 3 * v);
+    m->dragged[v] = 1;
+    return ELASTORI_OK;
+}
+ELASTORI_DEF elastori_result elastori_clear_drag(elastori_model *m, int v) {
+    if (!m) return ELASTORI_ERROR_INVALID_ARGUMENT;
+    if (v < 0 || v >= m->nv) return elastori__model_fail(m, ELASTORI_ERROR_INVALID_ARGUMENT, "clear_drag: vertex %d out of range [0, %d)", v, m->nv);
+    m->dragged[v] = 0;
+    return ELASTORI_OK;
+}
+ELASTORI_DEF void elastori_clear_drags(elastori_model *m) { if (m) memset(m->dragged, 0, (size_t)m->nv); }
+
+ELASTORI_DEF elastori_result elastori_set_stiffness(elastori_model *m, int e, elastori_real k) {
+    if (!m) return ELASTORI_ERROR_INVALID_ARGUMENT;
+    if (e < 0 || e >= m->ne) return elastori__model_fail(m, ELASTORI_ERROR_INVALID_ARGUMENT, "set_stiffness: edge %d out of range [0, %d)", e, m->ne);
+    if (!elastori__finite(k) || k < 0) return elastori__model_fail(m, ELASTORI_ERROR_INVALID_ARGUMENT, "set_stiffness: edge %d: stiffness must be finite and >= 0", e);
+    if (m->edge_kind[e] == ELASTORI_EDGE_BOUNDARY) return elastori__model_fail(m, ELASTORI_ERROR_INVALID_ARGUMENT, "set_stiffness: edge %d is a boundary edge", e);
+    m->edge_k[e] = k;
+    elastori__refresh_active(m);
+    return ELASTORI_OK;
+}
+ELASTORI_DEF elastori_result elastori_set_rest_angle(elastori_model *m, int e, elastori_real deg) {
+    if (!m) return ELASTORI_ERROR_INVALID_ARGUMENT;
+    if (e < 0 || e >= m->ne) return elastori__model_fail(m, ELASTORI_ERROR_INVALID_ARGUMENT, "set_rest_angle: edge %d out of range [0, %d)", e, m->ne);
+    if (!elastori__finite(deg) || ELASTORI_FABS(deg) > 360) return elastori__model_fail(m, ELASTORI_ERROR_INVALID_ARGUMENT, "set_rest_angle: edge %d: angle must be finite, |angle| <= 360", e);
+    if (m->edge_kind[e] == ELASTORI_EDGE_BOUNDARY) return elastori__model_fail(m, ELASTORI_ERROR_INVALID_ARGUMENT, "set_rest_angle: edge %d is a boundary edge", e);
+    m->edge_rest[e] = deg / ELASTORI__DEG;
+    return ELASTORI_OK;
+}
+
+/* ---------------------------------------------------------------------------------------- */
+/* Hinge geometry: fold angle, its gradient and its exact Hessian                            */
+/*   a = x[v0], b = x[v1] (the edge), c = x[v2] wing of triangle (a,b,c), d = x[v3] wing of  */
+/*   (b,a,d). N1 = e x (c - a), N2 = (d - a) x e, e = b - a. Valley (both wings rising to the */
+/*   normal side) is positive: rho = atan2((N2 x N1).e / |e|, N1.N2).                         */
+/*   grad_c = l N1/|N1|^2, grad_d = l N2/|N2|^2, and with t_c = (c-a).e/l^2 (foot of c):       */
+/*   grad_a = -(1-t_c) grad_c - (1-t_d) grad_d, grad_b = -t_c grad_c - t_d grad_d             */
+/*   (paper eqs. 1-3: -cot(theta_v)/l = -(1-t)/h).                                            */
+/* ---------------------------------------------------------------------------------------- */
+
+static elastori__r elastori__wrap(elastori__r a) {
+    while (a > ELASTORI__PI) a -= 2 * ELASTORI__PI;
+    while (a <= -ELASTORI__PI) a += 2 * ELASTORI__PI;
+    return a;
+}
+
+static elastori__r elastori__fold_angle(const elastori__r *x, const int *v, elastori__r ref) {
+    const elastori__r *a = x + 3 * v[0], *b = x + 3 * v[1], *c = x + 3 * v[2], *d = x + 3 * v[3];
+    elastori__r e[3], u[3], s[3], n1[3], n2[3], q[3], raw;
+    elastori__sub(e, b, a); elastori__sub(u, c, a); elastori__sub(s, d, a);
+    elastori__cross(n1, e, u); elastori__cross(n2, s, e);
+    elastori__cross(q, n2, n1);
+    raw = ELASTORI_ATAN2(elastori__dot(q, e) / elastori__norm3(e), elastori__dot(n1, n2));
+    /* unwrap against the previous angle: folds may pass +-180 degrees without a jump */
+    return ref + elastori__wrap(raw - ref);
+}
+
+static elastori__r elastori__hinge_c_rest(const elastori__r *x, const int *v) {
+    const elastori__r *a = x + 3 * v[0], *b = x + 3 * v[1], *c = x + 3 * v[2], *d = x + 3 * v[3];
+    elastori__r e[3], u[3], s[3], n1[3], n2[3], l, hc, hd;
+    elastori__sub(e, b, a); elastori__sub(u, c, a); elastori__sub(s, d, a);
+    elastori__cross(n1, e, u); elastori__cross(n2, s, e);
+    l = elastori__norm3(e);
+    hc = elastori__norm3(n1) / l; hd = elastori__norm3(n2) / l;
+    /* l / hbar with 1/hbar = (1/hc + 1/hd) / 2 (paper eq. 4) */
+    return l * (1 / hc + 1 / hd) / 2;
+}
+
+/* g[12]: gradient of rho over (a, b, c, d). H[144] (row-major, may be NULL): its Hessian. */
+static void elastori__hinge_derivatives(const elastori__r *x, const int *v, elastori__r *g, elastori__r *H) {
+    const elastori__r *a = x + 3 * v[0], *b = x + 3 * v[1], *c = x + 3 * v[2], *d = x + 3 * v[3];
+    elastori__r e[3], u[3], s[3], n1[3], n2[3], l2, l, m1, m2, tc, td, gc[3], gd[3];
+    int i, j;
+    elastori__sub(e, b, a); elastori__sub(u, c, a); elastori__sub(s, d, a);
+    elastori__cross(n1, e, u); elastori__cross(n2, s, e);
+    l2 = elastori__dot(e, e); l = ELASTORI_SQRT(l2);
+    m1 = elastori__dot(n1, n1); m2 = elastori__dot(n2, n2);
+    tc = elastori__dot(u, e) / l2; td = elastori__dot(s, e) / l2;
+    for (i = 0; i < 3; ++i) {
+        gc[i] = l * n1[i] / m1; gd[i] = l * n2[i] / m2;
+        g[i] = -(1 - tc) * gc[i] - (1 - td) * gd[i];
+        g[3 + i] = -tc * gc[i] - td * gd[i];
+        g[6 + i] = gc[i]; g[9 + i] = gd[i];
+    }
+    if (!H) return;
+    {
+        /* Jacobians over the 12 coordinates (a, b, c, d), each row of 12 */
+        elastori__r JN1[3][12], JN2[3][12], Jl[12], Jtc[12], Jtd[12], Jgc[3][12], Jgd[3][12], Q1[3][3], Q2[3][3];
+        memset(JN1, 0, sizeof JN1); memset(JN2, 0, sizeof JN2);
+        memset(Jl, 0, sizeof Jl); memset(Jtc, 0, sizeof Jtc); memset(Jtd, 0, sizeof Jtd);
+        /* [v]x w = v x w; column k of [v]x is v x e_k. dN1 = [u]x da - [e]x da - [u]x db + [e]x dc,
+           dN2 = [e]x da - [s]x da + [s]x db - [e]x dd. */
+        for (j = 0; j < 3; ++j) {
+            elastori__r ek[3] = {0, 0, 0}, cu[3], ce[3], cs[3];
+            ek[j] = 1;
+            elastori__cross(cu, u, ek); elastori__cross(ce, e, ek); elastori__cross(cs, s, ek);
+            for (i = 0; i < 3; ++i) {
+                JN1[i][j] = cu[i] - ce[i]; JN1[i][3 + j] = -cu[i]; JN1[i][6 + j] = ce[i];
+                JN2[i][j] = ce[i] - cs[i]; JN2[i][3 + j] = cs[i]; JN2[i][9 + j] = -ce[i];
+            }
+            Jl[j] = -e[j] / l; Jl[3 + j] = e[j] / l;
+            Jtc[j] = (-e[j] - u[j] + 2 * tc * e[j]) / l2; Jtc[3 + j] = (u[j] - 2 * tc * e[j]) / l2; Jtc[6 + j] = e[j] / l2;
+            Jtd[j] = (-e[j] - s[j] + 2 * td * e[j]) / l2; Jtd[3 + j] = (s[j] - 2 * td * e[j]) / l2; Jtd[9 + j] = e[j] / l2;
+        }
+        /* d(N/|N|^2) = (I - 2 n n^T) / |N|^2 dN */
+        for (i = 0; i < 3; ++i)
+            for (j = 0; j < 3; ++j) {
+                Q1[i][j] = ((i == j ? 1 : 0) - 2 * n1[i] * n1[j] / m1) / m1;
+                Q2[i][j] = ((i == j ? 1 : 0) - 2 * n2[i] * n2[j] / m2) / m2;
+            }
+        for (i = 0; i < 3; ++i)
+            for (j = 0; j < 12; ++j) {
+                elastori__r t1 = 0, t2 = 0;
+                int k;
+                for (k = 0; k < 3; ++k) { t1 += Q1[i][k] * JN1[k][j]; t2 += Q2[i][k] * JN2[k][j]; }
+                Jgc[i][j] = n1[i] / m1 * Jl[j] + l * t1;
+                Jgd[i][j] = n2[i] / m2 * Jl[j] + l * t2;
+            }
+        for (i = 0; i < 3; ++i)
+            for (j = 0; j < 12; ++j) {
+                H[i * 12 + j] = Jtc[j] * gc[i] - (1 - tc) * Jgc[i][j] + Jtd[j] * gd[i] - (1 - td) * Jgd[i][j];
+                H[(3 + i) * 12 + j] = -Jtc[j] * gc[i] - tc * Jgc[i][j] - Jtd[j] * gd[i] - td * Jgd[i][j];
+                H[(6 + i) * 12 + j] = Jgc[i][j];
+                H[(9 + i) * 12 + j] = Jgd[i][j];
+            }
+    }
+}
+
+/* ---------------------------------------------------------------------------------------- */
+/* Residual: equilibrium of non-support vertices (eq. 8), lengths (eq. 10), anchors, rigid    */
+/* ---------------------------------------------------------------------------------------- */
+
+/* Row index of the first equilibrium row of each vertex is computed on the fly: rows of
+   non-support vertices come first, in vertex order. */
+static void elastori__row_map(const elastori_model *m, int *row_of) {
+    int v, r = 0;
+    for (v = 0; v < m->nv; ++v) { row_of[v] = m->support[v] ? -1 : r; if (!m->support[v]) r += 3; }
+}
+
+/* Net internal force F_u of every vertex (3 nv), in internal units, from state z. Also
+   refreshes the tracked angles of the active hinges into rho_out (may alias m->rho). */
+static void elastori__forces(const elastori_model *m, const elastori__r *z, elastori__r scale, elastori__r *F, elastori__r *rho_out) {
+    const elastori__r *x = z, *w = z + 3 * m->nv, *mu = z + 3 * m->nv + m->ne;
+    int e, i, k;
+    memset(F, 0, (size_t)3 * (size_t)m->nv * sizeof(elastori__r));
+    for (e = 0; e < m->ne; ++e) {
+        int u = m->edge_v[2 * e], v = m->edge_v[2 * e + 1];
+        elastori__r dv[3];
+        elastori__sub(dv, x + 3 * v, x + 3 * u);
+        for (k = 0; k < 3; ++k) { F[3 * u + k] += w[e] * dv[k]; F[3 * v + k] -= w[e] * dv[k]; }
+    }
+    for (i = 0; i < m->nactive + m->nrigid; ++i) {
+        int h = i < m->nactive ? m->active[i] : m->rigid[i - m->nactive];
+        const elastori__hinge *hg = &m->hinge[h];
+        elastori__r g[12], rho = elastori__fold_angle(x, hg->v, m->rho[h]), M;
+        int j;
+        if (i < m->nactive) M = -scale * (m->edge_k[hg->edge] / m->kref) * hg->c * (rho - m->edge_rest[hg->edge]);
+        else M = mu[i - m->nactive];
+        if (rho_out) rho_out[h] = rho;
+        elastori__hinge_derivatives(x, hg->v, g, NULL);
+        for (j = 0; j < 4; ++j)
+            for (k = 0; k < 3; ++k) F[3 * hg->v[j] + k] += M * g[3 * j + k];
+    }
+}
+
+/* r (elastori__rows entries) at state z. F is scratch of 3 nv. */
+static void elastori__residual_at(const elastori_model *m, const elastori__r *z, elastori__r *r, elastori__r *F) {
+    const elastori__r *x = z;
+    int v, e, row = 0, i;
+    elastori__forces(m, z, m->scale, F, NULL);
+    for (v = 0; v < m->nv; ++v)
+        if (!m->support[v]) { r[row] = F[3 * v]; r[row + 1] = F[3 * v + 1]; r[row + 2] = F[3 * v + 2]; row += 3; }
+    for (e = 0; e < m->ne; ++e) {
+        elastori__r dv[3];
+        elastori__sub(dv, x + 3 * m->edge_v[2 * e + 1], x + 3 * m->edge_v[2 * e]);
+        /* (|d|^2 - l0^2)/2 written as (|d| - l0)(|d| + l0)/2 loses nothing near the solution */
+        {
+            elastori__r len = elastori__norm3(dv);
+            r[row++] = (len - m->l0[e]) * (len + m->l0[e]) / 2;
+        }
+    }
+    for (i = 0; i < m->nanchors; ++i) {
+        int u = m->anchor_vertex[i];
+        r[row++] = x[3 * u] - m->anchor_p[3 * i];
+        r[row++] = x[3 * u + 1] - m->anchor_p[3 * i + 1];
+        r[row++] = x[3 * u + 2] - m->anchor_p[3 * i + 2];
+    }
+    for (i = 0; i < m->nrigid; ++i) {
+        int h = m->rigid[i];
+        r[row++] = elastori__fold_angle(x, m->hinge[h].v, m->rho[h]) - m->edge_rest[m->hinge[h].edge];
+    }
+}
+
+/* ---------------------------------------------------------------------------------------- */
+/* Jacobian C = dr/dz (eqs. 11-16 with the exact hinge Hessian), assembled densely as C^T     */
+/* (column j of CT = row j of C, leading dimension n).                                        */
+/* ---------------------------------------------------------------------------------------- */
+
+static void elastori__jacobian_T(const elastori_model *m, const elastori__r *z, elastori__r *CT, int *row_of) {
+    const elastori__r *x = z, *w = z + 3 * m->nv, *mu = z + 3 * m->nv + m->ne;
+    int n = m->n, nrows = elastori__rows(m), e, i, k, row;
+    size_t ld = (size_t)n;
+    memset(CT, 0, (size_t)n * (size_t)nrows * sizeof(elastori__r));
+    elastori__row_map(m, row_of);
+    /* axial terms: F_u += w (x_v - x_u), F_v -= w (x_v - x_u) */
+    for (e = 0; e < m->ne; ++e) {
+        int u = m->edge_v[2 * e], v = m->edge_v[2 * e + 1], ru = row_of[u], rv = row_of[v];
+        elastori__r dv[3];
+        elastori__sub(dv, x + 3 * v, x + 3 * u);
+        for (k = 0; k < 3; ++k) {
+            if (ru >= 0) {
+                elastori__r *col = CT + (size_t)(ru + k) * ld;
+                col[3 * u + k] -= w[e]; col[3 * v + k] += w[e]; col[3 * m->nv + e] += dv[k];
+            }
+            if (rv >= 0) {
+                elastori__r *col = CT + (size_t)(rv + k) * ld;
+                col[3 * u + k] += w[e]; col[3 * v + k] -= w[e]; col[3 * m->nv + e] -= dv[k];
+            }
+        }
+    }
+    /* hinges: F += M g, dF/dx = dM/dx g^T + M H; dM/dx = -s k c g for springs, dF/dmu = g */
+    for (i = 0; i < m->nactive + m->nrigid; ++i) {
+        int h = i < m->nactive ? m->active[i] : m->rigid[i - m->nactive], a, bq, p, q;
+        const elastori__hinge *hg = &m->hinge[h];
+        elastori__r g[12], H[144], rho = elastori__fold_angle(x, hg->v, m->rho[h]), M, dM;
+        elastori__hinge_derivatives(x, hg->v, g, H);
+        if (i < m->nactive) {
+            dM = -m->scale * (m->edge_k[hg->edge] / m->kref) * hg->c;
+            M = dM * (rho - m->edge_rest[hg->edge]);
+        } else { dM = 0; M = mu[i - m->nactive]; }
+        for (a = 0; a < 4; ++a) {
+            int ra = row_of[hg->v[a]];
+            if (ra < 0) continue;
+            for (p = 0; p < 3; ++p) {
+                elastori__r *col = CT + (size_t)(ra + p) * ld;
+                for (bq = 0; bq < 4; ++bq)
+                    for (q = 0; q < 3; ++q)
+                        col[3 * hg->v[bq] + q] += dM * g[3 * a + p] * g[3 * bq + q] + M * H[(3 * a + p) * 12 + 3 * bq + q];
+                if (i >= m->nactive) col[3 * m->nv + m->ne + (i - m->nactive)] += g[3 * a + p];
+            }
+        }
+    }
+    row = 3 * (m->nv - m->nsupports);
+    /* lengths: dL/dx_v = (x_v - x_u)^T = -dL/dx_u (eq. 13) */
+    for (e = 0; e < m->ne; ++e, ++row) {
+        int u = m->edge_v[2 * e], v = m->edge_v[2 * e + 1];
+        elastori__r *col = CT + (size_t)row * ld;
+        for (k = 0; k < 3; ++k) { elastori__r dk = x[3 * v + k] - x[3 * u + k]; col[3 * v + k] = dk; col[3 * u + k] = -dk; }
+    }
+    for (i = 0; i < m->nanchors; ++i)
+        for (k = 0; k < 3; ++k, ++row) CT[(size_t)row * ld + 3 * m->anchor_vertex[i] + k] = 1;
+    for (i = 0; i < m->nrigid; ++i, ++row) {
+        int h = m->rigid[i], j;
+        elastori__r g[12];
+        elastori__hinge_derivatives(x, m->hinge[h].v, g, NULL);
+        for (j = 0; j < 4; ++j)
+            for (k = 0; k < 3; ++k) CT[(size_t)row * ld + 3 * m->hinge[h].v[j] + k] += g[3 * j + k];
+    }
+    ELASTORI_ASSERT(row == nrows);
+}
+
+/* ---------------------------------------------------------------------------------------- */
+/* Dense back-end: complete orthogonal decomposition of C.                                    */
+/*   C^T P = Q [R11 R12; 0 0] (Householder QR with column pivoting, rank r), then             */
+/*   [R11 R12] = [T 0] Z (RZ step, as LAPACK's dtzrzf). C+ = Q [T^-T 0; 0 0] Z P^T.           */
+/*   Reflectors of the QR live below the diagonal of CT's first r columns; those of Z in the  */
+/*   R12 block (rows 0..r-1 of columns r..m-1).                                               */
+/* ---------------------------------------------------------------------------------------- */
+
+/* Householder reflector for x[0..len): returns beta, stores v (v[0] = 1 implied) over x[1..],
+   and tau; H = I - tau v v^T maps x to beta e1. */
+static elastori__r elastori__householder(elastori__r *x, int len, int stride, elastori__r *tau) {
+    elastori__r alpha = x[0], xnorm, beta;
+    int i;
+    {
+        elastori__r tmp_scale = 0, ssq = 1;
+        for (i = 1; i < len; ++i) {
+            elastori__r aa = ELASTORI_FABS(x[(size_t)i * (size_t)stride]);
+            if (aa == 0) continue;
+            if (aa > tmp_scale) { ssq = 1 + ssq * (tmp_scale / aa) * (tmp_scale / aa); tmp_scale = aa; }
+            else ssq += (aa / tmp_scale) * (aa / tmp_scale);
+        }
+        xnorm = tmp_scale * ELASTORI_SQRT(ssq);
+    }
+    if (xnorm == 0) { *tau = 0; return alpha; }
+    beta = ELASTORI_SQRT(alpha * alpha + xnorm * xnorm);
+    if (alpha > 0) beta = -beta;
+    *tau = (beta - alpha) / beta;
+    for (i = 1; i < len; ++i) x[(size_t)i * (size_t)stride] /= (alpha - beta);
+    return beta;
+}
+
+/* Applies H = I - tau v v^T (v[0] = 1, v[1..len) at col[k+1..], contiguous) from the left to
+   columns j0..j1-1 of the column-major block starting at row k. */
+static void elastori__apply_left(elastori__r *A, size_t ld, int k, int len, elastori__r tau, const elastori__r *v, int j0, int j1,
+                                 elastori__r *work) {
+    int j, i;
+    if (tau == 0 || j1 <= j0) return;
+#ifdef ELASTORI_USE_BLAS
+    {
+        /* v with the implied 1: temporarily stored in work[0..len) */
+        for (i = 0; i < len; ++i) work[i] = i ? v[i] : 1;
+#ifdef ELASTORI_FLOAT
+        cblas_sgemv(CblasColMajor, CblasTrans, len, j1 - j0, 1.0f, A + (size_t)j0 * ld + k, (int)ld, work, 1, 0.0f, work + len, 1);
+        cblas_sger(CblasColMajor, len, j1 - j0, -tau, work, 1, work + len, 1, A + (size_t)j0 * ld + k, (int)ld);
+#else
+        cblas_dgemv(CblasColMajor, CblasTrans, len, j1 - j0, 1.0, A + (size_t)j0 * ld + k, (int)ld, work, 1, 0.0, work + len, 1);
+        cblas_dger(CblasColMajor, len, j1 - j0, -tau, work, 1, work + len, 1, A + (size_t)j0 * ld + k, (int)ld);
+#endif
+    }
+#else
+    (void)work;
+    for (j = j0; j < j1; ++j) {
+        elastori__r *col = A + (size_t)j * ld + k, s = col[0];
+        for (i = 1; i < len; ++i) s += v[i] * col[i];
+        s *= tau;
+        col[0] -= s;
+        for (i = 1; i < len; ++i) col[i] -= s * v[i];
+    }
+#endif
+}
+
+/* Factor CT (n x mr) in place. Returns the rank. */
+static int elastori__qr_factor(elastori_model *m, int mr, elastori__r rank_tol) {
+    elastori__r *A = m->CT;
+    size_t ld = (size_t)m->n;
+    int n = m->n, kmax = n < mr ? n : mr, j, k, rank = 0;
+    elastori__r r00 = 0;
+    for (j = 0; j < mr; ++j) {
+        m->qr_perm[j] = j;
+        m->qr_norm[j] = m->qr_norm0[j] = elastori__vnorm(A + (size_t)j * ld, n);
+    }
+    for (k = 0; k < kmax; ++k) {
+        int p = k;
+        elastori__r beta;
+        for (j = k + 1; j < mr; ++j) if (m->qr_norm[j] > m->qr_norm[p]) p = j;
+        if (p != k) {
+            elastori__r *cp = A + (size_t)p * ld, *ck = A + (size_t)k * ld, t;
+            int i, ti;
+            for (i = 0; i < n; ++i) { t = cp[i]; cp[i] = ck[i]; ck[i] = t; }
+            ti = m->qr_perm[p]; m->qr_perm[p] = m->qr_perm[k]; m->qr_perm[k] = ti;
+            t = m->qr_norm[p]; m->qr_norm[p] = m->qr_norm[k]; m->qr_norm[k] = t;
+            t = m->qr_norm0[p]; m->qr_norm0[p] = m->qr_norm0[k]; m->qr_norm0[k] = t;
+        }
+        {
+            elastori__r *ck = A + (size_t)k * ld + k;
+            beta = elastori__householder(ck, n - k, 1, &m->qr_tau[k]);
+            if (k == 0) r00 = ELASTORI_FABS(beta);
+            if (!(ELASTORI_FABS(beta) > rank_tol * r00) || r00 == 0) { m->qr_tau[k] = 0; break; }
+            {
+                elastori__r save = ck[0];
+                ck[0] = 1;
+                elastori__apply_left(A, ld, k, n - k, m->qr_tau[k], ck, k + 1, mr, m->qr_work);
+                ck[0] = save;
+            }
+            ck[0] = beta;
+        }
+        rank = k + 1;
+        /* downdate partial column norms; recompute where cancellation ate the digits */
+        for (j = k + 1; j < mr; ++j) {
+            elastori__r *cj = A + (size_t)j * ld;
+            if (m->qr_norm[j] != 0) {
+                elastori__r t = ELASTORI_FABS(cj[k]) / m->qr_norm[j], t2;
+                t = 1 - t * t; if (t < 0) t = 0;
+                t2 = t * (m->qr_norm[j] / m->qr_norm0[j]) * (m->qr_norm[j] / m->qr_norm0[j]);
+                if (t2 <= ELASTORI_SQRT(ELASTORI__EPS)) {
+                    m->qr_norm[j] = elastori__vnorm(cj + k + 1, n - k - 1);
+                    m->qr_norm0[j] = m->qr_norm[j];
+                } else m->qr_norm[j] *= ELASTORI_SQRT(t);
+            }
+        }
+    }
+    m->qr_rank = rank;
+    m->qr_m = mr;
+    m->qr_cod = 0;
+    return rank;
+}
+
+/* t = Q^T t (apply H_0 .. H_{r-1}) or t = Q t (reverse order). */
+static void elastori__apply_q(const elastori_model *m, elastori__r *t, int transpose) {
+    size_t ld = (size_t)m->n;
+    int n = m->n, r = m->qr_rank, step, k, i;
+    for (step = 0; step < r; ++step) {
+        const elastori__r *v;
+        elastori__r s, tau;
+        k = transpose ? step : r - 1 - step;
+        v = m->CT + (size_t)k * ld + k;
+        tau = m->qr_tau[k];
+        if (tau == 0) continue;
+        s = t[k];
+        for (i = 1; i < n - k; ++i) s += v[i] * t[k + i];
+        s *= tau;
+        t[k] -= s;
+        for (i = 1; i < n - k; ++i) t[k + i] -= s * v[i];
+    }
+}
+
+/* RZ step on the r x m upper trapezoid: row k's reflector touches columns k and r..m-1. Its
+   vector lives in row k of columns r..m-1; its tau in qr_norm0[k] (no longer needed). */
+static void elastori__rz_factor(elastori_model *m) {
+    elastori__r *A = m->CT;
+    size_t ld = (size_t)m->n;
+    int r = m->qr_rank, mr = m->qr_m, k, i, j;
+    if (r < mr) {
+        for (k = r - 1; k >= 0; --k) {
+            /* x = (A[k][k], A[k][r..mr)) */
+            elastori__r alpha = A[(size_t)k * ld + k], xnorm = 0, beta, tau, scale = 0, ssq = 1;
+            for (j = r; j < mr; ++j) {
+                elastori__r aa = ELASTORI_FABS(A[(size_t)j * ld + k]);
+                if (aa == 0) continue;
+                if (aa > scale) { ssq = 1 + ssq * (scale / aa) * (scale / aa); scale = aa; }
+                else ssq += (aa / scale) * (aa / scale);
+            }
+            xnorm = scale * ELASTORI_SQRT(ssq);
+            if (xnorm == 0) { m->qr_norm0[k] = 0; continue; }
+            beta = ELASTORI_SQRT(alpha * alpha + xnorm * xnorm);
+            if (alpha > 0) beta = -beta;
+            tau = (beta - alpha) / beta;
+            for (j = r; j < mr; ++j) A[(size_t)j * ld + k] /= (alpha - beta);
+            A[(size_t)k * ld + k] = beta;
+            m->qr_norm0[k] = tau;
+            /* apply to rows 0..k-1 from the right: row_i -= tau (row_i . v) v^T */
+            for (i = 0; i < k; ++i) {
+                elastori__r s = A[(size_t)k * ld + i];
+                for (j = r; j < mr; ++j) s += A[(size_t)j * ld + i] * A[(size_t)j * ld + k];
+                s *= tau;
+                A[(size_t)k * ld + i] -= s;
+                for (j = r; j < mr; ++j) A[(size_t)j * ld + i] -= s * A[(size_t)j * ld + k];
+            }
+        }
+    } else
+        for (k = 0; k < r; ++k) m->qr_norm0[k] = 0;
+    m->qr_cod = 1;
+}
+
+/* Projection d = (I - C+ C) d0 = Q (I - E_r) Q^T d0 with the current factors. */
+static void elastori__dense_project(const elastori_model *m, const elastori__r *d0, elastori__r *d) {
+    int i;
+    if (d != d0) memcpy(d, d0, (size_t)m->n * sizeof(elastori__r));
+    elastori__apply_q(m, d, 1);
+    for (i = 0; i < m->qr_rank; ++i) d[i] = 0;
+    elastori__apply_q(m, d, 0);
+}
+
+/* dz = -C+ rhs (minimum-norm least squares); rhs is overwritten with its rotation. Returns
+   |rhs - C (-dz)| / |rhs|, the part of the residual no step can remove (0: consistent). */
+static elastori__r elastori__dense_min_norm(elastori_model *m, elastori__r *rhs, elastori__r *dz) {
+    elastori__r *A = m->CT, *b = m->qr_work, rn, out2 = 0;
+    size_t ld = (size_t)m->n;
+    int r = m->qr_rank, mr = m->qr_m, i, k, j;
+    if (!m->qr_cod) elastori__rz_factor(m);
+    for (i = 0; i < mr; ++i) b[i] = rhs[m->qr_perm[i]];
+    rn = elastori__vnorm(b, mr);
+    /* b = Z b = H_0 (H_1 (... H_{r-1} b)) */
+    for (k = r - 1; k >= 0; --k) {
+        elastori__r tau = m->qr_norm0[k], s;
+        if (tau == 0) continue;
+        s = b[k];
+        for (j = r; j < mr; ++j) s += A[(size_t)j * ld + k] * b[j];
+        s *= tau;
+        b[k] -= s;
+        for (j = r; j < mr; ++j) b[j] -= s * A[(size_t)j * ld + k];
+    }
+    for (j = r; j < mr; ++j) out2 += b[j] * b[j];
+    /* T^T y = b[0..r): T upper triangular in A[k][i] (row i, column k), i <= k */
+    for (k = 0; k < r; ++k) {
+        elastori__r s = b[k];
+        for (i = 0; i < k; ++i) s -= A[(size_t)k * ld + i] * dz[i];
+        dz[k] = s / A[(size_t)k * ld + k];
+    }
+    for (i = 0; i < r; ++i) dz[i] = -dz[i];
+    for (i = r; i < m->n; ++i) dz[i] = 0;
+    elastori__apply_q(m, dz, 0);
+    return rn > 0 ? ELASTORI_SQRT(out2) / rn : 0;
+}
+
+static int elastori__factor_at(elastori_model *m, const elastori__r *z, elastori__r rank_tol) {
+    int *row_of = m->qr_perm; /* scratch: overwritten by the factorization */
+    int rows = elastori__rows(m);
+    elastori__jacobian_T(m, z, m->CT, row_of);
+    return elastori__qr_factor(m, rows, rank_tol);
+}
+
+/* ---------------------------------------------------------------------------------------- */
+/* Residual norms in the units of elastori_info                                              */
+/* ---------------------------------------------------------------------------------------- */
+
+static void elastori__measure(const elastori_model *m, const elastori__r *r, elastori_info *info) {
+    int nf = m->nv - m->nsupports, i, row = 0;
+    elastori__r eq = 0, len = 0, anc = 0, rig = 0;
+    const elastori__r *x = m->z;
+    for (i = 0; i < nf; ++i, row += 3) {
+        elastori__r f = elastori__norm3(r + row) / m->scale;
+        if (!(f <= eq)) eq = f;
+    }
+    for (i = 0; i < m->ne; ++i, ++row) {
+        elastori__r dv[3], dl;
+        elastori__sub(dv, x + 3 * m->edge_v[2 * i + 1], x + 3 * m->edge_v[2 * i]);
+        dl = ELASTORI_FABS(elastori__norm3(dv) - m->l0[i]);
+        if (!(dl <= len)) len = dl;
+    }
+    for (i = 0; i < m->nanchors; ++i, row += 3) {
+        elastori__r a = elastori__norm3(r + row);
+        if (!(a <= anc)) anc = a;
+    }
+    for (i = 0; i < m->nrigid; ++i, ++row) {
+        elastori__r a = ELASTORI_FABS(r[row]);
+        if (!(a <= rig)) rig = a;
+    }
+    info->equilibrium_residual = eq;
+    info->length_residual = len;
+    info->anchor_residual = anc;
+    info->rigid_residual = rig;
+}
+
+static int elastori__converged(const elastori_info *info, elastori__r tol) {
+    return info->equilibrium_residual <= tol && info->length_residual <= tol && info->anchor_residual <= tol &&
+           info->rigid_residual <= tol;
+}
+
+/* ---------------------------------------------------------------------------------------- */
+/* The per-frame loop: drag, project (eq. 17), correct (minimum-norm Newton-Raphson)          */
+/* ---------------------------------------------------------------------------------------- */
+
+/* Rescales the stored force densities and moments when the force-density scale changes, so
+   the physical state is unchanged. */
+static void elastori__apply_scale(elastori_model *m, elastori__r s) {
+    int i;
+    if (s == m->scale) return;
+    for (i = 3 * m->nv; i < m->n; ++i) m->z[i] *= s / m->scale;
+    m->scale = s;
+}
+
+/* d0: dragged vertices move toward their targets by at most max_step (anchored ones do not). */
+static elastori__r elastori__drag_vector(const elastori_model *m, elastori__r max_step, elastori__r *d0) {
+    int v, k;
+    memset(d0, 0, (size_t)m->n * sizeof(elastori__r));
+    for (v = 0; v < m->nv; ++v) {
+        elastori__r dv[3], len;
+        if (!m->dragged[v] || m->anchor_of[v] >= 0) continue;
+        elastori__sub(dv, m->drag_p + 3 * v, m->z + 3 * v);
+        len = elastori__norm3(dv);
+        for (k = 0; k < 3; ++k) d0[3 * v + k] = len > max_step ? dv[k] * (max_step / len) : dv[k];
+    }
+    return elastori__vnorm(d0, m->n);
+}
+
+static void elastori__accept_angles(elastori_model *m) {
+    int i;
+    for (i = 0; i < m->nactive + m->nrigid; ++i) {
+        int h = i < m->nactive ? m->active[i] : m->rigid[i - m->nactive];
+        m->rho[h] = elastori__fold_angle(m->z, m->hinge[h].v, m->rho[h]);
+    }
+}
+
+/* Newton-Raphson with minimum-norm least-squares steps and a backtracking safeguard.
+   Returns the status; iterations and factorizations are added to info. */
+static elastori_status elastori__correct(elastori_model *m, const elastori_settings *s, elastori_info *info) {
+    elastori__r *F = m->d0; /* scratch of >= 3 nv: the drag vector is not needed any more */
+    int it, rows = elastori__rows(m), n = m->n;
+    elastori__r rnorm, incons = 0;
+    elastori__residual_at(m, m->z, m->r, F);
+    for (it = 0;; ++it) {
+        elastori__r trial_norm = 0, t = 1;
+        int tries, i;
+        if (!elastori__all_finite(m->r, rows)) return ELASTORI_STATUS_NON_FINITE;
+        elastori__measure(m, m->r, info);
+        if (elastori__converged(info, s->tolerance)) return ELASTORI_STATUS_CONVERGED;
+        if (it >= s->max_newton) return incons > (elastori__r)0.5 ? ELASTORI_STATUS_INFEASIBLE : ELASTORI_STATUS_BUDGET_SPENT;
+        rnorm = elastori__vnorm(m->r, rows);
+        info->rank = elastori__factor_at(m, m->z, s->rank_tolerance);
+        info->nullity = n - info->rank;
+        info->factorizations++;
+        info->newton_iterations++;
+        memcpy(m->r_trial, m->r, (size_t)rows * sizeof(elastori__r));
+        incons = elastori__dense_min_norm(m, m->r_trial, m->dz);
+        if (!elastori__all_finite(m->dz, n)) return ELASTORI_STATUS_NON_FINITE;
+        /* the residual is (almost) orthogonal to the range of C: a least-squares stationary
+           point, not a solution. The constraints contradict each other. */
+        if (incons > (elastori__r)0.999) return ELASTORI_STATUS_INFEASIBLE;
+        for (tries = 0; tries < 12; ++tries, t /= 2) {
+            for (i = 0; i < n; ++i) m->z_trial[i] = m->z[i] + t * m->dz[i];
+            elastori__residual_at(m, m->z_trial, m->r_trial, F);
+            trial_norm = elastori__vnorm(m->r_trial, rows);
+            if (trial_norm == trial_norm && trial_norm < rnorm) break;
+        }
+        if (!(trial_norm < rnorm)) {
+            /* no decrease along the Newton direction: rounding floor or a contradiction */
+            return incons > (elastori__r)0.5 ? ELASTORI_STATUS_INFEASIBLE : ELASTORI_STATUS_BUDGET_SPENT;
+        }
+        memcpy(m->z, m->z_trial, (size_t)n * sizeof(elastori__r));
+        memcpy(m->r, m->r_trial, (size_t)rows * sizeof(elastori__r));
+        elastori__accept_angles(m);
+    }
+}
+
+static elastori_result elastori__check_settings(elastori_model *m, const elastori_settings *s) {
+    if (!s) return ELASTORI_OK;
+    if (!elastori__finite(s->tolerance) || s->tolerance < 0 || !elastori__finite(s->max_step) || s->max_step < 0 ||
+        !elastori__finite(s->force_density_scale) || s->force_density_scale < 0 || !elastori__finite(s->rank_tolerance) ||
+        s->rank_tolerance < 0 || s->rank_tolerance >= 1 || s->max_newton < 0 || s->sub_steps < 0 || s->sub_steps > 100000)
+        return elastori__model_fail(m, ELASTORI_ERROR_INVALID_ARGUMENT, "settings: every field must be finite and >= 0 (rank_tolerance < 1)");
+    return ELASTORI_OK;
+}
+
+ELASTORI_DEF elastori_result elastori_step(elastori_model *m, const elastori_settings *settings, elastori_info *info) {
+    elastori_settings s;
+    elastori_info local;
+    int sub, n;
+    elastori_result res;
+    if (!m) return ELASTORI_ERROR_INVALID_ARGUMENT;
+    if (!info) info = &local;
+    memset(info, 0, sizeof *info);
+    res = elastori__check_settings(m, settings);
+    if (res != ELASTORI_OK) return res;
+    s = elastori__settings(settings);
+    n = m->n;
+    elastori__apply_scale(m, s.force_density_scale);
+    memcpy(m->z_backup, m->z, (size_t)n * sizeof(elastori__r));
+    info->status = ELASTORI_STATUS_CONVERGED;
+    for (sub = 0; sub < s.sub_steps; ++sub) {
+        elastori__r dnorm = elastori__drag_vector(m, s.max_step / (elastori__r)s.sub_steps, m->d0);
+        if (dnorm > 0) {
+            int i;
+            info->rank = elastori__factor_at(m, m->z, s.rank_tolerance);
+            info->nullity = n - info->rank;
+            info->factorizations++;
+            elastori__dense_project(m, m->d0, m->dz);
+            for (i = 0; i < n; ++i) m->z[i] += m->dz[i];
+            info->drag_applied += dnorm;
+            info->drag_projected += elastori__vnorm(m->dz, n);
+            elastori__accept_angles(m);
+        }
+        info->status = elastori__correct(m, &s, info);
+        if (info->status == ELASTORI_STATUS_NON_FINITE || !elastori__all_finite(m->z, n)) {
+            /* undo the frame: the caller keeps the last good state */
+            memcpy(m->z, m->z_backup, (size_t)n * sizeof(elastori__r));
+            info->status = ELASTORI_STATUS_NON_FINITE;
+            elastori__accept_angles(m);
+            break;
+        }
+    }
+    return ELASTORI_OK;
+}
+
+ELASTORI_DEF elastori_result elastori_evaluate(elastori_model *m, const elastori_settings *settings, elastori_info *info) {
+    elastori_settings s;
+    elastori_result res;
+    if (!m || !info) return ELASTORI_ERROR_INVALID_ARGUMENT;
+    res = elastori__check_settings(m, settings);
+    if (res != ELASTORI_OK) return res;
+    s = elastori__settings(settings);
+    memset(info, 0, sizeof *info);
+    elastori__apply_scale(m, s.force_density_scale);
+    elastori__residual_at(m, m->z, m->r, m->d0);
+    if (!elastori__all_finite(m->r, elastori__rows(m))) { info->status = ELASTORI_STATUS_NON_FINITE; return ELASTORI_OK; }
+    elastori__measure(m, m->r, info);
+    info->status = elastori__converged(info, s.tolerance) ? ELASTORI_STATUS_CONVERGED : ELASTORI_STATUS_BUDGET_SPENT;
+    return ELASTORI_OK;
+}
+
+ELASTORI_DEF elastori_result elastori_rank(elastori_model *m, const elastori_settings *settings, int *rank, int *nullity) {
+    elastori_settings s;
+    int r;
+    if (!m) return ELASTORI_ERROR_INVALID_ARGUMENT;
+    if (elastori__check_settings(m, settings) != ELASTORI_OK) return ELASTORI_ERROR_INVALID_ARGUMENT;
+    s = elastori__settings(settings);
+    elastori__apply_scale(m, s.force_density_scale);
+    r = elastori__factor_at(m, m->z, s.rank_tolerance);
+    if (rank) *rank = r;
+    if (nullity) *nullity = m->n - r;
+    return ELASTORI_OK;
+}
+
+/* ---------------------------------------------------------------------------------------- */
+/* Results in the caller's units                                                             */
+/* ---------------------------------------------------------------------------------------- */
+
+ELASTORI_DEF void elastori_get_positions(const elastori_model *m, elastori_real *xyz) {
+    int i;
+    for (i = 0; i < 3 * m->nv; ++i) xyz[i] = m->z[i] * m->lbar + m->origin[i % 3];
+}
+
+/* w = w_internal kref / (s lbar^2) */
+ELASTORI_DEF void elastori_get_force_densities(const elastori_model *m, elastori_real *w) {
+    int e;
+    for (e = 0; e < m->ne; ++e) w[e] = m->z[3 * m->nv + e] * m->kref / (m->scale * m->lbar * m->lbar);
+}
+
+ELASTORI_DEF void elastori_get_axial_forces(const elastori_model *m, elastori_real *f) {
+    int e;
+    elastori_get_force_densities(m, f);
+    for (e = 0; e < m->ne; ++e) {
+        elastori__r dv[3];
+        elastori__sub(dv, m->z + 3 * m->edge_v[2 * e + 1], m->z + 3 * m->edge_v[2 * e]);
+        f[e] *= elastori__norm3(dv) * m->lbar;
+    }
+}
+
+/* R_u = -F_u at supports; F = F_internal kref / (s lbar) */
+ELASTORI_DEF void elastori_get_reactions(const elastori_model *m, elastori_real *r) {
+    int v, k;
+    elastori__r *F = m->d0; /* workspace, not part of the state */
+    elastori__forces(m, m->z, m->scale, F, NULL);
+    for (v = 0; v < m->nv; ++v)
+        for (k = 0; k < 3; ++k) r[3 * v + k] = m->support[v] ? -F[3 * v + k] * m->kref / (m->scale * m->lbar) : 0;
+}
+
+ELASTORI_DEF void elastori_get_fold_angles(const elastori_model *m, elastori_real *deg) {
+    int e;
+    for (e = 0; e < m->ne; ++e) {
+        int h = m->edge_hinge[e];
+        deg[e] = h < 0 ? 0 : elastori__fold_angle(m->z, m->hinge[h].v, m->rho[h]) * ELASTORI__DEG;
+    }
+}
+
+ELASTORI_DEF elastori_real elastori_bending_energy(const elastori_model *m) {
+    elastori__r E = 0;
+    int i;
+    for (i = 0; i < m->nactive; ++i) {
+        const elastori__hinge *h = &m->hinge[m->active[i]];
+        elastori__r d = elastori__fold_angle(m->z, h->v, m->rho[m->active[i]]) - m->edge_rest[h->edge];
+        E += m->edge_k[h->edge] * h->c * d * d / 2;
+    }
+    return E;
+}
+
+ELASTORI_DEF elastori_result elastori_set_positions(elastori_model *m, const elastori_real *xyz) {
+    int i;
+    if (!m || !xyz) return ELASTORI_ERROR_INVALID_ARGUMENT;
+    for (i = 0; i < 3 * m->nv; ++i)
+        if (!elastori__finite(xyz[i])) return elastori__model_fail(m, ELASTORI_ERROR_NON_FINITE, "set_positions: vertex %d is not finite", i / 3);
+    for (i = 0; i < 3 * m->nv; ++i) m->z[i] = (xyz[i] - m->origin[i % 3]) / m->lbar;
+    elastori__accept_angles(m);
+    return ELASTORI_OK;
+}
+
+/* ---------------------------------------------------------------------------------------- */
+/* Internal-unit access                                                                      */
+/* ---------------------------------------------------------------------------------------- */
+
+ELASTORI_DEF void elastori_get_z(const elastori_model *m, elastori_real *z) { memcpy(z, m->z, (size_t)m->n * sizeof(elastori__r)); }
+
+ELASTORI_DEF elastori_result elastori_set_z(elastori_model *m, const elastori_real *z) {
+    if (!m || !z) return ELASTORI_ERROR_INVALID_ARGUMENT;
+    if (!elastori__all_finite(z, m->n)) return elastori__model_fail(m, ELASTORI_ERROR_NON_FINITE, "set_z: non-finite entry");
+    memcpy(m->z, z, (size_t)m->n * sizeof(elastori__r));
+    elastori__accept_angles(m);
+    return ELASTORI_OK;
+}
+
+ELASTORI_DEF elastori_result elastori_residual(elastori_model *m, const elastori_real *z, elastori_real *r) {
+    if (!m || !r) return ELASTORI_ERROR_INVALID_ARGUMENT;
+    elastori__residual_at(m, z ? z : m->z, r, m->d0);
+    return ELASTORI_OK;
+}
+
+ELASTORI_DEF elastori_result elastori_jacobian_dense(elastori_model *m, const elastori_real *z, elastori_real *C) {
+    int rows, i, j;
+    if (!m || !C) return ELASTORI_ERROR_INVALID_ARGUMENT;
+    rows = elastori__rows(m);
+    elastori__jacobian_T(m, z ? z : m->z, m->CT, m->qr_perm);
+    for (j = 0; j < rows; ++j)
+        for (i = 0; i < m->n; ++i) C[(size_t)i * (size_t)rows + (size_t)j] = m->CT[(size_t)j * (size_t)m->n + (size_t)i];
+    return ELASTORI_OK;
+}
+
+ELASTORI_DEF elastori_result elastori_project(elastori_model *m, const elastori_settings *settings, const elastori_real *d0,
+                                              elastori_real *d) {
+    elastori_settings s;
+    if (!m || !d0 || !d) return ELASTORI_ERROR_INVALID_ARGUMENT;
+    s = elastori__settings(settings);
+    elastori__apply_scale(m, s.force_density_scale);
+    elastori__factor_at(m, m->z, s.rank_tolerance);
+    elastori__dense_project(m, d0, d);
+    return ELASTORI_OK;
+}
+
+ELASTORI_DEF elastori_result elastori_newton_step(elastori_model *m, const elastori_settings *settings, elastori_real *dz) {
+    elastori_settings s;
+    if (!m || !dz) return ELASTORI_ERROR_INVALID_ARGUMENT;
+    s = elastori__settings(settings);
+    elastori__apply_scale(m, s.force_density_scale);
+    elastori__residual_at(m, m->z, m->r, m->d0);
+    elastori__factor_at(m, m->z, s.rank_tolerance);
+    elastori__dense_min_norm(m, m->r, dz);
+    return ELASTORI_OK;
+}
+
+#endif /* ELASTORI_IMPLEMENTATION_DONE */
+#endif /* ELASTORI_IMPLEMENTATION */
+
+/*
+------------------------------------------------------------------------------
+This software is available under 2 licenses -- choose whichever you prefer.
+------------------------------------------------------------------------------
+ALTERNATIVE A - MIT License
+Copyright (c) 2026 the elastori authors
+Permission is hereby granted, free of charge, to any person obtaining a copy of
+this software and associated documentation files (the "Software"), to deal in
+the Software without restriction, including without limitation the rights to
+use, copy, modify, merge, publish, distribute, sublicense, and/or sell copies
+of the Software, and to permit persons to whom the Software is furnished to do
+so, subject to the following conditions:
+The above copyright notice and this permission notice shall be included in all
+copies or substantial portions of the Software.
+THE SOFTWARE IS PROVIDED "AS IS", WITHOUT WARRANTY OF ANY KIND, EXPRESS OR
+IMPLIED, INCLUDING BUT NOT LIMITED TO THE WARRANTIES OF MERCHANTABILITY,
+FITNESS FOR A PARTICULAR PURPOSE AND NONINFRINGEMENT. IN NO EVENT SHALL THE
+AUTHORS OR COPYRIGHT HOLDERS BE LIABLE FOR ANY CLAIM, DAMAGES OR OTHER
+LIABILITY, WHETHER IN AN ACTION OF CONTRACT, TORT OR OTHERWISE, ARISING FROM,
+OUT OF OR IN CONNECTION WITH THE SOFTWARE OR THE USE OR OTHER DEALINGS IN THE
+SOFTWARE.
+------------------------------------------------------------------------------
+ALTERNATIVE B - Public Domain (www.unlicense.org)
+This is free and unencumbered software released into the public domain.
+Anyone is free to copy, modify, publish, use, compile, sell, or distribute this
+software, either in source code form or as a compiled binary, for any purpose,
+commercial or non-commercial, and by any means.
+In jurisdictions that recognize copyright laws, the author or authors of this
+software dedicate any and all copyright interest in the software to the public
+domain. We make this dedication in retroactive to the benefit of the public at
+large and to the detriment of our heirs and successors. We intend this
+dedication to be an overt act of relinquishment in perpetuity of all present
+and future rights to this software under copyright law.
+------------------------------------------------------------------------------
+*/
