@@ -180,7 +180,14 @@ typedef struct elastori_model_desc {
    sub_steps             1               a frame's drag is split into this many projected steps
    max_step              0.1             largest drag displacement per frame, in mean edge lengths
    force_density_scale   1               metric of the projection (see UNITS above)
-   rank_tolerance        1e-10 / 1e-5    |R_kk| <= rank_tolerance |R_00| ends the rank           */
+   rank_tolerance        1e-10 / 1e-5    |R_kk| <= rank_tolerance |R_00| ends the rank
+   plain_projection      0               0: the step is t d, d = (I - C+ C) d0 the projected drag
+                                         (eq. 17) and t >= 1 the length that best moves the dragged
+                                         vertices to their targets (|d|^2 / |d restricted to
+                                         them|^2, at most 100, no vertex moving more than
+                                         max_step); 1: t = 1, the literal eq. 17 step. With a
+                                         single dragged vertex, plain projection moves it about
+                                         1/V of the drag per frame (the whole sheet shares it).  */
 typedef struct elastori_settings {
     elastori_real tolerance;
     int max_newton;
@@ -188,6 +195,7 @@ typedef struct elastori_settings {
     elastori_real max_step;
     elastori_real force_density_scale;
     elastori_real rank_tolerance;
+    int plain_projection;
 } elastori_settings;
 
 typedef struct elastori_info {
@@ -201,7 +209,7 @@ typedef struct elastori_info {
     elastori_real anchor_residual;      /* max |x_u - p_u| / lbar */
     elastori_real rigid_residual;       /* max |rho - rho0| over rigid hinges, radians */
     elastori_real drag_applied;         /* norm of the drag d0 (mean edge lengths) */
-    elastori_real drag_projected;       /* norm of its projection d (same units) */
+    elastori_real drag_projected;       /* norm of the projected step t d taken (same units) */
 } elastori_info;
 
 /* Scene generators (vertex numbering):
@@ -314,6 +322,9 @@ ELASTORI_API elastori_result elastori_jacobian_dense(elastori_model *m, const el
 /* d = (I - C+ C) d0 at the current state, in internal units. */
 ELASTORI_API elastori_result elastori_project(elastori_model *m, const elastori_settings *s,
                                               const elastori_real *d0, elastori_real *d);
+/* x = C+ b: the minimum-norm least-squares solution of C x = b at the current state. */
+ELASTORI_API elastori_result elastori_solve_min_norm(elastori_model *m, const elastori_settings *s,
+                                                     const elastori_real *b, elastori_real *x);
 /* dz = -C+ r (minimum-norm least-squares Newton step) at the current state. */
 ELASTORI_API elastori_result elastori_newton_step(elastori_model *m, const elastori_settings *s, elastori_real *dz);
 
@@ -534,6 +545,7 @@ static elastori_settings elastori__settings(const elastori_settings *s) {
         if (s->max_step > 0) o.max_step = s->max_step;
         if (s->force_density_scale > 0) o.force_density_scale = s->force_density_scale;
         if (s->rank_tolerance > 0) o.rank_tolerance = s->rank_tolerance;
+        o.plain_projection = s->plain_projection;
     }
     return o;
 }
@@ -1775,6 +1787,28 @@ static elastori__r elastori__drag_vector(const elastori_model *m, elastori__r ma
     return elastori__vnorm(d0, m->n);
 }
 
+/* Length t of the step along the projected drag d: the t minimizing |t d_D - d0_D| over the
+   dragged coordinates D is |d|^2 / |d_D|^2 (because d0 vanishes off D and d = P d0 with P an
+   orthogonal projector, d0 . d = |d|^2). Capped at 100 and so that no vertex moves further than
+   max_step. */
+static elastori__r elastori__drag_step_length(const elastori_model *m, const elastori__r *d, elastori__r max_step) {
+    elastori__r all = 0, on = 0, big = 0, t;
+    int v, k;
+    for (v = 0; v < m->nv; ++v) {
+        elastori__r s = 0;
+        for (k = 0; k < 3; ++k) s += d[3 * v + k] * d[3 * v + k];
+        if (m->dragged[v] && m->anchor_of[v] < 0) on += s;
+        if (s > big) big = s;
+    }
+    for (v = 0; v < m->n; ++v) all += d[v] * d[v];
+    if (!(on > 0)) return 1;
+    t = all / on;
+    if (t > 100) t = 100;
+    big = ELASTORI_SQRT(big);
+    if (t * big > max_step) t = max_step / big;
+    return t < 1 ? 1 : t;
+}
+
 static void elastori__accept_angles(elastori_model *m) {
     int i;
     for (i = 0; i < m->nactive + m->nrigid; ++i) {
@@ -1852,13 +1886,15 @@ ELASTORI_DEF elastori_result elastori_step(elastori_model *m, const elastori_set
         elastori__r dnorm = elastori__drag_vector(m, s.max_step / (elastori__r)s.sub_steps, m->d0);
         if (dnorm > 0) {
             int i;
+            elastori__r t;
             info->rank = elastori__factor_at(m, m->z, s.rank_tolerance);
             info->nullity = n - info->rank;
             info->factorizations++;
             elastori__dense_project(m, m->d0, m->dz);
-            for (i = 0; i < n; ++i) m->z[i] += m->dz[i];
+            t = s.plain_projection ? 1 : elastori__drag_step_length(m, m->dz, s.max_step / (elastori__r)s.sub_steps);
+            for (i = 0; i < n; ++i) m->z[i] += t * m->dz[i];
             info->drag_applied += dnorm;
-            info->drag_projected += elastori__vnorm(m->dz, n);
+            info->drag_projected += t * elastori__vnorm(m->dz, n);
             elastori__accept_angles(m);
         }
         info->status = elastori__correct(m, &s, info);
@@ -2006,15 +2042,28 @@ ELASTORI_DEF elastori_result elastori_project(elastori_model *m, const elastori_
     return ELASTORI_OK;
 }
 
-ELASTORI_DEF elastori_result elastori_newton_step(elastori_model *m, const elastori_settings *settings, elastori_real *dz) {
+ELASTORI_DEF elastori_result elastori_solve_min_norm(elastori_model *m, const elastori_settings *settings, const elastori_real *b,
+                                                     elastori_real *x) {
     elastori_settings s;
-    if (!m || !dz) return ELASTORI_ERROR_INVALID_ARGUMENT;
+    int i, rows;
+    if (!m || !b || !x) return ELASTORI_ERROR_INVALID_ARGUMENT;
     s = elastori__settings(settings);
     elastori__apply_scale(m, s.force_density_scale);
-    elastori__residual_at(m, m->z, m->r, m->d0);
+    rows = elastori__rows(m);
+    for (i = 0; i < rows; ++i) m->r_trial[i] = -b[i];
     elastori__factor_at(m, m->z, s.rank_tolerance);
-    elastori__dense_min_norm(m, m->r, dz);
+    elastori__dense_min_norm(m, m->r_trial, x);
     return ELASTORI_OK;
+}
+
+ELASTORI_DEF elastori_result elastori_newton_step(elastori_model *m, const elastori_settings *settings, elastori_real *dz) {
+    int i, rows;
+    if (!m || !dz) return ELASTORI_ERROR_INVALID_ARGUMENT;
+    rows = elastori__rows(m);
+    elastori__apply_scale(m, elastori__settings(settings).force_density_scale);
+    elastori__residual_at(m, m->z, m->r, m->d0);
+    for (i = 0; i < rows; ++i) m->r[i] = -m->r[i];
+    return elastori_solve_min_norm(m, settings, m->r, dz);
 }
 
 #endif /* ELASTORI_IMPLEMENTATION_DONE */

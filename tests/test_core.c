@@ -1,0 +1,614 @@
+/* The mathematics of the core: derivatives, counts, equilibrium, invariances, the dense
+   back-end. Every test asserts numbers. */
+#define ELASTORI_IMPLEMENTATION
+#include "test_util.h"
+#include "harness.h"
+
+HARNESS_STATE
+
+#ifdef ELASTORI_FLOAT
+#define TOL_EQ 1e-4
+#define TOL_LEN 1e-5
+#define TOL_FD 2e-2
+#define FD_H 1e-3
+#else
+#define TOL_EQ 1e-10
+#define TOL_LEN 1e-12
+#define TOL_FD 1e-6
+#define FD_H 1e-6
+#endif
+
+/* A generic state: Miura 4x4 on 6 boundary supports, two supports dragged. */
+static void make_generic_miura(scene *s, int m, int n) {
+    elastori_scene_params p = scene_params(ELASTORI_SCENE_MIURA, m, n);
+    int sup[6];
+    scene_make(s, &p, NULL, NULL);
+    grid_supports_even(s->m, m, n, 6, sup);
+    drag_frames(s->m, sup[0], 0, 0, 0.3, 4, NULL, NULL);
+    drag_frames(s->m, sup[2], 0.1, 0, -0.2, 4, NULL, NULL);
+}
+
+/* --- derivatives ------------------------------------------------------------------------ */
+
+/* Bending forces equal minus the gradient of the bending energy (central differences). With
+   w = 0 the equilibrium rows hold the bending forces in internal units: F = -(1/kref) dE/dx. */
+static void test_bending_forces_are_energy_gradient(void) {
+    scene s;
+    int n, i, rows, worst = 0;
+    real *z, *r;
+    double maxerr = 0, maxf = 0;
+    make_generic_miura(&s, 4, 4);
+    n = elastori_unknown_count(s.m);
+    for (i = 0; i < elastori_vertex_count(s.m); ++i) elastori_set_support(s.m, i, 0);
+    rows = elastori_equation_count(s.m);
+    z = (real *)malloc(sizeof(real) * n); r = (real *)malloc(sizeof(real) * rows);
+    elastori_get_z(s.m, z);
+    for (i = 0; i < 3 * elastori_vertex_count(s.m); ++i) z[i] += 0.02 * rnd(); /* off the manifold too */
+    for (i = 3 * elastori_vertex_count(s.m); i < n; ++i) z[i] = 0;
+    elastori_set_z(s.m, z);
+    elastori_residual(s.m, z, r);
+    for (i = 0; i < 3 * elastori_vertex_count(s.m); ++i) {
+        double ep, em, g;
+        real keep = z[i];
+        z[i] = keep + FD_H; elastori_set_z(s.m, z); ep = elastori_bending_energy(s.m);
+        z[i] = keep - FD_H; elastori_set_z(s.m, z); em = elastori_bending_energy(s.m);
+        z[i] = keep; elastori_set_z(s.m, z);
+        g = -(ep - em) / (2 * FD_H); /* kref = 1 for the Miura defaults */
+        if (fabs(g - r[i]) > maxerr) { maxerr = fabs(g - r[i]); worst = i; }
+        if (fabs(r[i]) > maxf) maxf = fabs(r[i]);
+    }
+    CHECK(maxf > 1e-3); /* the state is really bent */
+    CHECK_LE(maxerr / maxf, TOL_FD);
+    if (maxerr / maxf > TOL_FD) printf("    worst coordinate %d\n", worst);
+    free(z); free(r); scene_free(&s);
+}
+
+/* C against central differences of the residual, at a state off the manifold with non-zero
+   force densities, springs with rest angles, anchors and rigid hinges. */
+static void fd_jacobian_check(elastori_model *m, const char *what) {
+    int n = elastori_unknown_count(m), rows = elastori_equation_count(m), j, i;
+    real *z = (real *)malloc(sizeof(real) * n), *C = (real *)malloc(sizeof(real) * (size_t)n * rows);
+    real *rp = (real *)malloc(sizeof(real) * rows), *rm = (real *)malloc(sizeof(real) * rows);
+    double maxerr = 0, maxc;
+    elastori_get_z(m, z);
+    for (i = 0; i < n; ++i) z[i] += 0.01 * rnd();
+    elastori_set_z(m, z);
+    elastori_jacobian_dense(m, z, C);
+    maxc = vmaxabs(C, n * rows);
+    for (j = 0; j < n; ++j) {
+        real keep = z[j];
+        z[j] = keep + FD_H; elastori_residual(m, z, rp);
+        z[j] = keep - FD_H; elastori_residual(m, z, rm);
+        z[j] = keep;
+        for (i = 0; i < rows; ++i) {
+            double fd = (rp[i] - rm[i]) / (2 * FD_H), err = fabs(fd - C[(size_t)j * rows + i]);
+            if (err > maxerr) maxerr = err;
+        }
+    }
+    printf("    %s: max |C - C_fd| / max |C| = %.2e\n", what, maxerr / maxc);
+    CHECK_LE(maxerr / maxc, TOL_FD);
+    free(z); free(C); free(rp); free(rm);
+}
+
+static void edit_springs(elastori_model_desc *d, void *ctx) { (void)ctx; d->crease_stiffness = (real)0.3; }
+
+static void test_jacobian_matches_finite_differences(void) {
+    scene s;
+    elastori_scene_params p = scene_params(ELASTORI_SCENE_MIURA, 3, 3);
+    real anchor[3];
+    int e;
+    make_generic_miura(&s, 4, 4);
+    fd_jacobian_check(s.m, "miura 4x4, 6 supports, generic");
+    scene_free(&s);
+    /* springs on the creases with non-zero rest angles, an anchor, no supports */
+    scene_make(&s, &p, edit_springs, NULL);
+    for (e = 0; e < elastori_edge_count(s.m); ++e) elastori_set_rest_angle(s.m, e, (real)(10 * rnd()));
+    elastori_get_positions(s.m, s.coords);
+    anchor[0] = s.coords[15] + 0.1f; anchor[1] = s.coords[16]; anchor[2] = s.coords[17];
+    elastori_set_anchor(s.m, 5, anchor);
+    fd_jacobian_check(s.m, "miura 3x3, crease springs, rest angles, anchor");
+    scene_free(&s);
+}
+
+static void edit_rigid(elastori_model_desc *d, void *ctx) { (void)ctx; d->diagonal_kind = ELASTORI_EDGE_RIGID; }
+
+static void test_jacobian_rigid_hinges(void) {
+    scene s;
+    elastori_scene_params p = scene_params(ELASTORI_SCENE_MIURA, 3, 2);
+    scene_make(&s, &p, edit_rigid, NULL);
+    elastori_set_support(s.m, 0, 1);
+    CHECK_EQ_INT(elastori_unknown_count(s.m), 3 * 12 + elastori_edge_count(s.m) + 6);
+    fd_jacobian_check(s.m, "miura 3x2, rigid panels");
+    scene_free(&s);
+}
+
+/* The null space of C (from the projection) annihilates the finite-difference Jacobian, and
+   has the dimension of the finite-difference Jacobian's null space. */
+static void test_null_space_matches_finite_differences(void) {
+    scene s;
+    int n, rows, i, j, k = 24, r_ours, r_fd;
+    real *z, *C, *rp, *rm, *V, *d0, *Cd;
+    double worst = 0;
+    make_generic_miura(&s, 4, 4);
+    n = elastori_unknown_count(s.m); rows = elastori_equation_count(s.m);
+    z = (real *)malloc(sizeof(real) * n); C = (real *)malloc(sizeof(real) * (size_t)n * rows);
+    rp = (real *)malloc(sizeof(real) * rows); rm = (real *)malloc(sizeof(real) * rows);
+    V = (real *)malloc(sizeof(real) * (size_t)n * k); d0 = (real *)malloc(sizeof(real) * n); Cd = (real *)malloc(sizeof(real) * rows);
+    elastori_get_z(s.m, z);
+    for (j = 0; j < n; ++j) {
+        real keep = z[j];
+        z[j] = keep + FD_H; elastori_residual(s.m, z, rp);
+        z[j] = keep - FD_H; elastori_residual(s.m, z, rm);
+        z[j] = keep;
+        for (i = 0; i < rows; ++i) C[(size_t)j * rows + i] = (rp[i] - rm[i]) / (2 * FD_H);
+    }
+    for (j = 0; j < k; ++j) {
+        for (i = 0; i < n; ++i) d0[i] = rnd();
+        elastori_project(s.m, NULL, d0, V + (size_t)j * n);
+        matvec(C, rows, n, V + (size_t)j * n, Cd);
+        if (vnorm(Cd, rows) / vnorm(V + (size_t)j * n, n) > worst) worst = vnorm(Cd, rows) / vnorm(V + (size_t)j * n, n);
+    }
+    printf("    max |C_fd d| / |d| over %d projected vectors = %.2e\n", k, worst);
+    CHECK_LE(worst, 1e-6);
+    r_ours = span_rank(V, n, k, 1e-8);
+    CHECK_EQ_INT(r_ours, 18);
+    /* rank of C_fd: its rows' span (Gram-Schmidt on C_fd^T) */
+    {
+        real *CT = (real *)malloc(sizeof(real) * (size_t)n * rows);
+        for (i = 0; i < rows; ++i)
+            for (j = 0; j < n; ++j) CT[(size_t)i * n + j] = C[(size_t)j * rows + i];
+        r_fd = span_rank(CT, n, rows, 1e-7);
+        CHECK_EQ_INT(n - r_fd, 18);
+        free(CT);
+    }
+    free(z); free(C); free(rp); free(rm); free(V); free(d0); free(Cd);
+    scene_free(&s);
+}
+
+/* --- degree-of-freedom counts (DESIGN.md section 3) -------------------------------------- */
+
+static int nullity_of(elastori_model *m) {
+    int r, nl;
+    elastori_rank(m, NULL, &r, &nl);
+    return nl;
+}
+
+static void test_counts_miura(void) {
+    scene s;
+    elastori_scene_params p = scene_params(ELASTORI_SCENE_MIURA, 4, 4);
+    int corners_mid[6] = {0, 2, 4, 20, 22, 24}, i;
+    scene_make(&s, &p, NULL, NULL);
+    CHECK_EQ_INT(elastori_vertex_count(s.m), 25);
+    CHECK_EQ_INT(elastori_edge_count(s.m), 56);
+    CHECK_EQ_INT(elastori_unknown_count(s.m), 131);
+    grid_supports_even(s.m, 4, 4, 6, NULL);
+    CHECK_EQ_INT(elastori_equation_count(s.m), 113);
+    CHECK_EQ_INT(nullity_of(s.m), 18);
+    scene_free(&s);
+    /* a generic state after dragging two supports */
+    make_generic_miura(&s, 4, 4);
+    CHECK_EQ_INT(nullity_of(s.m), 18);
+    scene_free(&s);
+    /* the flat sheet is a bifurcation point */
+    p.flat = 1;
+    scene_make(&s, &p, NULL, NULL);
+    for (i = 0; i < 6; ++i) elastori_set_support(s.m, corners_mid[i], 1);
+    CHECK_EQ_INT(nullity_of(s.m), 32);
+    scene_free(&s);
+    /* Miura 3x5 with 0 or 1 support: 7 (dependent rows) */
+    p = scene_params(ELASTORI_SCENE_MIURA, 3, 5);
+    scene_make(&s, &p, NULL, NULL);
+    CHECK_EQ_INT(nullity_of(s.m), 7);
+    elastori_set_support(s.m, 0, 1);
+    CHECK_EQ_INT(nullity_of(s.m), 7);
+    scene_free(&s);
+}
+
+static void test_counts_eggbox(void) {
+    scene s;
+    elastori_scene_params p = scene_params(ELASTORI_SCENE_EGGBOX, 4, 4);
+    int corners[4] = {0, 4, 20, 24}, i;
+    scene_make(&s, &p, NULL, NULL);
+    for (i = 0; i < 4; ++i) elastori_set_support(s.m, corners[i], 1);
+    CHECK_EQ_INT(nullity_of(s.m), 12);
+    elastori_set_support(s.m, 2, 1);
+    CHECK_EQ_INT(nullity_of(s.m), 15);
+    elastori_set_support(s.m, 10, 1); elastori_set_support(s.m, 14, 1); elastori_set_support(s.m, 22, 1);
+    CHECK_EQ_INT(nullity_of(s.m), 24);
+    scene_free(&s);
+}
+
+/* A bar framework (all vertices supported: only the length rows) of a triangulated disk with
+   n0 boundary edges: 3V - rank = 6 rigid motions + n0 - 3 mechanisms; every w is free. */
+static void test_counts_bar_framework(void) {
+    scene s;
+    elastori_scene_params p = scene_params(ELASTORI_SCENE_MIURA, 4, 3);
+    int v, n0 = 2 * (4 + 3);
+    scene_make(&s, &p, NULL, NULL);
+    for (v = 0; v < elastori_vertex_count(s.m); ++v) elastori_set_support(s.m, v, 1);
+    CHECK_EQ_INT(nullity_of(s.m), elastori_edge_count(s.m) + 6 + n0 - 3);
+    scene_free(&s);
+}
+
+/* --- equilibrium after scripted drags ---------------------------------------------------- */
+
+static void check_reactions_balance(elastori_model *m) {
+    int nv = elastori_vertex_count(m), v, k;
+    real *R = (real *)malloc(sizeof(real) * 3 * nv), *x = (real *)malloc(sizeof(real) * 3 * nv);
+    double sum[3] = {0, 0, 0}, mom[3] = {0, 0, 0}, scale = 0, size = 0;
+    elastori_get_reactions(m, R);
+    elastori_get_positions(m, x);
+    for (v = 0; v < nv; ++v) {
+        const real *r = R + 3 * v, *p = x + 3 * v;
+        for (k = 0; k < 3; ++k) sum[k] += r[k];
+        mom[0] += p[1] * r[2] - p[2] * r[1]; mom[1] += p[2] * r[0] - p[0] * r[2]; mom[2] += p[0] * r[1] - p[1] * r[0];
+        if (vnorm(r, 3) > scale) scale = vnorm(r, 3);
+        if (vnorm(p, 3) > size) size = vnorm(p, 3);
+    }
+    CHECK(scale > 1e-4); /* the state carries real reactions */
+    CHECK_LE(sqrt(sum[0] * sum[0] + sum[1] * sum[1] + sum[2] * sum[2]) / scale, TOL_EQ * 10);
+    CHECK_LE(sqrt(mom[0] * mom[0] + mom[1] * mom[1] + mom[2] * mom[2]) / (scale * size), TOL_EQ * 10);
+    free(R); free(x);
+}
+
+static void test_drags_reach_equilibrium(void) {
+    scene s;
+    elastori_scene_params p = scene_params(ELASTORI_SCENE_MIURA, 4, 4);
+    int sup[6], iters = 0;
+    elastori_info info;
+    scene_make(&s, &p, NULL, NULL);
+    grid_supports_even(s.m, 4, 4, 6, sup);
+    CHECK_EQ_INT(drag_frames(s.m, sup[0], 0, 0, 0.5, 8, &iters, &info), ELASTORI_STATUS_CONVERGED);
+    CHECK_EQ_INT(drag_frames(s.m, sup[3], -0.2, 0.1, 0.2, 6, &iters, &info), ELASTORI_STATUS_CONVERGED);
+    CHECK_EQ_INT(drag_frames(s.m, 12, 0, 0, 0.3, 6, &iters, &info), ELASTORI_STATUS_CONVERGED); /* free vertex */
+    CHECK_EQ_INT(drag_frames(s.m, 7, 0.1, 0, -0.2, 6, &iters, &info), ELASTORI_STATUS_CONVERGED);
+    CHECK_LE(info.equilibrium_residual, TOL_EQ);
+    CHECK_LE(info.length_residual, TOL_LEN);
+    CHECK_EQ_INT(info.nullity, 18);
+    CHECK_LE(iters, 26 * 4); /* a few Newton iterations per frame, not the budget */
+    check_reactions_balance(s.m);
+    CHECK(elastori_bending_energy(s.m) > 1e-4);
+    scene_free(&s);
+}
+
+/* A free vertex dragged up follows the drag; the plain eq. 17 step moves it much less, and a
+   smaller force-density scale lets the sheet follow the plain step more closely. */
+static double eggbox_rise(int plain, double scale) {
+    scene s;
+    elastori_scene_params p = scene_params(ELASTORI_SCENE_EGGBOX, 4, 4);
+    real before[75], after[75], t[3];
+    int corners[4] = {0, 4, 20, 24}, i;
+    elastori_settings st;
+    elastori_info info;
+    memset(&st, 0, sizeof st);
+    st.plain_projection = plain; st.force_density_scale = (real)scale;
+    scene_make(&s, &p, NULL, NULL);
+    for (i = 0; i < 4; ++i) elastori_set_support(s.m, corners[i], 1);
+    elastori_get_positions(s.m, before);
+    t[0] = before[36]; t[1] = before[37]; t[2] = before[38] + 0.5f;
+    elastori_set_drag(s.m, 12, t);
+    for (i = 0; i < 10; ++i) {
+        elastori_step(s.m, &st, &info);
+        CHECK_EQ_INT(info.status, ELASTORI_STATUS_CONVERGED);
+    }
+    elastori_get_positions(s.m, after);
+    scene_free(&s);
+    return after[38] - before[38];
+}
+
+static void test_drag_step_length(void) {
+    double follow = eggbox_rise(0, 1), plain = eggbox_rise(1, 1), plain_small = eggbox_rise(1, 0.01);
+    printf("    centre of the eggbox rose %.4f (follow), %.4f (plain eq. 17), %.4f (plain, scale 0.01)\n", follow, plain, plain_small);
+    CHECK(follow > 0.45);
+    CHECK(plain > 0.01 && plain < follow / 4);
+    CHECK(plain_small > plain * 1.5);
+}
+
+static void test_drag_moves_vertex(void) {
+    scene s;
+    elastori_scene_params p = scene_params(ELASTORI_SCENE_EGGBOX, 4, 4);
+    real before[75], after[75];
+    int corners[4] = {0, 4, 20, 24}, i;
+    elastori_info info;
+    scene_make(&s, &p, NULL, NULL);
+    for (i = 0; i < 4; ++i) elastori_set_support(s.m, corners[i], 1);
+    elastori_get_positions(s.m, before);
+    drag_frames(s.m, 12, 0, 0, 0.5, 10, NULL, &info);
+    elastori_get_positions(s.m, after);
+    printf("    dragged vertex rose by %.4f\n", after[3 * 12 + 2] - before[3 * 12 + 2]);
+    CHECK(after[3 * 12 + 2] - before[3 * 12 + 2] > 0.45);
+    CHECK_EQ_INT(info.status, ELASTORI_STATUS_CONVERGED);
+    CHECK_LE(info.equilibrium_residual, TOL_EQ);
+    check_reactions_balance(s.m);
+    scene_free(&s);
+}
+
+/* Anchors: a free vertex pinned at a new position gets there; contradicting anchors are
+   reported as infeasible with a finite least-squares state. */
+static void test_anchors(void) {
+    scene s;
+    elastori_scene_params p = scene_params(ELASTORI_SCENE_MIURA, 4, 4);
+    real x[75], a[3], y[75];
+    elastori_info info;
+    int e, u, v, i;
+    scene_make(&s, &p, NULL, NULL);
+    grid_supports_even(s.m, 4, 4, 6, NULL);
+    elastori_get_positions(s.m, x);
+    a[0] = x[36]; a[1] = x[37]; a[2] = x[38] + 0.05f;
+    elastori_set_anchor(s.m, 12, a);
+    for (i = 0; i < 3; ++i) elastori_step(s.m, NULL, &info);
+    elastori_get_positions(s.m, y);
+    CHECK_EQ_INT(info.status, ELASTORI_STATUS_CONVERGED);
+    CHECK_NEAR(y[38], a[2], 1e-10);
+    CHECK_LE(info.equilibrium_residual, TOL_EQ);
+    elastori_clear_anchor(s.m, 12);
+    /* both ends of an edge anchored twice as far apart as its length */
+    e = 0;
+    elastori_edge_info(s.m, e, &u, &v, NULL, NULL, NULL);
+    elastori_get_positions(s.m, x);
+    for (i = 0; i < 3; ++i) a[i] = x[3 * u + i] + 1.0f * (x[3 * v + i] - x[3 * u + i]) * 2;
+    elastori_set_anchor(s.m, u, x + 3 * u);
+    elastori_set_anchor(s.m, v, a);
+    elastori_step(s.m, NULL, &info);
+    CHECK_EQ_INT(info.status, ELASTORI_STATUS_INFEASIBLE);
+    elastori_get_positions(s.m, y);
+    for (i = 0; i < 75; ++i) CHECK(y[i] == y[i] && fabs(y[i]) < 100);
+    CHECK(info.anchor_residual > 0.1);
+    scene_free(&s);
+}
+
+/* --- invariances ------------------------------------------------------------------------- */
+
+static void edit_scale(elastori_model_desc *d, void *ctx) {
+    double k = *(double *)ctx;
+    int i;
+    for (i = 0; i < 3 * d->vertex_count; ++i) ((real *)d->coords)[i] = (real)(d->coords[i] * k + (i % 3 == 0 ? 7 * k : 0));
+}
+
+static void test_scale_invariance(void) {
+    double scales[3] = {1e-6, 1.0, 1e6};
+    real ref[75];
+    int ref_iters = -1, si;
+    double ref_eq = 0;
+    for (si = 0; si < 3; ++si) {
+        scene s;
+        elastori_scene_params p = scene_params(ELASTORI_SCENE_MIURA, 4, 4);
+        double k = scales[si], worst = 0;
+        int sup[6], iters = 0, i;
+        real x[75];
+        elastori_info info;
+        scene_make(&s, &p, edit_scale, &k);
+        grid_supports_even(s.m, 4, 4, 6, sup);
+        drag_frames(s.m, sup[0], 0, 0, 0.4 * k, 5, &iters, &info);
+        drag_frames(s.m, 12, 0.1 * k, 0, 0.2 * k, 5, &iters, &info);
+        elastori_get_positions(s.m, x);
+        for (i = 0; i < 75; ++i) x[i] = (real)(x[i] / k - (i % 3 == 0 ? 7 : 0));
+        if (si == 0) { memcpy(ref, x, sizeof ref); ref_iters = iters; ref_eq = info.equilibrium_residual; }
+        for (i = 0; i < 75; ++i) if (fabs(x[i] - ref[i]) > worst) worst = fabs(x[i] - ref[i]);
+        printf("    scale %.0e: %d Newton iterations, eq %.1e, len %.1e, shape difference %.1e\n", k, iters,
+               info.equilibrium_residual, info.length_residual, worst);
+        CHECK_LE(worst, 1e-9);
+        CHECK_EQ_INT(iters, ref_iters);
+        CHECK_LE(info.equilibrium_residual, TOL_EQ);
+        CHECK_LE(info.length_residual, TOL_LEN);
+        CHECK_LE(fabs(log10(info.equilibrium_residual + 1e-17) - log10(ref_eq + 1e-17)), 2.0);
+        scene_free(&s);
+    }
+}
+
+/* Paper Fig. 3, splitting: a bending edge split into two collinear pieces carries the same
+   moment (the same energy and the same forces on the wings). Scaling: the same energy. */
+static void split_model(int split, double fold_deg, double scale, double *energy, real *fwing) {
+    /* diamond a=(0,0) b=(2,0) c=(0.7,1) d=(1.2,-0.8); split: m = (0.6, 0) on the edge */
+    real X[15];
+    int tris[12], nv = split ? 5 : 4, i, nt = split ? 4 : 2, rows;
+    elastori_model_desc d;
+    elastori_model *m;
+    elastori_error err;
+    double ang = fold_deg * 3.14159265358979323846 / 180 / 2;
+    real *r;
+    memset(&d, 0, sizeof d);
+    X[0] = 0; X[1] = 0; X[2] = 0;
+    X[3] = 2; X[4] = 0; X[5] = 0;
+    X[6] = 0.7f; X[7] = (real)cos(ang); X[8] = (real)sin(ang);      /* valley: wings up */
+    X[9] = 1.2f; X[10] = (real)(-0.8 * cos(ang)); X[11] = (real)(0.8 * sin(ang));
+    X[12] = 0.6f; X[13] = 0; X[14] = 0;
+    for (i = 0; i < 15; ++i) X[i] = (real)(X[i] * scale);
+    if (!split) { int t[6] = {0, 1, 2, 1, 0, 3}; memcpy(tris, t, sizeof t); }
+    else { int t[12] = {0, 4, 2, 4, 1, 2, 4, 0, 3, 1, 4, 3}; memcpy(tris, t, sizeof t); }
+    d.vertex_count = nv; d.dim = 3; d.coords = X; d.face_count = nt; d.face_vertices = tris;
+    d.crease_stiffness = 1; /* input triangles: interior sides are creases; give them k = 1 */
+    if (elastori_model_create(&d, NULL, &m, &err) != ELASTORI_OK) { printf("    %s\n", err.message); CHECK(0); return; }
+    /* the rest geometry is the folded one (lengths and heights are the same as flat); the
+       rest angle is 0, so the fold carries a moment */
+    *energy = elastori_bending_energy(m);
+    rows = elastori_equation_count(m);
+    r = (real *)malloc(sizeof(real) * rows);
+    elastori_residual(m, NULL, r);
+    /* internal forces at the wings c (vertex 2) and d (vertex 3): rows 6..11 (no supports) */
+    for (i = 0; i < 6; ++i) fwing[i] = r[6 + i];
+    free(r);
+    elastori_model_destroy(m);
+}
+
+static void test_splitting_and_scaling_consistency(void) {
+    double e1, e2, e3;
+    real f1[6], f2[6], f3[6];
+    int i;
+    split_model(0, 30, 1, &e1, f1);
+    split_model(1, 30, 1, &e2, f2);
+    split_model(0, 30, 1e4, &e3, f3);
+    printf("    energy whole %.15g, split %.15g, scaled 1e4 %.15g\n", e1, e2, e3);
+    CHECK(e1 > 1e-3);
+    CHECK_LE(fabs(e1 - e2) / e1, 1e-12);
+    CHECK_LE(fabs(e1 - e3) / e1, 1e-12);
+    /* forces at the wings in internal units (mean edge length differs between the meshes:
+       compare the ratio of the two wing forces, which is mesh independent) */
+    for (i = 0; i < 3; ++i) {
+        double s1 = f1[i] / vnorm(f1, 3), s2 = f2[i] / vnorm(f2, 3);
+        CHECK_NEAR(s1, s2, 1e-12);
+    }
+    CHECK_NEAR(vnorm(f1, 3) / vnorm(f1 + 3, 3), vnorm(f2, 3) / vnorm(f2 + 3, 3), 1e-12);
+}
+
+/* --- rigid origami: the Miura fold-angle relation (DESIGN.md section 5) ------------------ */
+
+static void test_rigid_miura_relation(void) {
+    scene s;
+    elastori_scene_params p = scene_params(ELASTORI_SCENE_MIURA, 4, 4);
+    double g = 60 * 3.14159265358979323846 / 180, worst = 0;
+    real *ang;
+    int frame, e, u, v;
+    elastori_info info;
+    p.tilt_deg = 45;
+    scene_make(&s, &p, edit_rigid, NULL);
+    ang = (real *)malloc(sizeof(real) * elastori_edge_count(s.m));
+    /* at t = 45, g = 60: zig-zag creases 90, straight creases 53.130102 degrees */
+    elastori_get_fold_angles(s.m, ang);
+    e = elastori_find_edge(s.m, 6, 7);  /* (1,1)-(2,1): along the zig-zag */
+    CHECK_NEAR(fabs(ang[e]), 90, 1e-9);
+    e = elastori_find_edge(s.m, 7, 12); /* (2,1)-(2,2): along the straight line */
+    CHECK_NEAR(fabs(ang[e]), 53.130102354156, 1e-9);
+    for (frame = 0; frame < 4; ++frame) {
+        real x[75], t[3];
+        elastori_get_positions(s.m, x);
+        t[0] = x[3 * 24] + 0.3f; t[1] = x[3 * 24 + 1] + 0.3f; t[2] = x[3 * 24 + 2];
+        elastori_set_drag(s.m, 24, t);
+        elastori_step(s.m, NULL, &info);
+        CHECK_EQ_INT(info.status, ELASTORI_STATUS_CONVERGED);
+    }
+    elastori_get_fold_angles(s.m, ang);
+    for (e = 0; e < elastori_edge_count(s.m); ++e) {
+        int i0, j0, i1, j1;
+        elastori_edge_kind kind;
+        elastori_edge_info(s.m, e, &u, &v, &kind, NULL, NULL);
+        if (kind != ELASTORI_EDGE_CREASE) continue;
+        i0 = u % 5; j0 = u / 5; i1 = v % 5; j1 = v / 5;
+        if (j0 == j1 && j0 > 0 && j0 < 4) {
+            /* zig-zag crease between columns i0 and i1; the straight crease at column max(i) */
+            int col = i0 > i1 ? i0 : i1, e2 = elastori_find_edge(s.m, j0 * 5 + col, (j0 + 1) * 5 + col);
+            if (col == 0 || col == 4 || e2 < 0) continue;
+            {
+                double rb = fabs(ang[e]) * 3.14159265358979323846 / 180, ra = fabs(ang[e2]) * 3.14159265358979323846 / 180;
+                double err = fabs(tan(ra / 2) - cos(g) * tan(rb / 2));
+                if (err > worst) worst = err;
+            }
+        }
+    }
+    {
+        e = elastori_find_edge(s.m, 6, 7);
+        printf("    after the drag: zig-zag %.6f deg, relation error %.2e\n", fabs(ang[e]), worst);
+        CHECK(fabs(fabs(ang[e]) - 90) > 5); /* it really moved */
+    }
+    CHECK_LE(worst, 1e-9);
+    CHECK_LE(info.rigid_residual, 1e-12);
+    free(ang);
+    scene_free(&s);
+}
+
+/* --- the dense back-end ------------------------------------------------------------------ */
+
+/* Projection: C d = 0, idempotent, symmetric; Newton step: minimum norm and least squares,
+   also when the rows are dependent and the right-hand side inconsistent. */
+static void test_dense_projection_and_min_norm(void) {
+    scene s;
+    elastori_scene_params p = scene_params(ELASTORI_SCENE_MIURA, 3, 5);
+    int n, rows, i;
+    real *C, *a, *b, *pa, *pb, *ppa, *Ca, *dz, *r, *res;
+    double cnorm;
+    scene_make(&s, &p, NULL, NULL); /* no supports: rows are dependent (nullity 7) */
+    n = elastori_unknown_count(s.m); rows = elastori_equation_count(s.m);
+    C = (real *)malloc(sizeof(real) * (size_t)n * rows);
+    a = (real *)malloc(sizeof(real) * n); b = (real *)malloc(sizeof(real) * n);
+    pa = (real *)malloc(sizeof(real) * n); pb = (real *)malloc(sizeof(real) * n); ppa = (real *)malloc(sizeof(real) * n);
+    dz = (real *)malloc(sizeof(real) * n);
+    Ca = (real *)malloc(sizeof(real) * rows); r = (real *)malloc(sizeof(real) * rows); res = (real *)malloc(sizeof(real) * rows);
+    /* move off the manifold so that the residual is non-zero and (generically) inconsistent */
+    elastori_get_z(s.m, a);
+    for (i = 0; i < n; ++i) a[i] += 0.01 * rnd();
+    elastori_set_z(s.m, a);
+    elastori_jacobian_dense(s.m, NULL, C);
+    cnorm = vmaxabs(C, n * rows);
+    for (i = 0; i < n; ++i) { a[i] = rnd(); b[i] = rnd(); }
+    elastori_project(s.m, NULL, a, pa);
+    elastori_project(s.m, NULL, b, pb);
+    elastori_project(s.m, NULL, pa, ppa);
+    matvec(C, rows, n, pa, Ca);
+    CHECK_LE(vnorm(Ca, rows) / (cnorm * vnorm(a, n)), 1e-13);
+    for (i = 0; i < n; ++i) ppa[i] -= pa[i];
+    CHECK_LE(vnorm(ppa, n) / vnorm(pa, n), 1e-13);
+    CHECK_LE(fabs(vdot(pa, b, n) - vdot(a, pb, n)) / (vnorm(a, n) * vnorm(b, n)), 1e-13);
+    /* minimum-norm least squares on a random (inconsistent) right-hand side: dz is orthogonal
+       to the null space and C^T (C dz + r) = 0. (The residual itself is always consistent here:
+       global equilibrium holds identically.) */
+    for (i = 0; i < rows; ++i) r[i] = rnd();
+    for (i = 0; i < rows; ++i) res[i] = -r[i];
+    elastori_solve_min_norm(s.m, NULL, res, dz);
+    CHECK_LE(fabs(vdot(dz, pa, n)) / (vnorm(dz, n) * vnorm(pa, n)), 1e-12);
+    matvec(C, rows, n, dz, res);
+    for (i = 0; i < rows; ++i) res[i] += r[i];
+    {
+        double g = 0, gmax = 0;
+        int j;
+        for (j = 0; j < n; ++j) {
+            double t = 0;
+            for (i = 0; i < rows; ++i) t += C[(size_t)j * rows + i] * res[i];
+            if (fabs(t) > gmax) gmax = fabs(t);
+        }
+        g = gmax / (cnorm * vnorm(r, rows));
+        printf("    |C^T (C dz + r)| / (|C| |r|) = %.2e, inconsistent part |C dz + r| / |r| = %.2e\n", g,
+               vnorm(res, rows) / vnorm(r, rows));
+        CHECK_LE(g, 1e-10); /* backward stable: of order eps cond(C) */
+        CHECK(vnorm(res, rows) / vnorm(r, rows) > 1e-6); /* the right-hand side really was inconsistent */
+    }
+    free(C); free(a); free(b); free(pa); free(pb); free(ppa); free(dz); free(Ca); free(r); free(res);
+    scene_free(&s);
+}
+
+/* --- fold angles ------------------------------------------------------------------------- */
+
+static void test_fold_angles_extremes(void) {
+    real X[12] = {0, 0, 0, 1, 0, 0, 0.5f, 1, 0, 0.5f, -1, 0};
+    int t[6] = {0, 1, 2, 1, 0, 3};
+    double deg[6] = {1e-7, 30, 179.9, 180.1, 190, -179.95};
+    elastori_model_desc d;
+    elastori_model *m;
+    elastori_error err;
+    int i, e;
+    memset(&d, 0, sizeof d);
+    d.vertex_count = 4; d.dim = 3; d.coords = X; d.face_count = 2; d.face_vertices = t; d.crease_stiffness = 1;
+    CHECK_EQ_INT(elastori_model_create(&d, NULL, &m, &err), ELASTORI_OK);
+    e = elastori_find_edge(m, 0, 1);
+    for (i = 0; i < 6; ++i) {
+        /* a valley of angle A: each wing rises by A/2 */
+        double h = deg[i] * 3.14159265358979323846 / 360;
+        real P[12] = {0, 0, 0, 1, 0, 0, 0.5f, 0, 0, 0.5f, 0, 0}, ang[5];
+        P[7] = (real)cos(h); P[8] = (real)sin(h); P[10] = (real)(-cos(h)); P[11] = (real)sin(h);
+        elastori_set_positions(m, P);
+        elastori_get_fold_angles(m, ang);
+        /* -179.95 reached from 190 continues past 180 (unwrapped): 180.05 */
+        CHECK_NEAR(ang[e], i == 5 ? 180.05 : deg[i], fabs(deg[i]) * 1e-9 + 1e-12);
+    }
+    elastori_model_destroy(m);
+}
+
+int main(void) {
+    printf("elastori core tests (%s)\n", sizeof(real) == 4 ? "float" : "double");
+    RUN(test_bending_forces_are_energy_gradient);
+    RUN(test_jacobian_matches_finite_differences);
+    RUN(test_jacobian_rigid_hinges);
+    RUN(test_null_space_matches_finite_differences);
+    RUN(test_counts_miura);
+    RUN(test_counts_eggbox);
+    RUN(test_counts_bar_framework);
+    RUN(test_drags_reach_equilibrium);
+    RUN(test_drag_moves_vertex);
+    RUN(test_drag_step_length);
+    RUN(test_anchors);
+    RUN(test_scale_invariance);
+    RUN(test_splitting_and_scaling_consistency);
+    RUN(test_rigid_miura_relation);
+    RUN(test_dense_projection_and_min_norm);
+    RUN(test_fold_angles_extremes);
+    return HARNESS_REPORT();
+}
