@@ -16,7 +16,7 @@ typedef struct scene {
     int nv;
 } scene;
 
-static elastori_scene_params scene_params(elastori_scene_kind kind, int m, int n) {
+static inline elastori_scene_params scene_params(elastori_scene_kind kind, int m, int n) {
     elastori_scene_params p;
     memset(&p, 0, sizeof p);
     p.kind = kind; p.m = m; p.n = n;
@@ -24,7 +24,7 @@ static elastori_scene_params scene_params(elastori_scene_kind kind, int m, int n
 }
 
 /* Builds a scene; edits (may be NULL) can change the desc before creation. */
-static int scene_make(scene *s, const elastori_scene_params *p, void (*edit)(elastori_model_desc *, void *), void *ctx) {
+static inline int scene_make(scene *s, const elastori_scene_params *p, void (*edit)(elastori_model_desc *, void *), void *ctx) {
     int nf, ni;
     elastori_error err;
     memset(s, 0, sizeof *s);
@@ -41,14 +41,14 @@ static int scene_make(scene *s, const elastori_scene_params *p, void (*edit)(ela
     return 1;
 }
 
-static void scene_free(scene *s) {
+static inline void scene_free(scene *s) {
     elastori_model_destroy(s->m);
     free(s->coords); free(s->sizes); free(s->fv);
     memset(s, 0, sizeof *s);
 }
 
 /* Vertices of the boundary cycle of an m x n grid scene, counter-clockwise from vertex 0. */
-static int grid_boundary(int m, int n, int *out) {
+static inline int grid_boundary(int m, int n, int *out) {
     int c = 0, i, j;
     for (i = 0; i <= m; ++i) out[c++] = i;
     for (j = 1; j <= n; ++j) out[c++] = j * (m + 1) + m;
@@ -58,7 +58,7 @@ static int grid_boundary(int m, int n, int *out) {
 }
 
 /* k supports evenly spaced on the boundary cycle (as in anchors/peer-solves.md). */
-static void grid_supports_even(elastori_model *mod, int m, int n, int k, int *chosen) {
+static inline void grid_supports_even(elastori_model *mod, int m, int n, int k, int *chosen) {
     int cyc[4096], c = grid_boundary(m, n, cyc), i;
     for (i = 0; i < k; ++i) {
         int v = cyc[(long)i * c / k];
@@ -67,14 +67,14 @@ static void grid_supports_even(elastori_model *mod, int m, int n, int k, int *ch
     }
 }
 
-static double vdot(const real *a, const real *b, int n) {
+static inline double vdot(const real *a, const real *b, int n) {
     double s = 0;
     int i;
     for (i = 0; i < n; ++i) s += (double)a[i] * b[i];
     return s;
 }
-static double vnorm(const real *a, int n) { return sqrt(vdot(a, a, n)); }
-static double vmaxabs(const real *a, int n) {
+static inline double vnorm(const real *a, int n) { return sqrt(vdot(a, a, n)); }
+static inline double vmaxabs(const real *a, int n) {
     double s = 0;
     int i;
     for (i = 0; i < n; ++i) if (fabs(a[i]) > s) s = fabs(a[i]);
@@ -83,13 +83,13 @@ static double vmaxabs(const real *a, int n) {
 
 /* Deterministic pseudo-random numbers in [-1, 1). */
 static unsigned long long rng_state = 88172645463325252ULL;
-static double rnd(void) {
+static inline double rnd(void) {
     rng_state ^= rng_state << 13; rng_state ^= rng_state >> 7; rng_state ^= rng_state << 17;
     return (double)(rng_state >> 11) / 9007199254740992.0 * 2 - 1;
 }
 
 /* y = A x, A rows x cols column-major */
-static void matvec(const real *A, int rows, int cols, const real *x, real *y) {
+static inline void matvec(const real *A, int rows, int cols, const real *x, real *y) {
     int i, j;
     for (i = 0; i < rows; ++i) y[i] = 0;
     for (j = 0; j < cols; ++j)
@@ -97,7 +97,7 @@ static void matvec(const real *A, int rows, int cols, const real *x, real *y) {
 }
 
 /* Numerical rank of the k vectors (length n) by modified Gram-Schmidt with a relative tolerance. */
-static int span_rank(real *V, int n, int k, double tol) {
+static inline int span_rank(real *V, int n, int k, double tol) {
     int r = 0, i, j;
     double first = 0;
     for (j = 0; j < k; ++j) {
@@ -123,7 +123,7 @@ static int span_rank(real *V, int n, int k, double tol) {
 
 /* Runs frames dragging vertex v by (dx, dy, dz) from its current position. Returns the last
    status; iterations are summed into *iters when non-NULL. */
-static elastori_status drag_frames(elastori_model *m, int v, double dx, double dy, double dz, int frames, int *iters,
+static inline elastori_status drag_frames(elastori_model *m, int v, double dx, double dy, double dz, int frames, int *iters,
                                    elastori_info *last) {
     real *x = (real *)malloc(sizeof(real) * 3 * (size_t)elastori_vertex_count(m)), t[3];
     elastori_info info;

@@ -1,0 +1,313 @@
+/* The library's contract: bad input gets a code and a message, memory is the caller's, the
+   per-frame call allocates nothing, models share no state. Linked with
+   -Wl,--wrap=malloc,--wrap=calloc,--wrap=realloc so that every heap call is counted. */
+#define ELASTORI_IMPLEMENTATION
+#include "test_util.h"
+#include "harness.h"
+#include <pthread.h>
+
+HARNESS_STATE
+
+/* --- counting every heap call of the process ---------------------------------------------- */
+void *__real_malloc(size_t);
+void *__real_calloc(size_t, size_t);
+void *__real_realloc(void *, size_t);
+static volatile long heap_calls;
+void *__wrap_malloc(size_t n) { heap_calls++; return __real_malloc(n); }
+void *__wrap_calloc(size_t a, size_t b) { heap_calls++; return __real_calloc(a, b); }
+void *__wrap_realloc(void *p, size_t n) { heap_calls++; return __real_realloc(p, n); }
+
+/* --- an allocator that fails on its k-th call and counts what is outstanding -------------- */
+typedef struct faulty {
+    int calls, fail_at, outstanding;
+    size_t bytes;
+} faulty;
+static void *faulty_alloc(size_t n, void *u) {
+    faulty *f = (faulty *)u;
+    if (++f->calls == f->fail_at) return NULL;
+    f->outstanding++; f->bytes += n;
+    return malloc(n);
+}
+static void faulty_free(void *p, size_t n, void *u) {
+    faulty *f = (faulty *)u;
+    f->outstanding--; f->bytes -= n;
+    free(p);
+}
+
+/* --- a tiny hand-made mesh ------------------------------------------------------------------ */
+static real quad_x[12] = {0, 0, 0, 1, 0, 0, 1, 1, 0, 0, 1, 0};
+static int quad_t[6] = {0, 1, 2, 0, 2, 3};
+
+static elastori_model_desc quad_desc(void) {
+    elastori_model_desc d;
+    memset(&d, 0, sizeof d);
+    d.vertex_count = 4; d.dim = 3; d.coords = quad_x; d.face_count = 2; d.face_vertices = quad_t;
+    return d;
+}
+
+static void expect_error(const elastori_model_desc *d, elastori_result code, const char *needle) {
+    elastori_error err;
+    elastori_model *m = (elastori_model *)&err; /* must come back NULL */
+    elastori_result r;
+    memset(&err, 0, sizeof err);
+    r = elastori_model_create(d, NULL, &m, &err);
+    CHECK_EQ_INT(r, code);
+    CHECK(m == NULL);
+    CHECK(strstr(err.message, needle) != NULL);
+    if (!strstr(err.message, needle)) printf("    message was: \"%s\", expected to contain \"%s\"\n", err.message, needle);
+}
+
+static void test_bad_meshes(void) {
+    elastori_model_desc d = quad_desc();
+    real x[15];
+    int t[9], sizes[1] = {2};
+    elastori_real kneg[1] = {-1};
+    int ev[2] = {0, 2}, ev_missing[2] = {1, 3};
+    expect_error(NULL, ELASTORI_ERROR_INVALID_ARGUMENT, "NULL");
+    memcpy(x, quad_x, sizeof quad_x);
+    x[4] = (real)NAN; d.coords = x;
+    expect_error(&d, ELASTORI_ERROR_NON_FINITE, "vertex 1");
+    x[4] = (real)INFINITY;
+    expect_error(&d, ELASTORI_ERROR_NON_FINITE, "vertex 1");
+    d = quad_desc();
+    memcpy(t, quad_t, sizeof quad_t); t[5] = 9; d.face_vertices = t;
+    expect_error(&d, ELASTORI_ERROR_INVALID_MESH, "face 1 corner 2 names vertex 9");
+    t[5] = -1;
+    expect_error(&d, ELASTORI_ERROR_INVALID_MESH, "face 1 corner 2 names vertex -1");
+    memcpy(t, quad_t, sizeof quad_t); t[4] = 0; /* vertex twice in a face */
+    expect_error(&d, ELASTORI_ERROR_INVALID_MESH, "face 1 names vertex 0 twice");
+    memcpy(t, quad_t, sizeof quad_t); t[3] = 0; t[4] = 3; t[5] = 2; /* second triangle flipped */
+    expect_error(&d, ELASTORI_ERROR_INVALID_MESH, "opposite orientation");
+    /* zero-area triangle: vertex 3 on the line 0-2 */
+    memcpy(x, quad_x, sizeof quad_x); x[9] = 0.5f; x[10] = 0.5f; d = quad_desc(); d.coords = x;
+    expect_error(&d, ELASTORI_ERROR_INVALID_MESH, "zero area");
+    /* duplicated vertices: 3 at the position of 0 */
+    memcpy(x, quad_x, sizeof quad_x); x[9] = 0; x[10] = 0;
+    expect_error(&d, ELASTORI_ERROR_INVALID_MESH, "zero length");
+    /* non-manifold: three triangles on edge 0-2 */
+    {
+        real x5[15] = {0, 0, 0, 1, 0, 0, 1, 1, 0, 0, 1, 0, 0.5f, 0.5f, 1};
+        int t3[9] = {0, 1, 2, 0, 2, 3, 2, 0, 4};
+        d = quad_desc(); d.vertex_count = 5; d.coords = x5; d.face_count = 3; d.face_vertices = t3;
+        expect_error(&d, ELASTORI_ERROR_INVALID_MESH, "non-manifold");
+    }
+    d = quad_desc(); d.face_count = 1; d.face_sizes = sizes;
+    expect_error(&d, ELASTORI_ERROR_INVALID_MESH, "face 0 has 2 corners");
+    d = quad_desc(); d.dim = 4;
+    expect_error(&d, ELASTORI_ERROR_INVALID_ARGUMENT, "dim = 4");
+    d = quad_desc(); d.edge_count = 1; d.edge_vertices = ev; d.edge_stiffness = kneg;
+    expect_error(&d, ELASTORI_ERROR_INVALID_ARGUMENT, "edge override 0: stiffness");
+    d = quad_desc(); d.edge_count = 1; d.edge_vertices = ev_missing;
+    expect_error(&d, ELASTORI_ERROR_INVALID_MESH, "edge override 0 (1-3) is not an edge");
+    d = quad_desc(); d.crease_stiffness = -2;
+    expect_error(&d, ELASTORI_ERROR_INVALID_ARGUMENT, "stiffness");
+}
+
+static void test_bad_calls_leave_model_intact(void) {
+    elastori_model_desc d = quad_desc();
+    elastori_model *m;
+    elastori_error err;
+    real p[3] = {0, 0, (real)NAN}, ok[3] = {0, 0, 0}, before[12], after[12];
+    elastori_settings s;
+    elastori_info info;
+    int i;
+    d.max_anchors = 2;
+    CHECK_EQ_INT(elastori_model_create(&d, NULL, &m, &err), ELASTORI_OK);
+    elastori_get_positions(m, before);
+    CHECK_EQ_INT(elastori_set_support(m, 7, 1), ELASTORI_ERROR_INVALID_ARGUMENT);
+    CHECK(strstr(elastori_model_error(m), "vertex 7") != NULL);
+    CHECK_EQ_INT(elastori_set_drag(m, 1, p), ELASTORI_ERROR_NON_FINITE);
+    CHECK_EQ_INT(elastori_set_anchor(m, 1, p), ELASTORI_ERROR_NON_FINITE);
+    CHECK_EQ_INT(elastori_set_anchor(m, 0, ok), ELASTORI_OK);
+    CHECK_EQ_INT(elastori_set_anchor(m, 1, quad_x + 3), ELASTORI_OK);
+    CHECK_EQ_INT(elastori_set_anchor(m, 2, quad_x + 6), ELASTORI_ERROR_CAPACITY);
+    CHECK(strstr(elastori_model_error(m), "max_anchors") != NULL);
+    CHECK_EQ_INT(elastori_set_stiffness(m, 0, -1), ELASTORI_ERROR_INVALID_ARGUMENT);
+    CHECK_EQ_INT(elastori_set_stiffness(m, 99, 1), ELASTORI_ERROR_INVALID_ARGUMENT);
+    /* a support named twice is one support */
+    CHECK_EQ_INT(elastori_set_support(m, 3, 1), ELASTORI_OK);
+    CHECK_EQ_INT(elastori_set_support(m, 3, 1), ELASTORI_OK);
+    CHECK_EQ_INT(elastori_equation_count(m), 3 * 3 + 5 + 6);
+    memset(&s, 0, sizeof s);
+    s.tolerance = -1;
+    CHECK_EQ_INT(elastori_step(m, &s, &info), ELASTORI_ERROR_INVALID_ARGUMENT);
+    s.tolerance = (real)NAN;
+    CHECK_EQ_INT(elastori_step(m, &s, &info), ELASTORI_ERROR_INVALID_ARGUMENT);
+    elastori_get_positions(m, after);
+    for (i = 0; i < 12; ++i) CHECK(before[i] == after[i]);
+    CHECK_EQ_INT(elastori_step(m, NULL, &info), ELASTORI_OK);
+    CHECK_EQ_INT(info.status, ELASTORI_STATUS_CONVERGED);
+    elastori_model_destroy(m);
+}
+
+/* A frame whose state overflows comes back NON_FINITE, with the state before it. */
+static void test_non_finite_frame_is_undone(void) {
+    scene s;
+    elastori_scene_params p = scene_params(ELASTORI_SCENE_MIURA, 2, 2);
+    real *z, *z2;
+    int n, i;
+    elastori_info info;
+    scene_make(&s, &p, NULL, NULL);
+    n = elastori_unknown_count(s.m);
+    z = (real *)malloc(sizeof(real) * n); z2 = (real *)malloc(sizeof(real) * n);
+    elastori_get_z(s.m, z);
+    for (i = 3 * elastori_vertex_count(s.m); i < n; ++i) z[i] = (real)1e300 * (real)1e8; /* inf in float, huge in double */
+    if (z[n - 1] - z[n - 1] != 0) for (i = 3 * elastori_vertex_count(s.m); i < n; ++i) z[i] = (real)3e38;
+    CHECK_EQ_INT(elastori_set_z(s.m, z), ELASTORI_OK);
+    for (i = 0; i < 3 * elastori_vertex_count(s.m); ++i) z[i] *= (real)1e300;
+    elastori_set_z(s.m, z);
+    elastori_get_z(s.m, z);
+    CHECK_EQ_INT(elastori_step(s.m, NULL, &info), ELASTORI_OK);
+    CHECK_EQ_INT(info.status, ELASTORI_STATUS_NON_FINITE);
+    elastori_get_z(s.m, z2);
+    for (i = 0; i < n; ++i) CHECK(z[i] == z2[i]);
+    free(z); free(z2);
+    scene_free(&s);
+}
+
+/* --- memory --------------------------------------------------------------------------------- */
+
+static void run_script(elastori_model *m, real *out) {
+    int frame, sup[6];
+    elastori_info info;
+    grid_supports_even(m, 4, 4, 6, sup);
+    for (frame = 0; frame < 5; ++frame) {
+        real x[75], t[3];
+        elastori_get_positions(m, x);
+        t[0] = x[3 * sup[1]]; t[1] = x[3 * sup[1] + 1]; t[2] = x[3 * sup[1] + 2] + 0.1f;
+        elastori_set_drag(m, sup[1], t);
+        elastori_step(m, NULL, &info);
+    }
+    elastori_get_positions(m, out);
+}
+
+static void test_caller_buffer(void) {
+    scene s;
+    elastori_scene_params p = scene_params(ELASTORI_SCENE_MIURA, 4, 4);
+    size_t bytes;
+    void *buf;
+    elastori_model *m;
+    elastori_error err;
+    real a[75], b[75];
+    int i;
+    scene_make(&s, &p, NULL, NULL);
+    CHECK_EQ_INT(elastori_model_size(&s.desc, &bytes, &err), ELASTORI_OK);
+    CHECK(bytes >= elastori_model_memory(s.m));
+    printf("    size query %lu bytes, allocator path uses %lu bytes\n", (unsigned long)bytes, (unsigned long)elastori_model_memory(s.m));
+    buf = malloc(bytes);
+    CHECK_EQ_INT(elastori_model_init(&s.desc, buf, 100, &m, &err), ELASTORI_ERROR_BUFFER_TOO_SMALL);
+    CHECK(strstr(err.message, "too small") != NULL);
+    CHECK_EQ_INT(elastori_model_init(&s.desc, (char *)buf + 1, bytes - 8, &m, &err), ELASTORI_ERROR_INVALID_ARGUMENT);
+    CHECK_EQ_INT(elastori_model_init(&s.desc, buf, elastori_model_memory(s.m) - 8, &m, &err), ELASTORI_ERROR_BUFFER_TOO_SMALL);
+    CHECK_EQ_INT(elastori_model_init(&s.desc, buf, elastori_model_memory(s.m), &m, &err), ELASTORI_OK);
+    CHECK_EQ_INT(elastori_model_init(&s.desc, buf, bytes, &m, &err), ELASTORI_OK);
+    run_script(m, a);
+    run_script(s.m, b);
+    for (i = 0; i < 75; ++i) CHECK(a[i] == b[i]);
+    free(buf);
+    scene_free(&s);
+}
+
+static void test_allocation_failures(void) {
+    scene s;
+    elastori_scene_params p = scene_params(ELASTORI_SCENE_MIURA, 3, 3);
+    int k;
+    scene_make(&s, &p, NULL, NULL);
+    for (k = 1; k <= 3; ++k) {
+        faulty f = {0, 0, 0, 0};
+        elastori_allocator al;
+        elastori_model *m = NULL;
+        elastori_error err;
+        elastori_result r;
+        f.fail_at = k;
+        al.alloc = faulty_alloc; al.free = faulty_free; al.user = &f;
+        r = elastori_model_create(&s.desc, &al, &m, &err);
+        if (k == 1) {
+            CHECK_EQ_INT(r, ELASTORI_ERROR_OUT_OF_MEMORY);
+            CHECK(m == NULL);
+            CHECK(strstr(err.message, "allocate") != NULL);
+        } else {
+            /* the second allocation is the exact-size rebuild: failing it keeps the first */
+            CHECK_EQ_INT(r, ELASTORI_OK);
+            CHECK_EQ_INT(f.outstanding, 1);
+            elastori_model_destroy(m);
+        }
+        CHECK_EQ_INT(f.outstanding, 0);
+        CHECK_EQ_INT((long)f.bytes, 0);
+    }
+    scene_free(&s);
+}
+
+static void test_step_allocates_nothing(void) {
+    scene s;
+    elastori_scene_params p = scene_params(ELASTORI_SCENE_MIURA, 4, 4);
+    real x[75], t[3], R[75], w[200], ang[200];
+    elastori_info info;
+    long before;
+    int f;
+    scene_make(&s, &p, NULL, NULL);
+    grid_supports_even(s.m, 4, 4, 6, NULL);
+    elastori_get_positions(s.m, x);
+    t[0] = x[0]; t[1] = x[1]; t[2] = x[2] + 1;
+    before = heap_calls;
+    elastori_set_drag(s.m, 0, t);
+    elastori_set_anchor(s.m, 12, x + 36);
+    for (f = 0; f < 10; ++f) {
+        elastori_step(s.m, NULL, &info);
+        elastori_get_positions(s.m, x);
+        elastori_get_reactions(s.m, R);
+        elastori_get_force_densities(s.m, w);
+        elastori_get_fold_angles(s.m, ang);
+    }
+    CHECK_EQ_INT(heap_calls - before, 0);
+    CHECK_EQ_INT(info.status, ELASTORI_STATUS_CONVERGED);
+    CHECK(heap_calls > 0); /* the counter works: scene_make allocated */
+    scene_free(&s);
+}
+
+/* --- threads -------------------------------------------------------------------------------- */
+
+typedef struct job {
+    real out[75];
+} job;
+static void *thread_job(void *arg) {
+    job *j = (job *)arg;
+    scene s;
+    elastori_scene_params p = scene_params(ELASTORI_SCENE_MIURA, 4, 4);
+    scene_make(&s, &p, NULL, NULL);
+    run_script(s.m, j->out);
+    scene_free(&s);
+    return NULL;
+}
+
+static void test_two_models_two_threads(void) {
+    job a, b, ref;
+    pthread_t ta, tb;
+    int i;
+    thread_job(&ref);
+    pthread_create(&ta, NULL, thread_job, &a);
+    pthread_create(&tb, NULL, thread_job, &b);
+    pthread_join(ta, NULL);
+    pthread_join(tb, NULL);
+    for (i = 0; i < 75; ++i) { CHECK(a.out[i] == ref.out[i]); CHECK(b.out[i] == ref.out[i]); }
+}
+
+static void test_strings(void) {
+    int r;
+    for (r = ELASTORI_OK; r <= ELASTORI_ERROR_CAPACITY; ++r) CHECK(strcmp(elastori_result_string((elastori_result)r), "unknown result") != 0);
+    for (r = ELASTORI_STATUS_CONVERGED; r <= ELASTORI_STATUS_NON_FINITE; ++r)
+        CHECK(strcmp(elastori_status_string((elastori_status)r), "unknown status") != 0);
+}
+
+int main(void) {
+    printf("elastori API tests (%s)\n", sizeof(real) == 4 ? "float" : "double");
+    RUN(test_bad_meshes);
+    RUN(test_bad_calls_leave_model_intact);
+    RUN(test_non_finite_frame_is_undone);
+    RUN(test_caller_buffer);
+    RUN(test_allocation_failures);
+    RUN(test_step_allocates_nothing);
+    RUN(test_two_models_two_threads);
+    RUN(test_strings);
+    return HARNESS_REPORT();
+}
