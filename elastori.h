@@ -80,7 +80,11 @@
 #include <stddef.h>
 
 #ifdef ELASTORI_STATIC
+#if defined(__GNUC__) || defined(__clang__)
+#define ELASTORI_API static __attribute__((unused)) /* a host need not call every function */
+#else
 #define ELASTORI_API static
+#endif
 #else
 #define ELASTORI_API extern
 #endif
@@ -328,6 +332,21 @@ ELASTORI_API elastori_result elastori_solve_min_norm(elastori_model *m, const el
 /* dz = -C+ r (minimum-norm least-squares Newton step) at the current state. */
 ELASTORI_API elastori_result elastori_newton_step(elastori_model *m, const elastori_settings *s, elastori_real *dz);
 
+/* --- FOLD output (define ELASTORI_NO_FOLD to leave it out) ---
+   Writes the current state as a FOLD 1.2 file (frame_classes ["foldedForm"], 3D coordinates in
+   the caller's units): vertices_coords, edges_vertices, edges_assignment (B boundary, M/V by the
+   sign of the fold angle on creases, U for an unfolded crease, F bending and rigid edges),
+   edges_foldAngle (degrees, valley positive), faces_vertices (the triangles, counter-clockwise),
+   and elastori's own fields: vertices_elastori:support (booleans), vertices_elastori:anchor
+   ([x,y,z] or null), vertices_elastori:reaction ([x,y,z] or null), edges_elastori:forceDensity,
+   edges_elastori:axialForce, edges_elastori:stiffness, edges_elastori:restAngle (degrees),
+   edges_elastori:kind. write(user, bytes, len) returns 0 on success; a non-zero return stops
+   the writer with ELASTORI_ERROR_INVALID_ARGUMENT. */
+typedef int (*elastori_write_fn)(void *user, const char *bytes, size_t len);
+#ifndef ELASTORI_NO_FOLD
+ELASTORI_API elastori_result elastori_write_fold(elastori_model *m, elastori_write_fn write, void *user, const char *creator);
+#endif
+
 #ifdef __cplusplus
 }
 #endif
@@ -396,7 +415,7 @@ ELASTORI_API elastori_result elastori_newton_step(elastori_model *m, const elast
 #endif
 
 #ifdef ELASTORI_STATIC
-#define ELASTORI_DEF static
+#define ELASTORI_DEF ELASTORI_API
 #else
 #define ELASTORI_DEF
 #endif
@@ -804,7 +823,7 @@ static void elastori__layout(elastori_model *m, elastori__arena *a, int nv, int 
     m->qr_tau = (elastori__r *)elastori__take(a, (size_t)m_max, sizeof(elastori__r));
     m->qr_norm = (elastori__r *)elastori__take(a, (size_t)m_max, sizeof(elastori__r));
     m->qr_norm0 = (elastori__r *)elastori__take(a, (size_t)m_max, sizeof(elastori__r));
-    m->qr_work = (elastori__r *)elastori__take(a, (size_t)(n > m_max ? n : m_max), sizeof(elastori__r));
+    m->qr_work = (elastori__r *)elastori__take(a, (size_t)n + (size_t)m_max, sizeof(elastori__r)); /* BLAS: v and w */
     m->qr_perm = (int *)elastori__take(a, (size_t)m_max, sizeof(int));
     m->n = n;
     m->m_max = m_max;
@@ -1106,7 +1125,7 @@ static void elastori__default_free(void *p, size_t bytes, void *user) { (void)us
 ELASTORI_DEF elastori_result elastori_model_create(const elastori_model_desc *desc, const elastori_allocator *alloc,
                                                    elastori_model **out, elastori_error *err) {
     elastori_allocator al;
-    size_t bound, exact;
+    size_t bound = 0, exact;
     void *buf, *buf2;
     elastori_model *m;
     elastori_result res;
@@ -1536,7 +1555,7 @@ static elastori__r elastori__householder(elastori__r *x, int len, int stride, el
    columns j0..j1-1 of the column-major block starting at row k. */
 static void elastori__apply_left(elastori__r *A, size_t ld, int k, int len, elastori__r tau, const elastori__r *v, int j0, int j1,
                                  elastori__r *work) {
-    int j, i;
+    int i;
     if (tau == 0 || j1 <= j0) return;
 #ifdef ELASTORI_USE_BLAS
     {
@@ -1551,6 +1570,7 @@ static void elastori__apply_left(elastori__r *A, size_t ld, int k, int len, elas
 #endif
     }
 #else
+    int j;
     (void)work;
     for (j = j0; j < j1; ++j) {
         elastori__r *col = A + (size_t)j * ld + k, s = col[0];
@@ -2065,6 +2085,146 @@ ELASTORI_DEF elastori_result elastori_newton_step(elastori_model *m, const elast
     for (i = 0; i < rows; ++i) m->r[i] = -m->r[i];
     return elastori_solve_min_norm(m, settings, m->r, dz);
 }
+
+
+/* ---------------------------------------------------------------------------------------- */
+/* I/O: FOLD output                                                                          */
+/* ---------------------------------------------------------------------------------------- */
+#ifndef ELASTORI_NO_FOLD
+
+typedef struct elastori__out {
+    elastori_write_fn write;
+    void *user;
+    int failed;
+    char buf[512];
+    size_t len;
+} elastori__out;
+
+static void elastori__flush(elastori__out *o) {
+    if (!o->failed && o->len && o->write(o->user, o->buf, o->len) != 0) o->failed = 1;
+    o->len = 0;
+}
+
+static void elastori__put(elastori__out *o, const char *fmt, ...) {
+    va_list ap;
+    int k;
+    char tmp[160];
+    va_start(ap, fmt);
+    k = vsnprintf(tmp, sizeof tmp, fmt, ap);
+    va_end(ap);
+    if (k < 0) { o->failed = 1; return; }
+    if ((size_t)k >= sizeof tmp) k = (int)sizeof tmp - 1;
+    if (o->len + (size_t)k > sizeof o->buf) elastori__flush(o);
+    memcpy(o->buf + o->len, tmp, (size_t)k);
+    o->len += (size_t)k;
+}
+
+static void elastori__put_real(elastori__out *o, const char *sep, elastori__r v) {
+    /* shortest round-trip precision of the real type; -0 written as 0 */
+    if (v == 0) v = 0;
+#ifdef ELASTORI_FLOAT
+    elastori__put(o, "%s%.9g", sep, (double)v);
+#else
+    elastori__put(o, "%s%.17g", sep, v);
+#endif
+}
+
+static void elastori__put_xyz(elastori__out *o, const char *sep, const elastori__r *p) {
+    elastori__put_real(o, sep, p[0]);
+    elastori__put_real(o, ",", p[1]);
+    elastori__put_real(o, ",", p[2]);
+}
+
+static const char *elastori__assignment(const elastori_model *m, int e, elastori__r deg) {
+    switch (m->edge_kind[e]) {
+    case ELASTORI_EDGE_BOUNDARY: return "B";
+    case ELASTORI_EDGE_CREASE: return deg > 0 ? "V" : deg < 0 ? "M" : "U";
+    default: return "F";
+    }
+}
+
+static const char *elastori__kind_name(elastori_edge_kind k) {
+    switch (k) {
+    case ELASTORI_EDGE_BOUNDARY: return "boundary";
+    case ELASTORI_EDGE_CREASE: return "crease";
+    case ELASTORI_EDGE_BENDING: return "bending";
+    case ELASTORI_EDGE_RIGID: return "rigid";
+    default: return "default";
+    }
+}
+
+ELASTORI_DEF elastori_result elastori_write_fold(elastori_model *m, elastori_write_fn write, void *user, const char *creator) {
+    elastori__out o;
+    elastori__r *F, p[3];
+    int v, e, t, k;
+    if (!m || !write) return ELASTORI_ERROR_INVALID_ARGUMENT;
+    memset(&o, 0, sizeof o);
+    o.write = write; o.user = user;
+    F = m->d0; /* net internal forces, for the reactions */
+    elastori__forces(m, m->z, m->scale, F, NULL);
+    elastori__put(&o, "{\n  \"file_spec\": 1.2,\n  \"file_creator\": \"");
+    if (creator) {
+        const char *c;
+        for (c = creator; *c; ++c) elastori__put(&o, (*c == '"' || *c == '\\') ? "\\%c" : ((unsigned char)*c < 32 ? "?" : "%c"), *c);
+    } else elastori__put(&o, "elastori");
+    elastori__put(&o, "\",\n  \"file_classes\": [\"singleModel\"],\n  \"frame_classes\": [\"foldedForm\"],\n");
+    elastori__put(&o, "  \"frame_attributes\": [\"3D\", \"manifold\", \"orientable\"],\n  \"vertices_coords\": [");
+    for (v = 0; v < m->nv; ++v) {
+        for (k = 0; k < 3; ++k) p[k] = m->z[3 * v + k] * m->lbar + m->origin[k];
+        elastori__put_xyz(&o, v ? ",[" : "[", p);
+        elastori__put(&o, "]");
+    }
+    elastori__put(&o, "],\n  \"edges_vertices\": [");
+    for (e = 0; e < m->ne; ++e) elastori__put(&o, "%s[%d,%d]", e ? "," : "", m->edge_v[2 * e], m->edge_v[2 * e + 1]);
+    elastori__put(&o, "],\n  \"edges_assignment\": [");
+    for (e = 0; e < m->ne; ++e) {
+        int h = m->edge_hinge[e];
+        elastori__r deg = h < 0 ? 0 : elastori__fold_angle(m->z, m->hinge[h].v, m->rho[h]) * ELASTORI__DEG;
+        elastori__put(&o, "%s\"%s\"", e ? "," : "", elastori__assignment(m, e, deg));
+    }
+    elastori__put(&o, "],\n  \"edges_foldAngle\": [");
+    for (e = 0; e < m->ne; ++e) {
+        int h = m->edge_hinge[e];
+        elastori__put_real(&o, e ? "," : "", h < 0 ? 0 : elastori__fold_angle(m->z, m->hinge[h].v, m->rho[h]) * ELASTORI__DEG);
+    }
+    elastori__put(&o, "],\n  \"faces_vertices\": [");
+    for (t = 0; t < m->nt; ++t) elastori__put(&o, "%s[%d,%d,%d]", t ? "," : "", m->tri[3 * t], m->tri[3 * t + 1], m->tri[3 * t + 2]);
+    elastori__put(&o, "],\n  \"vertices_elastori:support\": [");
+    for (v = 0; v < m->nv; ++v) elastori__put(&o, "%s%s", v ? "," : "", m->support[v] ? "true" : "false");
+    elastori__put(&o, "],\n  \"vertices_elastori:anchor\": [");
+    for (v = 0; v < m->nv; ++v) {
+        int a = m->anchor_of[v];
+        if (a < 0) { elastori__put(&o, "%snull", v ? "," : ""); continue; }
+        for (k = 0; k < 3; ++k) p[k] = m->anchor_p[3 * a + k] * m->lbar + m->origin[k];
+        elastori__put_xyz(&o, v ? ",[" : "[", p);
+        elastori__put(&o, "]");
+    }
+    elastori__put(&o, "],\n  \"vertices_elastori:reaction\": [");
+    for (v = 0; v < m->nv; ++v) {
+        if (!m->support[v]) { elastori__put(&o, "%snull", v ? "," : ""); continue; }
+        for (k = 0; k < 3; ++k) p[k] = -F[3 * v + k] * m->kref / (m->scale * m->lbar);
+        elastori__put_xyz(&o, v ? ",[" : "[", p);
+        elastori__put(&o, "]");
+    }
+    elastori__put(&o, "],\n  \"edges_elastori:forceDensity\": [");
+    for (e = 0; e < m->ne; ++e) elastori__put_real(&o, e ? "," : "", m->z[3 * m->nv + e] * m->kref / (m->scale * m->lbar * m->lbar));
+    elastori__put(&o, "],\n  \"edges_elastori:axialForce\": [");
+    for (e = 0; e < m->ne; ++e) {
+        elastori__r dv[3];
+        elastori__sub(dv, m->z + 3 * m->edge_v[2 * e + 1], m->z + 3 * m->edge_v[2 * e]);
+        elastori__put_real(&o, e ? "," : "", m->z[3 * m->nv + e] * m->kref / (m->scale * m->lbar) * elastori__norm3(dv));
+    }
+    elastori__put(&o, "],\n  \"edges_elastori:stiffness\": [");
+    for (e = 0; e < m->ne; ++e) elastori__put_real(&o, e ? "," : "", m->edge_k[e]);
+    elastori__put(&o, "],\n  \"edges_elastori:restAngle\": [");
+    for (e = 0; e < m->ne; ++e) elastori__put_real(&o, e ? "," : "", m->edge_rest[e] * ELASTORI__DEG);
+    elastori__put(&o, "],\n  \"edges_elastori:kind\": [");
+    for (e = 0; e < m->ne; ++e) elastori__put(&o, "%s\"%s\"", e ? "," : "", elastori__kind_name(m->edge_kind[e]));
+    elastori__put(&o, "]\n}\n");
+    elastori__flush(&o);
+    return o.failed ? elastori__model_fail(m, ELASTORI_ERROR_INVALID_ARGUMENT, "write_fold: the write callback failed") : ELASTORI_OK;
+}
+#endif /* ELASTORI_NO_FOLD */
 
 #endif /* ELASTORI_IMPLEMENTATION_DONE */
 #endif /* ELASTORI_IMPLEMENTATION */

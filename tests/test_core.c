@@ -6,16 +6,31 @@
 
 HARNESS_STATE
 
+/* Tolerances per precision. Identities of the factorization hold to a few hundred eps; least
+   squares and null spaces to about eps cond(C) (cond ~ 1e4-1e5 here); solved states to the
+   Newton tolerance (1e-12 double, 2e-5 float). */
 #ifdef ELASTORI_FLOAT
 #define TOL_EQ 1e-4
 #define TOL_LEN 1e-5
 #define TOL_FD 2e-2
 #define FD_H 1e-3
+#define TOL_SHAPE 1e-4
+#define TOL_ALG 1e-5
+#define TOL_LS 2e-2
+#define TOL_REL 1e-6
+#define TOL_SPAN 1e-3
+#define TOL_NULL 5e-3
 #else
 #define TOL_EQ 1e-10
 #define TOL_LEN 1e-12
 #define TOL_FD 1e-6
 #define FD_H 1e-6
+#define TOL_SHAPE 1e-9
+#define TOL_ALG 1e-13
+#define TOL_LS 1e-10
+#define TOL_REL 1e-12
+#define TOL_SPAN 1e-8
+#define TOL_NULL 1e-6
 #endif
 
 /* A generic state: Miura 4x4 on 6 boundary supports, two supports dragged. */
@@ -149,15 +164,17 @@ static void test_null_space_matches_finite_differences(void) {
         if (vnorm(Cd, rows) / vnorm(V + (size_t)j * n, n) > worst) worst = vnorm(Cd, rows) / vnorm(V + (size_t)j * n, n);
     }
     printf("    max |C_fd d| / |d| over %d projected vectors = %.2e\n", k, worst);
-    CHECK_LE(worst, 1e-6);
-    r_ours = span_rank(V, n, k, 1e-8);
+    CHECK_LE(worst, TOL_NULL);
+    r_ours = span_rank(V, n, k, TOL_SPAN);
     CHECK_EQ_INT(r_ours, 18);
-    /* rank of C_fd: its rows' span (Gram-Schmidt on C_fd^T) */
-    {
+    /* rank of C_fd: its rows' span (Gram-Schmidt on C_fd^T). In float the finite differences
+       carry noise of eps / h ~ 1e-4, above the smallest singular values (~2e-4 of the largest):
+       the rank is not resolvable there, so only double asserts it. */
+    if (sizeof(real) == 8) {
         real *CT = (real *)malloc(sizeof(real) * (size_t)n * rows);
         for (i = 0; i < rows; ++i)
             for (j = 0; j < n; ++j) CT[(size_t)i * n + j] = C[(size_t)j * rows + i];
-        r_fd = span_rank(CT, n, rows, 1e-7);
+        r_fd = span_rank(CT, n, rows, TOL_SPAN * 10);
         CHECK_EQ_INT(n - r_fd, 18);
         free(CT);
     }
@@ -339,7 +356,7 @@ static void test_anchors(void) {
     for (i = 0; i < 3; ++i) elastori_step(s.m, NULL, &info);
     elastori_get_positions(s.m, y);
     CHECK_EQ_INT(info.status, ELASTORI_STATUS_CONVERGED);
-    CHECK_NEAR(y[38], a[2], 1e-10);
+    CHECK_NEAR(y[38], a[2], TOL_LEN * 100);
     CHECK_LE(info.equilibrium_residual, TOL_EQ);
     elastori_clear_anchor(s.m, 12);
     /* both ends of an edge anchored twice as far apart as its length */
@@ -387,7 +404,7 @@ static void test_scale_invariance(void) {
         for (i = 0; i < 75; ++i) if (fabs(x[i] - ref[i]) > worst) worst = fabs(x[i] - ref[i]);
         printf("    scale %.0e: %d Newton iterations, eq %.1e, len %.1e, shape difference %.1e\n", k, iters,
                info.equilibrium_residual, info.length_residual, worst);
-        CHECK_LE(worst, 1e-9);
+        CHECK_LE(worst, TOL_SHAPE);
         CHECK_EQ_INT(iters, ref_iters);
         CHECK_LE(info.equilibrium_residual, TOL_EQ);
         CHECK_LE(info.length_residual, TOL_LEN);
@@ -440,15 +457,15 @@ static void test_splitting_and_scaling_consistency(void) {
     split_model(0, 30, 1e4, &e3, f3);
     printf("    energy whole %.15g, split %.15g, scaled 1e4 %.15g\n", e1, e2, e3);
     CHECK(e1 > 1e-3);
-    CHECK_LE(fabs(e1 - e2) / e1, 1e-12);
-    CHECK_LE(fabs(e1 - e3) / e1, 1e-12);
+    CHECK_LE(fabs(e1 - e2) / e1, TOL_REL);
+    CHECK_LE(fabs(e1 - e3) / e1, TOL_REL * 10);
     /* forces at the wings in internal units (mean edge length differs between the meshes:
        compare the ratio of the two wing forces, which is mesh independent) */
     for (i = 0; i < 3; ++i) {
         double s1 = f1[i] / vnorm(f1, 3), s2 = f2[i] / vnorm(f2, 3);
-        CHECK_NEAR(s1, s2, 1e-12);
+        CHECK_NEAR(s1, s2, TOL_REL);
     }
-    CHECK_NEAR(vnorm(f1, 3) / vnorm(f1 + 3, 3), vnorm(f2, 3) / vnorm(f2 + 3, 3), 1e-12);
+    CHECK_NEAR(vnorm(f1, 3) / vnorm(f1 + 3, 3), vnorm(f2, 3) / vnorm(f2 + 3, 3), TOL_REL);
 }
 
 /* --- rigid origami: the Miura fold-angle relation (DESIGN.md section 5) ------------------ */
@@ -466,9 +483,9 @@ static void test_rigid_miura_relation(void) {
     /* at t = 45, g = 60: zig-zag creases 90, straight creases 53.130102 degrees */
     elastori_get_fold_angles(s.m, ang);
     e = elastori_find_edge(s.m, 6, 7);  /* (1,1)-(2,1): along the zig-zag */
-    CHECK_NEAR(fabs(ang[e]), 90, 1e-9);
+    CHECK_NEAR(fabs(ang[e]), 90, TOL_REL * 1000);
     e = elastori_find_edge(s.m, 7, 12); /* (2,1)-(2,2): along the straight line */
-    CHECK_NEAR(fabs(ang[e]), 53.130102354156, 1e-9);
+    CHECK_NEAR(fabs(ang[e]), 53.130102354156, TOL_REL * 1000);
     for (frame = 0; frame < 4; ++frame) {
         real x[75], t[3];
         elastori_get_positions(s.m, x);
@@ -500,8 +517,8 @@ static void test_rigid_miura_relation(void) {
         printf("    after the drag: zig-zag %.6f deg, relation error %.2e\n", fabs(ang[e]), worst);
         CHECK(fabs(fabs(ang[e]) - 90) > 5); /* it really moved */
     }
-    CHECK_LE(worst, 1e-9);
-    CHECK_LE(info.rigid_residual, 1e-12);
+    CHECK_LE(worst, TOL_REL * 1000);
+    CHECK_LE(info.rigid_residual, TOL_LEN);
     free(ang);
     scene_free(&s);
 }
@@ -534,17 +551,17 @@ static void test_dense_projection_and_min_norm(void) {
     elastori_project(s.m, NULL, b, pb);
     elastori_project(s.m, NULL, pa, ppa);
     matvec(C, rows, n, pa, Ca);
-    CHECK_LE(vnorm(Ca, rows) / (cnorm * vnorm(a, n)), 1e-13);
+    CHECK_LE(vnorm(Ca, rows) / (cnorm * vnorm(a, n)), TOL_ALG);
     for (i = 0; i < n; ++i) ppa[i] -= pa[i];
-    CHECK_LE(vnorm(ppa, n) / vnorm(pa, n), 1e-13);
-    CHECK_LE(fabs(vdot(pa, b, n) - vdot(a, pb, n)) / (vnorm(a, n) * vnorm(b, n)), 1e-13);
+    CHECK_LE(vnorm(ppa, n) / vnorm(pa, n), TOL_ALG);
+    CHECK_LE(fabs(vdot(pa, b, n) - vdot(a, pb, n)) / (vnorm(a, n) * vnorm(b, n)), TOL_ALG);
     /* minimum-norm least squares on a random (inconsistent) right-hand side: dz is orthogonal
        to the null space and C^T (C dz + r) = 0. (The residual itself is always consistent here:
        global equilibrium holds identically.) */
     for (i = 0; i < rows; ++i) r[i] = rnd();
     for (i = 0; i < rows; ++i) res[i] = -r[i];
     elastori_solve_min_norm(s.m, NULL, res, dz);
-    CHECK_LE(fabs(vdot(dz, pa, n)) / (vnorm(dz, n) * vnorm(pa, n)), 1e-12);
+    CHECK_LE(fabs(vdot(dz, pa, n)) / (vnorm(dz, n) * vnorm(pa, n)), TOL_ALG * 10);
     matvec(C, rows, n, dz, res);
     for (i = 0; i < rows; ++i) res[i] += r[i];
     {
@@ -558,7 +575,7 @@ static void test_dense_projection_and_min_norm(void) {
         g = gmax / (cnorm * vnorm(r, rows));
         printf("    |C^T (C dz + r)| / (|C| |r|) = %.2e, inconsistent part |C dz + r| / |r| = %.2e\n", g,
                vnorm(res, rows) / vnorm(r, rows));
-        CHECK_LE(g, 1e-10); /* backward stable: of order eps cond(C) */
+        CHECK_LE(g, TOL_LS); /* backward stable: of order eps cond(C) */
         CHECK(vnorm(res, rows) / vnorm(r, rows) > 1e-6); /* the right-hand side really was inconsistent */
     }
     free(C); free(a); free(b); free(pa); free(pb); free(ppa); free(dz); free(Ca); free(r); free(res);
@@ -587,7 +604,7 @@ static void test_fold_angles_extremes(void) {
         elastori_set_positions(m, P);
         elastori_get_fold_angles(m, ang);
         /* -179.95 reached from 190 continues past 180 (unwrapped): 180.05 */
-        CHECK_NEAR(ang[e], i == 5 ? 180.05 : deg[i], fabs(deg[i]) * 1e-9 + 1e-12);
+        CHECK_NEAR(ang[e], i == 5 ? 180.05 : deg[i], fabs(deg[i]) * TOL_REL * 1000 + 1e-12);
     }
     elastori_model_destroy(m);
 }

@@ -1,0 +1,80 @@
+# elastori: `make demo` runs the paper's Fig. 5 scene, `make test` runs every test.
+# Needs a C compiler and make; a C++ compiler and OpenBLAS are used when present.
+CC ?= cc
+CXX ?= c++
+CFLAGS ?= -O2 -g
+WARN = -std=c99 -Wall -Wextra -pedantic -Werror
+CXXWARN = -std=c++11 -Wall -Wextra -pedantic -Werror
+LDLIBS = -lm
+B = build
+HDR = elastori.h
+
+HAVE_CXX := $(shell command -v $(CXX) >/dev/null 2>&1 && echo yes)
+HAVE_BLAS := $(shell $(CC) tests/probe_blas.c -o /dev/null -lopenblas 2>/dev/null && echo yes)
+
+.PHONY: all demo examples test check-builds clean
+
+all: $(B)/elastori examples
+
+$(B):
+	mkdir -p $(B)
+
+$(B)/elastori: cli/elastori.c $(HDR) | $(B)
+	$(CC) $(WARN) -D_POSIX_C_SOURCE=200809L $(CFLAGS) $< -o $@ $(LDLIBS)
+
+EXAMPLES = $(B)/demo_fig5 $(B)/host_loop
+examples: $(EXAMPLES)
+$(B)/%: examples/%.c $(HDR) | $(B)
+	$(CC) $(WARN) $(CFLAGS) $< -o $@ $(LDLIBS)
+
+demo: $(B)/demo_fig5
+	./$(B)/demo_fig5
+
+# --- tests ---------------------------------------------------------------------------------
+WRAP = -Wl,--wrap=malloc,--wrap=calloc,--wrap=realloc
+$(B)/test_core: tests/test_core.c tests/test_util.h tests/harness.h $(HDR) | $(B)
+	$(CC) $(WARN) $(CFLAGS) $< -o $@ $(LDLIBS)
+$(B)/test_core_float: tests/test_core.c tests/test_util.h tests/harness.h $(HDR) | $(B)
+	$(CC) $(WARN) $(CFLAGS) -DELASTORI_FLOAT $< -o $@ $(LDLIBS)
+$(B)/test_api: tests/test_api.c tests/test_util.h tests/harness.h $(HDR) | $(B)
+	$(CC) $(WARN) $(CFLAGS) $< -o $@ $(LDLIBS) -lpthread $(WRAP)
+$(B)/test_api_float: tests/test_api.c tests/test_util.h tests/harness.h $(HDR) | $(B)
+	$(CC) $(WARN) $(CFLAGS) -DELASTORI_FLOAT $< -o $@ $(LDLIBS) -lpthread $(WRAP)
+$(B)/test_static: tests/static_tu.c tests/static_main.c $(HDR) | $(B)
+	$(CC) $(WARN) $(CFLAGS) -DSTATIC_TU_NAME=static_a -c tests/static_tu.c -o $(B)/static_a.o
+	$(CC) $(WARN) $(CFLAGS) -DSTATIC_TU_NAME=static_b -c tests/static_tu.c -o $(B)/static_b.o
+	$(CC) $(WARN) $(CFLAGS) tests/static_main.c $(B)/static_a.o $(B)/static_b.o -o $@ $(LDLIBS)
+$(B)/test_cpp: tests/cpp_impl.cpp tests/cpp_use.cpp $(HDR) | $(B)
+	$(CXX) $(CXXWARN) $(CFLAGS) tests/cpp_impl.cpp tests/cpp_use.cpp -o $@ $(LDLIBS)
+$(B)/test_blas: tests/blas_tu.c tests/test_blas.c $(HDR) | $(B)
+	$(CC) $(WARN) $(CFLAGS) -DBLAS_TU_NAME=run_plain -c tests/blas_tu.c -o $(B)/blas_plain.o
+	$(CC) $(WARN) $(CFLAGS) -DELASTORI_USE_BLAS -DBLAS_TU_NAME=run_blas -c tests/blas_tu.c -o $(B)/blas_blas.o
+	$(CC) $(WARN) $(CFLAGS) tests/test_blas.c $(B)/blas_plain.o $(B)/blas_blas.o -o $@ -lopenblas $(LDLIBS)
+
+TESTS = $(B)/test_core $(B)/test_core_float $(B)/test_api $(B)/test_api_float $(B)/test_static
+RUNS = ./$(B)/test_core ./$(B)/test_core_float ./$(B)/test_api ./$(B)/test_api_float ./$(B)/test_static \
+       "sh tests/test_cli.sh $(B)/elastori" ./$(B)/demo_fig5 ./$(B)/host_loop
+ifeq ($(HAVE_CXX),yes)
+TESTS += $(B)/test_cpp
+RUNS += ./$(B)/test_cpp
+else
+RUNS += "echo 'C++ build: no C++ compiler ($(CXX)), skipped'; echo '0 passed, 0 failed, 1 skipped'"
+endif
+ifeq ($(HAVE_BLAS),yes)
+TESTS += $(B)/test_blas
+RUNS += "OPENBLAS_NUM_THREADS=1 ./$(B)/test_blas"
+else
+RUNS += "echo 'BLAS agreement: no cblas.h / -lopenblas (apt-get install libopenblas-dev), skipped'; echo '0 passed, 0 failed, 1 skipped'"
+endif
+
+test: $(TESTS) all
+	sh tests/run.sh $(RUNS)
+
+# --- the same suite under other compilers and sanitizers ------------------------------------
+SAN = -fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer
+check-builds: | $(B)
+	$(MAKE) --no-print-directory B=$(B)/gcc-san CC=gcc CFLAGS="-O1 -g $(SAN)" test
+	$(MAKE) --no-print-directory B=$(B)/clang CC=clang CXX=clang++ CFLAGS="-O2 -g" test
+
+clean:
+	rm -rf $(B)

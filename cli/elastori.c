@@ -1,0 +1,273 @@
+/* build/elastori: the command-line tool for batch and headless use.
+
+   elastori solve SCENE [OPTIONS]   run the frames, write the final state
+   elastori info  SCENE [OPTIONS]   print one JSON object: vertices, edges, hinges, unknowns,
+                                    equations, rank, nullity
+   Bad arguments: a one-line error naming the argument, exit status 2. */
+#define ELASTORI_IMPLEMENTATION
+#include "../elastori.h"
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <errno.h>
+#include <math.h>
+
+#define MAX_LIST 4096
+
+typedef struct drag {
+    int v;
+    double p[3];
+} drag;
+
+typedef struct options {
+    const char *command;
+    elastori_scene_params scene;
+    int have_scene;
+    int supports[MAX_LIST], nsupports;
+    int anchors[MAX_LIST], nanchors;
+    drag drags[MAX_LIST];
+    int ndrags;
+    int frames;
+    int json;
+    int rigid_panels;
+    const char *out;
+    elastori_settings settings;
+} options;
+
+static void usage(FILE *f) {
+    fputs("usage: elastori solve SCENE [OPTIONS]   run the frames, write the final state\n"
+          "       elastori info  SCENE [OPTIONS]   print one JSON object (counts, rank, nullity)\n"
+          "SCENE:   --miura MxN[:a,b,sector_deg,tilt_deg] | --eggbox MxN[:pitch,height]\n"
+          "         | --fold FILE (not yet available)   add --flat for the flat (bifurcation) state\n"
+          "OPTIONS: --support I,J,...  --anchor I,J,... (pinned where they are)\n"
+          "         --drag I:X,Y,Z (repeatable; a target position)  --frames N (default 10)\n"
+          "         --solver dense|cg  --out FILE.fold  --json (final info as one JSON object)\n"
+          "         --tolerance T  --max-newton N  --sub-steps N  --max-step S (mean edge lengths)\n"
+          "         --force-density-scale S  --plain-projection  --rigid-panels\n",
+          f);
+}
+
+static void die(const char *arg, const char *why) {
+    fprintf(stderr, "elastori: %s: %s\n", arg, why);
+    exit(2);
+}
+
+static double parse_double(const char *s, const char *arg) {
+    char *end;
+    double v;
+    errno = 0;
+    v = strtod(s, &end);
+    if (end == s || *end || errno || !isfinite(v)) die(arg, "expected a finite number");
+    return v;
+}
+
+static int parse_int(const char *s, const char *arg, int lo, int hi) {
+    char *end;
+    long v;
+    errno = 0;
+    v = strtol(s, &end, 10);
+    if (end == s || *end || errno || v < lo || v > hi) die(arg, "expected an integer in range");
+    return (int)v;
+}
+
+/* "a,b,c" into up to max numbers; returns the count */
+static int parse_numbers(const char *s, double *out, int max, const char *arg) {
+    char buf[512], *tok, *save = NULL;
+    int n = 0;
+    if (strlen(s) >= sizeof buf) die(arg, "value too long");
+    strcpy(buf, s);
+    for (tok = strtok_r(buf, ",", &save); tok; tok = strtok_r(NULL, ",", &save)) {
+        if (n >= max) die(arg, "too many values");
+        out[n++] = parse_double(tok, arg);
+    }
+    return n;
+}
+
+static int parse_ints(const char *s, int *out, int max, const char *arg) {
+    char buf[65536], *tok, *save = NULL;
+    int n = 0;
+    if (strlen(s) >= sizeof buf) die(arg, "value too long");
+    strcpy(buf, s);
+    for (tok = strtok_r(buf, ",", &save); tok; tok = strtok_r(NULL, ",", &save)) {
+        if (n >= max) die(arg, "too many values");
+        out[n++] = parse_int(tok, arg, 0, 100000000);
+    }
+    if (!n) die(arg, "expected a list of vertex indices");
+    return n;
+}
+
+/* "MxN[:p1,p2,...]" */
+static void parse_grid(const char *s, elastori_scene_params *p, double *par, int maxpar, int *npar, const char *arg) {
+    char buf[256], *colon, *x;
+    if (strlen(s) >= sizeof buf) die(arg, "value too long");
+    strcpy(buf, s);
+    colon = strchr(buf, ':');
+    if (colon) *colon = 0;
+    x = strchr(buf, 'x');
+    if (!x) die(arg, "expected MxN, e.g. 4x4");
+    *x = 0;
+    p->m = parse_int(buf, arg, 1, 2000);
+    p->n = parse_int(x + 1, arg, 1, 2000);
+    *npar = colon ? parse_numbers(colon + 1, par, maxpar, arg) : 0;
+}
+
+static const char *need(int argc, char **argv, int *i) {
+    if (*i + 1 >= argc) die(argv[*i], "missing value");
+    return argv[++*i];
+}
+
+static void parse(int argc, char **argv, options *o) {
+    int i;
+    memset(o, 0, sizeof *o);
+    o->frames = 10;
+    if (argc < 2) { usage(stderr); exit(2); }
+    o->command = argv[1];
+    if (!strcmp(o->command, "-h") || !strcmp(o->command, "--help")) { usage(stdout); exit(0); }
+    if (strcmp(o->command, "solve") && strcmp(o->command, "info")) die(o->command, "unknown command (solve or info)");
+    for (i = 2; i < argc; ++i) {
+        const char *a = argv[i];
+        double par[8];
+        int np;
+        if (!strcmp(a, "--miura") || !strcmp(a, "--eggbox")) {
+            if (o->have_scene) die(a, "only one SCENE");
+            o->scene.kind = !strcmp(a, "--miura") ? ELASTORI_SCENE_MIURA : ELASTORI_SCENE_EGGBOX;
+            parse_grid(need(argc, argv, &i), &o->scene, par, 4, &np, a);
+            if (o->scene.kind == ELASTORI_SCENE_MIURA) {
+                if (np > 0) o->scene.a = par[0];
+                if (np > 1) o->scene.b = par[1];
+                if (np > 2) o->scene.sector_deg = par[2];
+                if (np > 3) { o->scene.tilt_deg = par[3]; if (par[3] == 0) o->scene.flat = 1; }
+                if ((np > 0 && par[0] <= 0) || (np > 1 && par[1] <= 0) || (np > 2 && (par[2] <= 0 || par[2] >= 90)) ||
+                    (np > 3 && (par[3] < 0 || par[3] >= 90)))
+                    die(a, "need a, b > 0, 0 < sector < 90, 0 <= tilt < 90 (degrees)");
+            } else {
+                if (np > 2) die(a, "expected MxN[:pitch,height]");
+                if (np > 0) { if (par[0] <= 0) die(a, "pitch must be > 0"); o->scene.pitch = par[0]; }
+                if (np > 1) { o->scene.height = par[1]; if (par[1] == 0) o->scene.flat = 1; }
+            }
+            o->have_scene = 1;
+        } else if (!strcmp(a, "--fold")) {
+            (void)need(argc, argv, &i);
+            die(a, "FOLD import is not available yet (issue 4)");
+        } else if (!strcmp(a, "--flat")) o->scene.flat = 1;
+        else if (!strcmp(a, "--support")) o->nsupports = parse_ints(need(argc, argv, &i), o->supports, MAX_LIST, a);
+        else if (!strcmp(a, "--anchor")) o->nanchors = parse_ints(need(argc, argv, &i), o->anchors, MAX_LIST, a);
+        else if (!strcmp(a, "--drag")) {
+            const char *v = need(argc, argv, &i), *colon = strchr(v, ':');
+            char idx[32];
+            if (!colon || colon - v >= (long)sizeof idx) die(a, "expected I:X,Y,Z");
+            if (o->ndrags >= MAX_LIST) die(a, "too many drags");
+            memcpy(idx, v, (size_t)(colon - v)); idx[colon - v] = 0;
+            o->drags[o->ndrags].v = parse_int(idx, a, 0, 100000000);
+            if (parse_numbers(colon + 1, o->drags[o->ndrags].p, 3, a) != 3) die(a, "expected I:X,Y,Z");
+            o->ndrags++;
+        } else if (!strcmp(a, "--frames")) o->frames = parse_int(need(argc, argv, &i), a, 0, 10000000);
+        else if (!strcmp(a, "--solver")) {
+            const char *v = need(argc, argv, &i);
+            if (!strcmp(v, "cg")) die(a, "the matrix-free CG back-end is not available yet (issue 3)");
+            if (strcmp(v, "dense")) die(a, "expected dense or cg");
+        } else if (!strcmp(a, "--out")) o->out = need(argc, argv, &i);
+        else if (!strcmp(a, "--json")) o->json = 1;
+        else if (!strcmp(a, "--tolerance")) {
+            o->settings.tolerance = (elastori_real)parse_double(need(argc, argv, &i), a);
+            if (!(o->settings.tolerance > 0)) die(a, "must be > 0");
+        } else if (!strcmp(a, "--max-newton")) o->settings.max_newton = parse_int(need(argc, argv, &i), a, 1, 100000);
+        else if (!strcmp(a, "--sub-steps")) o->settings.sub_steps = parse_int(need(argc, argv, &i), a, 1, 100000);
+        else if (!strcmp(a, "--max-step")) {
+            o->settings.max_step = (elastori_real)parse_double(need(argc, argv, &i), a);
+            if (!(o->settings.max_step > 0)) die(a, "must be > 0");
+        } else if (!strcmp(a, "--force-density-scale")) {
+            o->settings.force_density_scale = (elastori_real)parse_double(need(argc, argv, &i), a);
+            if (!(o->settings.force_density_scale > 0)) die(a, "must be > 0");
+        } else if (!strcmp(a, "--plain-projection")) o->settings.plain_projection = 1;
+        else if (!strcmp(a, "--rigid-panels")) o->rigid_panels = 1;
+        else die(a, "unknown option (see elastori --help)");
+    }
+    if (!o->have_scene) die(o->command, "missing SCENE (--miura MxN or --eggbox MxN)");
+}
+
+static int write_file(void *user, const char *bytes, size_t len) {
+    return fwrite(bytes, 1, len, (FILE *)user) == len ? 0 : 1;
+}
+
+static void print_info_json(const elastori_info *info, int frames, int iterations) {
+    printf("{\"status\": \"%s\", \"frames\": %d, \"newton_iterations\": %d, \"rank\": %d, \"nullity\": %d, "
+           "\"equilibrium_residual\": %.3e, \"length_residual\": %.3e, \"anchor_residual\": %.3e, "
+           "\"rigid_residual\": %.3e}\n",
+           elastori_status_string(info->status), frames, iterations, info->rank, info->nullity,
+           (double)info->equilibrium_residual, (double)info->length_residual, (double)info->anchor_residual,
+           (double)info->rigid_residual);
+}
+
+int main(int argc, char **argv) {
+    options o;
+    int nv, nf, ni, i, f, iterations = 0;
+    elastori_real *coords, *x, *R;
+    int *sizes, *fv;
+    elastori_model_desc desc;
+    elastori_model *m;
+    elastori_error err;
+    elastori_info info;
+    parse(argc, argv, &o);
+    if (elastori_scene_counts(&o.scene, &nv, &nf, &ni, &err) != ELASTORI_OK) die("SCENE", err.message);
+    coords = (elastori_real *)malloc(sizeof *coords * 3 * (size_t)nv);
+    x = (elastori_real *)malloc(sizeof *x * 3 * (size_t)nv);
+    R = (elastori_real *)malloc(sizeof *R * 3 * (size_t)nv);
+    sizes = (int *)malloc(sizeof *sizes * (size_t)nf);
+    fv = (int *)malloc(sizeof *fv * (size_t)ni);
+    if (!coords || !x || !R || !sizes || !fv) { fprintf(stderr, "elastori: out of memory\n"); return 1; }
+    if (elastori_scene_generate(&o.scene, coords, sizes, fv, &desc, &err) != ELASTORI_OK) die("SCENE", err.message);
+    if (o.rigid_panels) desc.diagonal_kind = ELASTORI_EDGE_RIGID;
+    desc.max_anchors = o.nanchors > 16 ? o.nanchors : 0;
+    if (elastori_model_create(&desc, NULL, &m, &err) != ELASTORI_OK) die("SCENE", err.message);
+    for (i = 0; i < o.nsupports; ++i)
+        if (elastori_set_support(m, o.supports[i], 1) != ELASTORI_OK) die("--support", elastori_model_error(m));
+    elastori_get_positions(m, x);
+    for (i = 0; i < o.nanchors; ++i) {
+        if (o.anchors[i] >= nv) die("--anchor", "vertex index out of range");
+        if (elastori_set_anchor(m, o.anchors[i], x + 3 * o.anchors[i]) != ELASTORI_OK) die("--anchor", elastori_model_error(m));
+    }
+    for (i = 0; i < o.ndrags; ++i) {
+        elastori_real p[3];
+        p[0] = (elastori_real)o.drags[i].p[0]; p[1] = (elastori_real)o.drags[i].p[1]; p[2] = (elastori_real)o.drags[i].p[2];
+        if (elastori_set_drag(m, o.drags[i].v, p) != ELASTORI_OK) die("--drag", elastori_model_error(m));
+    }
+    if (!strcmp(o.command, "info")) {
+        int rank, nullity;
+        elastori_rank(m, &o.settings, &rank, &nullity);
+        printf("{\"vertices\": %d, \"edges\": %d, \"triangles\": %d, \"hinges\": %d, \"active_hinges\": %d, "
+               "\"supports\": %d, \"anchors\": %d, \"unknowns\": %d, \"equations\": %d, \"rank\": %d, \"nullity\": %d, "
+               "\"memory_bytes\": %lu}\n",
+               elastori_vertex_count(m), elastori_edge_count(m), elastori_triangle_count(m), elastori_hinge_count(m),
+               elastori_active_hinge_count(m), o.nsupports, o.nanchors, elastori_unknown_count(m), elastori_equation_count(m),
+               rank, nullity, (unsigned long)elastori_model_memory(m));
+        info.status = ELASTORI_STATUS_CONVERGED;
+        goto done;
+    }
+    memset(&info, 0, sizeof info);
+    if (elastori_evaluate(m, &o.settings, &info) != ELASTORI_OK) die("settings", elastori_model_error(m));
+    for (f = 0; f < o.frames; ++f) {
+        if (elastori_step(m, &o.settings, &info) != ELASTORI_OK) die("settings", elastori_model_error(m));
+        iterations += info.newton_iterations;
+        if (info.status == ELASTORI_STATUS_NON_FINITE) break;
+    }
+    if (o.out) {
+        FILE *fp = fopen(o.out, "wb");
+        if (!fp) die("--out", "cannot open the file for writing");
+        if (elastori_write_fold(m, write_file, fp, "elastori 0.1.0") != ELASTORI_OK || fclose(fp) != 0) die("--out", "write failed");
+    }
+    if (o.json) print_info_json(&info, o.frames, iterations);
+    else {
+        elastori_get_reactions(m, R);
+        printf("status %s after %d frames (%d Newton iterations); equilibrium %.2e, lengths %.2e\n",
+               elastori_status_string(info.status), o.frames, iterations, (double)info.equilibrium_residual,
+               (double)info.length_residual);
+        for (i = 0; i < nv; ++i)
+            if (elastori_is_support(m, i))
+                printf("  support %4d  reaction (% .6e, % .6e, % .6e)\n", i, (double)R[3 * i], (double)R[3 * i + 1], (double)R[3 * i + 2]);
+    }
+done:
+    elastori_model_destroy(m);
+    free(coords); free(x); free(R); free(sizes); free(fv);
+    return info.status == ELASTORI_STATUS_NON_FINITE ? 1 : 0;
+}

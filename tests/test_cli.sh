@@ -1,0 +1,48 @@
+#!/bin/sh
+# The command-line tool: its JSON, its exit codes, its FOLD output. Needs only sh and grep.
+bin=${1:-build/elastori}
+tmp=${TMPDIR:-/tmp}/elastori_cli_$$
+mkdir -p "$tmp"
+pass=0; fail=0
+ok() { pass=$((pass + 1)); }
+no() { fail=$((fail + 1)); echo "    FAIL: $1"; }
+expect() { # name, command output, pattern
+    if printf '%s' "$2" | grep -q -- "$3"; then ok; else no "$1: expected '$3' in: $2"; fi
+}
+echo "elastori command-line tests"
+
+out=$($bin info --miura 4x4 --support 0,2,4,20,22,24)
+expect "info counts" "$out" '"vertices": 25, "edges": 56'
+expect "info nullity" "$out" '"unknowns": 131, "equations": 113, "rank": 113, "nullity": 18'
+out=$($bin info --eggbox 4x4 --support 0,4,20,24)
+expect "eggbox nullity" "$out" '"nullity": 12'
+out=$($bin info --miura 4x4:1,1,60,0 --support 0,2,4,20,22,24)
+expect "flat miura nullity" "$out" '"nullity": 32'
+
+out=$($bin solve --miura 4x4 --support 0,2,4,20,22,24 --drag 0:0,0,1 --frames 6 --json --out "$tmp/o.fold")
+expect "solve converges" "$out" '"status": "converged"'
+expect "solve nullity" "$out" '"nullity": 18'
+f=$(cat "$tmp/o.fold")
+expect "fold spec" "$f" '"file_spec": 1.2'
+expect "fold frame class" "$f" '"frame_classes": \["foldedForm"\]'
+expect "fold supports" "$f" '"vertices_elastori:support": \[true,false,true'
+expect "fold reaction" "$f" '"vertices_elastori:reaction": \[\['
+n=$(printf '%s' "$f" | grep -o '"F"' | wc -l)
+[ "$n" -eq 16 ] && ok || no "16 bending edges written as F, got $n"
+out=$($bin solve --miura 3x3 --anchor 5 --drag 5:9,9,9 --frames 2)
+expect "anchored vertex does not follow a drag" "$out" 'status converged'
+
+for args in "solve --miura 4y4" "solve --miura 4x4 --frames -1" "solve --miura 4x4 --bogus" "solve" \
+            "solve --miura 4x4 --drag 3:1,2" "solve --miura 4x4 --support 99" "frobnicate --miura 2x2" \
+            "solve --miura 4x4 --tolerance nan" "solve --miura 4x4:1,1,95,30"; do
+    err=$($bin $args 2>&1 >/dev/null); code=$?
+    [ $code -eq 2 ] && ok || no "'$args' exit $code (expected 2)"
+    lines=$(printf '%s\n' "$err" | wc -l)
+    [ "$lines" -eq 1 ] && ok || no "'$args': expected one line of error, got: $err"
+    expect "'$args' message" "$err" '^elastori: '
+done
+err=$($bin solve --miura 4x4 --support 99 2>&1); expect "support message names vertex" "$err" 'vertex 99'
+err=$($bin solve --miura 4x4 --bogus 2>&1); expect "unknown option named" "$err" '--bogus'
+rm -rf "$tmp"
+echo "$pass passed, $fail failed, 0 skipped"
+[ $fail -eq 0 ]
