@@ -126,7 +126,10 @@ typedef enum elastori_edge_kind {
 } elastori_edge_kind;
 
 typedef enum elastori_solver {
-    ELASTORI_SOLVER_DENSE = 0 /* complete orthogonal decomposition (Householder QR, pivoting) */
+    ELASTORI_SOLVER_DENSE = 0, /* complete orthogonal decomposition (Householder QR, pivoting):
+                                  small models, the reference, rank and null-space queries */
+    ELASTORI_SOLVER_SPARSE     /* LDL^T of the quasi-definite KKT matrix in a nested-dissection
+                                  order, with iterative refinement: large models */
 } elastori_solver;
 
 typedef struct elastori_error {
@@ -206,6 +209,7 @@ typedef struct elastori_info {
     elastori_status status;
     int newton_iterations;           /* summed over sub-steps */
     int factorizations;
+    int refinements;                 /* sparse back-end: refinement steps summed over solves */
     int rank;                        /* of C at the last factorization (0 if none) */
     int nullity;                     /* unknowns - rank */
     elastori_real equilibrium_residual; /* max_u |F_u| / (kref / lbar), non-support u */
@@ -529,12 +533,21 @@ struct elastori_model {
     elastori__r *z;          /* n: the state */
     elastori__r lbar, kref, origin[3];
     elastori__r scale;       /* force-density scale s of the current state */
+    /* Jacobian blocks (see the Jacobian section) */
+    int *nb_start, *nb, nnb;
+    int *edge_blk, *hinge_blk;
+    elastori__r *xblk, *wvec, *gvec;
     /* workspace */
     elastori__r *z_backup, *z_trial, *r, *r_trial, *dz, *d0;
     elastori__r *CT;         /* dense: n x m_max, C transposed, column-major */
     elastori__r *qr_tau, *qr_norm, *qr_norm0, *qr_work;
     int *qr_perm;
     int m_max, qr_rank, qr_m, qr_cod;
+    /* sparse back-end (see its section) */
+    int solver;
+    int sp_N, sp_nnzL;
+    int *sp_perm, *sp_pinv, *sp_Kp, *sp_Ki, *sp_map, *sp_parent, *sp_Lp, *sp_Li, *sp_flag, *sp_pattern, *sp_stack, *sp_Lnz;
+    elastori__r *sp_Kx, *sp_Lx, *sp_D, *sp_y, *sp_b, *sp_s, *sp_t, *sp_rhs, *sp_full;
     elastori__r qr_inconsistency;
     size_t memory;
     const elastori_allocator *alloc_used;
@@ -751,7 +764,7 @@ static elastori_result elastori__check_desc(const elastori_model_desc *d, elasto
         return elastori__fail(err, ELASTORI_ERROR_INVALID_ARGUMENT, "model: diagonal_kind must be BENDING or RIGID");
     if (!elastori__finite(d->crease_stiffness) || d->crease_stiffness < 0 || !elastori__finite(d->bending_stiffness) || d->bending_stiffness < 0)
         return elastori__fail(err, ELASTORI_ERROR_INVALID_ARGUMENT, "model: crease/bending stiffness must be finite and >= 0");
-    if ((int)d->solver != ELASTORI_SOLVER_DENSE) return elastori__fail(err, ELASTORI_ERROR_INVALID_ARGUMENT, "model: unknown solver %d", (int)d->solver);
+    if ((int)d->solver != ELASTORI_SOLVER_DENSE && (int)d->solver != ELASTORI_SOLVER_SPARSE) return elastori__fail(err, ELASTORI_ERROR_INVALID_ARGUMENT, "model: unknown solver %d", (int)d->solver);
     for (i = 0; i < d->dim * d->vertex_count; ++i)
         if (!elastori__finite(d->coords[i]))
             return elastori__fail(err, ELASTORI_ERROR_NON_FINITE, "model: coords of vertex %d are not finite", i / d->dim);
@@ -790,7 +803,8 @@ static elastori_result elastori__check_desc(const elastori_model_desc *d, elasto
 
 /* Lays out every array of the model in the arena; with a NULL base it only counts. The same
    function sizes and builds, so the two cannot disagree. */
-static void elastori__layout(elastori_model *m, elastori__arena *a, int nv, int ne, int nt, int nh, int nrigid, int max_anchors) {
+static void elastori__layout(elastori_model *m, elastori__arena *a, int nv, int ne, int nt, int nh, int nrigid, int max_anchors,
+                             elastori_solver solver) {
     int n = 3 * nv + ne + nrigid;
     int m_max = 3 * nv + ne + 3 * max_anchors + nrigid;
     m->tri = (int *)elastori__take(a, (size_t)3 * (size_t)nt, sizeof(int));
@@ -817,6 +831,10 @@ static void elastori__layout(elastori_model *m, elastori__arena *a, int nv, int 
     m->d0 = (elastori__r *)elastori__take(a, (size_t)n, sizeof(elastori__r));
     m->r = (elastori__r *)elastori__take(a, (size_t)m_max, sizeof(elastori__r));
     m->r_trial = (elastori__r *)elastori__take(a, (size_t)m_max, sizeof(elastori__r));
+    m->n = n;
+    m->m_max = m_max;
+    m->solver = (int)solver;
+    if (solver != ELASTORI_SOLVER_DENSE) return;
     /* dense back-end */
     if (n > 0 && (size_t)m_max > ((size_t)-1) / sizeof(elastori__r) / (size_t)n) { a->overflow = 1; return; }
     m->CT = (elastori__r *)elastori__take(a, (size_t)n * (size_t)m_max, sizeof(elastori__r));
@@ -825,8 +843,6 @@ static void elastori__layout(elastori_model *m, elastori__arena *a, int nv, int 
     m->qr_norm0 = (elastori__r *)elastori__take(a, (size_t)m_max, sizeof(elastori__r));
     m->qr_work = (elastori__r *)elastori__take(a, (size_t)n + (size_t)m_max, sizeof(elastori__r)); /* BLAS: v and w */
     m->qr_perm = (int *)elastori__take(a, (size_t)m_max, sizeof(int));
-    m->n = n;
-    m->m_max = m_max;
 }
 
 /* Scratch used only while the edges are found: one bucket entry per half-edge. */
@@ -836,7 +852,7 @@ typedef struct elastori__half {
 
 static int elastori__max_anchors(const elastori_model_desc *d) { return d->max_anchors > 0 ? d->max_anchors : 16; }
 
-ELASTORI_DEF elastori_result elastori_model_size(const elastori_model_desc *desc, size_t *bytes, elastori_error *err) {
+static elastori_result elastori__size_bound(const elastori_model_desc *desc, size_t *bytes, elastori_error *err) {
     elastori__counts c;
     elastori_model tmp;
     elastori__arena a;
@@ -850,8 +866,15 @@ ELASTORI_DEF elastori_result elastori_model_size(const elastori_model_desc *desc
     (void)elastori__take(&a, 1, sizeof(elastori_model));
     /* edges <= half-edges, interior edges <= half-edges / 2: an upper bound for any mesh */
     elastori__layout(&tmp, &a, desc->vertex_count, (int)c.nhalf, (int)c.nt, (int)(c.nhalf / 2),
-                     (int)(c.nrigid_max < c.nhalf / 2 ? c.nrigid_max : c.nhalf / 2), elastori__max_anchors(desc));
+                     (int)(c.nrigid_max < c.nhalf / 2 ? c.nrigid_max : c.nhalf / 2), elastori__max_anchors(desc), desc->solver);
     scratch = (size_t)(desc->vertex_count + 1) * sizeof(int) * 2 + (size_t)c.nhalf * (sizeof(elastori__half) + sizeof(int)) + 64;
+    {
+        /* Jacobian blocks: vertex pairs <= V + 2 E + 2 H (edges both ways, wing pairs of hinges) */
+        size_t V = (size_t)desc->vertex_count, E = (size_t)c.nhalf, H = (size_t)c.nhalf / 2, R = (size_t)c.nrigid_max;
+        size_t nnb = V + 3 * E;
+        scratch += (3 * V + 4 * H + 2 * E + 8) * sizeof(int) + nnb * (sizeof(int) + 9 * sizeof(elastori__r)) +
+                   (4 * E + 16 * H) * sizeof(int) + (3 * E + 12 * R + 12) * sizeof(elastori__r) + 64;
+    }
     if (a.overflow || a.used > ((size_t)-1) - scratch) return elastori__fail(err, ELASTORI_ERROR_INVALID_MESH, "model_size: size overflows");
     *bytes = a.used + scratch;
     return ELASTORI_OK;
@@ -891,6 +914,8 @@ static void elastori__refresh_active(elastori_model *m) {
 }
 
 static elastori__r elastori__fold_angle(const elastori__r *x, const int *v, elastori__r ref);
+static elastori_result elastori__build_blocks(elastori_model *m, elastori__arena *a);
+static elastori_result elastori__sparse_analyse(elastori_model *m, elastori__arena *a);
 
 /* Builds the model into the arena; on failure returns the error and the arena content is junk. */
 static elastori_result elastori__build(const elastori_model_desc *d, elastori_model *m, elastori__arena *a,
@@ -1001,7 +1026,7 @@ static elastori_result elastori__build(const elastori_model_desc *d, elastori_mo
                 /* Lay out the model after the scratch, then move it down over the scratch is not
                    possible in place; instead lay out after the scratch and keep the scratch. The
                    scratch is small next to the dense workspace. */
-                elastori__layout(m, a, nv, ne, nt, nh, nrigid, elastori__max_anchors(d));
+                elastori__layout(m, a, nv, ne, nt, nh, nrigid, elastori__max_anchors(d), d->solver);
                 if (a->overflow) return elastori__fail(err, ELASTORI_ERROR_BUFFER_TOO_SMALL, "model: buffer of %lu bytes is too small", (unsigned long)a->size);
                 m->nv = nv; m->ne = ne; m->nt = nt; m->nh = nh; m->nrigid = nrigid; m->max_anchors = elastori__max_anchors(d);
                 memcpy(m->tri, tri_tmp, (size_t)3 * (size_t)nt * sizeof(int));
@@ -1088,6 +1113,8 @@ static elastori_result elastori__build(const elastori_model_desc *d, elastori_mo
     m->scale = 1;
     m->nsupports = 0; m->nanchors = 0;
     m->error[0] = 0;
+    if (elastori__build_blocks(m, a) != ELASTORI_OK || (m->solver == ELASTORI_SOLVER_SPARSE && elastori__sparse_analyse(m, a) != ELASTORI_OK))
+        return elastori__fail(err, ELASTORI_ERROR_BUFFER_TOO_SMALL, "model: buffer of %lu bytes is too small", (unsigned long)a->size);
     return ELASTORI_OK;
 }
 
@@ -1122,40 +1149,69 @@ ELASTORI_DEF elastori_result elastori_model_init(const elastori_model_desc *desc
 static void *elastori__default_alloc(size_t bytes, void *user) { (void)user; return malloc(bytes); }
 static void elastori__default_free(void *p, size_t bytes, void *user) { (void)user; (void)bytes; free(p); }
 
-ELASTORI_DEF elastori_result elastori_model_create(const elastori_model_desc *desc, const elastori_allocator *alloc,
-                                                   elastori_model **out, elastori_error *err) {
-    elastori_allocator al;
+/* Builds the model with an allocator. The dense size bound always suffices; the sparse
+   back-end's factor size is known only after its ordering, so a too-small first guess is
+   doubled until the build fits. The model is then rebuilt in exactly the bytes it used. */
+static elastori_result elastori__create_with(const elastori_model_desc *desc, const elastori_allocator *al, elastori_model **out,
+                                             elastori_error *err) {
     size_t bound = 0, exact;
     void *buf, *buf2;
     elastori_model *m;
     elastori_result res;
+    int tries;
+    res = elastori__size_bound(desc, &bound, err);
+    if (res != ELASTORI_OK) return res;
+    for (tries = 0;; ++tries) {
+        buf = al->alloc(bound, al->user);
+        if (!buf) return elastori__fail(err, ELASTORI_ERROR_OUT_OF_MEMORY, "model_create: could not allocate %lu bytes", (unsigned long)bound);
+        res = elastori__init_in(desc, buf, bound, &m, err);
+        if (res == ELASTORI_OK) break;
+        al->free(buf, bound, al->user);
+        if (res != ELASTORI_ERROR_BUFFER_TOO_SMALL || desc->solver != ELASTORI_SOLVER_SPARSE || tries > 40 || bound > ((size_t)-1) / 4) return res;
+        bound *= 2;
+    }
+    exact = m->memory;
+    if (exact < bound / 8 * 7) {
+        buf2 = al->alloc(exact, al->user);
+        if (buf2) {
+            elastori_model *m2;
+            if (elastori__init_in(desc, buf2, exact, &m2, NULL) == ELASTORI_OK) {
+                al->free(buf, bound, al->user);
+                buf = buf2; bound = exact; m = m2;
+            } else al->free(buf2, exact, al->user);
+        }
+    }
+    m->owns_memory = 1;
+    m->alloc = *al;
+    m->memory = bound;
+    *out = m;
+    return ELASTORI_OK;
+}
+
+ELASTORI_DEF elastori_result elastori_model_create(const elastori_model_desc *desc, const elastori_allocator *alloc,
+                                                   elastori_model **out, elastori_error *err) {
+    elastori_allocator al;
     if (!out) return elastori__fail(err, ELASTORI_ERROR_INVALID_ARGUMENT, "model_create: out is NULL");
     *out = NULL;
     if (alloc) al = *alloc;
     else { al.alloc = elastori__default_alloc; al.free = elastori__default_free; al.user = NULL; }
     if (!al.alloc || !al.free) return elastori__fail(err, ELASTORI_ERROR_INVALID_ARGUMENT, "model_create: allocator without alloc/free");
-    res = elastori_model_size(desc, &bound, err);
+    return elastori__create_with(desc, &al, out, err);
+}
+
+/* Dense: an upper bound computed from the mesh, no memory touched. Sparse: the fill of the
+   factor depends on the ordering, so the model is built once with malloc and its size read. */
+ELASTORI_DEF elastori_result elastori_model_size(const elastori_model_desc *desc, size_t *bytes, elastori_error *err) {
+    elastori_allocator al;
+    elastori_model *m;
+    elastori_result res;
+    if (!bytes) return elastori__fail(err, ELASTORI_ERROR_INVALID_ARGUMENT, "model_size: bytes is NULL");
+    if (!desc || desc->solver != ELASTORI_SOLVER_SPARSE) return elastori__size_bound(desc, bytes, err);
+    al.alloc = elastori__default_alloc; al.free = elastori__default_free; al.user = NULL;
+    res = elastori__create_with(desc, &al, &m, err);
     if (res != ELASTORI_OK) return res;
-    buf = al.alloc(bound, al.user);
-    if (!buf) return elastori__fail(err, ELASTORI_ERROR_OUT_OF_MEMORY, "model_create: could not allocate %lu bytes", (unsigned long)bound);
-    res = elastori__init_in(desc, buf, bound, &m, err);
-    if (res != ELASTORI_OK) { al.free(buf, bound, al.user); return res; }
-    /* the bound counts every half-edge as an edge; rebuild in exactly the bytes used */
-    exact = m->memory;
-    if (exact < bound / 8 * 7) {
-        buf2 = al.alloc(exact, al.user);
-        if (buf2) {
-            elastori_model *m2;
-            if (elastori__init_in(desc, buf2, exact, &m2, NULL) == ELASTORI_OK) {
-                al.free(buf, bound, al.user);
-                buf = buf2; bound = exact; m = m2;
-            } else al.free(buf2, exact, al.user);
-        }
-    }
-    m->owns_memory = 1;
-    m->alloc = al;
-    m->memory = bound;
-    *out = m;
+    *bytes = m->memory;
+    elastori_model_destroy(m);
     return ELASTORI_OK;
 }
 
@@ -1276,6 +1332,9 @@ ELASTORI_DEF elastori_result elastori_set_stiffness(elastori_model *m, int e, el
     if (e < 0 || e >= m->ne) return elastori__model_fail(m, ELASTORI_ERROR_INVALID_ARGUMENT, "set_stiffness: edge %d out of range [0, %d)", e, m->ne);
     if (!elastori__finite(k) || k < 0) return elastori__model_fail(m, ELASTORI_ERROR_INVALID_ARGUMENT, "set_stiffness: edge %d: stiffness must be finite and >= 0", e);
     if (m->edge_kind[e] == ELASTORI_EDGE_BOUNDARY) return elastori__model_fail(m, ELASTORI_ERROR_INVALID_ARGUMENT, "set_stiffness: edge %d is a boundary edge", e);
+    if (k > 0 && m->hinge_blk[16 * m->edge_hinge[e]] < 0)
+        return elastori__model_fail(m, ELASTORI_ERROR_CAPACITY,
+                                    "set_stiffness: edge %d was free when the sparse model was created, so its hinge has no place in the factor; create it with a positive stiffness", e);
     m->edge_k[e] = k;
     elastori__refresh_active(m);
     return ELASTORI_OK;
@@ -1391,13 +1450,6 @@ static void elastori__hinge_derivatives(const elastori__r *x, const int *v, elas
 /* Residual: equilibrium of non-support vertices (eq. 8), lengths (eq. 10), anchors, rigid    */
 /* ---------------------------------------------------------------------------------------- */
 
-/* Row index of the first equilibrium row of each vertex is computed on the fly: rows of
-   non-support vertices come first, in vertex order. */
-static void elastori__row_map(const elastori_model *m, int *row_of) {
-    int v, r = 0;
-    for (v = 0; v < m->nv; ++v) { row_of[v] = m->support[v] ? -1 : r; if (!m->support[v]) r += 3; }
-}
-
 /* Net internal force F_u of every vertex (3 nv), in internal units, from state z. Also
    refreshes the tracked angles of the active hinges into rho_out (may alias m->rho). */
 static void elastori__forces(const elastori_model *m, const elastori__r *z, elastori__r scale, elastori__r *F, elastori__r *rho_out) {
@@ -1453,71 +1505,264 @@ static void elastori__residual_at(const elastori_model *m, const elastori__r *z,
 }
 
 /* ---------------------------------------------------------------------------------------- */
-/* Jacobian C = dr/dz (eqs. 11-16 with the exact hinge Hessian), assembled densely as C^T     */
-/* (column j of CT = row j of C, leading dimension n).                                        */
+/* Jacobian C = dr/dz (eqs. 11-16 with the exact hinge Hessian), kept as local blocks that   */
+/* every back-end reads: a 3x3 block d(F_u)/d(x_v) for each pair of vertices that share an   */
+/* edge or a hinge, the edge vectors (x_v - x_u) (they are both dF/dw, eq. 12, and dL/dx,    */
+/* eq. 13), and the angle gradients of the rigid hinges (dF/dmu and the rigid rows).         */
+/* The pattern is fixed for the model's life: supports and anchors only switch rows on/off.  */
 /* ---------------------------------------------------------------------------------------- */
 
-static void elastori__jacobian_T(const elastori_model *m, const elastori__r *z, elastori__r *CT, int *row_of) {
-    const elastori__r *x = z, *w = z + 3 * m->nv, *mu = z + 3 * m->nv + m->ne;
-    int n = m->n, nrows = elastori__rows(m), e, i, k, row;
-    size_t ld = (size_t)n;
-    memset(CT, 0, (size_t)n * (size_t)nrows * sizeof(elastori__r));
-    elastori__row_map(m, row_of);
-    /* axial terms: F_u += w (x_v - x_u), F_v -= w (x_v - x_u) */
+/* The dense back-end keeps blocks for every hinge, so any stiffness may change at run time;
+   the sparse one only for the hinges that carry a moment at creation (k > 0 or rigid), since
+   a free hinge's blocks would only add fill. */
+static int elastori__hinge_in_pattern(const elastori_model *m, int h) {
+    int e = m->hinge[h].edge;
+    return m->solver == ELASTORI_SOLVER_DENSE || m->edge_kind[e] == ELASTORI_EDGE_RIGID || m->edge_k[e] > 0;
+}
+
+static int elastori__block_index(const elastori_model *m, int u, int v) {
+    int p;
+    for (p = m->nb_start[u]; p < m->nb_start[u + 1]; ++p) if (m->nb[p] == v) return p;
+    return -1;
+}
+
+/* Neighbour lists (self included) and the block index tables of edges and hinges. Scratch:
+   one mark per vertex. */
+static elastori_result elastori__build_blocks(elastori_model *m, elastori__arena *a) {
+    int *mark = (int *)elastori__take(a, (size_t)m->nv, sizeof(int));
+    int u, e, h, i, j, total = 0;
+    if (a->overflow) return ELASTORI_ERROR_BUFFER_TOO_SMALL;
+    /* neighbours of u: u, the ends of its edges, the four vertices of each hinge it is on. Two
+       passes over vertex-incident lists built by counting. */
+    {
+        int *inc_start = (int *)elastori__take(a, (size_t)m->nv + 1, sizeof(int));
+        int *inc = (int *)elastori__take(a, (size_t)4 * (size_t)m->nh + (size_t)2 * (size_t)m->ne + 1, sizeof(int));
+        int *fill = (int *)elastori__take(a, (size_t)m->nv + 1, sizeof(int));
+        if (a->overflow) return ELASTORI_ERROR_BUFFER_TOO_SMALL;
+        /* incidence: entries >= 0 are hinges, < 0 are edges (-1 - e) */
+        memset(inc_start, 0, ((size_t)m->nv + 1) * sizeof(int));
+        for (e = 0; e < m->ne; ++e) { inc_start[m->edge_v[2 * e] + 1]++; inc_start[m->edge_v[2 * e + 1] + 1]++; }
+        for (h = 0; h < m->nh; ++h) if (elastori__hinge_in_pattern(m, h)) for (i = 0; i < 4; ++i) inc_start[m->hinge[h].v[i] + 1]++;
+        for (u = 0; u < m->nv; ++u) inc_start[u + 1] += inc_start[u];
+        memcpy(fill, inc_start, ((size_t)m->nv + 1) * sizeof(int));
+        for (e = 0; e < m->ne; ++e) { inc[fill[m->edge_v[2 * e]]++] = -1 - e; inc[fill[m->edge_v[2 * e + 1]]++] = -1 - e; }
+        for (h = 0; h < m->nh; ++h) if (elastori__hinge_in_pattern(m, h)) for (i = 0; i < 4; ++i) inc[fill[m->hinge[h].v[i]]++] = h;
+        for (u = 0; u < m->nv; ++u) mark[u] = -1;
+        m->nb_start = (int *)elastori__take(a, (size_t)m->nv + 1, sizeof(int));
+        if (a->overflow) return ELASTORI_ERROR_BUFFER_TOO_SMALL;
+        for (u = 0; u < m->nv; ++u) {
+            int c = 0, p;
+            mark[u] = u; c++;
+            for (p = inc_start[u]; p < inc_start[u + 1]; ++p) {
+                int k = inc[p];
+                if (k < 0) {
+                    int other = m->edge_v[2 * (-1 - k)] == u ? m->edge_v[2 * (-1 - k) + 1] : m->edge_v[2 * (-1 - k)];
+                    if (mark[other] != u) { mark[other] = u; c++; }
+                } else
+                    for (i = 0; i < 4; ++i) if (mark[m->hinge[k].v[i]] != u) { mark[m->hinge[k].v[i]] = u; c++; }
+            }
+            m->nb_start[u] = total;
+            total += c;
+        }
+        m->nb_start[m->nv] = total;
+        m->nnb = total;
+        m->nb = (int *)elastori__take(a, (size_t)total, sizeof(int));
+        if (a->overflow) return ELASTORI_ERROR_BUFFER_TOO_SMALL;
+        for (u = 0; u < m->nv; ++u) mark[u] = -1;
+        for (u = 0; u < m->nv; ++u) {
+            int c = m->nb_start[u], p;
+            mark[u] = u; m->nb[c++] = u;
+            for (p = inc_start[u]; p < inc_start[u + 1]; ++p) {
+                int k = inc[p];
+                if (k < 0) {
+                    int other = m->edge_v[2 * (-1 - k)] == u ? m->edge_v[2 * (-1 - k) + 1] : m->edge_v[2 * (-1 - k)];
+                    if (mark[other] != u) { mark[other] = u; m->nb[c++] = other; }
+                } else
+                    for (i = 0; i < 4; ++i) if (mark[m->hinge[k].v[i]] != u) { mark[m->hinge[k].v[i]] = u; m->nb[c++] = m->hinge[k].v[i]; }
+            }
+        }
+    }
+    m->edge_blk = (int *)elastori__take(a, (size_t)4 * (size_t)m->ne, sizeof(int));
+    m->hinge_blk = (int *)elastori__take(a, (size_t)16 * (size_t)m->nh, sizeof(int));
+    m->xblk = (elastori__r *)elastori__take(a, (size_t)9 * (size_t)total, sizeof(elastori__r));
+    m->wvec = (elastori__r *)elastori__take(a, (size_t)3 * (size_t)m->ne, sizeof(elastori__r));
+    m->gvec = (elastori__r *)elastori__take(a, (size_t)12 * (size_t)(m->nrigid > 0 ? m->nrigid : 1), sizeof(elastori__r));
+    if (a->overflow) return ELASTORI_ERROR_BUFFER_TOO_SMALL;
     for (e = 0; e < m->ne; ++e) {
-        int u = m->edge_v[2 * e], v = m->edge_v[2 * e + 1], ru = row_of[u], rv = row_of[v];
-        elastori__r dv[3];
-        elastori__sub(dv, x + 3 * v, x + 3 * u);
+        int p = m->edge_v[2 * e], q = m->edge_v[2 * e + 1];
+        m->edge_blk[4 * e] = elastori__block_index(m, p, p); m->edge_blk[4 * e + 1] = elastori__block_index(m, p, q);
+        m->edge_blk[4 * e + 2] = elastori__block_index(m, q, p); m->edge_blk[4 * e + 3] = elastori__block_index(m, q, q);
+    }
+    for (h = 0; h < m->nh; ++h)
+        for (i = 0; i < 4; ++i)
+            for (j = 0; j < 4; ++j)
+                m->hinge_blk[16 * h + 4 * i + j] = elastori__hinge_in_pattern(m, h) ? elastori__block_index(m, m->hinge[h].v[i], m->hinge[h].v[j]) : -1;
+    return ELASTORI_OK;
+}
+
+/* Evaluates every block of C at state z. */
+static void elastori__jacobian_blocks(elastori_model *m, const elastori__r *z) {
+    const elastori__r *x = z, *w = z + 3 * m->nv, *mu = z + 3 * m->nv + m->ne;
+    int e, i, k, a, b, p, q;
+    memset(m->xblk, 0, (size_t)9 * (size_t)m->nnb * sizeof(elastori__r));
+    /* axial terms: F_u += w (x_v - x_u), F_v -= w (x_v - x_u) (eq. 16) */
+    for (e = 0; e < m->ne; ++e) {
+        const int *bk = m->edge_blk + 4 * e;
+        elastori__sub(m->wvec + 3 * e, x + 3 * m->edge_v[2 * e + 1], x + 3 * m->edge_v[2 * e]);
         for (k = 0; k < 3; ++k) {
-            if (ru >= 0) {
-                elastori__r *col = CT + (size_t)(ru + k) * ld;
-                col[3 * u + k] -= w[e]; col[3 * v + k] += w[e]; col[3 * m->nv + e] += dv[k];
-            }
-            if (rv >= 0) {
-                elastori__r *col = CT + (size_t)(rv + k) * ld;
-                col[3 * u + k] += w[e]; col[3 * v + k] -= w[e]; col[3 * m->nv + e] -= dv[k];
-            }
+            m->xblk[9 * bk[0] + 4 * k] -= w[e]; m->xblk[9 * bk[1] + 4 * k] += w[e];
+            m->xblk[9 * bk[2] + 4 * k] += w[e]; m->xblk[9 * bk[3] + 4 * k] -= w[e];
         }
     }
     /* hinges: F += M g, dF/dx = dM/dx g^T + M H; dM/dx = -s k c g for springs, dF/dmu = g */
     for (i = 0; i < m->nactive + m->nrigid; ++i) {
-        int h = i < m->nactive ? m->active[i] : m->rigid[i - m->nactive], a, bq, p, q;
+        int h = i < m->nactive ? m->active[i] : m->rigid[i - m->nactive];
         const elastori__hinge *hg = &m->hinge[h];
         elastori__r g[12], H[144], rho = elastori__fold_angle(x, hg->v, m->rho[h]), M, dM;
         elastori__hinge_derivatives(x, hg->v, g, H);
         if (i < m->nactive) {
             dM = -m->scale * (m->edge_k[hg->edge] / m->kref) * hg->c;
             M = dM * (rho - m->edge_rest[hg->edge]);
-        } else { dM = 0; M = mu[i - m->nactive]; }
-        for (a = 0; a < 4; ++a) {
-            int ra = row_of[hg->v[a]];
-            if (ra < 0) continue;
-            for (p = 0; p < 3; ++p) {
-                elastori__r *col = CT + (size_t)(ra + p) * ld;
-                for (bq = 0; bq < 4; ++bq)
-                    for (q = 0; q < 3; ++q)
-                        col[3 * hg->v[bq] + q] += dM * g[3 * a + p] * g[3 * bq + q] + M * H[(3 * a + p) * 12 + 3 * bq + q];
-                if (i >= m->nactive) col[3 * m->nv + m->ne + (i - m->nactive)] += g[3 * a + p];
+        } else {
+            dM = 0; M = mu[i - m->nactive];
+            memcpy(m->gvec + 12 * (i - m->nactive), g, sizeof g);
+        }
+        for (a = 0; a < 4; ++a)
+            for (b = 0; b < 4; ++b) {
+                elastori__r *blk = m->xblk + 9 * m->hinge_blk[16 * h + 4 * a + b];
+                for (p = 0; p < 3; ++p)
+                    for (q = 0; q < 3; ++q) blk[3 * p + q] += dM * g[3 * a + p] * g[3 * b + q] + M * H[(3 * a + p) * 12 + 3 * b + q];
+            }
+    }
+}
+
+/* Dense C^T (column j = row j of C, leading dimension n) from the blocks. */
+static void elastori__dense_from_blocks(const elastori_model *m, elastori__r *CT) {
+    int n = m->n, nrows = elastori__rows(m), u, e, i, k, p, row = 0;
+    size_t ld = (size_t)n;
+    memset(CT, 0, (size_t)n * (size_t)nrows * sizeof(elastori__r));
+    for (u = 0; u < m->nv; ++u) {
+        if (m->support[u]) continue;
+        for (p = m->nb_start[u]; p < m->nb_start[u + 1]; ++p)
+            for (k = 0; k < 3; ++k)
+                for (i = 0; i < 3; ++i) CT[(size_t)(row + k) * ld + 3 * m->nb[p] + i] = m->xblk[9 * p + 3 * k + i];
+        row += 3;
+    }
+    {
+        int *row_of = m->qr_perm; /* scratch: first equilibrium row of each vertex, or -1 */
+        int r = 0;
+        for (u = 0; u < m->nv; ++u) { row_of[u] = m->support[u] ? -1 : r; if (!m->support[u]) r += 3; }
+        for (e = 0; e < m->ne; ++e) {
+            int a = m->edge_v[2 * e], b = m->edge_v[2 * e + 1];
+            const elastori__r *dv = m->wvec + 3 * e;
+            for (k = 0; k < 3; ++k) {
+                if (row_of[a] >= 0) CT[(size_t)(row_of[a] + k) * ld + 3 * m->nv + e] = dv[k];
+                if (row_of[b] >= 0) CT[(size_t)(row_of[b] + k) * ld + 3 * m->nv + e] = -dv[k];
+                CT[(size_t)(row + e) * ld + 3 * b + k] = dv[k];  /* dL/dx_v = (x_v - x_u)^T */
+                CT[(size_t)(row + e) * ld + 3 * a + k] = -dv[k];
+            }
+        }
+        row += m->ne;
+        for (i = 0; i < m->nanchors; ++i)
+            for (k = 0; k < 3; ++k, ++row) CT[(size_t)row * ld + 3 * m->anchor_vertex[i] + k] = 1;
+        for (i = 0; i < m->nrigid; ++i, ++row) {
+            const elastori__hinge *hg = &m->hinge[m->rigid[i]];
+            const elastori__r *g = m->gvec + 12 * i;
+            for (p = 0; p < 4; ++p)
+                for (k = 0; k < 3; ++k) {
+                    if (row_of[hg->v[p]] >= 0) CT[(size_t)(row_of[hg->v[p]] + k) * ld + 3 * m->nv + m->ne + i] += g[3 * p + k];
+                    CT[(size_t)row * ld + 3 * hg->v[p] + k] += g[3 * p + k];
+                }
+        }
+    }
+    ELASTORI_ASSERT(row == nrows);
+}
+
+/* Matrix-free products in the full row numbering: rows are the equilibrium of every vertex
+   (3 nv), the lengths (ne), an anchor row triple for every vertex (3 nv) and the rigid hinges;
+   rows of supports and of unanchored vertices are inactive (zero). y = C v, v = C^T y. */
+static int elastori__full_rows(const elastori_model *m) { return 6 * m->nv + m->ne + m->nrigid; }
+
+static void elastori__apply_C(const elastori_model *m, const elastori__r *v, elastori__r *y) {
+    int nv = m->nv, u, e, i, k, p, q;
+    const elastori__r *vw = v + 3 * nv, *vmu = v + 3 * nv + m->ne;
+    elastori__r *yeq = y, *ylen = y + 3 * nv, *yanc = y + 3 * nv + m->ne, *yrig = y + 6 * nv + m->ne;
+    memset(y, 0, (size_t)elastori__full_rows(m) * sizeof(elastori__r));
+    for (u = 0; u < nv; ++u) {
+        if (m->support[u]) continue;
+        for (p = m->nb_start[u]; p < m->nb_start[u + 1]; ++p) {
+            const elastori__r *blk = m->xblk + 9 * p, *vx = v + 3 * m->nb[p];
+            for (k = 0; k < 3; ++k) yeq[3 * u + k] += blk[3 * k] * vx[0] + blk[3 * k + 1] * vx[1] + blk[3 * k + 2] * vx[2];
+        }
+    }
+    for (e = 0; e < m->ne; ++e) {
+        int a = m->edge_v[2 * e], b = m->edge_v[2 * e + 1];
+        const elastori__r *dv = m->wvec + 3 * e;
+        for (k = 0; k < 3; ++k) {
+            if (!m->support[a]) yeq[3 * a + k] += dv[k] * vw[e];
+            if (!m->support[b]) yeq[3 * b + k] -= dv[k] * vw[e];
+            ylen[e] += dv[k] * (v[3 * b + k] - v[3 * a + k]);
+        }
+    }
+    for (u = 0; u < nv; ++u)
+        if (m->anchor_of[u] >= 0) for (k = 0; k < 3; ++k) yanc[3 * u + k] = v[3 * u + k];
+    for (i = 0; i < m->nrigid; ++i) {
+        const elastori__hinge *hg = &m->hinge[m->rigid[i]];
+        const elastori__r *g = m->gvec + 12 * i;
+        for (q = 0; q < 4; ++q)
+            for (k = 0; k < 3; ++k) {
+                if (!m->support[hg->v[q]]) yeq[3 * hg->v[q] + k] += g[3 * q + k] * vmu[i];
+                yrig[i] += g[3 * q + k] * v[3 * hg->v[q] + k];
+            }
+    }
+}
+
+static void elastori__apply_CT(const elastori_model *m, const elastori__r *y, elastori__r *v) {
+    int nv = m->nv, u, e, i, k, p, q;
+    const elastori__r *yeq = y, *ylen = y + 3 * nv, *yanc = y + 3 * nv + m->ne, *yrig = y + 6 * nv + m->ne;
+    elastori__r *vw = v + 3 * nv, *vmu = v + 3 * nv + m->ne;
+    memset(v, 0, (size_t)m->n * sizeof(elastori__r));
+    for (u = 0; u < nv; ++u) {
+        if (m->support[u]) continue;
+        for (p = m->nb_start[u]; p < m->nb_start[u + 1]; ++p) {
+            const elastori__r *blk = m->xblk + 9 * p;
+            elastori__r *vx = v + 3 * m->nb[p];
+            for (k = 0; k < 3; ++k) {
+                vx[0] += blk[3 * k] * yeq[3 * u + k]; vx[1] += blk[3 * k + 1] * yeq[3 * u + k]; vx[2] += blk[3 * k + 2] * yeq[3 * u + k];
             }
         }
     }
-    row = 3 * (m->nv - m->nsupports);
-    /* lengths: dL/dx_v = (x_v - x_u)^T = -dL/dx_u (eq. 13) */
-    for (e = 0; e < m->ne; ++e, ++row) {
-        int u = m->edge_v[2 * e], v = m->edge_v[2 * e + 1];
-        elastori__r *col = CT + (size_t)row * ld;
-        for (k = 0; k < 3; ++k) { elastori__r dk = x[3 * v + k] - x[3 * u + k]; col[3 * v + k] = dk; col[3 * u + k] = -dk; }
+    for (e = 0; e < m->ne; ++e) {
+        int a = m->edge_v[2 * e], b = m->edge_v[2 * e + 1];
+        const elastori__r *dv = m->wvec + 3 * e;
+        for (k = 0; k < 3; ++k) {
+            if (!m->support[a]) vw[e] += dv[k] * yeq[3 * a + k];
+            if (!m->support[b]) vw[e] -= dv[k] * yeq[3 * b + k];
+            v[3 * b + k] += dv[k] * ylen[e];
+            v[3 * a + k] -= dv[k] * ylen[e];
+        }
     }
-    for (i = 0; i < m->nanchors; ++i)
-        for (k = 0; k < 3; ++k, ++row) CT[(size_t)row * ld + 3 * m->anchor_vertex[i] + k] = 1;
-    for (i = 0; i < m->nrigid; ++i, ++row) {
-        int h = m->rigid[i], j;
-        elastori__r g[12];
-        elastori__hinge_derivatives(x, m->hinge[h].v, g, NULL);
-        for (j = 0; j < 4; ++j)
-            for (k = 0; k < 3; ++k) CT[(size_t)row * ld + 3 * m->hinge[h].v[j] + k] += g[3 * j + k];
+    for (u = 0; u < nv; ++u)
+        if (m->anchor_of[u] >= 0) for (k = 0; k < 3; ++k) v[3 * u + k] += yanc[3 * u + k];
+    for (i = 0; i < m->nrigid; ++i) {
+        const elastori__hinge *hg = &m->hinge[m->rigid[i]];
+        const elastori__r *g = m->gvec + 12 * i;
+        for (q = 0; q < 4; ++q)
+            for (k = 0; k < 3; ++k) {
+                if (!m->support[hg->v[q]]) vmu[i] += g[3 * q + k] * yeq[3 * hg->v[q] + k];
+                v[3 * hg->v[q] + k] += g[3 * q + k] * yrig[i];
+            }
     }
-    ELASTORI_ASSERT(row == nrows);
+}
+
+/* Compact residual rows (elastori__rows order) to the full numbering. */
+static void elastori__rows_to_full(const elastori_model *m, const elastori__r *r, elastori__r *y) {
+    int u, i, k, row = 0, nv = m->nv;
+    memset(y, 0, (size_t)elastori__full_rows(m) * sizeof(elastori__r));
+    for (u = 0; u < nv; ++u) if (!m->support[u]) { for (k = 0; k < 3; ++k) y[3 * u + k] = r[row + k]; row += 3; }
+    for (i = 0; i < m->ne; ++i) y[3 * nv + i] = r[row++];
+    for (i = 0; i < m->nanchors; ++i) for (k = 0; k < 3; ++k) y[3 * nv + m->ne + 3 * m->anchor_vertex[i] + k] = r[row++];
+    for (i = 0; i < m->nrigid; ++i) y[6 * nv + m->ne + i] = r[row++];
 }
 
 /* ---------------------------------------------------------------------------------------- */
@@ -1736,11 +1981,433 @@ static elastori__r elastori__dense_min_norm(elastori_model *m, elastori__r *rhs,
     return rn > 0 ? ELASTORI_SQRT(out2) / rn : 0;
 }
 
-static int elastori__factor_at(elastori_model *m, const elastori__r *z, elastori__r rank_tol) {
-    int *row_of = m->qr_perm; /* scratch: overwritten by the factorization */
-    int rows = elastori__rows(m);
-    elastori__jacobian_T(m, z, m->CT, row_of);
-    return elastori__qr_factor(m, rows, rank_tol);
+static int elastori__dense_factor_at(elastori_model *m, const elastori__r *z, elastori__r rank_tol) {
+    elastori__jacobian_blocks(m, z);
+    elastori__dense_from_blocks(m, m->CT);
+    return elastori__qr_factor(m, elastori__rows(m), rank_tol);
+}
+
+/* ---------------------------------------------------------------------------------------- */
+/* Sparse back-end: LDL^T of the quasi-definite KKT matrix                                   */
+/*   K = [ I  C^T ]   (unknowns: identity metric, as the dense back-end)                      */
+/*       [ C  -eI ]   (rows: e = eps on active rows; inactive rows get -1 and no C entries)   */
+/* Quasi-definite matrices have an LDL^T for every symmetric ordering (Vanderbei), so the     */
+/* ordering is chosen once for fill alone: geometric nested dissection of the vertex, edge   */
+/* and rigid-hinge groups by their rest positions. Iterative refinement against eps = 0      */
+/* removes the regularization's bias: the projection solves [I C^T; C 0][d; y] = [d0; 0], the */
+/* Newton step [I C^T; C 0][dz; y] = [0; -r]; on an inconsistent r, dz tends to the          */
+/* minimum-norm least-squares step (the regularized solution is (C^T C + eI)^-1 C^T r).      */
+/* Variables, before ordering: x (3V), w (E), mu (R), equilibrium rows (3V), length rows (E), */
+/* anchor rows (3V, one triple per vertex), rigid rows (R).                                  */
+/* ---------------------------------------------------------------------------------------- */
+
+typedef struct elastori__nd_ctx {
+    const elastori__r *pos;   /* 3 per group */
+    const int *adj_start, *adj;
+    signed char *side;        /* per group: -1 outside the current part, 0 left, 1 right */
+    int *out, nout;
+} elastori__nd_ctx;
+
+/* Partial sort of idx[0..cnt) so that idx[k] has the k-th smallest coordinate along axis. */
+static void elastori__select(int *idx, int cnt, int k, const elastori__r *pos, int axis) {
+    int lo = 0, hi = cnt - 1;
+    while (lo < hi) {
+        elastori__r pivot = pos[3 * idx[(lo + hi) / 2] + axis];
+        int i = lo, j = hi;
+        while (i <= j) {
+            while (pos[3 * idx[i] + axis] < pivot) ++i;
+            while (pos[3 * idx[j] + axis] > pivot) --j;
+            if (i <= j) { int t = idx[i]; idx[i] = idx[j]; idx[j] = t; ++i; --j; }
+        }
+        if (k <= j) hi = j;
+        else if (k >= i) lo = i;
+        else break;
+    }
+}
+
+/* Orders the groups idx[0..cnt): left part, right part, then the separator (left groups with a
+   neighbour on the right). */
+static void elastori__nested_dissection(elastori__nd_ctx *c, int *idx, int cnt) {
+    int i, axis = 0, k, nl, nsep, p;
+    elastori__r lo[3], hi[3], ext = 0;
+    if (cnt <= 4) { for (i = 0; i < cnt; ++i) c->out[c->nout++] = idx[i]; return; }
+    for (k = 0; k < 3; ++k) { lo[k] = hi[k] = c->pos[3 * idx[0] + k]; }
+    for (i = 1; i < cnt; ++i)
+        for (k = 0; k < 3; ++k) {
+            elastori__r v = c->pos[3 * idx[i] + k];
+            if (v < lo[k]) lo[k] = v;
+            if (v > hi[k]) hi[k] = v;
+        }
+    for (k = 0; k < 3; ++k) if (hi[k] - lo[k] > ext) { ext = hi[k] - lo[k]; axis = k; }
+    if (!(ext > 0)) { for (i = 0; i < cnt; ++i) c->out[c->nout++] = idx[i]; return; }
+    k = cnt / 2;
+    elastori__select(idx, cnt, k, c->pos, axis);
+    for (i = 0; i < k; ++i) c->side[idx[i]] = 0;
+    for (i = k; i < cnt; ++i) c->side[idx[i]] = 1;
+    /* move the left groups touching the right part to the end of the left range */
+    nl = 0; nsep = 0;
+    for (i = 0; i < k - nsep;) {
+        int g = idx[i], touches = 0;
+        for (p = c->adj_start[g]; p < c->adj_start[g + 1]; ++p) if (c->side[c->adj[p]] == 1) { touches = 1; break; }
+        if (touches) { int t = idx[k - 1 - nsep]; idx[k - 1 - nsep] = g; idx[i] = t; nsep++; }
+        else { ++i; nl++; }
+    }
+    for (i = 0; i < cnt; ++i) c->side[idx[i]] = -1;
+    elastori__nested_dissection(c, idx, nl);
+    elastori__nested_dissection(c, idx + k, cnt - k);
+    for (i = nl; i < k; ++i) c->out[c->nout++] = idx[i];
+}
+
+/* Index of an unknown or row in the unpermuted KKT numbering. */
+#define ELASTORI__VX(m, u, k) (3 * (u) + (k))
+#define ELASTORI__VW(m, e) (3 * (m)->nv + (e))
+#define ELASTORI__VMU(m, i) (3 * (m)->nv + (m)->ne + (i))
+#define ELASTORI__VEQ(m, u, k) ((m)->n + 3 * (u) + (k))
+#define ELASTORI__VLEN(m, e) ((m)->n + 3 * (m)->nv + (e))
+#define ELASTORI__VANC(m, u, k) ((m)->n + 3 * (m)->nv + (m)->ne + 3 * (u) + (k))
+#define ELASTORI__VRIG(m, i) ((m)->n + 6 * (m)->nv + (m)->ne + (i))
+
+/* Calls f(ctx, row variable, column variable, slot) for every off-diagonal entry of the
+   superset pattern of C, in the fixed order of the value maps. */
+typedef void (*elastori__entry_fn)(void *ctx, int r, int c, int slot);
+static void elastori__for_each_entry(const elastori_model *m, elastori__entry_fn f, void *ctx) {
+    int u, p, k, l, e, i, q, slot = 0;
+    for (u = 0; u < m->nv; ++u)
+        for (p = m->nb_start[u]; p < m->nb_start[u + 1]; ++p)
+            for (k = 0; k < 3; ++k)
+                for (l = 0; l < 3; ++l) f(ctx, ELASTORI__VEQ(m, u, k), ELASTORI__VX(m, m->nb[p], l), slot++);
+    for (e = 0; e < m->ne; ++e) {
+        int a = m->edge_v[2 * e], b = m->edge_v[2 * e + 1];
+        for (k = 0; k < 3; ++k) f(ctx, ELASTORI__VEQ(m, a, k), ELASTORI__VW(m, e), slot++);
+        for (k = 0; k < 3; ++k) f(ctx, ELASTORI__VEQ(m, b, k), ELASTORI__VW(m, e), slot++);
+        for (k = 0; k < 3; ++k) f(ctx, ELASTORI__VLEN(m, e), ELASTORI__VX(m, a, k), slot++);
+        for (k = 0; k < 3; ++k) f(ctx, ELASTORI__VLEN(m, e), ELASTORI__VX(m, b, k), slot++);
+    }
+    for (u = 0; u < m->nv; ++u)
+        for (k = 0; k < 3; ++k) f(ctx, ELASTORI__VANC(m, u, k), ELASTORI__VX(m, u, k), slot++);
+    for (i = 0; i < m->nrigid; ++i) {
+        const int *hv = m->hinge[m->rigid[i]].v;
+        for (q = 0; q < 4; ++q)
+            for (k = 0; k < 3; ++k) f(ctx, ELASTORI__VEQ(m, hv[q], k), ELASTORI__VMU(m, i), slot++);
+        for (q = 0; q < 4; ++q)
+            for (k = 0; k < 3; ++k) f(ctx, ELASTORI__VRIG(m, i), ELASTORI__VX(m, hv[q], k), slot++);
+    }
+}
+
+static int elastori__entry_count(const elastori_model *m) { return 9 * m->nnb + 12 * m->ne + 3 * m->nv + 24 * m->nrigid; }
+
+typedef struct elastori__pattern_ctx {
+    const int *pinv;
+    int *count;     /* pass 1: entries per column; pass 2: next free position */
+    int *Ki, *map;  /* pass 2 */
+} elastori__pattern_ctx;
+
+static void elastori__count_entry(void *ctx, int r, int c, int slot) {
+    elastori__pattern_ctx *p = (elastori__pattern_ctx *)ctx;
+    int a = p->pinv[r], b = p->pinv[c];
+    (void)slot;
+    p->count[a > b ? a : b]++;
+}
+static void elastori__place_entry(void *ctx, int r, int c, int slot) {
+    elastori__pattern_ctx *p = (elastori__pattern_ctx *)ctx;
+    int a = p->pinv[r], b = p->pinv[c], col = a > b ? a : b, pos = p->count[col]++;
+    p->Ki[pos] = a < b ? a : b;
+    p->map[slot] = pos;
+}
+
+/* Ordering, pattern of the permuted upper triangle, elimination tree and column counts, and
+   the factor's storage. Everything is sized here, once. */
+static elastori_result elastori__sparse_analyse(elastori_model *m, elastori__arena *a) {
+    int V = m->nv, E = m->ne, R = m->nrigid, G = V + E + R, N, g, u, e, i, k, p, nent;
+    int *adj_start, *adj, *fill, *idx;
+    elastori__r *pos;
+    elastori__nd_ctx nd;
+    elastori__pattern_ctx pc;
+    N = m->n + 6 * V + E + R;
+    m->sp_N = N;
+    /* Order: every anchor row, edge group (w_e, L_e) and rigid group (mu, rigid row) first:
+       each touches only vertices that are already adjacent to each other, so eliminating it
+       adds no fill beyond the vertex graph. Then the vertex groups (x_u, equilibrium of u) in
+       geometric nested dissection of the vertex graph (two vertices are adjacent when they
+       share an edge or a hinge in the pattern). */
+    (void)G;
+    adj_start = (int *)elastori__take(a, (size_t)V + 1, sizeof(int));
+    fill = (int *)elastori__take(a, (size_t)V + 1, sizeof(int));
+    idx = (int *)elastori__take(a, (size_t)V, sizeof(int));
+    pos = (elastori__r *)elastori__take(a, (size_t)3 * (size_t)V, sizeof(elastori__r));
+    nd.side = (signed char *)elastori__take(a, (size_t)V, 1);
+    nd.out = (int *)elastori__take(a, (size_t)V, sizeof(int));
+    if (a->overflow) return ELASTORI_ERROR_BUFFER_TOO_SMALL;
+    for (u = 0; u <= V; ++u) adj_start[u] = m->nb_start[u] - u; /* the lists without self */
+    adj = (int *)elastori__take(a, (size_t)adj_start[V] + 1, sizeof(int));
+    if (a->overflow) return ELASTORI_ERROR_BUFFER_TOO_SMALL;
+    for (u = 0; u < V; ++u) {
+        int c = adj_start[u];
+        for (p = m->nb_start[u]; p < m->nb_start[u + 1]; ++p) if (m->nb[p] != u) adj[c++] = m->nb[p];
+    }
+    memcpy(pos, m->z, (size_t)3 * (size_t)V * sizeof(elastori__r));
+    for (u = 0; u < V; ++u) { idx[u] = u; nd.side[u] = -1; }
+    nd.pos = pos; nd.adj_start = adj_start; nd.adj = adj; nd.nout = 0;
+    elastori__nested_dissection(&nd, idx, V);
+    ELASTORI_ASSERT(nd.nout == V);
+    m->sp_perm = (int *)elastori__take(a, (size_t)N, sizeof(int));
+    m->sp_pinv = (int *)elastori__take(a, (size_t)N, sizeof(int));
+    if (a->overflow) return ELASTORI_ERROR_BUFFER_TOO_SMALL;
+    k = 0;
+    for (u = 0; u < V; ++u) for (i = 0; i < 3; ++i) m->sp_perm[k++] = ELASTORI__VANC(m, u, i);
+    for (e = 0; e < E; ++e) { m->sp_perm[k++] = ELASTORI__VW(m, e); m->sp_perm[k++] = ELASTORI__VLEN(m, e); }
+    for (i = 0; i < R; ++i) { m->sp_perm[k++] = ELASTORI__VMU(m, i); m->sp_perm[k++] = ELASTORI__VRIG(m, i); }
+    for (g = 0; g < V; ++g) {
+        u = nd.out[g];
+        for (i = 0; i < 3; ++i) m->sp_perm[k++] = ELASTORI__VX(m, u, i);
+        for (i = 0; i < 3; ++i) m->sp_perm[k++] = ELASTORI__VEQ(m, u, i);
+    }
+    ELASTORI_ASSERT(k == N);
+    for (k = 0; k < N; ++k) m->sp_pinv[m->sp_perm[k]] = k;
+    /* upper triangle of P K P^T, column-compressed; the diagonal comes first in each column */
+    nent = elastori__entry_count(m);
+    m->sp_Kp = (int *)elastori__take(a, (size_t)N + 1, sizeof(int));
+    m->sp_Ki = (int *)elastori__take(a, (size_t)nent + (size_t)N, sizeof(int));
+    m->sp_Kx = (elastori__r *)elastori__take(a, (size_t)nent + (size_t)N, sizeof(elastori__r));
+    m->sp_map = (int *)elastori__take(a, (size_t)nent, sizeof(int));
+    if (a->overflow) return ELASTORI_ERROR_BUFFER_TOO_SMALL;
+    {
+        int *count = fill; /* reuse: needs N + 1 ints, may exceed G + 1 */
+        count = (int *)elastori__take(a, (size_t)N + 1, sizeof(int));
+        if (a->overflow) return ELASTORI_ERROR_BUFFER_TOO_SMALL;
+        for (k = 0; k <= N; ++k) count[k] = 0;
+        pc.pinv = m->sp_pinv; pc.count = count + 1; pc.Ki = m->sp_Ki; pc.map = m->sp_map;
+        elastori__for_each_entry(m, elastori__count_entry, &pc);
+        m->sp_Kp[0] = 0;
+        for (k = 0; k < N; ++k) m->sp_Kp[k + 1] = m->sp_Kp[k] + count[k + 1] + 1;
+        for (k = 0; k < N; ++k) { m->sp_Ki[m->sp_Kp[k]] = k; count[k] = m->sp_Kp[k] + 1; }
+        pc.count = count;
+        elastori__for_each_entry(m, elastori__place_entry, &pc);
+    }
+    /* elimination tree and the number of entries in each column of L */
+    m->sp_parent = (int *)elastori__take(a, (size_t)N, sizeof(int));
+    m->sp_Lp = (int *)elastori__take(a, (size_t)N + 1, sizeof(int));
+    m->sp_flag = (int *)elastori__take(a, (size_t)N, sizeof(int));
+    m->sp_pattern = (int *)elastori__take(a, (size_t)N, sizeof(int));
+    m->sp_stack = (int *)elastori__take(a, (size_t)N, sizeof(int));
+    m->sp_Lnz = (int *)elastori__take(a, (size_t)N, sizeof(int));
+    if (a->overflow) return ELASTORI_ERROR_BUFFER_TOO_SMALL;
+    for (k = 0; k < N; ++k) {
+        m->sp_parent[k] = -1; m->sp_flag[k] = k; m->sp_Lnz[k] = 0;
+        for (p = m->sp_Kp[k] + 1; p < m->sp_Kp[k + 1]; ++p) {
+            int r = m->sp_Ki[p];
+            for (; m->sp_flag[r] != k; r = m->sp_parent[r]) {
+                if (m->sp_parent[r] == -1) m->sp_parent[r] = k;
+                m->sp_Lnz[r]++;
+                m->sp_flag[r] = k;
+            }
+        }
+    }
+    m->sp_Lp[0] = 0;
+    for (k = 0; k < N; ++k) {
+        if ((size_t)m->sp_Lp[k] + (size_t)m->sp_Lnz[k] > (size_t)0x7fffffff) return ELASTORI_ERROR_BUFFER_TOO_SMALL;
+        m->sp_Lp[k + 1] = m->sp_Lp[k] + m->sp_Lnz[k];
+    }
+    m->sp_nnzL = m->sp_Lp[N];
+    m->sp_Li = (int *)elastori__take(a, (size_t)m->sp_nnzL + 1, sizeof(int));
+    m->sp_Lx = (elastori__r *)elastori__take(a, (size_t)m->sp_nnzL + 1, sizeof(elastori__r));
+    m->sp_D = (elastori__r *)elastori__take(a, (size_t)N, sizeof(elastori__r));
+    m->sp_y = (elastori__r *)elastori__take(a, (size_t)N, sizeof(elastori__r));
+    m->sp_b = (elastori__r *)elastori__take(a, (size_t)N, sizeof(elastori__r));
+    m->sp_s = (elastori__r *)elastori__take(a, (size_t)N, sizeof(elastori__r));
+    m->sp_t = (elastori__r *)elastori__take(a, (size_t)N, sizeof(elastori__r));
+    m->sp_rhs = (elastori__r *)elastori__take(a, (size_t)N, sizeof(elastori__r));
+    m->sp_full = (elastori__r *)elastori__take(a, (size_t)N, sizeof(elastori__r));
+    if (a->overflow) return ELASTORI_ERROR_BUFFER_TOO_SMALL;
+    return ELASTORI_OK;
+}
+
+/* Fills the values of P K P^T from the current blocks, supports and anchors. */
+static void elastori__sparse_values(elastori_model *m, elastori__r eps) {
+    int u, p, k, l, e, i, q, slot = 0, N = m->sp_N;
+    elastori__r *Kx = m->sp_Kx;
+    const int *map = m->sp_map;
+    for (k = 0; k < N; ++k) {
+        int var = m->sp_perm[k];
+        elastori__r d = 1;
+        if (var >= m->n) {
+            int r = var - m->n;
+            int active = 1;
+            if (r < 3 * m->nv) active = !m->support[r / 3];
+            else if (r >= 3 * m->nv + m->ne && r < 6 * m->nv + m->ne) active = m->anchor_of[(r - 3 * m->nv - m->ne) / 3] >= 0;
+            d = active ? -eps : -1;
+        }
+        Kx[m->sp_Kp[k]] = d;
+    }
+    for (u = 0; u < m->nv; ++u)
+        for (p = m->nb_start[u]; p < m->nb_start[u + 1]; ++p)
+            for (k = 0; k < 3; ++k)
+                for (l = 0; l < 3; ++l, ++slot) Kx[map[slot]] = m->support[u] ? 0 : m->xblk[9 * p + 3 * k + l];
+    for (e = 0; e < m->ne; ++e) {
+        int a = m->edge_v[2 * e], b = m->edge_v[2 * e + 1];
+        const elastori__r *dv = m->wvec + 3 * e;
+        for (k = 0; k < 3; ++k, ++slot) Kx[map[slot]] = m->support[a] ? 0 : dv[k];
+        for (k = 0; k < 3; ++k, ++slot) Kx[map[slot]] = m->support[b] ? 0 : -dv[k];
+        for (k = 0; k < 3; ++k, ++slot) Kx[map[slot]] = -dv[k];
+        for (k = 0; k < 3; ++k, ++slot) Kx[map[slot]] = dv[k];
+    }
+    for (u = 0; u < m->nv; ++u)
+        for (k = 0; k < 3; ++k, ++slot) Kx[map[slot]] = m->anchor_of[u] >= 0 ? 1 : 0;
+    for (i = 0; i < m->nrigid; ++i) {
+        const int *hv = m->hinge[m->rigid[i]].v;
+        const elastori__r *g = m->gvec + 12 * i;
+        for (q = 0; q < 4; ++q)
+            for (k = 0; k < 3; ++k, ++slot) Kx[map[slot]] = m->support[hv[q]] ? 0 : g[3 * q + k];
+        for (q = 0; q < 4; ++q)
+            for (k = 0; k < 3; ++k, ++slot) Kx[map[slot]] = g[3 * q + k];
+    }
+}
+
+/* Up-looking LDL^T: row k of L by a sparse triangular solve along the elimination tree.
+   Returns 0 on a zero or non-finite pivot. */
+static int elastori__ldl_factor(elastori_model *m) {
+    int N = m->sp_N, k, p, top, i;
+    const int *Kp = m->sp_Kp, *Ki = m->sp_Ki, *parent = m->sp_parent, *Lp = m->sp_Lp;
+    int *flag = m->sp_flag, *pattern = m->sp_pattern, *stack = m->sp_stack, *fillc = m->sp_Lnz, *Li = m->sp_Li;
+    const elastori__r *Kx = m->sp_Kx;
+    elastori__r *Lx = m->sp_Lx, *D = m->sp_D, *y = m->sp_y;
+    for (k = 0; k < N; ++k) { y[k] = 0; flag[k] = -1; fillc[k] = 0; }
+    for (k = 0; k < N; ++k) {
+        flag[k] = k;
+        top = N;
+        D[k] = Kx[Kp[k]];
+        for (p = Kp[k] + 1; p < Kp[k + 1]; ++p) {
+            int r = Ki[p], len = 0;
+            y[r] += Kx[p];
+            for (; flag[r] != k; r = parent[r]) { stack[len++] = r; flag[r] = k; }
+            while (len > 0) pattern[--top] = stack[--len];
+        }
+        for (; top < N; ++top) {
+            elastori__r yi, lki;
+            i = pattern[top];
+            yi = y[i];
+            y[i] = 0;
+            for (p = Lp[i]; p < Lp[i] + fillc[i]; ++p) y[Li[p]] -= Lx[p] * yi;
+            lki = yi / D[i];
+            D[k] -= lki * yi;
+            Li[Lp[i] + fillc[i]] = k;
+            Lx[Lp[i] + fillc[i]] = lki;
+            fillc[i]++;
+        }
+        if (!(D[k] != 0) || !elastori__finite(D[k])) return 0;
+    }
+    return 1;
+}
+
+/* x = (P K P^T)^-1 applied in the unpermuted numbering: t = P b, L D L^T t' = t, x = P^T t'. */
+static void elastori__ldl_solve(const elastori_model *m, const elastori__r *b, elastori__r *x) {
+    int N = m->sp_N, j, p;
+    const int *Lp = m->sp_Lp, *Li = m->sp_Li;
+    const elastori__r *Lx = m->sp_Lx, *D = m->sp_D;
+    elastori__r *t = m->sp_t;
+    for (j = 0; j < N; ++j) t[j] = b[m->sp_perm[j]];
+    for (j = 0; j < N; ++j)
+        for (p = Lp[j]; p < Lp[j + 1]; ++p) t[Li[p]] -= Lx[p] * t[j];
+    for (j = 0; j < N; ++j) t[j] /= D[j];
+    for (j = N - 1; j >= 0; --j)
+        for (p = Lp[j]; p < Lp[j + 1]; ++p) t[j] -= Lx[p] * t[Li[p]];
+    for (j = 0; j < N; ++j) x[m->sp_perm[j]] = t[j];
+}
+
+/* out = K0 s with K0 the unregularized KKT matrix (inactive rows: -1 on the diagonal). */
+static void elastori__kkt_apply(const elastori_model *m, const elastori__r *s, elastori__r *out) {
+    int n = m->n, i;
+    elastori__apply_CT(m, s + n, out);
+    for (i = 0; i < n; ++i) out[i] += s[i];
+    elastori__apply_C(m, s, out + n);
+    for (i = 0; i < 3 * m->nv; ++i) if (m->support[i / 3]) out[n + i] = -s[n + i];
+    for (i = 0; i < 3 * m->nv; ++i) if (m->anchor_of[i / 3] < 0) out[n + 3 * m->nv + m->ne + i] = -s[n + 3 * m->nv + m->ne + i];
+}
+
+/* Solves K0 s = b by iterative refinement with the factor of K_eps, which converges at a rate
+   of about eps / sigma_min(C)^2 per step. On an inconsistent b (contradicting constraints) the
+   unknowns still converge to the minimum-norm least-squares step while the row part grows
+   along the null space of C^T; the loop watches the unknowns only. b must not be sp_b or
+   sp_y. Returns the steps taken. */
+static int elastori__kkt_solve(elastori_model *m, const elastori__r *b, elastori__r *s) {
+    int N = m->sp_N, n = m->n, it, i;
+    elastori__r *res = m->sp_b, *delta = m->sp_y, prev = 1;
+    memset(s, 0, (size_t)N * sizeof(elastori__r));
+    memcpy(res, b, (size_t)N * sizeof(elastori__r));
+    for (it = 1; it <= 30; ++it) {
+        elastori__r dn, sn, ratio;
+        elastori__ldl_solve(m, res, delta);
+        for (i = 0; i < N; ++i) s[i] += delta[i];
+        dn = elastori__vnorm(delta, n);
+        sn = elastori__vnorm(s, n);
+        ratio = sn > 0 ? dn / sn : 0;
+        /* converged to rounding, or stagnating at the rounding floor */
+        if (!(ratio > 256 * ELASTORI__EPS) || (it >= 3 && !(ratio < prev / 2))) break;
+        prev = ratio;
+        elastori__kkt_apply(m, s, res);
+        for (i = 0; i < N; ++i) res[i] = b[i] - res[i];
+    }
+    for (i = 0; i < N; ++i) if (!elastori__finite(s[i])) s[i] = 0;
+    return it;
+}
+
+/* ---------------------------------------------------------------------------------------- */
+/* Back-end dispatch: factor C at z, project a drag, take a minimum-norm Newton step         */
+/* ---------------------------------------------------------------------------------------- */
+
+#ifdef ELASTORI_FLOAT
+#define ELASTORI__KKT_EPS 1e-5f
+#else
+#define ELASTORI__KKT_EPS 1e-8
+#endif
+
+/* Returns the rank (dense), -1 (sparse: not revealed) or -2 when the factorization failed. */
+static int elastori__factor(elastori_model *m, const elastori__r *z, elastori__r rank_tol) {
+    if (m->solver == ELASTORI_SOLVER_DENSE) return elastori__dense_factor_at(m, z, rank_tol);
+    elastori__jacobian_blocks(m, z);
+    elastori__sparse_values(m, ELASTORI__KKT_EPS);
+    return elastori__ldl_factor(m) ? -1 : -2;
+}
+
+/* d = (I - C+ C) d0: the unknown part of K0 [d; y] = [d0; 0]. */
+static void elastori__project(elastori_model *m, const elastori__r *d0, elastori__r *d, elastori_info *info) {
+    int it;
+    if (m->solver == ELASTORI_SOLVER_DENSE) { elastori__dense_project(m, d0, d); return; }
+    memset(m->sp_rhs, 0, (size_t)m->sp_N * sizeof(elastori__r));
+    memcpy(m->sp_rhs, d0, (size_t)m->n * sizeof(elastori__r));
+    it = elastori__kkt_solve(m, m->sp_rhs, m->sp_s);
+    if (info) info->refinements += it;
+    memcpy(d, m->sp_s, (size_t)m->n * sizeof(elastori__r));
+}
+
+/* dz = -C+ rhs (rhs in the compact row order): the unknown part of K0 [dz; y] = [0; -rhs].
+   Returns |rhs + C dz| / |rhs|. */
+static elastori__r elastori__min_norm(elastori_model *m, elastori__r *rhs, elastori__r *dz, elastori_info *info) {
+    int n = m->n, mr = elastori__full_rows(m), i, it;
+    elastori__r *full = m->sp_full, *Cdz = m->sp_t, rn, on;
+    if (m->solver == ELASTORI_SOLVER_DENSE) return elastori__dense_min_norm(m, rhs, dz);
+    elastori__rows_to_full(m, rhs, full);
+    memset(m->sp_rhs, 0, (size_t)n * sizeof(elastori__r));
+    for (i = 0; i < mr; ++i) m->sp_rhs[n + i] = -full[i];
+    it = elastori__kkt_solve(m, m->sp_rhs, m->sp_s);
+    if (info) info->refinements += it;
+    memcpy(dz, m->sp_s, (size_t)n * sizeof(elastori__r));
+    rn = elastori__vnorm(full, mr);
+    for (it = 0;; ++it) {
+        elastori__apply_C(m, dz, Cdz);
+        for (i = 0; i < mr; ++i) Cdz[i] += full[i];
+        on = elastori__vnorm(Cdz, mr);
+        /* An inconsistent right-hand side (contradicting constraints) leaves rounding from the
+           refinement's growing row part in dz. Polish with iterated Tikhonov steps, which keep
+           no row part: p = (C^T C + eps I)^-1 C^T (-(r + C dz)), from K_eps [p; q] = [0; -(r + C dz)]. */
+        if (!(on > 1e3 * ELASTORI__EPS * rn) || it >= 4) break;
+        memset(m->sp_rhs, 0, (size_t)n * sizeof(elastori__r));
+        for (i = 0; i < mr; ++i) m->sp_rhs[n + i] = -Cdz[i];
+        elastori__ldl_solve(m, m->sp_rhs, m->sp_s);
+        for (i = 0; i < n; ++i) dz[i] += m->sp_s[i];
+        if (info) info->refinements++;
+    }
+    return rn > 0 ? on / rn : 0;
 }
 
 /* ---------------------------------------------------------------------------------------- */
@@ -1852,12 +2519,13 @@ static elastori_status elastori__correct(elastori_model *m, const elastori_setti
         if (elastori__converged(info, s->tolerance)) return ELASTORI_STATUS_CONVERGED;
         if (it >= s->max_newton) return incons > (elastori__r)0.5 ? ELASTORI_STATUS_INFEASIBLE : ELASTORI_STATUS_BUDGET_SPENT;
         rnorm = elastori__vnorm(m->r, rows);
-        info->rank = elastori__factor_at(m, m->z, s->rank_tolerance);
-        info->nullity = n - info->rank;
+        info->rank = elastori__factor(m, m->z, s->rank_tolerance);
+        if (info->rank == -2) return ELASTORI_STATUS_NON_FINITE;
+        info->nullity = info->rank >= 0 ? n - info->rank : -1;
         info->factorizations++;
         info->newton_iterations++;
         memcpy(m->r_trial, m->r, (size_t)rows * sizeof(elastori__r));
-        incons = elastori__dense_min_norm(m, m->r_trial, m->dz);
+        incons = elastori__min_norm(m, m->r_trial, m->dz, info);
         if (!elastori__all_finite(m->dz, n)) return ELASTORI_STATUS_NON_FINITE;
         /* the residual is (almost) orthogonal to the range of C: a least-squares stationary
            point, not a solution. The constraints contradict each other. */
@@ -1907,10 +2575,11 @@ ELASTORI_DEF elastori_result elastori_step(elastori_model *m, const elastori_set
         if (dnorm > 0) {
             int i;
             elastori__r t;
-            info->rank = elastori__factor_at(m, m->z, s.rank_tolerance);
-            info->nullity = n - info->rank;
+            info->rank = elastori__factor(m, m->z, s.rank_tolerance);
+            info->nullity = info->rank >= 0 ? n - info->rank : -1;
             info->factorizations++;
-            elastori__dense_project(m, m->d0, m->dz);
+            if (info->rank == -2) { info->status = ELASTORI_STATUS_NON_FINITE; break; }
+            elastori__project(m, m->d0, m->dz, info);
             t = s.plain_projection ? 1 : elastori__drag_step_length(m, m->dz, s.max_step / (elastori__r)s.sub_steps);
             for (i = 0; i < n; ++i) m->z[i] += t * m->dz[i];
             info->drag_applied += dnorm;
@@ -1952,7 +2621,9 @@ ELASTORI_DEF elastori_result elastori_rank(elastori_model *m, const elastori_set
     if (elastori__check_settings(m, settings) != ELASTORI_OK) return ELASTORI_ERROR_INVALID_ARGUMENT;
     s = elastori__settings(settings);
     elastori__apply_scale(m, s.force_density_scale);
-    r = elastori__factor_at(m, m->z, s.rank_tolerance);
+    if (m->solver != ELASTORI_SOLVER_DENSE)
+        return elastori__model_fail(m, ELASTORI_ERROR_INVALID_ARGUMENT, "rank: only the dense back-end reveals the rank");
+    r = elastori__dense_factor_at(m, m->z, s.rank_tolerance);
     if (rank) *rank = r;
     if (nullity) *nullity = m->n - r;
     return ELASTORI_OK;
@@ -2044,8 +2715,11 @@ ELASTORI_DEF elastori_result elastori_residual(elastori_model *m, const elastori
 ELASTORI_DEF elastori_result elastori_jacobian_dense(elastori_model *m, const elastori_real *z, elastori_real *C) {
     int rows, i, j;
     if (!m || !C) return ELASTORI_ERROR_INVALID_ARGUMENT;
+    if (m->solver != ELASTORI_SOLVER_DENSE)
+        return elastori__model_fail(m, ELASTORI_ERROR_INVALID_ARGUMENT, "jacobian_dense: needs the dense back-end's storage");
     rows = elastori__rows(m);
-    elastori__jacobian_T(m, z ? z : m->z, m->CT, m->qr_perm);
+    elastori__jacobian_blocks(m, z ? z : m->z);
+    elastori__dense_from_blocks(m, m->CT);
     for (j = 0; j < rows; ++j)
         for (i = 0; i < m->n; ++i) C[(size_t)i * (size_t)rows + (size_t)j] = m->CT[(size_t)j * (size_t)m->n + (size_t)i];
     return ELASTORI_OK;
@@ -2057,8 +2731,8 @@ ELASTORI_DEF elastori_result elastori_project(elastori_model *m, const elastori_
     if (!m || !d0 || !d) return ELASTORI_ERROR_INVALID_ARGUMENT;
     s = elastori__settings(settings);
     elastori__apply_scale(m, s.force_density_scale);
-    elastori__factor_at(m, m->z, s.rank_tolerance);
-    elastori__dense_project(m, d0, d);
+    if (elastori__factor(m, m->z, s.rank_tolerance) == -2) return elastori__model_fail(m, ELASTORI_ERROR_NON_FINITE, "project: the factorization failed");
+    elastori__project(m, d0, d, NULL);
     return ELASTORI_OK;
 }
 
@@ -2071,8 +2745,8 @@ ELASTORI_DEF elastori_result elastori_solve_min_norm(elastori_model *m, const el
     elastori__apply_scale(m, s.force_density_scale);
     rows = elastori__rows(m);
     for (i = 0; i < rows; ++i) m->r_trial[i] = -b[i];
-    elastori__factor_at(m, m->z, s.rank_tolerance);
-    elastori__dense_min_norm(m, m->r_trial, x);
+    if (elastori__factor(m, m->z, s.rank_tolerance) == -2) return elastori__model_fail(m, ELASTORI_ERROR_NON_FINITE, "solve_min_norm: the factorization failed");
+    elastori__min_norm(m, m->r_trial, x, NULL);
     return ELASTORI_OK;
 }
 

@@ -30,6 +30,7 @@ typedef struct options {
     int frames;
     int json;
     int rigid_panels;
+    elastori_solver solver;
     const char *out;
     elastori_settings settings;
 } options;
@@ -41,7 +42,7 @@ static void usage(FILE *f) {
           "         | --fold FILE (not yet available)   add --flat for the flat (bifurcation) state\n"
           "OPTIONS: --support I,J,...  --anchor I,J,... (pinned where they are)\n"
           "         --drag I:X,Y,Z (repeatable; a target position)  --frames N (default 10)\n"
-          "         --solver dense|cg  --out FILE.fold  --json (final info as one JSON object)\n"
+          "         --solver dense|sparse|cg  --out FILE.fold  --json (final info as one JSON object)\n"
           "         --tolerance T  --max-newton N  --sub-steps N  --max-step S (mean edge lengths)\n"
           "         --force-density-scale S  --plain-projection  --rigid-panels\n",
           f);
@@ -164,8 +165,9 @@ static void parse(int argc, char **argv, options *o) {
         } else if (!strcmp(a, "--frames")) o->frames = parse_int(need(argc, argv, &i), a, 0, 10000000);
         else if (!strcmp(a, "--solver")) {
             const char *v = need(argc, argv, &i);
-            if (!strcmp(v, "cg")) die(a, "the matrix-free CG back-end is not available yet (issue 3)");
-            if (strcmp(v, "dense")) die(a, "expected dense or cg");
+            if (!strcmp(v, "cg")) die(a, "the matrix-free CG back-end is not available yet (issue 3); use sparse");
+            if (!strcmp(v, "sparse")) o->solver = ELASTORI_SOLVER_SPARSE;
+            else if (strcmp(v, "dense")) die(a, "expected dense, sparse or cg");
         } else if (!strcmp(a, "--out")) o->out = need(argc, argv, &i);
         else if (!strcmp(a, "--json")) o->json = 1;
         else if (!strcmp(a, "--tolerance")) {
@@ -191,10 +193,10 @@ static int write_file(void *user, const char *bytes, size_t len) {
 }
 
 static void print_info_json(const elastori_info *info, int frames, int iterations) {
-    printf("{\"status\": \"%s\", \"frames\": %d, \"newton_iterations\": %d, \"rank\": %d, \"nullity\": %d, "
+    printf("{\"status\": \"%s\", \"frames\": %d, \"newton_iterations\": %d, \"factorizations\": %d, \"refinements\": %d, \"rank\": %d, \"nullity\": %d, "
            "\"equilibrium_residual\": %.3e, \"length_residual\": %.3e, \"anchor_residual\": %.3e, "
            "\"rigid_residual\": %.3e}\n",
-           elastori_status_string(info->status), frames, iterations, info->rank, info->nullity,
+           elastori_status_string(info->status), frames, iterations, info->factorizations, info->refinements, info->rank, info->nullity,
            (double)info->equilibrium_residual, (double)info->length_residual, (double)info->anchor_residual,
            (double)info->rigid_residual);
 }
@@ -218,6 +220,7 @@ int main(int argc, char **argv) {
     if (!coords || !x || !R || !sizes || !fv) { fprintf(stderr, "elastori: out of memory\n"); return 1; }
     if (elastori_scene_generate(&o.scene, coords, sizes, fv, &desc, &err) != ELASTORI_OK) die("SCENE", err.message);
     if (o.rigid_panels) desc.diagonal_kind = ELASTORI_EDGE_RIGID;
+    desc.solver = o.solver;
     desc.max_anchors = o.nanchors > 16 ? o.nanchors : 0;
     if (elastori_model_create(&desc, NULL, &m, &err) != ELASTORI_OK) die("SCENE", err.message);
     for (i = 0; i < o.nsupports; ++i)
@@ -234,7 +237,7 @@ int main(int argc, char **argv) {
     }
     if (!strcmp(o.command, "info")) {
         int rank, nullity;
-        elastori_rank(m, &o.settings, &rank, &nullity);
+        if (elastori_rank(m, &o.settings, &rank, &nullity) != ELASTORI_OK) rank = nullity = -1; /* sparse: not revealed */
         printf("{\"vertices\": %d, \"edges\": %d, \"triangles\": %d, \"hinges\": %d, \"active_hinges\": %d, "
                "\"supports\": %d, \"anchors\": %d, \"unknowns\": %d, \"equations\": %d, \"rank\": %d, \"nullity\": %d, "
                "\"memory_bytes\": %lu}\n",

@@ -1,0 +1,245 @@
+/* The sparse back-end against the dense reference: the same scripted drags give the same
+   positions, force densities and reactions; the same projection; the same minimum-norm least
+   squares step on an inconsistent right-hand side; and it holds up where dense cannot go. */
+#define ELASTORI_IMPLEMENTATION
+#include "test_util.h"
+#include "harness.h"
+
+HARNESS_STATE
+
+#ifdef ELASTORI_FLOAT
+#define TOL_AGREE 2e-4
+#define TOL_EQ 1e-4
+#else
+#define TOL_AGREE 1e-9
+#define TOL_EQ 1e-10
+#endif
+
+static void edit_sparse(elastori_model_desc *d, void *ctx) {
+    d->solver = ELASTORI_SOLVER_SPARSE;
+    if (ctx) d->diagonal_kind = ELASTORI_EDGE_RIGID;
+}
+static void edit_dense_rigid(elastori_model_desc *d, void *ctx) { (void)ctx; d->diagonal_kind = ELASTORI_EDGE_RIGID; }
+
+static double rel_diff(const real *a, const real *b, int n) {
+    double d = 0, s = 0;
+    int i;
+    for (i = 0; i < n; ++i) { if (fabs(a[i] - b[i]) > d) d = fabs(a[i] - b[i]); if (fabs(a[i]) > s) s = fabs(a[i]); }
+    return s > 0 ? d / s : d;
+}
+
+typedef struct script {
+    elastori_scene_kind kind;
+    int m, n, rigid;
+    int supports[8], nsup;
+    int anchor; /* -1: none */
+    int drags[3][2]; /* vertex, frames */
+    double lift[3][3];
+    int forces; /* the final state carries force densities */
+} script;
+
+static void run(const script *sc, int sparse, real *x, real *w, real *R, elastori_info *last, int *iters) {
+    scene s;
+    elastori_scene_params p = scene_params(sc->kind, sc->m, sc->n);
+    int i, f;
+    int rigid_flag = 1;
+    if (sparse) scene_make(&s, &p, edit_sparse, sc->rigid ? &rigid_flag : NULL);
+    else scene_make(&s, &p, sc->rigid ? edit_dense_rigid : NULL, NULL);
+    for (i = 0; i < sc->nsup; ++i) elastori_set_support(s.m, sc->supports[i], 1);
+    elastori_get_positions(s.m, x);
+    if (sc->anchor >= 0) elastori_set_anchor(s.m, sc->anchor, x + 3 * sc->anchor);
+    *iters = 0;
+    for (i = 0; i < 3; ++i) {
+        real t[3];
+        int v = sc->drags[i][0];
+        if (sc->drags[i][1] == 0) continue;
+        elastori_get_positions(s.m, x);
+        t[0] = x[3 * v] + (real)sc->lift[i][0]; t[1] = x[3 * v + 1] + (real)sc->lift[i][1]; t[2] = x[3 * v + 2] + (real)sc->lift[i][2];
+        elastori_set_drag(s.m, v, t);
+        for (f = 0; f < sc->drags[i][1]; ++f) { elastori_step(s.m, NULL, last); *iters += last->newton_iterations; }
+        elastori_clear_drag(s.m, v);
+    }
+    elastori_get_positions(s.m, x);
+    elastori_get_force_densities(s.m, w);
+    elastori_get_reactions(s.m, R);
+    scene_free(&s);
+}
+
+static void agree(const script *sc, const char *name) {
+    real x1[3 * 400], w1[1200], R1[3 * 400], x2[3 * 400], w2[1200], R2[3 * 400];
+    elastori_info i1, i2;
+    int it1, it2, nv = (sc->m + 1) * (sc->n + 1), ne = 3 * sc->m * sc->n + sc->m + sc->n;
+    double dx, dw, dr;
+    run(sc, 0, x1, w1, R1, &i1, &it1);
+    run(sc, 1, x2, w2, R2, &i2, &it2);
+    dx = rel_diff(x1, x2, 3 * nv); dw = rel_diff(w1, w2, ne); dr = rel_diff(R1, R2, 3 * nv);
+    printf("    %s: positions %.1e, force densities %.1e, reactions %.1e (relative); Newton %d / %d; %s / %s\n", name, dx, dw,
+           dr, it1, it2, elastori_status_string(i1.status), elastori_status_string(i2.status));
+    CHECK_EQ_INT(i1.status, ELASTORI_STATUS_CONVERGED);
+    CHECK_EQ_INT(i2.status, ELASTORI_STATUS_CONVERGED);
+    CHECK_LE(i2.equilibrium_residual, TOL_EQ);
+    CHECK_LE(dx, TOL_AGREE);
+    if (sc->forces) {
+        CHECK(vmaxabs(w1, ne) > 1e-4); /* the state carries forces */
+        CHECK_LE(dw, TOL_AGREE * 100); /* force densities are small differences of large terms */
+        CHECK_LE(dr, TOL_AGREE * 100);
+    } else {
+        /* rigid origami with free creases, or a free-floating sheet: no force anywhere */
+        CHECK_LE(vmaxabs(w1, ne), TOL_EQ);
+        CHECK_LE(vmaxabs(w2, ne), TOL_EQ);
+    }
+}
+
+static void test_agreement_with_dense(void) {
+    script a = {ELASTORI_SCENE_MIURA, 4, 4, 0, {0, 2, 9, 24, 22, 15}, 6, -1, {{0, 6}, {22, 5}, {12, 4}},
+                {{0, 0, 0.6}, {0.2, 0, 0.3}, {0, 0, -0.3}}, 1};
+    script b = {ELASTORI_SCENE_EGGBOX, 4, 4, 0, {0, 4, 20, 24}, 4, 7, {{12, 6}, {0, 4}, {0, 0}}, {{0, 0, 0.5}, {0, 0, 0.3}, {0, 0, 0}}, 1};
+    script c = {ELASTORI_SCENE_MIURA, 3, 3, 1, {0}, 1, -1, {{15, 6}, {0, 0}, {0, 0}}, {{0.4, 0.4, 0}, {0, 0, 0}, {0, 0, 0}}, 0};
+    script d = {ELASTORI_SCENE_MIURA, 3, 5, 0, {0}, 0, -1, {{23, 5}, {0, 0}, {0, 0}}, {{0, 0, 0.5}, {0, 0, 0}, {0, 0, 0}}, 0};
+    agree(&a, "miura 4x4, 6 supports");
+    agree(&b, "eggbox 4x4, corners and an anchor");
+    agree(&c, "miura 3x3, rigid panels");
+    agree(&d, "miura 3x5, no support (dependent rows)");
+}
+
+/* The projection and the minimum-norm least-squares solve at the same state, off the
+   manifold: on a supported Miura-ori (full row rank) and on one without supports (dependent
+   rows, where the KKT matrix is singular and only the regularization holds it). */
+static void compare_linear_algebra(int supported) {
+    scene s1, s2;
+    elastori_scene_params p = scene_params(ELASTORI_SCENE_MIURA, 3, 5);
+    int n, rows, i;
+    real *z, *d0, *a, *b, *r, *xa, *xb;
+    scene_make(&s1, &p, NULL, NULL);
+    scene_make(&s2, &p, edit_sparse, NULL);
+    if (supported) {
+        int v[6] = {0, 2, 3, 20, 22, 23};
+        for (i = 0; i < 6; ++i) { elastori_set_support(s1.m, v[i], 1); elastori_set_support(s2.m, v[i], 1); }
+    }
+    n = elastori_unknown_count(s1.m); rows = elastori_equation_count(s1.m);
+    CHECK_EQ_INT(elastori_unknown_count(s2.m), n);
+    z = (real *)malloc(sizeof(real) * n); d0 = (real *)malloc(sizeof(real) * n); a = (real *)malloc(sizeof(real) * n);
+    b = (real *)malloc(sizeof(real) * n); r = (real *)malloc(sizeof(real) * rows);
+    xa = (real *)malloc(sizeof(real) * n); xb = (real *)malloc(sizeof(real) * n);
+    elastori_get_z(s1.m, z);
+    for (i = 0; i < n; ++i) z[i] += 0.01 * rnd();
+    elastori_set_z(s1.m, z); elastori_set_z(s2.m, z);
+    for (i = 0; i < n; ++i) d0[i] = rnd();
+    elastori_project(s1.m, NULL, d0, a);
+    elastori_project(s2.m, NULL, d0, b);
+    printf("    %s: projection differs by %.1e (relative)\n", supported ? "6 supports" : "no support", rel_diff(a, b, n));
+    CHECK_LE(rel_diff(a, b, n), TOL_AGREE);
+    for (i = 0; i < rows; ++i) r[i] = supported ? 0 : rnd();
+    if (supported) { /* a consistent right-hand side: r = C v */
+        real *C = (real *)malloc(sizeof(real) * (size_t)n * rows);
+        elastori_jacobian_dense(s1.m, NULL, C);
+        for (i = 0; i < n; ++i) xa[i] = rnd();
+        matvec(C, rows, n, xa, r);
+        free(C);
+    }
+    elastori_solve_min_norm(s1.m, NULL, r, xa);
+    elastori_solve_min_norm(s2.m, NULL, r, xb);
+    printf("    %s: minimum-norm solve differs by %.1e (relative)\n", supported ? "6 supports, consistent" : "no support, inconsistent", rel_diff(xa, xb, n));
+    if (supported) CHECK_LE(rel_diff(xa, xb, n), TOL_AGREE);
+    else {
+        /* least squares is conditioned by cond(C)^2 |residual| (~1e9 eps here): compare at that
+           level, and check the sparse solution's own optimality C^T (C x - r) = 0 directly */
+        real *Cx = (real *)malloc(sizeof(real) * rows), *C = (real *)malloc(sizeof(real) * (size_t)n * rows);
+        double gm = 0;
+        int j;
+        CHECK_LE(rel_diff(xa, xb, n), TOL_AGREE * 1e4);
+        elastori_jacobian_dense(s1.m, NULL, C);
+        matvec(C, rows, n, xb, Cx);
+        for (i = 0; i < rows; ++i) Cx[i] -= r[i];
+        for (j = 0; j < n; ++j) { double t = 0; for (i = 0; i < rows; ++i) t += C[(size_t)j * rows + i] * Cx[i]; if (fabs(t) > gm) gm = fabs(t); }
+        printf("    sparse least squares: |C^T (C x - r)| / (|C| |r|) = %.1e\n", gm / (vmaxabs(C, n * rows) * vnorm(r, rows)));
+        /* The regularized KKT solve carries relative errors of about eps / eps_kkt = 1e-8 times
+           cond(C) (~5e3 here) on an inconsistent right-hand side, where refinement cannot
+           remove them: the bound is 5e-5. Measured 3e-7 to 1e-6 (dense: 2e-11). This case only
+           arises for contradicting constraints (INFEASIBLE). */
+        CHECK_LE(gm / (vmaxabs(C, n * rows) * vnorm(r, rows)), 5e-5);
+        free(Cx); free(C);
+    }
+    free(z); free(d0); free(a); free(b); free(r); free(xa); free(xb);
+    scene_free(&s1); scene_free(&s2);
+}
+
+static void test_same_linear_algebra(void) {
+    compare_linear_algebra(1);
+    /* In float, eps = 1e-5 regularizes a KKT matrix that is singular here; refinement cannot
+       recover the projection (measured: relative error 1.2 in the projection, 0.3 in the
+       least-squares optimality). Float models with dependent rows need the dense back-end. */
+    if (sizeof(real) == 4) SKIP("float, dependent rows: the sparse back-end does not reach float accuracy (see comment)");
+    compare_linear_algebra(0);
+}
+
+/* Where the dense back-end cannot go: a 16x16 Miura-ori (1667 unknowns). */
+static void test_large_miura(void) {
+    scene s;
+    elastori_scene_params p = scene_params(ELASTORI_SCENE_MIURA, 16, 16);
+    int sup[6], iters = 0;
+    elastori_info info;
+    real *R, *x;
+    double sum[3] = {0, 0, 0}, scale = 0;
+    int v, k;
+    scene_make(&s, &p, edit_sparse, NULL);
+    grid_supports_even(s.m, 16, 16, 6, sup);
+    drag_frames(s.m, sup[0], 0, 0, 1.0, 6, &iters, &info);
+    drag_frames(s.m, sup[3], 0.3, 0, -0.5, 4, &iters, &info);
+    CHECK_EQ_INT(info.status, ELASTORI_STATUS_CONVERGED);
+    CHECK_LE(info.equilibrium_residual, TOL_EQ);
+    printf("    16x16: %d Newton iterations in 10 frames, %d refinement steps, factor %d entries, %lu bytes\n", iters,
+           info.refinements, s.m->sp_nnzL, (unsigned long)elastori_model_memory(s.m));
+    R = (real *)malloc(sizeof(real) * 3 * 289); x = (real *)malloc(sizeof(real) * 3 * 289);
+    elastori_get_reactions(s.m, R);
+    for (v = 0; v < 289; ++v) for (k = 0; k < 3; ++k) { sum[k] += R[3 * v + k]; if (fabs(R[3 * v + k]) > scale) scale = fabs(R[3 * v + k]); }
+    CHECK(scale > 1e-3);
+    CHECK_LE(fabs(sum[0]) + fabs(sum[1]) + fabs(sum[2]), scale * TOL_EQ * 100);
+    free(R); free(x);
+    scene_free(&s);
+}
+
+static void test_infeasible_anchors_sparse(void) {
+    scene s;
+    elastori_scene_params p = scene_params(ELASTORI_SCENE_MIURA, 3, 3);
+    real x[48], a[3];
+    elastori_info info;
+    int i;
+    scene_make(&s, &p, edit_sparse, NULL);
+    elastori_get_positions(s.m, x);
+    for (i = 0; i < 3; ++i) a[i] = x[i] + 2 * (x[3 + i] - x[i]);
+    elastori_set_anchor(s.m, 0, x);
+    elastori_set_anchor(s.m, 1, a);
+    elastori_step(s.m, NULL, &info);
+    CHECK_EQ_INT(info.status, ELASTORI_STATUS_INFEASIBLE);
+    elastori_get_positions(s.m, x);
+    for (i = 0; i < 48; ++i) CHECK(x[i] == x[i]);
+    scene_free(&s);
+}
+
+/* A free crease has no place in the sparse factor: asking for it is refused, clearly. */
+static void test_pattern_is_fixed(void) {
+    scene s;
+    elastori_scene_params p = scene_params(ELASTORI_SCENE_MIURA, 2, 2);
+    int e;
+    elastori_edge_kind kind;
+    scene_make(&s, &p, edit_sparse, NULL);
+    for (e = 0; e < elastori_edge_count(s.m); ++e) {
+        elastori_edge_info(s.m, e, NULL, NULL, &kind, NULL, NULL);
+        if (kind == ELASTORI_EDGE_CREASE) break;
+    }
+    CHECK_EQ_INT(elastori_set_stiffness(s.m, e, 1), ELASTORI_ERROR_CAPACITY);
+    CHECK(strstr(elastori_model_error(s.m), "free when the sparse model was created") != NULL);
+    CHECK_EQ_INT(elastori_set_stiffness(s.m, e, 0), ELASTORI_OK);
+    scene_free(&s);
+}
+
+int main(void) {
+    printf("elastori sparse back-end tests (%s)\n", sizeof(real) == 4 ? "float" : "double");
+    RUN(test_agreement_with_dense);
+    RUN(test_same_linear_algebra);
+    RUN(test_large_miura);
+    RUN(test_infeasible_anchors_sparse);
+    RUN(test_pattern_is_fixed);
+    return HARNESS_REPORT();
+}
