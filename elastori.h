@@ -188,6 +188,10 @@ typedef struct elastori_model_desc {
    max_step              0.1             largest drag displacement per frame, in mean edge lengths
    force_density_scale   1               metric of the projection (see UNITS above)
    rank_tolerance        1e-10 / 1e-5    |R_kk| <= rank_tolerance |R_00| ends the rank
+   linear_tolerance      1e-12 / 1e-5    sparse back-end: relative accuracy of each linear solve.
+                                         Looser is faster; the result then moves along the
+                                         manifold by about linear_tolerance x the step per frame
+                                         (so it no longer matches the dense back-end exactly).
    plain_projection      0               0: the step is t d, d = (I - C+ C) d0 the projected drag
                                          (eq. 17) and t >= 1 the length that best moves the dragged
                                          vertices to their targets (|d|^2 / |d restricted to
@@ -202,6 +206,7 @@ typedef struct elastori_settings {
     elastori_real max_step;
     elastori_real force_density_scale;
     elastori_real rank_tolerance;
+    elastori_real linear_tolerance;
     int plain_projection;
 } elastori_settings;
 
@@ -545,6 +550,10 @@ struct elastori_model {
     int m_max, qr_rank, qr_m, qr_cod;
     /* sparse back-end (see its section) */
     int solver;
+    int factor_count;                  /* numeric factorizations so far (both back-ends) */
+    int sp_valid, sp_fresh, sp_refresh; /* kept factor: exists / is of the current blocks / refresh next */
+    int sp_fresh_steps;                 /* refinement steps of the last solve with a fresh factor */
+    elastori__r sp_last_ratio;
     int sp_N, sp_nnzL;
     int *sp_perm, *sp_pinv, *sp_Kp, *sp_Ki, *sp_map, *sp_parent, *sp_Lp, *sp_Li, *sp_flag, *sp_pattern, *sp_stack, *sp_Lnz;
     elastori__r *sp_Kx, *sp_Lx, *sp_D, *sp_y, *sp_b, *sp_s, *sp_t, *sp_rhs, *sp_full;
@@ -577,6 +586,7 @@ static elastori_settings elastori__settings(const elastori_settings *s) {
         if (s->max_step > 0) o.max_step = s->max_step;
         if (s->force_density_scale > 0) o.force_density_scale = s->force_density_scale;
         if (s->rank_tolerance > 0) o.rank_tolerance = s->rank_tolerance;
+        if (s->linear_tolerance > 0) o.linear_tolerance = s->linear_tolerance;
         o.plain_projection = s->plain_projection;
     }
     return o;
@@ -588,9 +598,11 @@ ELASTORI_DEF elastori_settings elastori_default_settings(void) {
 #ifdef ELASTORI_FLOAT
     s.tolerance = 2e-5f;
     s.rank_tolerance = 1e-5f;
+    s.linear_tolerance = 1e-5f;
 #else
     s.tolerance = 1e-12;
     s.rank_tolerance = 1e-10;
+    s.linear_tolerance = 1e-12;
 #endif
     s.max_newton = 20;
     s.sub_steps = 1;
@@ -1268,7 +1280,7 @@ static void elastori__to_internal(const elastori_model *m, const elastori_real *
 ELASTORI_DEF elastori_result elastori_set_support(elastori_model *m, int v, int on) {
     if (!m) return ELASTORI_ERROR_INVALID_ARGUMENT;
     if (v < 0 || v >= m->nv) return elastori__model_fail(m, ELASTORI_ERROR_INVALID_ARGUMENT, "set_support: vertex %d out of range [0, %d)", v, m->nv);
-    if (!!on != !!m->support[v]) { m->nsupports += on ? 1 : -1; m->support[v] = (unsigned char)!!on; }
+    if (!!on != !!m->support[v]) { m->nsupports += on ? 1 : -1; m->support[v] = (unsigned char)!!on; m->sp_valid = 0; }
     return ELASTORI_OK;
 }
 ELASTORI_DEF int elastori_is_support(const elastori_model *m, int v) { return m && v >= 0 && v < m->nv && m->support[v]; }
@@ -1292,6 +1304,7 @@ ELASTORI_DEF elastori_result elastori_set_anchor(elastori_model *m, int v, const
         }
         slot = i;
         m->anchor_vertex[slot] = v; m->anchor_of[v] = slot; m->nanchors++;
+        m->sp_valid = 0;
     }
     elastori__to_internal(m, p, m->anchor_p + 3 * slot);
     return ELASTORI_OK;
@@ -1308,6 +1321,7 @@ ELASTORI_DEF elastori_result elastori_clear_anchor(elastori_model *m, int v) {
         m->anchor_of[m->anchor_vertex[i]] = i;
     }
     m->anchor_of[v] = -1; m->nanchors--;
+    m->sp_valid = 0;
     return ELASTORI_OK;
 }
 
@@ -1336,6 +1350,7 @@ ELASTORI_DEF elastori_result elastori_set_stiffness(elastori_model *m, int e, el
         return elastori__model_fail(m, ELASTORI_ERROR_CAPACITY,
                                     "set_stiffness: edge %d was free when the sparse model was created, so its hinge has no place in the factor; create it with a positive stiffness", e);
     m->edge_k[e] = k;
+    m->sp_valid = 0;
     elastori__refresh_active(m);
     return ELASTORI_OK;
 }
@@ -2324,29 +2339,32 @@ static void elastori__kkt_apply(const elastori_model *m, const elastori__r *s, e
     for (i = 0; i < 3 * m->nv; ++i) if (m->anchor_of[i / 3] < 0) out[n + 3 * m->nv + m->ne + i] = -s[n + 3 * m->nv + m->ne + i];
 }
 
-/* Solves K0 s = b by iterative refinement with the factor of K_eps, which converges at a rate
-   of about eps / sigma_min(C)^2 per step. On an inconsistent b (contradicting constraints) the
-   unknowns still converge to the minimum-norm least-squares step while the row part grows
-   along the null space of C^T; the loop watches the unknowns only. b must not be sp_b or
-   sp_y. Returns the steps taken. */
-static int elastori__kkt_solve(elastori_model *m, const elastori__r *b, elastori__r *s) {
+/* Solves K0 s = b by iterative refinement with the kept factor of K_eps. With a fresh factor
+   it converges at a rate of about eps / sigma_min(C)^2 per step; with a factor of an earlier
+   state, at a rate set by how far the state has moved. It stops when the update of the
+   unknowns is below tol of their size, or stagnates. On an inconsistent b (contradicting
+   constraints) the unknowns still converge to the minimum-norm least-squares step while the
+   row part grows along the null space of C^T; the loop watches the unknowns only. b must not
+   be sp_b or sp_y. Returns the steps taken; sp_last_ratio is the last relative update. */
+static int elastori__kkt_solve(elastori_model *m, const elastori__r *b, elastori__r *s, elastori__r tol) {
     int N = m->sp_N, n = m->n, it, i;
-    elastori__r *res = m->sp_b, *delta = m->sp_y, prev = 1;
+    elastori__r *res = m->sp_b, *delta = m->sp_y, prev = 1, ratio = 0;
+    if (tol < 256 * ELASTORI__EPS) tol = 256 * ELASTORI__EPS;
     memset(s, 0, (size_t)N * sizeof(elastori__r));
     memcpy(res, b, (size_t)N * sizeof(elastori__r));
-    for (it = 1; it <= 30; ++it) {
-        elastori__r dn, sn, ratio;
+    for (it = 1; it <= 40; ++it) {
+        elastori__r dn, sn;
         elastori__ldl_solve(m, res, delta);
         for (i = 0; i < N; ++i) s[i] += delta[i];
         dn = elastori__vnorm(delta, n);
         sn = elastori__vnorm(s, n);
         ratio = sn > 0 ? dn / sn : 0;
-        /* converged to rounding, or stagnating at the rounding floor */
-        if (!(ratio > 256 * ELASTORI__EPS) || (it >= 3 && !(ratio < prev / 2))) break;
+        if (!(ratio > tol) || (it >= 3 && !(ratio < prev / 2))) break;
         prev = ratio;
         elastori__kkt_apply(m, s, res);
         for (i = 0; i < N; ++i) res[i] = b[i] - res[i];
     }
+    m->sp_last_ratio = ratio;
     for (i = 0; i < N; ++i) if (!elastori__finite(s[i])) s[i] = 0;
     return it;
 }
@@ -2361,35 +2379,66 @@ static int elastori__kkt_solve(elastori_model *m, const elastori__r *b, elastori
 #define ELASTORI__KKT_EPS 1e-8
 #endif
 
-/* Returns the rank (dense), -1 (sparse: not revealed) or -2 when the factorization failed. */
-static int elastori__factor(elastori_model *m, const elastori__r *z, elastori__r rank_tol) {
-    if (m->solver == ELASTORI_SOLVER_DENSE) return elastori__dense_factor_at(m, z, rank_tol);
-    elastori__jacobian_blocks(m, z);
+/* Sparse factor policy: the LDL^T of an earlier state is kept as the refinement's
+   preconditioner while it still converges quickly; it is refreshed when a solve needs more
+   than ELASTORI__REFRESH_STEPS steps (for the next factorization request) or fails to converge
+   (at once), and whenever supports, anchors, stiffness or the force-density scale change. */
+#define ELASTORI__REFRESH_STEPS 8
+
+static int elastori__sparse_refactor(elastori_model *m) {
     elastori__sparse_values(m, ELASTORI__KKT_EPS);
-    return elastori__ldl_factor(m) ? -1 : -2;
+    m->factor_count++;
+    m->sp_valid = elastori__ldl_factor(m);
+    m->sp_fresh = m->sp_valid;
+    m->sp_refresh = 0;
+    return m->sp_valid;
+}
+
+/* Evaluates C at z and factors it (dense: always; sparse: when the kept factor is not good
+   enough). Returns the rank (dense), -1 (sparse: not revealed) or -2 when the factorization
+   failed. */
+static int elastori__factor(elastori_model *m, const elastori__r *z, elastori__r rank_tol) {
+    if (m->solver == ELASTORI_SOLVER_DENSE) { m->factor_count++; return elastori__dense_factor_at(m, z, rank_tol); }
+    elastori__jacobian_blocks(m, z);
+    m->sp_fresh = 0;
+    if (!m->sp_valid || m->sp_refresh) return elastori__sparse_refactor(m) ? -1 : -2;
+    return -1;
+}
+
+/* One KKT solve with the kept factor; when it stops short of tol (by a factor of 100) with a
+   stale factor, the factor is refreshed and the solve repeated. A stale solve that needs
+   ELASTORI__REFRESH_STEPS more steps than a fresh one asks for a refresh at the next
+   factorization request. */
+static int elastori__kkt_solve_kept(elastori_model *m, const elastori__r *b, elastori__r *s, elastori__r tol) {
+    int it = elastori__kkt_solve(m, b, s, tol), total = it;
+    if (m->sp_fresh) m->sp_fresh_steps = it;
+    else if (!(m->sp_last_ratio <= 100 * (tol > 256 * ELASTORI__EPS ? tol : 256 * ELASTORI__EPS))) {
+        if (elastori__sparse_refactor(m)) total += (m->sp_fresh_steps = elastori__kkt_solve(m, b, s, tol));
+    } else if (it > m->sp_fresh_steps + ELASTORI__REFRESH_STEPS) m->sp_refresh = 1;
+    return total;
 }
 
 /* d = (I - C+ C) d0: the unknown part of K0 [d; y] = [d0; 0]. */
-static void elastori__project(elastori_model *m, const elastori__r *d0, elastori__r *d, elastori_info *info) {
+static void elastori__project(elastori_model *m, const elastori__r *d0, elastori__r *d, elastori__r tol, elastori_info *info) {
     int it;
     if (m->solver == ELASTORI_SOLVER_DENSE) { elastori__dense_project(m, d0, d); return; }
     memset(m->sp_rhs, 0, (size_t)m->sp_N * sizeof(elastori__r));
     memcpy(m->sp_rhs, d0, (size_t)m->n * sizeof(elastori__r));
-    it = elastori__kkt_solve(m, m->sp_rhs, m->sp_s);
+    it = elastori__kkt_solve_kept(m, m->sp_rhs, m->sp_s, tol);
     if (info) info->refinements += it;
     memcpy(d, m->sp_s, (size_t)m->n * sizeof(elastori__r));
 }
 
 /* dz = -C+ rhs (rhs in the compact row order): the unknown part of K0 [dz; y] = [0; -rhs].
    Returns |rhs + C dz| / |rhs|. */
-static elastori__r elastori__min_norm(elastori_model *m, elastori__r *rhs, elastori__r *dz, elastori_info *info) {
+static elastori__r elastori__min_norm(elastori_model *m, elastori__r *rhs, elastori__r *dz, elastori__r tol, elastori_info *info) {
     int n = m->n, mr = elastori__full_rows(m), i, it;
     elastori__r *full = m->sp_full, *Cdz = m->sp_t, rn, on;
     if (m->solver == ELASTORI_SOLVER_DENSE) return elastori__dense_min_norm(m, rhs, dz);
     elastori__rows_to_full(m, rhs, full);
     memset(m->sp_rhs, 0, (size_t)n * sizeof(elastori__r));
     for (i = 0; i < mr; ++i) m->sp_rhs[n + i] = -full[i];
-    it = elastori__kkt_solve(m, m->sp_rhs, m->sp_s);
+    it = elastori__kkt_solve_kept(m, m->sp_rhs, m->sp_s, tol);
     if (info) info->refinements += it;
     memcpy(dz, m->sp_s, (size_t)n * sizeof(elastori__r));
     rn = elastori__vnorm(full, mr);
@@ -2458,6 +2507,7 @@ static void elastori__apply_scale(elastori_model *m, elastori__r s) {
     if (s == m->scale) return;
     for (i = 3 * m->nv; i < m->n; ++i) m->z[i] *= s / m->scale;
     m->scale = s;
+    m->sp_valid = 0;
 }
 
 /* d0: dragged vertices move toward their targets by at most max_step (anchored ones do not). */
@@ -2522,10 +2572,9 @@ static elastori_status elastori__correct(elastori_model *m, const elastori_setti
         info->rank = elastori__factor(m, m->z, s->rank_tolerance);
         if (info->rank == -2) return ELASTORI_STATUS_NON_FINITE;
         info->nullity = info->rank >= 0 ? n - info->rank : -1;
-        info->factorizations++;
         info->newton_iterations++;
         memcpy(m->r_trial, m->r, (size_t)rows * sizeof(elastori__r));
-        incons = elastori__min_norm(m, m->r_trial, m->dz, info);
+        incons = elastori__min_norm(m, m->r_trial, m->dz, s->linear_tolerance, info);
         if (!elastori__all_finite(m->dz, n)) return ELASTORI_STATUS_NON_FINITE;
         /* the residual is (almost) orthogonal to the range of C: a least-squares stationary
            point, not a solution. The constraints contradict each other. */
@@ -2550,7 +2599,7 @@ static elastori_result elastori__check_settings(elastori_model *m, const elastor
     if (!s) return ELASTORI_OK;
     if (!elastori__finite(s->tolerance) || s->tolerance < 0 || !elastori__finite(s->max_step) || s->max_step < 0 ||
         !elastori__finite(s->force_density_scale) || s->force_density_scale < 0 || !elastori__finite(s->rank_tolerance) ||
-        s->rank_tolerance < 0 || s->rank_tolerance >= 1 || s->max_newton < 0 || s->sub_steps < 0 || s->sub_steps > 100000)
+        s->rank_tolerance < 0 || s->rank_tolerance >= 1 || !elastori__finite(s->linear_tolerance) || s->linear_tolerance < 0 || s->max_newton < 0 || s->sub_steps < 0 || s->sub_steps > 100000)
         return elastori__model_fail(m, ELASTORI_ERROR_INVALID_ARGUMENT, "settings: every field must be finite and >= 0 (rank_tolerance < 1)");
     return ELASTORI_OK;
 }
@@ -2558,7 +2607,7 @@ static elastori_result elastori__check_settings(elastori_model *m, const elastor
 ELASTORI_DEF elastori_result elastori_step(elastori_model *m, const elastori_settings *settings, elastori_info *info) {
     elastori_settings s;
     elastori_info local;
-    int sub, n;
+    int sub, n, factors0;
     elastori_result res;
     if (!m) return ELASTORI_ERROR_INVALID_ARGUMENT;
     if (!info) info = &local;
@@ -2569,17 +2618,17 @@ ELASTORI_DEF elastori_result elastori_step(elastori_model *m, const elastori_set
     n = m->n;
     elastori__apply_scale(m, s.force_density_scale);
     memcpy(m->z_backup, m->z, (size_t)n * sizeof(elastori__r));
+    factors0 = m->factor_count;
     info->status = ELASTORI_STATUS_CONVERGED;
-    for (sub = 0; sub < s.sub_steps; ++sub) {
+    for (sub = 0; sub < s.sub_steps && info->status != ELASTORI_STATUS_NON_FINITE; ++sub) {
         elastori__r dnorm = elastori__drag_vector(m, s.max_step / (elastori__r)s.sub_steps, m->d0);
         if (dnorm > 0) {
             int i;
             elastori__r t;
             info->rank = elastori__factor(m, m->z, s.rank_tolerance);
             info->nullity = info->rank >= 0 ? n - info->rank : -1;
-            info->factorizations++;
             if (info->rank == -2) { info->status = ELASTORI_STATUS_NON_FINITE; break; }
-            elastori__project(m, m->d0, m->dz, info);
+            elastori__project(m, m->d0, m->dz, s.linear_tolerance, info);
             t = s.plain_projection ? 1 : elastori__drag_step_length(m, m->dz, s.max_step / (elastori__r)s.sub_steps);
             for (i = 0; i < n; ++i) m->z[i] += t * m->dz[i];
             info->drag_applied += dnorm;
@@ -2587,14 +2636,15 @@ ELASTORI_DEF elastori_result elastori_step(elastori_model *m, const elastori_set
             elastori__accept_angles(m);
         }
         info->status = elastori__correct(m, &s, info);
-        if (info->status == ELASTORI_STATUS_NON_FINITE || !elastori__all_finite(m->z, n)) {
-            /* undo the frame: the caller keeps the last good state */
-            memcpy(m->z, m->z_backup, (size_t)n * sizeof(elastori__r));
-            info->status = ELASTORI_STATUS_NON_FINITE;
-            elastori__accept_angles(m);
-            break;
-        }
+        if (!elastori__all_finite(m->z, n)) info->status = ELASTORI_STATUS_NON_FINITE;
     }
+    if (info->status == ELASTORI_STATUS_NON_FINITE) {
+        /* undo the frame: the caller keeps the last good state */
+        memcpy(m->z, m->z_backup, (size_t)n * sizeof(elastori__r));
+        elastori__accept_angles(m);
+        m->sp_valid = 0;
+    }
+    info->factorizations = m->factor_count - factors0;
     return ELASTORI_OK;
 }
 
@@ -2732,7 +2782,7 @@ ELASTORI_DEF elastori_result elastori_project(elastori_model *m, const elastori_
     s = elastori__settings(settings);
     elastori__apply_scale(m, s.force_density_scale);
     if (elastori__factor(m, m->z, s.rank_tolerance) == -2) return elastori__model_fail(m, ELASTORI_ERROR_NON_FINITE, "project: the factorization failed");
-    elastori__project(m, d0, d, NULL);
+    elastori__project(m, d0, d, 0, NULL);
     return ELASTORI_OK;
 }
 
@@ -2746,7 +2796,7 @@ ELASTORI_DEF elastori_result elastori_solve_min_norm(elastori_model *m, const el
     rows = elastori__rows(m);
     for (i = 0; i < rows; ++i) m->r_trial[i] = -b[i];
     if (elastori__factor(m, m->z, s.rank_tolerance) == -2) return elastori__model_fail(m, ELASTORI_ERROR_NON_FINITE, "solve_min_norm: the factorization failed");
-    elastori__min_norm(m, m->r_trial, x, NULL);
+    elastori__min_norm(m, m->r_trial, x, 0, NULL);
     return ELASTORI_OK;
 }
 
