@@ -12,7 +12,7 @@ HDR = elastori.h
 HAVE_CXX := $(shell command -v $(CXX) >/dev/null 2>&1 && echo yes)
 HAVE_BLAS := $(shell $(CC) tests/probe_blas.c -o /dev/null -lopenblas 2>/dev/null && echo yes)
 
-.PHONY: all demo examples test check-builds clean
+.PHONY: all demo examples test check-builds bench bench-quick clean
 
 all: $(B)/elastori examples
 
@@ -79,6 +79,18 @@ SAN = -fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit-frame-poi
 check-builds: | $(B)
 	$(MAKE) --no-print-directory B=$(B)/gcc-san CC=gcc CFLAGS="-O1 -g $(SAN)" test
 	$(MAKE) --no-print-directory B=$(B)/clang CC=clang CXX=clang++ CFLAGS="-O2 -g" test
+
+# --- benchmark: writes bench/RESULTS.md and bench/residual_vs_time.svg ---------------------
+BENCHFLAGS = -O2 -march=native -DNDEBUG
+$(B)/bench: bench/bench.c $(HDR) | $(B)
+	$(CC) $(WARN) -Wno-unused-function $(BENCHFLAGS) $< -o $@ $(LDLIBS)
+$(B)/bench_float: bench/bench.c $(HDR) | $(B)
+	$(CC) $(WARN) -Wno-unused-function $(BENCHFLAGS) -DELASTORI_FLOAT $< -o $@ $(LDLIBS)
+bench: $(B)/bench $(B)/bench_float
+	sh bench/run.sh $(B) > bench/RESULTS.md.tmp && mv bench/RESULTS.md.tmp bench/RESULTS.md
+	@echo "wrote bench/RESULTS.md and bench/residual_vs_time.svg"
+bench-quick: $(B)/bench
+	./$(B)/bench --quick
 
 clean:
 	rm -rf $(B)

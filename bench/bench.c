@@ -1,0 +1,306 @@
+/* make bench: per-frame cost of the back-ends on the paper's scenes during a scripted drag.
+
+   For each scene, back-end and (in the float build) precision: median and 95th-percentile frame
+   time, Newton iterations, factorizations and refinement steps per frame, the residual reached,
+   memory, and the time one frame needs to reach relative residuals of 1e-4, 1e-6, 1e-9 and
+   1e-12. Writes a Markdown fragment to stdout, a progress line per run to stderr, and (double
+   build) the SVG of residual against time. Wall times on a shared machine are noisy: the
+   medians, and ratios taken within one run, are the figures to read.
+
+   The scripted drag (as in ../shared/anchors/peer-solves.md): 6 supports evenly spaced on the
+   boundary cycle; 3 warm-up frames raising supports #0 and #2 by 0.2 each; then the timed
+   frames, each moving support #0 by 0.05 along a circle and support #3 by 0.03 in z. */
+#define _POSIX_C_SOURCE 200809L
+#define ELASTORI_IMPLEMENTATION
+#include "../elastori.h"
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <math.h>
+#include <time.h>
+
+typedef elastori_real real;
+
+static double now(void) {
+    struct timespec t;
+    clock_gettime(CLOCK_MONOTONIC, &t);
+    return (double)t.tv_sec + 1e-9 * (double)t.tv_nsec;
+}
+
+static int cmp_double(const void *a, const void *b) {
+    double x = *(const double *)a, y = *(const double *)b;
+    return x < y ? -1 : x > y;
+}
+
+typedef struct run_result {
+    int ok;
+    double median_ms, p95_ms;
+    double newton, factorizations, refinements; /* per frame */
+    double eq, len;                              /* worst over the timed frames */
+    size_t memory;
+    int unknowns, vertices;
+    double reach_ms[4];                          /* time to 1e-4, 1e-6, 1e-9, 1e-12 */
+    double curve_t[64], curve_r[64];             /* residual against time for the SVG */
+    int curve_n;
+    double drift;                                /* for the linear-tolerance trade */
+} run_result;
+
+static int boundary_cycle(int m, int n, int *out) {
+    int c = 0, i, j;
+    for (i = 0; i <= m; ++i) out[c++] = i;
+    for (j = 1; j <= n; ++j) out[c++] = j * (m + 1) + m;
+    for (i = m - 1; i >= 0; --i) out[c++] = n * (m + 1) + i;
+    for (j = n - 1; j >= 1; --j) out[c++] = j * (m + 1);
+    return c;
+}
+
+static elastori_model *make_scene(elastori_scene_kind kind, int size, elastori_solver solver, int *sup,
+                                  real **coords_out, int **sizes_out, int **fv_out) {
+    elastori_scene_params p;
+    elastori_model_desc d;
+    elastori_model *m;
+    elastori_error err;
+    int nv, nf, ni, cyc[1024], c, i;
+    memset(&p, 0, sizeof p);
+    p.kind = kind; p.m = size; p.n = size;
+    if (elastori_scene_counts(&p, &nv, &nf, &ni, &err)) return NULL;
+    *coords_out = (real *)malloc(sizeof(real) * 3 * (size_t)nv);
+    *sizes_out = (int *)malloc(sizeof(int) * (size_t)nf);
+    *fv_out = (int *)malloc(sizeof(int) * (size_t)ni);
+    if (elastori_scene_generate(&p, *coords_out, *sizes_out, *fv_out, &d, &err)) return NULL;
+    d.solver = solver;
+    if (elastori_model_create(&d, NULL, &m, &err)) { fprintf(stderr, "bench: %s\n", err.message); return NULL; }
+    c = boundary_cycle(size, size, cyc);
+    for (i = 0; i < 6; ++i) { sup[i] = cyc[(long)i * c / 6]; elastori_set_support(m, sup[i], 1); }
+    return m;
+}
+
+static void move(elastori_model *m, int v, double dx, double dy, double dz) {
+    int nv = elastori_vertex_count(m);
+    real *x = (real *)malloc(sizeof(real) * 3 * (size_t)nv), t[3];
+    elastori_get_positions(m, x);
+    t[0] = x[3 * v] + (real)dx; t[1] = x[3 * v + 1] + (real)dy; t[2] = x[3 * v + 2] + (real)dz;
+    elastori_set_drag(m, v, t);
+    free(x);
+}
+
+static void run_scene(elastori_scene_kind kind, int size, elastori_solver solver, int frames, real linear_tol, run_result *out,
+                      real *final_x) {
+    real *coords, *x;
+    int *sizes, *fv, sup[6], f, i, k;
+    elastori_model *m = make_scene(kind, size, solver, sup, &coords, &sizes, &fv);
+    elastori_settings s;
+    elastori_info info;
+    double *times;
+    memset(out, 0, sizeof *out);
+    if (!m) return;
+    memset(&s, 0, sizeof s);
+    s.linear_tolerance = linear_tol;
+    out->memory = elastori_model_memory(m);
+    out->unknowns = elastori_unknown_count(m);
+    out->vertices = elastori_vertex_count(m);
+    for (f = 0; f < 3; ++f) { /* warm-up: the generic state of the peers' scene */
+        move(m, sup[0], 0, 0, 0.2); move(m, sup[2], 0, 0, 0.2);
+        elastori_step(m, &s, &info);
+    }
+    elastori_clear_drags(m);
+    times = (double *)malloc(sizeof(double) * (size_t)frames);
+    for (f = 0; f < frames; ++f) {
+        double a = 2 * 3.14159265358979 * f / 16, t0;
+        move(m, sup[0], 0.05 * cos(a), 0.05 * sin(a), 0);
+        move(m, sup[3], 0, 0, 0.03);
+        t0 = now();
+        elastori_step(m, &s, &info);
+        times[f] = (now() - t0) * 1e3;
+        out->newton += info.newton_iterations; out->factorizations += info.factorizations; out->refinements += info.refinements;
+        if (info.equilibrium_residual > out->eq) out->eq = info.equilibrium_residual;
+        if (info.length_residual > out->len) out->len = info.length_residual;
+        if (info.status != ELASTORI_STATUS_CONVERGED) out->ok = -1;
+    }
+    if (out->ok == 0) out->ok = 1;
+    out->newton /= frames; out->factorizations /= frames; out->refinements /= frames;
+    qsort(times, (size_t)frames, sizeof(double), cmp_double);
+    out->median_ms = times[frames / 2];
+    out->p95_ms = times[(int)(0.95 * (frames - 1) + 0.5)];
+    if (final_x) elastori_get_positions(m, final_x);
+    /* time to a tolerance: the same next frame from the same state, one Newton iteration at a
+       time (max_newton = 1 per call), timing each and recording the residual reached */
+    {
+        int n = elastori_unknown_count(m);
+        real *z0 = (real *)malloc(sizeof(real) * (size_t)n);
+        double targets[4] = {1e-4, 1e-6, 1e-9, 1e-12}, t = 0;
+        elastori_settings one = s;
+        elastori_get_z(m, z0);
+        move(m, sup[0], 0.05, 0, 0);
+        one.max_newton = 1;
+        for (k = 0; k < 4; ++k) out->reach_ms[k] = -1;
+        for (i = 0; i < 12; ++i) {
+            double t0 = now(), r;
+            elastori_step(m, &one, &info);
+            t += (now() - t0) * 1e3;
+            if (i == 0) elastori_clear_drags(m); /* the first call projects; the rest only correct */
+            r = info.equilibrium_residual > info.length_residual ? info.equilibrium_residual : info.length_residual;
+            if (out->curve_n < 64) { out->curve_t[out->curve_n] = t; out->curve_r[out->curve_n] = r > 1e-17 ? r : 1e-17; out->curve_n++; }
+            for (k = 0; k < 4; ++k) if (out->reach_ms[k] < 0 && r <= targets[k]) out->reach_ms[k] = t;
+            if (info.status == ELASTORI_STATUS_CONVERGED) break;
+        }
+        elastori_set_z(m, z0);
+        free(z0);
+    }
+    x = NULL;
+    (void)x;
+    free(times);
+    elastori_model_destroy(m);
+    free(coords); free(sizes); free(fv);
+}
+
+static void fmt_reach(char *buf, size_t n, double v) {
+    if (v < 0) snprintf(buf, n, "-");
+    else snprintf(buf, n, "%.3g", v);
+}
+
+/* least-squares slope of log(time) against log(unknowns) */
+static double growth(const double *t, const int *u, int n) {
+    double sx = 0, sy = 0, sxx = 0, sxy = 0;
+    int i, c = 0;
+    for (i = 0; i < n; ++i) {
+        double x, y;
+        if (!(t[i] > 0)) continue;
+        x = log((double)u[i]); y = log(t[i]);
+        sx += x; sy += y; sxx += x * x; sxy += x * y; c++;
+    }
+    if (c < 2) return 0;
+    return (c * sxy - sx * sy) / (c * sxx - sx * sx);
+}
+
+typedef struct series {
+    const char *name;
+    run_result r;
+} series;
+
+static void write_svg(const char *path, series *s, int ns) {
+    FILE *f = fopen(path, "w");
+    int i, k;
+    double tmin = 1e9, tmax = 0;
+    const char *colors[6] = {"#1f77b4", "#d62728", "#2ca02c", "#9467bd", "#ff7f0e", "#8c564b"};
+    if (!f) return;
+    for (i = 0; i < ns; ++i)
+        for (k = 0; k < s[i].r.curve_n; ++k) {
+            if (s[i].r.curve_t[k] < tmin) tmin = s[i].r.curve_t[k];
+            if (s[i].r.curve_t[k] > tmax) tmax = s[i].r.curve_t[k];
+        }
+    if (!(tmin > 0)) tmin = 1e-3;
+    tmin = pow(10, floor(log10(tmin))); tmax = pow(10, ceil(log10(tmax)));
+    fprintf(f, "<svg xmlns='http://www.w3.org/2000/svg' width='640' height='420' font-family='sans-serif' font-size='12'>\n");
+    fprintf(f, "<rect width='640' height='420' fill='white'/>\n<text x='320' y='20' text-anchor='middle' font-size='14'>"
+               "One frame of the scripted drag: residual reached against time (Newton iterations as points)</text>\n");
+    fprintf(f, "<rect x='70' y='40' width='400' height='330' fill='none' stroke='black'/>\n");
+    for (k = 0; k <= 16; k += 4) {
+        double y = 40 + 330.0 * k / 16;
+        fprintf(f, "<text x='64' y='%.0f' text-anchor='end'>1e-%d</text><line x1='70' x2='470' y1='%.0f' y2='%.0f' stroke='#ddd'/>\n", y + 4, k, y, y);
+    }
+    for (k = (int)floor(log10(tmin)); k <= (int)ceil(log10(tmax)); ++k) {
+        double x = 70 + 400.0 * (k - log10(tmin)) / (log10(tmax) - log10(tmin));
+        fprintf(f, "<text x='%.0f' y='388' text-anchor='middle'>1e%d ms</text><line y1='40' y2='370' x1='%.0f' x2='%.0f' stroke='#ddd'/>\n", x, k, x, x);
+    }
+    fprintf(f, "<text x='270' y='410' text-anchor='middle'>time within the frame (ms, log)</text>\n");
+    fprintf(f, "<text x='18' y='205' transform='rotate(-90 18 205)' text-anchor='middle'>relative residual (log)</text>\n");
+    for (i = 0; i < ns; ++i) {
+        const char *c = colors[i % 6];
+        fprintf(f, "<polyline fill='none' stroke='%s' stroke-width='2' points='", c);
+        for (k = 0; k < s[i].r.curve_n; ++k) {
+            double x = 70 + 400.0 * (log10(s[i].r.curve_t[k]) - log10(tmin)) / (log10(tmax) - log10(tmin));
+            double y = 40 + 330.0 * (-log10(s[i].r.curve_r[k])) / 16;
+            fprintf(f, "%.1f,%.1f ", x, y > 370 ? 370 : y);
+        }
+        fprintf(f, "'/>\n");
+        for (k = 0; k < s[i].r.curve_n; ++k) {
+            double x = 70 + 400.0 * (log10(s[i].r.curve_t[k]) - log10(tmin)) / (log10(tmax) - log10(tmin));
+            double y = 40 + 330.0 * (-log10(s[i].r.curve_r[k])) / 16;
+            fprintf(f, "<circle cx='%.1f' cy='%.1f' r='3' fill='%s'/>\n", x, y > 370 ? 370 : y, c);
+        }
+        fprintf(f, "<rect x='485' y='%d' width='14' height='4' fill='%s'/><text x='505' y='%d'>%s</text>\n", 52 + 18 * i, c, 57 + 18 * i, s[i].name);
+    }
+    fprintf(f, "</svg>\n");
+    fclose(f);
+}
+
+int main(int argc, char **argv) {
+    const char *prec = sizeof(real) == 4 ? "float" : "double";
+    int quick = argc > 1 && !strcmp(argv[1], "--quick");
+    int sizes[5] = {4, 8, 16, 32, 64}, i;
+    series svg[8];
+    int nsvg = 0;
+    double tsp[5];
+    int usp[5];
+    printf("\n## %s\n\n", prec);
+    printf("| scene | back-end | unknowns | frame median ms | p95 ms | Newton / frame | factorizations / frame | refinement steps / frame | worst equilibrium | worst length | to 1e-4 ms | 1e-6 | 1e-9 | 1e-12 | memory KiB | bytes / vertex |\n");
+    printf("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n");
+    for (i = 0; i < 5; ++i) {
+        int b;
+        for (b = 0; b < 2; ++b) {
+            elastori_solver solver = b ? ELASTORI_SOLVER_SPARSE : ELASTORI_SOLVER_DENSE;
+            int frames = quick ? 5 : (sizes[i] >= 64 ? 12 : 40);
+            run_result r;
+            char a[4][32];
+            int k;
+            if (solver == ELASTORI_SOLVER_DENSE && sizes[i] > (quick ? 8 : 16)) continue;
+            if (solver == ELASTORI_SOLVER_DENSE && sizes[i] == 16) frames = 3;
+            if (quick && sizes[i] > 16) continue;
+            fprintf(stderr, "bench (%s): miura %dx%d, %s, %d frames...\n", prec, sizes[i], sizes[i], b ? "sparse" : "dense", frames);
+            run_scene(ELASTORI_SCENE_MIURA, sizes[i], solver, frames, 0, &r, NULL);
+            for (k = 0; k < 4; ++k) fmt_reach(a[k], sizeof a[k], r.reach_ms[k]);
+            printf("| miura %dx%d | %s | %d | %.3g | %.3g | %.2f | %.2f | %.1f | %.1e | %.1e | %s | %s | %s | %s | %.0f | %.0f |%s\n", sizes[i], sizes[i],
+                   b ? "sparse" : "dense", r.unknowns, r.median_ms, r.p95_ms, r.newton, r.factorizations, r.refinements, r.eq, r.len, a[0], a[1],
+                   a[2], a[3], r.memory / 1024.0, (double)r.memory / r.vertices, r.ok == 1 ? "" : " (not all frames converged)");
+            if (b) { tsp[i] = r.median_ms; usp[i] = r.unknowns; }
+            if (nsvg < 8 && ((b && (sizes[i] == 8 || sizes[i] == 32)) || (!b && sizes[i] == 8))) {
+                static char names[8][48];
+                snprintf(names[nsvg], sizeof names[nsvg], "miura %dx%d %s", sizes[i], sizes[i], b ? "sparse" : "dense");
+                svg[nsvg].name = names[nsvg]; svg[nsvg].r = r; nsvg++;
+            }
+            fflush(stdout);
+        }
+    }
+    {
+        run_result r;
+        char a[4][32];
+        int k, b;
+        for (b = 0; b < 2; ++b) {
+            fprintf(stderr, "bench (%s): eggbox 8x8, %s...\n", prec, b ? "sparse" : "dense");
+            run_scene(ELASTORI_SCENE_EGGBOX, 8, b ? ELASTORI_SOLVER_SPARSE : ELASTORI_SOLVER_DENSE, quick ? 5 : 40, 0, &r, NULL);
+            for (k = 0; k < 4; ++k) fmt_reach(a[k], sizeof a[k], r.reach_ms[k]);
+            printf("| eggbox 8x8 | %s | %d | %.3g | %.3g | %.2f | %.2f | %.1f | %.1e | %.1e | %s | %s | %s | %s | %.0f | %.0f |%s\n", b ? "sparse" : "dense",
+                   r.unknowns, r.median_ms, r.p95_ms, r.newton, r.factorizations, r.refinements, r.eq, r.len, a[0], a[1], a[2], a[3],
+                   r.memory / 1024.0, (double)r.memory / r.vertices, r.ok == 1 ? "" : " (not all frames converged)");
+        }
+    }
+    {
+        int n = quick ? 3 : 5;
+        printf("\nGrowth of the sparse back-end's median frame time with the unknowns (Miura n = 4..%d): "
+               "exponent %.2f over all sizes, %.2f over the largest three.\n", sizes[n - 1], growth(tsp, usp, n),
+               growth(tsp + n - 3, usp + n - 3, 3));
+    }
+    /* the speed/accuracy trade of the sparse back-end's linear tolerance */
+    if (!quick || 1) {
+        int size = quick ? 8 : 32, nv = (size + 1) * (size + 1), k;
+        real *x_ref = (real *)malloc(sizeof(real) * 3 * (size_t)nv), *x = (real *)malloc(sizeof(real) * 3 * (size_t)nv);
+        real tols[3] = {0, (real)1e-9, (real)1e-6};
+        run_result r;
+        printf("\nSparse back-end, Miura %dx%d, the linear tolerance traded for speed (same scripted drag, %d frames):\n\n", size, size, quick ? 5 : 40);
+        printf("| linear_tolerance | frame median ms | refinement steps / frame | factorizations / frame | max position difference to the default (mean edge lengths) |\n|---|---|---|---|---|\n");
+        for (k = 0; k < 3; ++k) {
+            double d = 0;
+            int j;
+            if (sizeof(real) == 4 && k > 0) break;
+            fprintf(stderr, "bench (%s): miura %dx%d sparse, linear tolerance %g...\n", prec, size, size, (double)tols[k]);
+            run_scene(ELASTORI_SCENE_MIURA, size, ELASTORI_SOLVER_SPARSE, quick ? 5 : 40, tols[k], &r, k ? x : x_ref);
+            if (k) for (j = 0; j < 3 * nv; ++j) if (fabs(x[j] - x_ref[j]) > d) d = fabs(x[j] - x_ref[j]);
+            printf("| %s | %.3g | %.1f | %.2f | %s%.1e |\n", k ? (k == 1 ? "1e-9" : "1e-6") : "default (1e-12)", r.median_ms, r.refinements,
+                   r.factorizations, k ? "" : "(reference) ", d);
+        }
+        free(x_ref); free(x);
+    }
+    if (sizeof(real) == 8) write_svg("bench/residual_vs_time.svg", svg, nsvg);
+    return 0;
+}

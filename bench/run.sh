@@ -1,0 +1,19 @@
+#!/bin/sh
+# Writes bench/RESULTS.md to stdout: the machine, the command, then both precisions' tables.
+B=${1:-build}
+echo "# elastori benchmark results"
+echo
+echo "Made by \`make bench\` on $(date -u '+%Y-%m-%d %H:%M UTC'), one thread, \`$(${CC:-cc} --version | head -n 1)\`, flags -O2 -march=native."
+echo "Machine: $(grep -m1 'model name' /proc/cpuinfo 2>/dev/null | sed 's/.*: //'), $(nproc 2>/dev/null) cores, $(awk '/MemTotal/ {printf "%.0f GiB", $2/1048576}' /proc/meminfo 2>/dev/null)."
+echo "Shared and noisy: read the medians, and ratios within one run."
+echo
+echo "Scripted drag: Miura-ori n x n (a = b = 1, sector 60, tilt 30), 6 supports evenly spaced on the boundary; three"
+echo "warm-up frames raise supports #0 and #2 by 0.2; each timed frame moves support #0 along a circle of radius 0.05"
+echo "and raises support #3 by 0.03, then projects and corrects to the default tolerance (1e-12 relative). \"to 1e-4 ms\""
+echo "etc.: one more frame, one Newton iteration per call, the time until the residual reached each level."
+echo "Dense: Householder QR with column pivoting of C^T plus RZ (plain C, no BLAS). Sparse: LDL^T of the quasi-definite"
+echo "KKT matrix in nested-dissection order, kept across frames and refreshed when refinement slows."
+"./$B/bench"
+"./$B/bench_float"
+echo
+echo "![residual against time](residual_vs_time.svg)"
