@@ -308,6 +308,18 @@ ELASTORI_API int elastori_is_anchor(const elastori_model *m, int v);
 /* --- the per-frame call --- */
 ELASTORI_API elastori_result elastori_step(elastori_model *m, const elastori_settings *s, elastori_info *info);
 ELASTORI_API elastori_settings elastori_default_settings(void);
+/* Folds to targets: drives the rest angle of every edge e with has_target[e] from
+   from_percent to to_percent of target_deg[e] (degrees, FOLD sign), in continuation steps of at
+   most max_step_percent (0: 5), correcting to equilibrium after each step with up to 20 calls of
+   elastori_step (drags are ignored: clear them first). A step that does not converge is undone
+   and halved, down to 1/64 of the largest step; there the pattern cannot go on (a lock, a
+   bifurcation or an infeasible target) and the call stops. *reached_percent is the last
+   percent at which the state was in equilibrium; info is that of the last step tried. Only
+   hinges with a positive stiffness are driven. */
+ELASTORI_API elastori_result elastori_actuate(elastori_model *m, const elastori_real *target_deg, const unsigned char *has_target,
+                                              elastori_real from_percent, elastori_real to_percent, elastori_real max_step_percent,
+                                              const elastori_settings *s, elastori_real *reached_percent, elastori_info *info);
+
 
 /* --- results, in the caller's units --- */
 ELASTORI_API void elastori_get_positions(const elastori_model *m, elastori_real *xyz);       /* 3 V */
@@ -351,6 +363,45 @@ ELASTORI_API elastori_result elastori_newton_step(elastori_model *m, const elast
    edges_elastori:axialForce, edges_elastori:stiffness, edges_elastori:restAngle (degrees),
    edges_elastori:kind. write(user, bytes, len) returns 0 on success; a non-zero return stops
    the writer with ELASTORI_ERROR_INVALID_ARGUMENT. */
+/* --- FOLD input ---
+   elastori_fold_read parses a FOLD text (frame 0 = the top level, k >= 1 = file_frames[k-1],
+   inheriting from the top level when frame_inherit is true) with the allocator (NULL: malloc).
+   It keeps vertices_coords (2D or 3D), edges_vertices, edges_assignment, edges_foldAngle (or
+   edges_foldAngles; null = no target), faces_vertices (rebuilt from the planar edge graph when
+   missing: faces_rebuilt = 1) and elastori's namespaced fields. Assignments map to kinds:
+   M, V, U: crease; F, J: bending (a join lies inside one flat face); B: as the mesh says; C: a
+   cut, refused by the model when it lies inside the sheet. Every error names the field, the
+   index and the line; on error nothing is handed back. */
+typedef struct elastori_fold {
+    int vertex_count, edge_count, face_count, index_count, frame_count, faces_rebuilt;
+    elastori_real *coords;                                 /* 3 per vertex */
+    int *edge_vertices;                                    /* 2 per edge */
+    char *edge_assignment;                                 /* 'B','M','V','F','U','C','J' */
+    elastori_edge_kind *edge_kind;
+    elastori_real *edge_fold_angle; unsigned char *edge_has_angle;    /* target, degrees */
+    elastori_real *edge_stiffness; unsigned char *edge_has_stiffness;
+    elastori_real *edge_rest_angle; unsigned char *edge_has_rest;     /* degrees */
+    int *face_sizes, *face_vertices;
+    unsigned char *vertex_support;
+    elastori_real *vertex_anchor; unsigned char *vertex_has_anchor;
+    char unit[32];                                         /* frame_unit, "" if absent */
+    void *block; size_t block_bytes; elastori_allocator alloc; /* storage */
+} elastori_fold;
+#ifndef ELASTORI_NO_FOLD
+ELASTORI_API elastori_result elastori_fold_read(const char *text, size_t len, int frame, const elastori_allocator *alloc,
+                                                elastori_fold *fold, elastori_error *err);
+ELASTORI_API void elastori_fold_free(elastori_fold *fold);
+/* Points desc at the fold's arrays. Edges without edges_elastori:stiffness get crease_stiffness
+   (creases) or bending_stiffness (F, J and the added diagonals). */
+ELASTORI_API elastori_result elastori_fold_desc(elastori_fold *fold, elastori_real crease_stiffness, elastori_real bending_stiffness,
+                                                elastori_model_desc *desc);
+/* Sets the supports and anchors the file names. */
+ELASTORI_API elastori_result elastori_fold_apply(elastori_model *m, const elastori_fold *fold);
+/* The file's target angles (edges_foldAngle) in the model's edge numbering, for
+   elastori_actuate: target_deg and has_target have elastori_edge_count(m) entries. */
+ELASTORI_API elastori_result elastori_fold_targets(const elastori_model *m, const elastori_fold *fold, elastori_real *target_deg,
+                                                   unsigned char *has_target);
+#endif
 typedef int (*elastori_write_fn)(void *user, const char *bytes, size_t len);
 #ifndef ELASTORI_NO_FOLD
 ELASTORI_API elastori_result elastori_write_fold(elastori_model *m, elastori_write_fn write, void *user, const char *creator);
@@ -372,6 +423,9 @@ ELASTORI_API elastori_result elastori_write_fold(elastori_model *m, elastori_wri
 #include <stdlib.h> /* malloc/free for the default allocator */
 #include <stdarg.h>
 #include <stdint.h>
+#ifndef ELASTORI_NO_FOLD
+#include <locale.h> /* the reader maps JSON's '.' to the locale's decimal point for strtod */
+#endif
 
 #ifdef ELASTORI_FLOAT
 #define ELASTORI__EPS 1.1920929e-07f
@@ -540,10 +594,11 @@ struct elastori_model {
     elastori__r scale;       /* force-density scale s of the current state */
     /* Jacobian blocks (see the Jacobian section) */
     int *nb_start, *nb, nnb;
+    int *vedge_start, *vedge;  /* edges at each vertex */
     int *edge_blk, *hinge_blk;
     elastori__r *xblk, *wvec, *gvec;
     /* workspace */
-    elastori__r *z_backup, *z_trial, *r, *r_trial, *dz, *d0;
+    elastori__r *z_backup, *z_keep, *z_trial, *r, *r_trial, *dz, *d0;
     elastori__r *CT;         /* dense: n x m_max, C transposed, column-major */
     elastori__r *qr_tau, *qr_norm, *qr_norm0, *qr_work;
     int *qr_perm;
@@ -838,6 +893,7 @@ static void elastori__layout(elastori_model *m, elastori__arena *a, int nv, int 
     m->drag_p = (elastori__r *)elastori__take(a, (size_t)3 * (size_t)nv, sizeof(elastori__r));
     m->z = (elastori__r *)elastori__take(a, (size_t)n, sizeof(elastori__r));
     m->z_backup = (elastori__r *)elastori__take(a, (size_t)n, sizeof(elastori__r));
+    m->z_keep = (elastori__r *)elastori__take(a, (size_t)n, sizeof(elastori__r));
     m->z_trial = (elastori__r *)elastori__take(a, (size_t)n, sizeof(elastori__r));
     m->dz = (elastori__r *)elastori__take(a, (size_t)n, sizeof(elastori__r));
     m->d0 = (elastori__r *)elastori__take(a, (size_t)n, sizeof(elastori__r));
@@ -884,7 +940,7 @@ static elastori_result elastori__size_bound(const elastori_model_desc *desc, siz
         /* Jacobian blocks: vertex pairs <= V + 2 E + 2 H (edges both ways, wing pairs of hinges) */
         size_t V = (size_t)desc->vertex_count, E = (size_t)c.nhalf, H = (size_t)c.nhalf / 2, R = (size_t)c.nrigid_max;
         size_t nnb = V + 3 * E;
-        scratch += (3 * V + 4 * H + 2 * E + 8) * sizeof(int) + nnb * (sizeof(int) + 9 * sizeof(elastori__r)) +
+        scratch += (4 * V + 4 * H + 4 * E + 8) * sizeof(int) + nnb * (sizeof(int) + 9 * sizeof(elastori__r)) +
                    (4 * E + 16 * H) * sizeof(int) + (3 * E + 12 * R + 12) * sizeof(elastori__r) + 64;
     }
     if (a.overflow || a.used > ((size_t)-1) - scratch) return elastori__fail(err, ELASTORI_ERROR_INVALID_MESH, "model_size: size overflows");
@@ -1258,9 +1314,10 @@ ELASTORI_DEF elastori_result elastori_edge_info(const elastori_model *m, int e, 
 
 ELASTORI_DEF int elastori_find_edge(const elastori_model *m, int u, int v) {
     int e;
-    for (e = 0; e < m->ne; ++e) {
-        int a = m->edge_v[2 * e], b = m->edge_v[2 * e + 1];
-        if ((a == u && b == v) || (a == v && b == u)) return e;
+    if (!m || u < 0 || v < 0 || u >= m->nv || v >= m->nv) return -1;
+    for (e = m->vedge_start[u]; e < m->vedge_start[u + 1]; ++e) {
+        int k = m->vedge[e], a = m->edge_v[2 * k], b = m->edge_v[2 * k + 1];
+        if ((a == u && b == v) || (a == v && b == u)) return k;
     }
     return -1;
 }
@@ -1597,6 +1654,13 @@ static elastori_result elastori__build_blocks(elastori_model *m, elastori__arena
             }
         }
     }
+    m->vedge_start = (int *)elastori__take(a, (size_t)m->nv + 1, sizeof(int));
+    m->vedge = (int *)elastori__take(a, (size_t)2 * (size_t)m->ne, sizeof(int));
+    if (a->overflow) return ELASTORI_ERROR_BUFFER_TOO_SMALL;
+    memset(m->vedge_start, 0, ((size_t)m->nv + 1) * sizeof(int));
+    for (e = 0; e < m->ne; ++e) { m->vedge_start[m->edge_v[2 * e] + 1]++; m->vedge_start[m->edge_v[2 * e + 1] + 1]++; }
+    for (u = 0; u < m->nv; ++u) { m->vedge_start[u + 1] += m->vedge_start[u]; mark[u] = m->vedge_start[u]; }
+    for (e = 0; e < m->ne; ++e) { m->vedge[mark[m->edge_v[2 * e]]++] = e; m->vedge[mark[m->edge_v[2 * e + 1]]++] = e; }
     m->edge_blk = (int *)elastori__take(a, (size_t)4 * (size_t)m->ne, sizeof(int));
     m->hinge_blk = (int *)elastori__take(a, (size_t)16 * (size_t)m->nh, sizeof(int));
     m->xblk = (elastori__r *)elastori__take(a, (size_t)9 * (size_t)total, sizeof(elastori__r));
@@ -2679,6 +2743,66 @@ ELASTORI_DEF elastori_result elastori_rank(elastori_model *m, const elastori_set
     return ELASTORI_OK;
 }
 
+
+/* ---------------------------------------------------------------------------------------- */
+/* Folding to targets: continuation in the rest angles                                       */
+/* ---------------------------------------------------------------------------------------- */
+
+static void elastori__set_rest_fraction(elastori_model *m, const elastori__r *target_deg, const unsigned char *has, elastori__r pct) {
+    int e;
+    for (e = 0; e < m->ne; ++e)
+        if ((!has || has[e]) && m->edge_kind[e] != ELASTORI_EDGE_BOUNDARY) m->edge_rest[e] = target_deg[e] * pct / 100 / ELASTORI__DEG;
+}
+
+ELASTORI_DEF elastori_result elastori_actuate(elastori_model *m, const elastori_real *target_deg, const unsigned char *has_target,
+                                              elastori_real from_percent, elastori_real to_percent, elastori_real max_step_percent,
+                                              const elastori_settings *settings, elastori_real *reached_percent, elastori_info *info) {
+    elastori__r p = from_percent, step, maxstep = max_step_percent > 0 ? max_step_percent : 5, dir;
+    elastori_info local;
+    int e;
+    elastori_result res;
+    if (!m || !target_deg) return ELASTORI_ERROR_INVALID_ARGUMENT;
+    if (!info) info = &local;
+    memset(info, 0, sizeof *info);
+    if (!elastori__finite(from_percent) || !elastori__finite(to_percent) || !elastori__finite(maxstep))
+        return elastori__model_fail(m, ELASTORI_ERROR_NON_FINITE, "actuate: percentages must be finite");
+    for (e = 0; e < m->ne; ++e)
+        if ((!has_target || has_target[e]) && !elastori__finite(target_deg[e]))
+            return elastori__model_fail(m, ELASTORI_ERROR_NON_FINITE, "actuate: target of edge %d is not finite", e);
+    res = elastori__check_settings(m, settings);
+    if (res != ELASTORI_OK) return res;
+    dir = to_percent >= from_percent ? 1 : -1;
+    step = maxstep;
+    if (reached_percent) *reached_percent = p;
+    memcpy(m->z_keep, m->z, (size_t)m->n * sizeof(elastori__r));
+    while ((to_percent - p) * dir > 0) {
+        elastori__r next = p + dir * step;
+        int f;
+        if ((to_percent - next) * dir < 0) next = to_percent;
+        elastori__set_rest_fraction(m, target_deg, has_target, next);
+        for (f = 0; f < 20; ++f) {
+            res = elastori_step(m, settings, info);
+            if (res != ELASTORI_OK) return res;
+            if (info->status != ELASTORI_STATUS_BUDGET_SPENT) break;
+        }
+        if (info->status == ELASTORI_STATUS_CONVERGED) {
+            p = next;
+            memcpy(m->z_keep, m->z, (size_t)m->n * sizeof(elastori__r));
+            if (reached_percent) *reached_percent = p;
+            step = step * 3 / 2 > maxstep ? maxstep : step * 3 / 2;
+        } else {
+            /* undo the step and try a smaller one */
+            memcpy(m->z, m->z_keep, (size_t)m->n * sizeof(elastori__r));
+            elastori__accept_angles(m);
+            m->sp_valid = 0;
+            elastori__set_rest_fraction(m, target_deg, has_target, p);
+            step /= 2;
+            if (step < maxstep / 64) break;
+        }
+    }
+    return ELASTORI_OK;
+}
+
 /* ---------------------------------------------------------------------------------------- */
 /* Results in the caller's units                                                             */
 /* ---------------------------------------------------------------------------------------- */
@@ -2948,6 +3072,648 @@ ELASTORI_DEF elastori_result elastori_write_fold(elastori_model *m, elastori_wri
     elastori__flush(&o);
     return o.failed ? elastori__model_fail(m, ELASTORI_ERROR_INVALID_ARGUMENT, "write_fold: the write callback failed") : ELASTORI_OK;
 }
+/* ---------------------------------------------------------------------------------------- */
+/* I/O: FOLD input                                                                           */
+/*   A small JSON reader (strict grammar, depth-limited) that keeps only the FOLD fields the   */
+/*   model uses, for one frame; every error names the field, the index and the line.          */
+/* ---------------------------------------------------------------------------------------- */
+
+typedef struct elastori__vec {
+    void *p;
+    size_t n, cap, elem;
+} elastori__vec;
+
+typedef struct elastori__json {
+    const char *s;
+    size_t len, pos;
+    int depth;
+    const elastori_allocator *al;
+    elastori_error *err;
+    elastori_result failed;
+    char path[96]; /* the field being read, for messages */
+} elastori__json;
+
+/* one frame's fields; a field is present when its vector has been started (elem != 0) */
+typedef struct elastori__frame {
+    elastori__vec coords, coords_dim, edges, assign, angle, angle_set, fsize, fverts, support, anchor, anchor_set, stiff, stiff_set,
+        rest, rest_set, kinds;
+    int has_inherit, inherit, parent;
+    char unit[32];
+} elastori__frame;
+
+static void elastori__vec_free(const elastori_allocator *al, elastori__vec *v) {
+    if (v->p) al->free(v->p, v->cap * v->elem, al->user);
+    v->p = NULL; v->n = v->cap = 0;
+}
+
+static int elastori__vec_push(elastori__json *j, elastori__vec *v, const void *x) {
+    if (v->n == v->cap) {
+        size_t cap = v->cap ? 2 * v->cap : 64;
+        void *p;
+        if (cap > ((size_t)-1) / v->elem / 2 || cap > (size_t)1 << 31) { j->failed = ELASTORI_ERROR_INVALID_MESH; return 0; }
+        p = j->al->alloc(cap * v->elem, j->al->user);
+        if (!p) { j->failed = ELASTORI_ERROR_OUT_OF_MEMORY; elastori__fail(j->err, ELASTORI_ERROR_OUT_OF_MEMORY, "fold: out of memory reading %s", j->path); return 0; }
+        if (v->p) { memcpy(p, v->p, v->n * v->elem); j->al->free(v->p, v->cap * v->elem, j->al->user); }
+        v->p = p; v->cap = cap;
+    }
+    memcpy((char *)v->p + v->n * v->elem, x, v->elem);
+    v->n++;
+    return 1;
+}
+
+static void elastori__where(const elastori__json *j, int *line, int *col) {
+    size_t i;
+    *line = 1; *col = 1;
+    for (i = 0; i < j->pos && i < j->len; ++i) { if (j->s[i] == '\n') { (*line)++; *col = 1; } else (*col)++; }
+}
+
+static int elastori__jfail(elastori__json *j, const char *what) {
+    int line, col;
+    if (j->failed) return 0;
+    elastori__where(j, &line, &col);
+    j->failed = ELASTORI_ERROR_INVALID_MESH;
+    elastori__fail(j->err, ELASTORI_ERROR_INVALID_MESH, "fold: %s%s%s at line %d, column %d", j->path, j->path[0] ? ": " : "", what, line, col);
+    return 0;
+}
+
+static void elastori__ws(elastori__json *j) {
+    while (j->pos < j->len && (j->s[j->pos] == ' ' || j->s[j->pos] == '\t' || j->s[j->pos] == '\n' || j->s[j->pos] == '\r')) j->pos++;
+}
+
+static int elastori__peek(elastori__json *j) { elastori__ws(j); return j->pos < j->len ? (unsigned char)j->s[j->pos] : -1; }
+
+static int elastori__expect(elastori__json *j, char c) {
+    if (elastori__peek(j) != (unsigned char)c) {
+        char msg[32];
+        snprintf(msg, sizeof msg, "expected '%c'", c);
+        return elastori__jfail(j, msg);
+    }
+    j->pos++;
+    return 1;
+}
+
+/* A JSON string into buf (truncated to cap - 1; escapes other than \" \\ \/ kept literally). */
+static int elastori__jstring(elastori__json *j, char *buf, size_t cap) {
+    size_t k = 0;
+    if (!elastori__expect(j, '"')) return 0;
+    while (j->pos < j->len && j->s[j->pos] != '"') {
+        char c = j->s[j->pos++];
+        if ((unsigned char)c < 32) return elastori__jfail(j, "control character in a string");
+        if (c == '\\') {
+            if (j->pos >= j->len) break;
+            c = j->s[j->pos++];
+            if (c == 'u') { if (j->pos + 4 > j->len) break; j->pos += 4; c = '?'; }
+        }
+        if (k + 1 < cap) buf[k++] = c;
+    }
+    if (j->pos >= j->len) return elastori__jfail(j, "unterminated string");
+    j->pos++;
+    if (cap) buf[k] = 0;
+    return 1;
+}
+
+static int elastori__jnumber(elastori__json *j, double *out) {
+    size_t start, k;
+    char buf[72], *end;
+    elastori__ws(j);
+    start = j->pos;
+    if (j->pos < j->len && j->s[j->pos] == '-') j->pos++;
+    if (j->pos >= j->len || j->s[j->pos] < '0' || j->s[j->pos] > '9') return elastori__jfail(j, "expected a number");
+    while (j->pos < j->len && j->s[j->pos] >= '0' && j->s[j->pos] <= '9') j->pos++;
+    if (j->pos < j->len && j->s[j->pos] == '.') {
+        j->pos++;
+        if (j->pos >= j->len || j->s[j->pos] < '0' || j->s[j->pos] > '9') return elastori__jfail(j, "malformed number");
+        while (j->pos < j->len && j->s[j->pos] >= '0' && j->s[j->pos] <= '9') j->pos++;
+    }
+    if (j->pos < j->len && (j->s[j->pos] == 'e' || j->s[j->pos] == 'E')) {
+        j->pos++;
+        if (j->pos < j->len && (j->s[j->pos] == '+' || j->s[j->pos] == '-')) j->pos++;
+        if (j->pos >= j->len || j->s[j->pos] < '0' || j->s[j->pos] > '9') return elastori__jfail(j, "malformed number");
+        while (j->pos < j->len && j->s[j->pos] >= '0' && j->s[j->pos] <= '9') j->pos++;
+    }
+    if (j->pos - start >= sizeof buf) return elastori__jfail(j, "number too long");
+    for (k = 0; k < j->pos - start; ++k) buf[k] = j->s[start + k];
+    buf[k] = 0;
+    {
+        /* strtod reads the locale's decimal point; JSON's is '.' */
+        const char *dp = localeconv()->decimal_point;
+        if (dp && dp[0] && dp[0] != '.') for (k = 0; buf[k]; ++k) if (buf[k] == '.') buf[k] = dp[0];
+    }
+    *out = strtod(buf, &end);
+    if (!(*out == *out) || *out - *out != 0) return elastori__jfail(j, "number out of range");
+    return 1;
+}
+
+static int elastori__jliteral(elastori__json *j, const char *word) {
+    size_t n = strlen(word);
+    elastori__ws(j);
+    if (j->pos + n > j->len || memcmp(j->s + j->pos, word, n) != 0) return 0;
+    j->pos += n;
+    return 1;
+}
+
+static int elastori__jskip(elastori__json *j) {
+    int c = elastori__peek(j);
+    if (++j->depth > 64) return elastori__jfail(j, "nesting deeper than 64");
+    if (c == '{' || c == '[') {
+        char close = c == '{' ? '}' : ']';
+        j->pos++;
+        if (elastori__peek(j) == (unsigned char)close) { j->pos++; j->depth--; return 1; }
+        for (;;) {
+            if (c == '{') {
+                char key[2];
+                if (!elastori__jstring(j, key, sizeof key) || !elastori__expect(j, ':')) return 0;
+            }
+            if (!elastori__jskip(j)) return 0;
+            if (elastori__peek(j) == ',') { j->pos++; continue; }
+            if (!elastori__expect(j, close)) return 0;
+            break;
+        }
+    } else if (c == '"') {
+        char tmp[2];
+        if (!elastori__jstring(j, tmp, sizeof tmp)) return 0;
+    } else if (c == 't' || c == 'f' || c == 'n') {
+        if (!elastori__jliteral(j, "true") && !elastori__jliteral(j, "false") && !elastori__jliteral(j, "null")) return elastori__jfail(j, "unknown literal");
+    } else {
+        double d;
+        if (!elastori__jnumber(j, &d)) return 0;
+    }
+    j->depth--;
+    return 1;
+}
+
+/* Iterates an array: returns 1 with *first cleared after the opening bracket for each element,
+   0 at the closing bracket or on error. */
+static int elastori__jnext(elastori__json *j, int *state) {
+    if (*state == 0) {
+        if (!elastori__expect(j, '[')) return 0;
+        *state = 1;
+        if (elastori__peek(j) == ']') { j->pos++; return 0; }
+        return 1;
+    }
+    if (elastori__peek(j) == ',') { j->pos++; return 1; }
+    if (elastori__peek(j) == ']') { j->pos++; return 0; }
+    elastori__jfail(j, "expected ',' or ']'");
+    return 0;
+}
+
+static void elastori__set_path(elastori__json *j, const char *key, long i, long k) {
+    if (k >= 0) snprintf(j->path, sizeof j->path, "%s[%ld][%ld]", key, i, k);
+    else if (i >= 0) snprintf(j->path, sizeof j->path, "%s[%ld]", key, i);
+    else snprintf(j->path, sizeof j->path, "%s", key);
+}
+
+/* [[n, n(, n)], ...] of reals (min..max per row, stored padded to max); nulls allowed when
+   set_vec is given (the row is then marked unset). */
+static int elastori__read_rows(elastori__json *j, const char *key, elastori__vec *out, elastori__vec *rowlen, int minc, int maxc,
+                               elastori__vec *set_vec, int integers) {
+    int st = 0;
+    long i = 0;
+    out->elem = sizeof(double);
+    if (rowlen) rowlen->elem = sizeof(int);
+    if (set_vec) set_vec->elem = 1;
+    while (elastori__jnext(j, &st)) {
+        int st2 = 0, k = 0;
+        double pad = 0;
+        elastori__set_path(j, key, i, -1);
+        if (set_vec && elastori__jliteral(j, "null")) {
+            unsigned char no = 0;
+            for (k = 0; k < maxc; ++k) if (!elastori__vec_push(j, out, &pad)) return 0;
+            if (!elastori__vec_push(j, set_vec, &no)) return 0;
+            ++i;
+            continue;
+        }
+        while (elastori__jnext(j, &st2)) {
+            double d;
+            elastori__set_path(j, key, i, k);
+            if (k >= maxc) return elastori__jfail(j, "too many entries");
+            if (!elastori__jnumber(j, &d)) return 0;
+            if (integers && (d != (double)(long)d || d < 0 || d > 2e9)) return elastori__jfail(j, "expected a non-negative integer index");
+            if (!elastori__vec_push(j, out, &d)) return 0;
+            ++k;
+        }
+        if (j->failed) return 0;
+        elastori__set_path(j, key, i, -1);
+        if (k < minc) return elastori__jfail(j, "too few entries");
+        if (rowlen && !elastori__vec_push(j, rowlen, &k)) return 0;
+        for (; k < maxc && !rowlen; ++k) if (!elastori__vec_push(j, out, &pad)) return 0;
+        if (set_vec) { unsigned char yes = 1; if (!elastori__vec_push(j, set_vec, &yes)) return 0; }
+        ++i;
+    }
+    return !j->failed;
+}
+
+/* [n | null, ...] of reals */
+static int elastori__read_numbers(elastori__json *j, const char *key, elastori__vec *out, elastori__vec *set_vec) {
+    int st = 0;
+    long i = 0;
+    out->elem = sizeof(double); set_vec->elem = 1;
+    while (elastori__jnext(j, &st)) {
+        double d = 0;
+        unsigned char set = 1;
+        elastori__set_path(j, key, i, -1);
+        if (elastori__jliteral(j, "null")) set = 0;
+        else if (!elastori__jnumber(j, &d)) return 0;
+        if (!elastori__vec_push(j, out, &d) || !elastori__vec_push(j, set_vec, &set)) return 0;
+        ++i;
+    }
+    return !j->failed;
+}
+
+static int elastori__read_strings1(elastori__json *j, const char *key, elastori__vec *out) {
+    int st = 0;
+    long i = 0;
+    out->elem = 8;
+    while (elastori__jnext(j, &st)) {
+        char b[8];
+        elastori__set_path(j, key, i, -1);
+        if (!elastori__jstring(j, b, sizeof b)) return 0;
+        if (!elastori__vec_push(j, out, b)) return 0;
+        ++i;
+    }
+    return !j->failed;
+}
+
+static int elastori__read_bools(elastori__json *j, const char *key, elastori__vec *out) {
+    int st = 0;
+    long i = 0;
+    out->elem = 1;
+    while (elastori__jnext(j, &st)) {
+        unsigned char b;
+        elastori__set_path(j, key, i, -1);
+        if (elastori__jliteral(j, "true")) b = 1;
+        else if (elastori__jliteral(j, "false") || elastori__jliteral(j, "null")) b = 0;
+        else return elastori__jfail(j, "expected true or false");
+        if (!elastori__vec_push(j, out, &b)) return 0;
+        ++i;
+    }
+    return !j->failed;
+}
+
+/* Reads one frame object; with frames_out, also walks file_frames to frame `want` (>= 1). */
+static int elastori__read_frame(elastori__json *j, elastori__frame *f, int want, elastori__frame *chosen, int *nframes) {
+    if (!elastori__expect(j, '{')) return 0;
+    if (elastori__peek(j) == '}') { j->pos++; return 1; }
+    for (;;) {
+        char key[64];
+        j->path[0] = 0;
+        if (!elastori__jstring(j, key, sizeof key) || !elastori__expect(j, ':')) return 0;
+        elastori__set_path(j, key, -1, -1);
+        if (!strcmp(key, "vertices_coords")) { if (!elastori__read_rows(j, key, &f->coords, &f->coords_dim, 2, 3, NULL, 0)) return 0; }
+        else if (!strcmp(key, "edges_vertices")) { if (!elastori__read_rows(j, key, &f->edges, NULL, 2, 2, NULL, 1)) return 0; }
+        else if (!strcmp(key, "faces_vertices")) { if (!elastori__read_rows(j, key, &f->fverts, &f->fsize, 3, 1 << 20, NULL, 1)) return 0; }
+        else if (!strcmp(key, "edges_assignment")) { if (!elastori__read_strings1(j, key, &f->assign)) return 0; }
+        else if (!strcmp(key, "edges_foldAngle") || !strcmp(key, "edges_foldAngles")) {
+            elastori__vec_free(j->al, &f->angle); elastori__vec_free(j->al, &f->angle_set);
+            if (!elastori__read_numbers(j, key, &f->angle, &f->angle_set)) return 0;
+        } else if (!strcmp(key, "vertices_elastori:support")) { if (!elastori__read_bools(j, key, &f->support)) return 0; }
+        else if (!strcmp(key, "vertices_elastori:anchor")) { if (!elastori__read_rows(j, key, &f->anchor, NULL, 3, 3, &f->anchor_set, 0)) return 0; }
+        else if (!strcmp(key, "edges_elastori:stiffness")) { if (!elastori__read_numbers(j, key, &f->stiff, &f->stiff_set)) return 0; }
+        else if (!strcmp(key, "edges_elastori:restAngle")) { if (!elastori__read_numbers(j, key, &f->rest, &f->rest_set)) return 0; }
+        else if (!strcmp(key, "edges_elastori:kind")) { if (!elastori__read_strings1(j, key, &f->kinds)) return 0; }
+        else if (!strcmp(key, "frame_unit")) { if (!elastori__jstring(j, f->unit, sizeof f->unit)) return 0; }
+        else if (!strcmp(key, "frame_inherit")) {
+            f->has_inherit = 1;
+            if (elastori__jliteral(j, "true")) f->inherit = 1;
+            else if (!elastori__jliteral(j, "false")) return elastori__jfail(j, "expected true or false");
+        } else if (!strcmp(key, "frame_parent")) {
+            double d;
+            if (!elastori__jnumber(j, &d)) return 0;
+            f->parent = (int)d;
+        } else if (!strcmp(key, "file_frames") && nframes) {
+            int st = 0, k = 0;
+            while (elastori__jnext(j, &st)) {
+                ++k;
+                elastori__set_path(j, "file_frames", k - 1, -1);
+                if (k == want) { if (!elastori__read_frame(j, chosen, 0, NULL, NULL)) return 0; }
+                else if (!elastori__jskip(j)) return 0;
+            }
+            if (j->failed) return 0;
+            *nframes = k;
+        } else if (!elastori__jskip(j)) return 0;
+        if (elastori__peek(j) == ',') { j->pos++; continue; }
+        if (!elastori__expect(j, '}')) return 0;
+        return 1;
+    }
+}
+
+static void elastori__frame_free(const elastori_allocator *al, elastori__frame *f) {
+    elastori__vec *v[16];
+    int i;
+    v[0] = &f->coords; v[1] = &f->coords_dim; v[2] = &f->edges; v[3] = &f->assign; v[4] = &f->angle; v[5] = &f->angle_set;
+    v[6] = &f->fsize; v[7] = &f->fverts; v[8] = &f->support; v[9] = &f->anchor; v[10] = &f->anchor_set; v[11] = &f->stiff;
+    v[12] = &f->stiff_set; v[13] = &f->rest; v[14] = &f->rest_set; v[15] = &f->kinds;
+    for (i = 0; i < 16; ++i) elastori__vec_free(al, v[i]);
+}
+
+/* Faces of a planar crease pattern without faces_vertices: trace the faces of the edge graph
+   drawn in the plane of its two widest coordinates (each half-edge u->v continues with the
+   edge leaving v just clockwise of v->u); the traced cycles with negative area are the outer
+   boundaries and are dropped. */
+static int elastori__rebuild_faces(elastori__json *j, const double *X, int nv, const int *ev, int ne, elastori__vec *fsize,
+                                   elastori__vec *fverts) {
+    const elastori_allocator *al = j->al;
+    int *start = NULL, *out = NULL, *used = NULL, *cyc = NULL, a0 = 0, a1 = 1, i, k, h, ok = 1;
+    double lo[3] = {1e300, 1e300, 1e300}, hi[3] = {-1e300, -1e300, -1e300}, *ang = NULL;
+    size_t H = 2 * (size_t)ne;
+    for (i = 0; i < nv; ++i)
+        for (k = 0; k < 3; ++k) { if (X[3 * i + k] < lo[k]) lo[k] = X[3 * i + k]; if (X[3 * i + k] > hi[k]) hi[k] = X[3 * i + k]; }
+    {
+        /* the two widest axes, in a right-handed order so that counter-clockwise stays so */
+        int drop = 0;
+        for (k = 1; k < 3; ++k) if (hi[k] - lo[k] < hi[drop] - lo[drop]) drop = k;
+        a0 = (drop + 1) % 3; a1 = (drop + 2) % 3;
+    }
+    start = (int *)al->alloc(((size_t)nv + 1) * sizeof(int), al->user);
+    out = (int *)al->alloc((H + 1) * sizeof(int), al->user);
+    used = (int *)al->alloc((H + 1) * sizeof(int), al->user);
+    cyc = (int *)al->alloc((H + 1) * sizeof(int), al->user);
+    ang = (double *)al->alloc((H + 1) * sizeof(double), al->user);
+    if (!start || !out || !used || !cyc || !ang) { ok = 0; j->failed = ELASTORI_ERROR_OUT_OF_MEMORY; elastori__fail(j->err, ELASTORI_ERROR_OUT_OF_MEMORY, "fold: out of memory rebuilding faces"); goto done; }
+    /* half-edges out of each vertex (half-edge 2e: u->v, 2e+1: v->u), sorted by angle */
+    for (i = 0; i <= nv; ++i) start[i] = 0;
+    for (i = 0; i < ne; ++i) { start[ev[2 * i] + 1]++; start[ev[2 * i + 1] + 1]++; }
+    for (i = 0; i < nv; ++i) start[i + 1] += start[i];
+    {
+        int *fill = used;
+        for (i = 0; i < nv; ++i) fill[i] = start[i];
+        for (i = 0; i < ne; ++i) { out[fill[ev[2 * i]]++] = 2 * i; out[fill[ev[2 * i + 1]]++] = 2 * i + 1; }
+    }
+    for (h = 0; h < (int)H; ++h) {
+        int u = ev[h ^ (h & 1)] , v;
+        u = (h & 1) ? ev[2 * (h / 2) + 1] : ev[2 * (h / 2)];
+        v = (h & 1) ? ev[2 * (h / 2)] : ev[2 * (h / 2) + 1];
+        ang[h] = atan2(X[3 * v + a1] - X[3 * u + a1], X[3 * v + a0] - X[3 * u + a0]);
+    }
+    for (i = 0; i < nv; ++i) /* insertion sort: degrees are small */
+        for (k = start[i] + 1; k < start[i + 1]; ++k) {
+            int t = out[k], q = k;
+            while (q > start[i] && ang[out[q - 1]] > ang[t]) { out[q] = out[q - 1]; --q; }
+            out[q] = t;
+        }
+    for (h = 0; h < (int)H; ++h) used[h] = 0;
+    for (h = 0; h < (int)H; ++h) {
+        int c = 0, cur = h, guard = 0;
+        double area = 0;
+        if (used[h]) continue;
+        while (!used[cur] && guard++ <= (int)H) {
+            int v = (cur & 1) ? ev[2 * (cur / 2)] : ev[2 * (cur / 2) + 1], twin = cur ^ 1, p, nxt = -1;
+            used[cur] = 1;
+            cyc[c++] = (cur & 1) ? ev[2 * (cur / 2) + 1] : ev[2 * (cur / 2)];
+            for (p = start[v]; p < start[v + 1]; ++p) if (out[p] == twin) break;
+            /* the edge just clockwise of v->u: the previous one in counter-clockwise order */
+            nxt = out[p > start[v] ? p - 1 : start[v + 1] - 1];
+            cur = nxt;
+        }
+        for (k = 0; k < c; ++k) {
+            const double *pa = X + 3 * cyc[k], *pb = X + 3 * cyc[(k + 1) % c];
+            area += pa[a0] * pb[a1] - pb[a0] * pa[a1];
+        }
+        if (area > 0 && c >= 3) {
+            double dd;
+            if (!elastori__vec_push(j, fsize, &c)) { ok = 0; goto done; }
+            for (k = 0; k < c; ++k) { dd = cyc[k]; if (!elastori__vec_push(j, fverts, &dd)) { ok = 0; goto done; } }
+        }
+    }
+done:
+    if (start) al->free(start, ((size_t)nv + 1) * sizeof(int), al->user);
+    if (out) al->free(out, (H + 1) * sizeof(int), al->user);
+    if (used) al->free(used, (H + 1) * sizeof(int), al->user);
+    if (cyc) al->free(cyc, (H + 1) * sizeof(int), al->user);
+    if (ang) al->free(ang, (H + 1) * sizeof(double), al->user);
+    return ok;
+}
+
+#define ELASTORI__PICK(field) (chosen_ok && (c->field.elem || !inherit) ? &c->field : &top.field)
+
+ELASTORI_DEF elastori_result elastori_fold_read(const char *text, size_t len, int frame, const elastori_allocator *alloc,
+                                                elastori_fold *fold, elastori_error *err) {
+    elastori__json j;
+    elastori__frame top, chosen, *c = &chosen;
+    elastori_allocator al;
+    int nframes = 0, chosen_ok = 0, inherit = 0, nv, ne, nf, ni, i, k;
+    elastori__vec *vc, *vdim, *ve, *vas, *van, *vans, *vfs, *vfv, *vsu, *vanc, *vancs, *vst, *vsts, *vre, *vres, *vkd;
+    elastori__vec rebuilt_size, rebuilt_verts;
+    size_t bytes, off;
+    elastori_result res = ELASTORI_OK;
+    if (!fold) return elastori__fail(err, ELASTORI_ERROR_INVALID_ARGUMENT, "fold_read: fold is NULL");
+    memset(fold, 0, sizeof *fold);
+    if (!text) return elastori__fail(err, ELASTORI_ERROR_INVALID_ARGUMENT, "fold_read: text is NULL");
+    if (frame < 0) return elastori__fail(err, ELASTORI_ERROR_INVALID_ARGUMENT, "fold_read: frame %d is negative", frame);
+    if (alloc) al = *alloc;
+    else { al.alloc = elastori__default_alloc; al.free = elastori__default_free; al.user = NULL; }
+    memset(&j, 0, sizeof j);
+    memset(&top, 0, sizeof top); memset(&chosen, 0, sizeof chosen);
+    memset(&rebuilt_size, 0, sizeof rebuilt_size); memset(&rebuilt_verts, 0, sizeof rebuilt_verts);
+    rebuilt_size.elem = sizeof(int); rebuilt_verts.elem = sizeof(double);
+    j.s = text; j.len = len; j.al = &al; j.err = err;
+    if (!elastori__read_frame(&j, &top, frame, &chosen, &nframes)) { res = j.failed ? j.failed : ELASTORI_ERROR_INVALID_MESH; goto fail; }
+    if (elastori__peek(&j) != -1) { elastori__jfail(&j, "text after the top-level object"); res = ELASTORI_ERROR_INVALID_MESH; goto fail; }
+    if (frame > nframes) { res = elastori__fail(err, ELASTORI_ERROR_INVALID_ARGUMENT, "fold: frame %d requested, the file has frames 0..%d", frame, nframes); goto fail; }
+    if (frame >= 1) { chosen_ok = 1; inherit = chosen.has_inherit && chosen.inherit; }
+    vc = ELASTORI__PICK(coords); vdim = ELASTORI__PICK(coords_dim); ve = ELASTORI__PICK(edges); vas = ELASTORI__PICK(assign);
+    van = ELASTORI__PICK(angle); vans = ELASTORI__PICK(angle_set); vfs = ELASTORI__PICK(fsize); vfv = ELASTORI__PICK(fverts);
+    vsu = ELASTORI__PICK(support); vanc = ELASTORI__PICK(anchor); vancs = ELASTORI__PICK(anchor_set); vst = ELASTORI__PICK(stiff);
+    vsts = ELASTORI__PICK(stiff_set); vre = ELASTORI__PICK(rest); vres = ELASTORI__PICK(rest_set);
+    vkd = ELASTORI__PICK(kinds);
+    if (!vdim->n) { res = elastori__fail(err, ELASTORI_ERROR_INVALID_MESH, "fold: vertices_coords is missing or empty (frame %d)", frame); goto fail; }
+    nv = (int)vdim->n;
+    ne = (int)(ve->n / 2);
+    /* coordinates, padded to 3D */
+    {
+        double *X = (double *)al.alloc((size_t)nv * 3 * sizeof(double), al.user);
+        const double *src = (const double *)vc->p;
+        size_t q = 0;
+        if (!X) { res = elastori__fail(err, ELASTORI_ERROR_OUT_OF_MEMORY, "fold: out of memory"); goto fail; }
+        for (i = 0; i < nv; ++i) {
+            int d = ((int *)vdim->p)[i];
+            X[3 * i] = src[q]; X[3 * i + 1] = src[q + 1]; X[3 * i + 2] = d == 3 ? src[q + 2] : 0;
+            q += (size_t)d;
+        }
+        for (i = 0; i < 2 * ne; ++i) {
+            double v = ((double *)ve->p)[i];
+            if (v >= nv) {
+                al.free(X, (size_t)nv * 3 * sizeof(double), al.user);
+                res = elastori__fail(err, ELASTORI_ERROR_INVALID_MESH, "fold: edges_vertices[%d][%d] = %.0f is out of range (%d vertices)", i / 2, i % 2, v, nv);
+                goto fail;
+            }
+        }
+#define ELASTORI__CHECK_LEN(vec, per, name)                                                                                  \
+        if ((vec)->elem && (vec)->n != (size_t)(per)) {                                                                      \
+            al.free(X, (size_t)nv * 3 * sizeof(double), al.user);                                                              \
+            res = elastori__fail(err, ELASTORI_ERROR_INVALID_MESH, "fold: %s has %lu entries, expected %d", name, (unsigned long)(vec)->n, (int)(per)); \
+            goto fail;                                                                                                         \
+        }
+        ELASTORI__CHECK_LEN(vas, ne, "edges_assignment");
+        ELASTORI__CHECK_LEN(vans, ne, "edges_foldAngle");
+        ELASTORI__CHECK_LEN(vsts, ne, "edges_elastori:stiffness");
+        ELASTORI__CHECK_LEN(vres, ne, "edges_elastori:restAngle");
+        ELASTORI__CHECK_LEN(vsu, nv, "vertices_elastori:support");
+        ELASTORI__CHECK_LEN(vancs, nv, "vertices_elastori:anchor");
+        ELASTORI__CHECK_LEN(vkd, ne, "edges_elastori:kind");
+#undef ELASTORI__CHECK_LEN
+        if (!vfs->n) {
+            int *ev = (int *)al.alloc((size_t)(2 * ne + 1) * sizeof(int), al.user);
+            if (!ev) { al.free(X, (size_t)nv * 3 * sizeof(double), al.user); res = elastori__fail(err, ELASTORI_ERROR_OUT_OF_MEMORY, "fold: out of memory"); goto fail; }
+            for (i = 0; i < 2 * ne; ++i) ev[i] = (int)((double *)ve->p)[i];
+            if (!ne || !elastori__rebuild_faces(&j, X, nv, ev, ne, &rebuilt_size, &rebuilt_verts) || !rebuilt_size.n) {
+                al.free(ev, (size_t)(2 * ne + 1) * sizeof(int), al.user);
+                al.free(X, (size_t)nv * 3 * sizeof(double), al.user);
+                res = j.failed ? j.failed : elastori__fail(err, ELASTORI_ERROR_INVALID_MESH, "fold: faces_vertices is missing and no face could be rebuilt from edges_vertices");
+                goto fail;
+            }
+            al.free(ev, (size_t)(2 * ne + 1) * sizeof(int), al.user);
+            vfs = &rebuilt_size; vfv = &rebuilt_verts;
+            fold->faces_rebuilt = 1;
+        }
+        nf = (int)vfs->n; ni = (int)vfv->n;
+        for (i = 0; i < ni; ++i)
+            if (((double *)vfv->p)[i] >= nv) {
+                int f = 0;
+                long acc = 0;
+                while (f < nf && acc + ((int *)vfs->p)[f] <= i) acc += ((int *)vfs->p)[f++];
+                al.free(X, (size_t)nv * 3 * sizeof(double), al.user);
+                res = elastori__fail(err, ELASTORI_ERROR_INVALID_MESH, "fold: faces_vertices[%d][%ld] = %.0f is out of range (%d vertices)", f, (long)i - acc, ((double *)vfv->p)[i], nv);
+                goto fail;
+            }
+        /* one block for every output array */
+        bytes = (size_t)nv * 3 * sizeof(elastori_real) * 2 + (size_t)ne * (2 * sizeof(int) + 3 * sizeof(elastori_real) + 4 + sizeof(elastori_edge_kind)) +
+                (size_t)nf * sizeof(int) + (size_t)ni * sizeof(int) + (size_t)nv * 2 + 64;
+        fold->block = al.alloc(bytes, al.user);
+        if (!fold->block) { al.free(X, (size_t)nv * 3 * sizeof(double), al.user); res = elastori__fail(err, ELASTORI_ERROR_OUT_OF_MEMORY, "fold: out of memory"); goto fail; }
+        fold->block_bytes = bytes; fold->alloc = al;
+        off = 0;
+#define ELASTORI__CARVE(ptr, type, count) do { off = (off + 7u) & ~(size_t)7u; ptr = (type *)((char *)fold->block + off); off += (size_t)(count) * sizeof(type); } while (0)
+        ELASTORI__CARVE(fold->coords, elastori_real, 3 * nv);
+        ELASTORI__CARVE(fold->vertex_anchor, elastori_real, 3 * nv);
+        ELASTORI__CARVE(fold->edge_vertices, int, 2 * ne);
+        ELASTORI__CARVE(fold->edge_fold_angle, elastori_real, ne);
+        ELASTORI__CARVE(fold->edge_stiffness, elastori_real, ne);
+        ELASTORI__CARVE(fold->edge_rest_angle, elastori_real, ne);
+        ELASTORI__CARVE(fold->edge_kind, elastori_edge_kind, ne);
+        ELASTORI__CARVE(fold->edge_assignment, char, ne);
+        ELASTORI__CARVE(fold->edge_has_angle, unsigned char, ne);
+        ELASTORI__CARVE(fold->edge_has_stiffness, unsigned char, ne);
+        ELASTORI__CARVE(fold->edge_has_rest, unsigned char, ne);
+        ELASTORI__CARVE(fold->face_sizes, int, nf);
+        ELASTORI__CARVE(fold->face_vertices, int, ni);
+        ELASTORI__CARVE(fold->vertex_support, unsigned char, nv);
+        ELASTORI__CARVE(fold->vertex_has_anchor, unsigned char, nv);
+#undef ELASTORI__CARVE
+        ELASTORI_ASSERT(off <= bytes);
+        for (i = 0; i < 3 * nv; ++i) fold->coords[i] = (elastori_real)X[i];
+        al.free(X, (size_t)nv * 3 * sizeof(double), al.user);
+    }
+    fold->vertex_count = nv; fold->edge_count = ne; fold->face_count = nf; fold->index_count = ni; fold->frame_count = nframes + 1;
+    memcpy(fold->unit, (chosen_ok && chosen.unit[0]) ? chosen.unit : top.unit, sizeof fold->unit);
+    for (i = 0; i < 2 * ne; ++i) fold->edge_vertices[i] = (int)((double *)ve->p)[i];
+    for (i = 0; i < ne; ++i) {
+        char a = vas->n ? ((char *)vas->p)[8 * (size_t)i] : 'U';
+        elastori_edge_kind kd;
+        if (a >= 'a' && a <= 'z') a = (char)(a - 'a' + 'A');
+        switch (a) {
+        case 'B': kd = ELASTORI_EDGE_DEFAULT; break;     /* the mesh knows its boundary */
+        case 'M': case 'V': case 'U': kd = ELASTORI_EDGE_CREASE; break;
+        case 'F': case 'J': kd = ELASTORI_EDGE_BENDING; break; /* a join is inside one flat face */
+        case 'C': kd = ELASTORI_EDGE_BOUNDARY; break;    /* a cut: refused by the model if inside */
+        default:
+            res = elastori__fail(err, ELASTORI_ERROR_INVALID_MESH, "fold: edges_assignment[%d] = \"%c\" is not one of B M V F U C J", i, a ? a : '?');
+            goto fail_block;
+        }
+        if (vkd->n) { /* elastori's own kinds win: they keep rigid hinges rigid */
+            const char *kn = (const char *)vkd->p + 8 * (size_t)i;
+            if (!strncmp(kn, "rigid", 5)) kd = ELASTORI_EDGE_RIGID;
+            else if (!strncmp(kn, "bending", 7)) kd = ELASTORI_EDGE_BENDING;
+            else if (!strncmp(kn, "crease", 6)) kd = ELASTORI_EDGE_CREASE;
+        }
+        fold->edge_assignment[i] = a;
+        fold->edge_kind[i] = kd;
+        fold->edge_has_angle[i] = van->n ? ((unsigned char *)vans->p)[i] : 0;
+        fold->edge_fold_angle[i] = fold->edge_has_angle[i] ? (elastori_real)((double *)van->p)[i] : 0;
+        fold->edge_has_stiffness[i] = vst->n ? ((unsigned char *)vsts->p)[i] : 0;
+        fold->edge_stiffness[i] = fold->edge_has_stiffness[i] ? (elastori_real)((double *)vst->p)[i] : 0;
+        if (fold->edge_has_stiffness[i] && !(fold->edge_stiffness[i] >= 0)) {
+            res = elastori__fail(err, ELASTORI_ERROR_INVALID_MESH, "fold: edges_elastori:stiffness[%d] is negative", i);
+            goto fail_block;
+        }
+        fold->edge_has_rest[i] = vre->n ? ((unsigned char *)vres->p)[i] : 0;
+        fold->edge_rest_angle[i] = fold->edge_has_rest[i] ? (elastori_real)((double *)vre->p)[i] : 0;
+        if (fold->edge_has_angle[i] && ELASTORI_FABS(fold->edge_fold_angle[i]) > 180) {
+            res = elastori__fail(err, ELASTORI_ERROR_INVALID_MESH, "fold: edges_foldAngle[%d] = %g is outside [-180, 180]", i, (double)fold->edge_fold_angle[i]);
+            goto fail_block;
+        }
+        if (fold->edge_has_rest[i] && ELASTORI_FABS(fold->edge_rest_angle[i]) > 360) {
+            res = elastori__fail(err, ELASTORI_ERROR_INVALID_MESH, "fold: edges_elastori:restAngle[%d] is outside [-360, 360]", i);
+            goto fail_block;
+        }
+    }
+    for (i = 0; i < nf; ++i) fold->face_sizes[i] = ((int *)vfs->p)[i];
+    for (i = 0; i < ni; ++i) fold->face_vertices[i] = (int)((double *)vfv->p)[i];
+    for (i = 0; i < nv; ++i) {
+        fold->vertex_support[i] = vsu->n ? ((unsigned char *)vsu->p)[i] : 0;
+        fold->vertex_has_anchor[i] = vanc->n ? ((unsigned char *)vancs->p)[i] : 0;
+        for (k = 0; k < 3; ++k) fold->vertex_anchor[3 * i + k] = fold->vertex_has_anchor[i] ? (elastori_real)((double *)vanc->p)[3 * i + k] : 0;
+    }
+    elastori__frame_free(&al, &top); elastori__frame_free(&al, &chosen);
+    elastori__vec_free(&al, &rebuilt_size); elastori__vec_free(&al, &rebuilt_verts);
+    return ELASTORI_OK;
+fail_block:
+    al.free(fold->block, fold->block_bytes, al.user);
+fail:
+    elastori__frame_free(&al, &top); elastori__frame_free(&al, &chosen);
+    elastori__vec_free(&al, &rebuilt_size); elastori__vec_free(&al, &rebuilt_verts);
+    memset(fold, 0, sizeof *fold);
+    return res;
+}
+#undef ELASTORI__PICK
+
+ELASTORI_DEF void elastori_fold_free(elastori_fold *fold) {
+    if (fold && fold->block) fold->alloc.free(fold->block, fold->block_bytes, fold->alloc.user);
+    if (fold) memset(fold, 0, sizeof *fold);
+}
+
+ELASTORI_DEF elastori_result elastori_fold_desc(elastori_fold *fold, elastori_real crease_stiffness, elastori_real bending_stiffness,
+                                                elastori_model_desc *desc) {
+    int e;
+    if (!fold || !desc || !fold->block || !(crease_stiffness >= 0) || !(bending_stiffness >= 0)) return ELASTORI_ERROR_INVALID_ARGUMENT;
+    for (e = 0; e < fold->edge_count; ++e)
+        if (!fold->edge_has_stiffness[e])
+            fold->edge_stiffness[e] = fold->edge_kind[e] == ELASTORI_EDGE_CREASE ? crease_stiffness
+                                    : (fold->edge_kind[e] == ELASTORI_EDGE_BENDING || fold->edge_kind[e] == ELASTORI_EDGE_RIGID) ? bending_stiffness : 0;
+    memset(desc, 0, sizeof *desc);
+    desc->vertex_count = fold->vertex_count; desc->dim = 3; desc->coords = fold->coords;
+    desc->face_count = fold->face_count; desc->face_sizes = fold->face_sizes; desc->face_vertices = fold->face_vertices;
+    desc->edge_count = fold->edge_count; desc->edge_vertices = fold->edge_vertices; desc->edge_kinds = fold->edge_kind;
+    desc->edge_rest_angle = fold->edge_rest_angle;
+    desc->edge_stiffness = fold->edge_stiffness;
+    desc->crease_stiffness = crease_stiffness;
+    desc->bending_stiffness = bending_stiffness > 0 ? bending_stiffness : 1;
+    return ELASTORI_OK;
+}
+
+ELASTORI_DEF elastori_result elastori_fold_targets(const elastori_model *m, const elastori_fold *fold, elastori_real *target_deg,
+                                                   unsigned char *has_target) {
+    int e;
+    if (!m || !fold || !target_deg || !has_target) return ELASTORI_ERROR_INVALID_ARGUMENT;
+    for (e = 0; e < m->ne; ++e) { target_deg[e] = 0; has_target[e] = 0; }
+    for (e = 0; e < fold->edge_count; ++e) {
+        int me = elastori_find_edge(m, fold->edge_vertices[2 * e], fold->edge_vertices[2 * e + 1]);
+        if (me >= 0 && fold->edge_has_angle[e]) { target_deg[me] = fold->edge_fold_angle[e]; has_target[me] = 1; }
+    }
+    return ELASTORI_OK;
+}
+
+ELASTORI_DEF elastori_result elastori_fold_apply(elastori_model *m, const elastori_fold *fold) {
+    int v;
+    elastori_result r;
+    if (!m || !fold || fold->vertex_count != elastori_vertex_count(m)) return ELASTORI_ERROR_INVALID_ARGUMENT;
+    for (v = 0; v < fold->vertex_count; ++v) {
+        if (fold->vertex_support[v] && (r = elastori_set_support(m, v, 1)) != ELASTORI_OK) return r;
+        if (fold->vertex_has_anchor[v] && (r = elastori_set_anchor(m, v, fold->vertex_anchor + 3 * v)) != ELASTORI_OK) return r;
+    }
+    return ELASTORI_OK;
+}
+
 #endif /* ELASTORI_NO_FOLD */
 
 #endif /* ELASTORI_IMPLEMENTATION_DONE */

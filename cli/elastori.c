@@ -31,6 +31,10 @@ typedef struct options {
     int json;
     int rigid_panels;
     elastori_solver solver;
+    const char *fold_path;
+    int frame;
+    double fold_percent;       /* < 0: no actuation */
+    double crease_k, panel_k;  /* < 0: defaults */
     const char *out;
     elastori_settings settings;
 } options;
@@ -39,12 +43,15 @@ static void usage(FILE *f) {
     fputs("usage: elastori solve SCENE [OPTIONS]   run the frames, write the final state\n"
           "       elastori info  SCENE [OPTIONS]   print one JSON object (counts, rank, nullity)\n"
           "SCENE:   --miura MxN[:a,b,sector_deg,tilt_deg] | --eggbox MxN[:pitch,height]\n"
-          "         | --fold FILE (not yet available)   add --flat for the flat (bifurcation) state\n"
+          "         | --fold FILE [--frame K]   add --flat for the flat (bifurcation) state\n"
           "OPTIONS: --support I,J,...  --anchor I,J,... (pinned where they are)\n"
           "         --drag I:X,Y,Z (repeatable; a target position)  --frames N (default 10)\n"
           "         --solver dense|sparse|cg  --out FILE.fold  --json (final info as one JSON object)\n"
           "         --tolerance T  --max-newton N  --sub-steps N  --max-step S (mean edge lengths)\n"
-          "         --force-density-scale S  --plain-projection  --rigid-panels\n",
+          "         --force-density-scale S  --plain-projection  --rigid-panels\n"
+          "         --fold-percent P (fold to P%% of the targets: edges_foldAngle, or the Miura's rigid\n"
+          "           angles from flat)  --crease-stiffness K (default 0, or 1 with --fold-percent)\n"
+          "           --panel-stiffness K (default 1)\n",
           f);
 }
 
@@ -121,6 +128,7 @@ static void parse(int argc, char **argv, options *o) {
     int i;
     memset(o, 0, sizeof *o);
     o->frames = 10;
+    o->fold_percent = -1; o->crease_k = -1; o->panel_k = -1;
     if (argc < 2) { usage(stderr); exit(2); }
     o->command = argv[1];
     if (!strcmp(o->command, "-h") || !strcmp(o->command, "--help")) { usage(stdout); exit(0); }
@@ -148,8 +156,19 @@ static void parse(int argc, char **argv, options *o) {
             }
             o->have_scene = 1;
         } else if (!strcmp(a, "--fold")) {
-            (void)need(argc, argv, &i);
-            die(a, "FOLD import is not available yet (issue 4)");
+            if (o->have_scene) die(a, "only one SCENE");
+            o->fold_path = need(argc, argv, &i);
+            o->have_scene = 1;
+        } else if (!strcmp(a, "--frame")) o->frame = parse_int(need(argc, argv, &i), a, 0, 1000000);
+        else if (!strcmp(a, "--fold-percent")) {
+            o->fold_percent = parse_double(need(argc, argv, &i), a);
+            if (o->fold_percent < 0 || o->fold_percent > 100) die(a, "expected a percentage in [0, 100]");
+        } else if (!strcmp(a, "--crease-stiffness")) {
+            o->crease_k = parse_double(need(argc, argv, &i), a);
+            if (o->crease_k < 0) die(a, "must be >= 0");
+        } else if (!strcmp(a, "--panel-stiffness")) {
+            o->panel_k = parse_double(need(argc, argv, &i), a);
+            if (o->panel_k <= 0) die(a, "must be > 0");
         } else if (!strcmp(a, "--flat")) o->scene.flat = 1;
         else if (!strcmp(a, "--support")) o->nsupports = parse_ints(need(argc, argv, &i), o->supports, MAX_LIST, a);
         else if (!strcmp(a, "--anchor")) o->nanchors = parse_ints(need(argc, argv, &i), o->anchors, MAX_LIST, a);
@@ -185,7 +204,8 @@ static void parse(int argc, char **argv, options *o) {
         else if (!strcmp(a, "--rigid-panels")) o->rigid_panels = 1;
         else die(a, "unknown option (see elastori --help)");
     }
-    if (!o->have_scene) die(o->command, "missing SCENE (--miura MxN or --eggbox MxN)");
+    if (!o->have_scene) die(o->command, "missing SCENE (--miura MxN, --eggbox MxN or --fold FILE)");
+    if (o->frame && !o->fold_path) die("--frame", "needs --fold FILE");
 }
 
 static int write_file(void *user, const char *bytes, size_t len) {
@@ -204,25 +224,78 @@ static void print_info_json(const elastori_info *info, int frames, int iteration
 int main(int argc, char **argv) {
     options o;
     int nv, nf, ni, i, f, iterations = 0;
-    elastori_real *coords, *x, *R;
-    int *sizes, *fv;
+    elastori_real *x, *R, *own_targets = NULL;
+    const elastori_real *targets = NULL;
+    const unsigned char *has_target = NULL;
+    unsigned char *own_has = NULL;
+    int have_fold_targets = 0;
+    elastori_real *coords = NULL;
+    int *sizes = NULL, *fv = NULL;
+    elastori_fold fold;
     elastori_model_desc desc;
     elastori_model *m;
     elastori_error err;
     elastori_info info;
     parse(argc, argv, &o);
-    if (elastori_scene_counts(&o.scene, &nv, &nf, &ni, &err) != ELASTORI_OK) die("SCENE", err.message);
-    coords = (elastori_real *)malloc(sizeof *coords * 3 * (size_t)nv);
+    memset(&fold, 0, sizeof fold);
+    if (o.fold_path) {
+        FILE *fp = fopen(o.fold_path, "rb");
+        long len;
+        char *text;
+        if (!fp) die("--fold", "cannot open the file");
+        if (fseek(fp, 0, SEEK_END) != 0 || (len = ftell(fp)) < 0 || fseek(fp, 0, SEEK_SET) != 0) die("--fold", "cannot read the file");
+        text = (char *)malloc((size_t)len + 1);
+        if (!text || fread(text, 1, (size_t)len, fp) != (size_t)len) die("--fold", "cannot read the file");
+        fclose(fp);
+        if (elastori_fold_read(text, (size_t)len, o.frame, NULL, &fold, &err) != ELASTORI_OK) die("--fold", err.message);
+        free(text);
+        elastori_fold_desc(&fold, o.crease_k >= 0 ? o.crease_k : (o.fold_percent >= 0 ? 1 : 0), o.panel_k > 0 ? o.panel_k : 1, &desc);
+        nv = fold.vertex_count;
+
+        have_fold_targets = 1;
+    } else {
+        if (o.fold_percent >= 0 && o.scene.kind == ELASTORI_SCENE_MIURA) o.scene.flat = 0; /* targets from the folded form */
+        if (elastori_scene_counts(&o.scene, &nv, &nf, &ni, &err) != ELASTORI_OK) die("SCENE", err.message);
+        coords = (elastori_real *)malloc(sizeof *coords * 3 * (size_t)nv);
+        sizes = (int *)malloc(sizeof *sizes * (size_t)nf);
+        fv = (int *)malloc(sizeof *fv * (size_t)ni);
+        if (!coords || !sizes || !fv) { fprintf(stderr, "elastori: out of memory\n"); return 1; }
+        if (elastori_scene_generate(&o.scene, coords, sizes, fv, &desc, &err) != ELASTORI_OK) die("SCENE", err.message);
+        if (o.crease_k >= 0 || o.fold_percent >= 0) desc.crease_stiffness = (elastori_real)(o.crease_k >= 0 ? o.crease_k : 1);
+        if (o.panel_k > 0) desc.bending_stiffness = (elastori_real)o.panel_k;
+    }
     x = (elastori_real *)malloc(sizeof *x * 3 * (size_t)nv);
     R = (elastori_real *)malloc(sizeof *R * 3 * (size_t)nv);
-    sizes = (int *)malloc(sizeof *sizes * (size_t)nf);
-    fv = (int *)malloc(sizeof *fv * (size_t)ni);
-    if (!coords || !x || !R || !sizes || !fv) { fprintf(stderr, "elastori: out of memory\n"); return 1; }
-    if (elastori_scene_generate(&o.scene, coords, sizes, fv, &desc, &err) != ELASTORI_OK) die("SCENE", err.message);
+    if (!x || !R) { fprintf(stderr, "elastori: out of memory\n"); return 1; }
     if (o.rigid_panels) desc.diagonal_kind = ELASTORI_EDGE_RIGID;
     desc.solver = o.solver;
     desc.max_anchors = o.nanchors > 16 ? o.nanchors : 0;
+    if (!o.fold_path && o.fold_percent >= 0 && o.scene.kind == ELASTORI_SCENE_MIURA) {
+        /* Miura targets: the rigid fold angles of the generated (folded) form; start flat */
+        elastori_model *folded;
+        elastori_scene_params flat = o.scene;
+        if (elastori_model_create(&desc, NULL, &folded, &err) != ELASTORI_OK) die("SCENE", err.message);
+        own_targets = (elastori_real *)malloc(sizeof *own_targets * (size_t)elastori_edge_count(folded));
+        if (!own_targets) { fprintf(stderr, "elastori: out of memory\n"); return 1; }
+        elastori_get_fold_angles(folded, own_targets);
+        elastori_model_destroy(folded);
+        flat.flat = 1;
+        if (elastori_scene_generate(&flat, coords, sizes, fv, &desc, &err) != ELASTORI_OK) die("SCENE", err.message);
+        desc.crease_stiffness = (elastori_real)(o.crease_k >= 0 ? o.crease_k : 1);
+        if (o.panel_k > 0) desc.bending_stiffness = (elastori_real)o.panel_k;
+        if (o.rigid_panels) desc.diagonal_kind = ELASTORI_EDGE_RIGID;
+        desc.solver = o.solver;
+        targets = own_targets; has_target = NULL;
+    }
     if (elastori_model_create(&desc, NULL, &m, &err) != ELASTORI_OK) die("SCENE", err.message);
+    if (o.fold_path && elastori_fold_apply(m, &fold) != ELASTORI_OK) die("--fold", elastori_model_error(m));
+    if (have_fold_targets) { /* the file's targets in the model's edge numbering */
+        own_targets = (elastori_real *)malloc(sizeof *own_targets * (size_t)elastori_edge_count(m));
+        own_has = (unsigned char *)malloc((size_t)elastori_edge_count(m));
+        if (!own_targets || !own_has) { fprintf(stderr, "elastori: out of memory\n"); return 1; }
+        elastori_fold_targets(m, &fold, own_targets, own_has);
+        targets = own_targets; has_target = own_has;
+    }
     for (i = 0; i < o.nsupports; ++i)
         if (elastori_set_support(m, o.supports[i], 1) != ELASTORI_OK) die("--support", elastori_model_error(m));
     elastori_get_positions(m, x);
@@ -249,6 +322,33 @@ int main(int argc, char **argv) {
     }
     memset(&info, 0, sizeof info);
     if (elastori_evaluate(m, &o.settings, &info) != ELASTORI_OK) die("settings", elastori_model_error(m));
+    if (o.fold_percent >= 0) {
+        elastori_real reached = 0, *ang;
+        double worst = 0;
+        int e, driven = 0;
+        if (!targets) die("--fold-percent", "the scene has no target angles (edges_foldAngle)");
+        if (elastori_actuate(m, targets, has_target, 0, (elastori_real)o.fold_percent, 0, &o.settings, &reached, &info) != ELASTORI_OK)
+            die("--fold-percent", elastori_model_error(m));
+        ang = (elastori_real *)malloc(sizeof *ang * (size_t)elastori_edge_count(m));
+        elastori_get_fold_angles(m, ang);
+        for (e = 0; e < elastori_edge_count(m); ++e) {
+            elastori_edge_kind kind;
+            elastori_real k;
+            if (has_target && !has_target[e]) continue;
+            elastori_edge_info(m, e, NULL, NULL, &kind, &k, NULL);
+            if (kind != ELASTORI_EDGE_CREASE || !(k > 0)) continue;
+            driven++;
+            if (fabs(ang[e] - targets[e] * reached / 100) > worst) worst = fabs(ang[e] - targets[e] * reached / 100);
+        }
+        fprintf(o.json ? stderr : stdout, "folded to %.4g%% of the targets (asked %.4g%%): %d creases, worst |angle - target| %.3g degrees\n",
+                (double)reached, o.fold_percent, driven, worst);
+        free(ang);
+        if (o.json)
+            printf("{\"fold_percent_reached\": %.6g, \"fold_percent_asked\": %.6g, \"creases\": %d, \"worst_angle_error_deg\": %.4g, \"status\": \"%s\"}\n",
+                   (double)reached, o.fold_percent, driven, worst, elastori_status_string(info.status));
+        o.frames = 0;
+        o.json = 0;
+    }
     for (f = 0; f < o.frames; ++f) {
         if (elastori_step(m, &o.settings, &info) != ELASTORI_OK) die("settings", elastori_model_error(m));
         iterations += info.newton_iterations;
@@ -271,6 +371,7 @@ int main(int argc, char **argv) {
     }
 done:
     elastori_model_destroy(m);
-    free(coords); free(x); free(R); free(sizes); free(fv);
+    elastori_fold_free(&fold);
+    free(coords); free(x); free(R); free(sizes); free(fv); free(own_targets); free(own_has);
     return info.status == ELASTORI_STATUS_NON_FINITE ? 1 : 0;
 }
