@@ -8,11 +8,12 @@ CXXWARN = -std=c++11 -Wall -Wextra -pedantic -Werror
 LDLIBS = -lm
 B = build
 HDR = elastori.h
+FOLD_DIR ?= $(abspath ../shared/fold)
 
 HAVE_CXX := $(shell command -v $(CXX) >/dev/null 2>&1 && echo yes)
 HAVE_BLAS := $(shell $(CC) tests/probe_blas.c -o /dev/null -lopenblas 2>/dev/null && echo yes)
 
-.PHONY: all demo examples test check-builds bench bench-quick clean
+.PHONY: all demo examples test check-builds bench bench-quick fuzz clean
 
 all: $(B)/elastori examples
 
@@ -44,6 +45,8 @@ $(B)/test_sparse: tests/test_sparse.c tests/test_util.h tests/harness.h $(HDR) |
 	$(CC) $(WARN) $(CFLAGS) $< -o $@ $(LDLIBS)
 $(B)/test_sparse_float: tests/test_sparse.c tests/test_util.h tests/harness.h $(HDR) | $(B)
 	$(CC) $(WARN) $(CFLAGS) -DELASTORI_FLOAT $< -o $@ $(LDLIBS)
+$(B)/test_fold: tests/test_fold.c tests/test_util.h tests/harness.h $(HDR) | $(B)
+	$(CC) $(WARN) -D_DEFAULT_SOURCE $(CFLAGS) -DFOLD_DIR='"$(FOLD_DIR)"' $< -o $@ $(LDLIBS)
 $(B)/test_static: tests/static_tu.c tests/static_main.c $(HDR) | $(B)
 	$(CC) $(WARN) $(CFLAGS) -DSTATIC_TU_NAME=static_a -c tests/static_tu.c -o $(B)/static_a.o
 	$(CC) $(WARN) $(CFLAGS) -DSTATIC_TU_NAME=static_b -c tests/static_tu.c -o $(B)/static_b.o
@@ -55,8 +58,8 @@ $(B)/test_blas: tests/blas_tu.c tests/test_blas.c $(HDR) | $(B)
 	$(CC) $(WARN) $(CFLAGS) -DELASTORI_USE_BLAS -DBLAS_TU_NAME=run_blas -c tests/blas_tu.c -o $(B)/blas_blas.o
 	$(CC) $(WARN) $(CFLAGS) tests/test_blas.c $(B)/blas_plain.o $(B)/blas_blas.o -o $@ -lopenblas $(LDLIBS)
 
-TESTS = $(B)/test_core $(B)/test_core_float $(B)/test_api $(B)/test_api_float $(B)/test_sparse $(B)/test_sparse_float $(B)/test_static
-RUNS = ./$(B)/test_core ./$(B)/test_core_float ./$(B)/test_api ./$(B)/test_api_float ./$(B)/test_sparse ./$(B)/test_sparse_float ./$(B)/test_static \
+TESTS = $(B)/test_core $(B)/test_core_float $(B)/test_api $(B)/test_api_float $(B)/test_sparse $(B)/test_sparse_float $(B)/test_fold $(B)/test_static
+RUNS = ./$(B)/test_core ./$(B)/test_core_float ./$(B)/test_api ./$(B)/test_api_float ./$(B)/test_sparse ./$(B)/test_sparse_float ./$(B)/test_fold ./$(B)/test_static \
        "sh tests/test_cli.sh $(B)/elastori" ./$(B)/demo_fig5 ./$(B)/host_loop
 ifeq ($(HAVE_CXX),yes)
 TESTS += $(B)/test_cpp
@@ -79,6 +82,16 @@ SAN = -fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit-frame-poi
 check-builds: | $(B)
 	$(MAKE) --no-print-directory B=$(B)/gcc-san CC=gcc CFLAGS="-O1 -g $(SAN)" test
 	$(MAKE) --no-print-directory B=$(B)/clang CC=clang CXX=clang++ CFLAGS="-O2 -g" test
+
+# --- fuzzing the FOLD reader (clang's libFuzzer): FUZZ_SECONDS of it, seeds from ../shared/fold --
+FUZZ_SECONDS ?= 60
+$(B)/fuzz_fold: tests/fuzz/fuzz_fold.c $(HDR) | $(B)
+	clang -g -O1 -fsanitize=fuzzer,address,undefined -fno-sanitize-recover=undefined $< -o $@ -lm
+fuzz: $(B)/fuzz_fold
+	mkdir -p $(B)/fuzz-corpus
+	if [ -d "$(FOLD_DIR)" ]; then cp $(FOLD_DIR)/*.fold $(B)/fuzz-corpus/ 2>/dev/null || true; else echo "fuzz: $(FOLD_DIR) absent, starting from an empty corpus"; fi
+	./$(B)/fuzz_fold -max_total_time=$(FUZZ_SECONDS) -max_len=65536 -timeout=10 -rss_limit_mb=2048 $(B)/fuzz-corpus
+	@echo "fuzz: $(FUZZ_SECONDS) s without a crash, leak or hang"
 
 # --- benchmark: writes bench/RESULTS.md and bench/residual_vs_time.svg ---------------------
 BENCHFLAGS = -O2 -march=native -DNDEBUG

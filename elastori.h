@@ -2423,7 +2423,8 @@ static int elastori__kkt_solve(elastori_model *m, const elastori__r *b, elastori
         dn = elastori__vnorm(delta, n);
         sn = elastori__vnorm(s, n);
         ratio = sn > 0 ? dn / sn : 0;
-        if (!(ratio > tol) || (it >= 3 && !(ratio < prev / 2))) break;
+        /* converged, or stalled (at the rounding floor, or a factor too stale to help) */
+        if (!(ratio > tol) || (it >= 3 && !(ratio < prev * (elastori__r)0.9))) break;
         prev = ratio;
         elastori__kkt_apply(m, s, res);
         for (i = 0; i < N; ++i) res[i] = b[i] - res[i];
@@ -2506,6 +2507,17 @@ static elastori__r elastori__min_norm(elastori_model *m, elastori__r *rhs, elast
     if (info) info->refinements += it;
     memcpy(dz, m->sp_s, (size_t)n * sizeof(elastori__r));
     rn = elastori__vnorm(full, mr);
+    if (!m->sp_fresh) {
+        /* a stale factor that leaves most of the residual unexplained: refresh before the caller
+           takes the step for a contradiction */
+        elastori__apply_C(m, dz, Cdz);
+        for (i = 0; i < mr; ++i) Cdz[i] += full[i];
+        if (elastori__vnorm(Cdz, mr) > (elastori__r)0.5 * rn && elastori__sparse_refactor(m)) {
+            it = elastori__kkt_solve(m, m->sp_rhs, m->sp_s, tol);
+            if (info) info->refinements += it;
+            memcpy(dz, m->sp_s, (size_t)n * sizeof(elastori__r));
+        }
+    }
     for (it = 0;; ++it) {
         elastori__apply_C(m, dz, Cdz);
         for (i = 0; i < mr; ++i) Cdz[i] += full[i];
@@ -3288,7 +3300,7 @@ static int elastori__read_rows(elastori__json *j, const char *key, elastori__vec
             elastori__set_path(j, key, i, k);
             if (k >= maxc) return elastori__jfail(j, "too many entries");
             if (!elastori__jnumber(j, &d)) return 0;
-            if (integers && (d != (double)(long)d || d < 0 || d > 2e9)) return elastori__jfail(j, "expected a non-negative integer index");
+            if (integers && (d < 0 || d > 2e9 || d != (double)(long)d)) return elastori__jfail(j, "expected a non-negative integer index");
             if (!elastori__vec_push(j, out, &d)) return 0;
             ++k;
         }
@@ -3379,7 +3391,7 @@ static int elastori__read_frame(elastori__json *j, elastori__frame *f, int want,
         } else if (!strcmp(key, "frame_parent")) {
             double d;
             if (!elastori__jnumber(j, &d)) return 0;
-            f->parent = (int)d;
+            f->parent = d >= 0 && d < 1e9 ? (int)d : -1;
         } else if (!strcmp(key, "file_frames") && nframes) {
             int st = 0, k = 0;
             while (elastori__jnext(j, &st)) {
@@ -3435,14 +3447,15 @@ static int elastori__rebuild_faces(elastori__json *j, const double *X, int nv, c
     for (i = 0; i < ne; ++i) { start[ev[2 * i] + 1]++; start[ev[2 * i + 1] + 1]++; }
     for (i = 0; i < nv; ++i) start[i + 1] += start[i];
     {
-        int *fill = used;
+        int *fill = (int *)al->alloc(((size_t)nv + 1) * sizeof(int), al->user);
+        if (!fill) { ok = 0; j->failed = ELASTORI_ERROR_OUT_OF_MEMORY; elastori__fail(j->err, ELASTORI_ERROR_OUT_OF_MEMORY, "fold: out of memory rebuilding faces"); goto done; }
         for (i = 0; i < nv; ++i) fill[i] = start[i];
         for (i = 0; i < ne; ++i) { out[fill[ev[2 * i]]++] = 2 * i; out[fill[ev[2 * i + 1]]++] = 2 * i + 1; }
+        al->free(fill, ((size_t)nv + 1) * sizeof(int), al->user);
     }
     for (h = 0; h < (int)H; ++h) {
-        int u = ev[h ^ (h & 1)] , v;
-        u = (h & 1) ? ev[2 * (h / 2) + 1] : ev[2 * (h / 2)];
-        v = (h & 1) ? ev[2 * (h / 2)] : ev[2 * (h / 2) + 1];
+        int u = (h & 1) ? ev[2 * (h / 2) + 1] : ev[2 * (h / 2)];
+        int v = (h & 1) ? ev[2 * (h / 2)] : ev[2 * (h / 2) + 1];
         ang[h] = atan2(X[3 * v + a1] - X[3 * u + a1], X[3 * v + a0] - X[3 * u + a0]);
     }
     for (i = 0; i < nv; ++i) /* insertion sort: degrees are small */
@@ -3532,6 +3545,11 @@ ELASTORI_DEF elastori_result elastori_fold_read(const char *text, size_t len, in
         }
         for (i = 0; i < 2 * ne; ++i) {
             double v = ((double *)ve->p)[i];
+            if ((i & 1) && v == ((double *)ve->p)[i - 1]) {
+                al.free(X, (size_t)nv * 3 * sizeof(double), al.user);
+                res = elastori__fail(err, ELASTORI_ERROR_INVALID_MESH, "fold: edges_vertices[%d] joins vertex %.0f to itself", i / 2, v);
+                goto fail;
+            }
             if (v >= nv) {
                 al.free(X, (size_t)nv * 3 * sizeof(double), al.user);
                 res = elastori__fail(err, ELASTORI_ERROR_INVALID_MESH, "fold: edges_vertices[%d][%d] = %.0f is out of range (%d vertices)", i / 2, i % 2, v, nv);

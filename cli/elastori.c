@@ -340,6 +340,7 @@ int main(int argc, char **argv) {
             driven++;
             if (fabs(ang[e] - targets[e] * reached / 100) > worst) worst = fabs(ang[e] - targets[e] * reached / 100);
         }
+        if (!driven) die("--fold-percent", "no crease has a target angle (the file has no edges_foldAngle, or --crease-stiffness is 0)");
         fprintf(o.json ? stderr : stdout, "folded to %.4g%% of the targets (asked %.4g%%): %d creases, worst |angle - target| %.3g degrees\n",
                 (double)reached, o.fold_percent, driven, worst);
         free(ang);

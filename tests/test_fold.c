@@ -1,0 +1,339 @@
+/* FOLD in and out: real files from other tools (../shared/fold, skipped when absent), the
+   round trip, faces rebuilt from the edge graph, frames, bad input, and folding to targets. */
+#define ELASTORI_IMPLEMENTATION
+#include "test_util.h"
+#include "harness.h"
+#include <dirent.h>
+
+HARNESS_STATE
+
+#ifndef FOLD_DIR
+#define FOLD_DIR "../shared/fold"
+#endif
+
+static char *slurp(const char *path, size_t *len) {
+    FILE *f = fopen(path, "rb");
+    long n;
+    char *b;
+    if (!f) return NULL;
+    fseek(f, 0, SEEK_END); n = ftell(f); fseek(f, 0, SEEK_SET);
+    b = (char *)malloc((size_t)n + 1);
+    if (fread(b, 1, (size_t)n, f) != (size_t)n) { fclose(f); free(b); return NULL; }
+    fclose(f);
+    b[n] = 0;
+    *len = (size_t)n;
+    return b;
+}
+
+typedef struct membuf {
+    char *p;
+    size_t n, cap;
+} membuf;
+static int mem_write(void *user, const char *bytes, size_t len) {
+    membuf *b = (membuf *)user;
+    if (b->n + len > b->cap) {
+        size_t cap = (b->n + len) * 2;
+        char *p = (char *)realloc(b->p, cap);
+        if (!p) return 1;
+        b->p = p; b->cap = cap;
+    }
+    memcpy(b->p + b->n, bytes, len);
+    b->n += len;
+    return 0;
+}
+
+static elastori_model *model_from_text(const char *text, size_t len, int frame, elastori_solver solver, elastori_fold *fold,
+                                       elastori_error *err) {
+    elastori_model_desc d;
+    elastori_model *m = NULL;
+    if (elastori_fold_read(text, len, frame, NULL, fold, err) != ELASTORI_OK) return NULL;
+    elastori_fold_desc(fold, 1, 1, &d);
+    d.solver = solver;
+    if (elastori_model_create(&d, NULL, &m, err) != ELASTORI_OK) { elastori_fold_free(fold); return NULL; }
+    elastori_fold_apply(m, fold);
+    return m;
+}
+
+static void test_shared_files_load_or_are_refused(void) {
+    DIR *dir = opendir(FOLD_DIR);
+    struct dirent *de;
+    int loaded = 0, refused = 0;
+    if (!dir) SKIP("../shared/fold is absent");
+    while ((de = readdir(dir))) {
+        char path[512];
+        size_t len;
+        char *text;
+        elastori_fold fold;
+        elastori_error err;
+        elastori_model *m;
+        if (!strstr(de->d_name, ".fold")) continue;
+        snprintf(path, sizeof path, "%s/%s", FOLD_DIR, de->d_name);
+        text = slurp(path, &len);
+        CHECK(text != NULL);
+        if (!text) continue;
+        err.message[0] = 0;
+        m = model_from_text(text, len, 0, ELASTORI_SOLVER_SPARSE, &fold, &err);
+        if (m) {
+            elastori_info info;
+            loaded++;
+            CHECK_EQ_INT(elastori_vertex_count(m), fold.vertex_count);
+            CHECK(elastori_edge_count(m) >= fold.edge_count);
+            CHECK_EQ_INT(elastori_evaluate(m, NULL, &info), ELASTORI_OK);
+            CHECK_LE(info.length_residual, 1e-12); /* the file's own state is the rest state */
+            elastori_model_destroy(m);
+            elastori_fold_free(&fold);
+        } else {
+            refused++;
+            printf("    %s refused: %s\n", de->d_name, err.message);
+            CHECK(strlen(err.message) > 10);
+        }
+        free(text);
+    }
+    closedir(dir);
+    printf("    %d files loaded, %d refused with a message\n", loaded, refused);
+    CHECK(loaded >= 20);
+}
+
+/* read, write, read again: the same model */
+static void round_trip(const char *text, size_t len, const char *name) {
+    elastori_fold f1, f2;
+    elastori_error err;
+    elastori_model *m1 = model_from_text(text, len, 0, ELASTORI_SOLVER_DENSE, &f1, &err), *m2;
+    membuf out = {NULL, 0, 0};
+    int e, v;
+    real *x1, *x2;
+    if (!m1) { printf("    %s: %s\n", name, err.message); CHECK(0); return; }
+    elastori_set_support(m1, 0, 1);
+    CHECK_EQ_INT(elastori_write_fold(m1, mem_write, &out, "elastori test"), ELASTORI_OK);
+    m2 = model_from_text(out.p, out.n, 0, ELASTORI_SOLVER_DENSE, &f2, &err);
+    if (!m2) { printf("    %s (written): %s\n", name, err.message); CHECK(0); elastori_model_destroy(m1); elastori_fold_free(&f1); free(out.p); return; }
+    CHECK_EQ_INT(elastori_vertex_count(m2), elastori_vertex_count(m1));
+    CHECK_EQ_INT(elastori_edge_count(m2), elastori_edge_count(m1));
+    CHECK_EQ_INT(elastori_triangle_count(m2), elastori_triangle_count(m1));
+    CHECK_EQ_INT(elastori_unknown_count(m2), elastori_unknown_count(m1));
+    for (e = 0; e < elastori_edge_count(m1); ++e) {
+        int u, w, e2;
+        elastori_edge_kind k1 = ELASTORI_EDGE_DEFAULT, k2 = ELASTORI_EDGE_BOUNDARY;
+        real s1 = 0, s2 = -1, r1 = 0, r2 = -1;
+        elastori_edge_info(m1, e, &u, &w, &k1, &s1, &r1);
+        e2 = elastori_find_edge(m2, u, w);
+        CHECK(e2 >= 0);
+        if (e2 < 0) continue;
+        elastori_edge_info(m2, e2, NULL, NULL, &k2, &s2, &r2);
+        CHECK_EQ_INT(k2, k1);
+        CHECK(s1 == s2 && r1 == r2);
+    }
+    x1 = (real *)malloc(sizeof(real) * 3 * (size_t)elastori_vertex_count(m1));
+    x2 = (real *)malloc(sizeof(real) * 3 * (size_t)elastori_vertex_count(m1));
+    elastori_get_positions(m1, x1);
+    elastori_get_positions(m2, x2);
+    {
+        /* positions live in mean edge lengths from the centroid: the round trip is exact to a
+           few ulps of the model's size, not bit for bit */
+        double size = vmaxabs(x1, 3 * elastori_vertex_count(m1)), worst = 0;
+        for (v = 0; v < 3 * elastori_vertex_count(m1); ++v) if (fabs(x1[v] - x2[v]) > worst) worst = fabs(x1[v] - x2[v]);
+        CHECK_LE(worst, 1e-14 * (size > 1 ? size : 1));
+    }
+    for (v = 0; v < elastori_vertex_count(m1); ++v) CHECK_EQ_INT(elastori_is_support(m2, v), elastori_is_support(m1, v));
+    free(x1); free(x2); free(out.p);
+    elastori_model_destroy(m1); elastori_model_destroy(m2);
+    elastori_fold_free(&f1); elastori_fold_free(&f2);
+}
+
+static const char *square_base =
+    "{\"file_spec\": 1.2, \"vertices_coords\": [[0,0],[0,4],[4,4],[4,0],[2,2],[0,2],[4,2],[2,0],[2,4]],\n"
+    " \"edges_vertices\": [[0,5],[1,8],[2,6],[3,7],[0,4],[1,4],[4,3],[4,2],[5,1],[6,3],[5,4],[4,6],[7,0],[8,2],[7,4],[4,8]],\n"
+    " \"edges_assignment\": [\"B\",\"B\",\"B\",\"B\",\"M\",\"M\",\"M\",\"M\",\"B\",\"B\",\"V\",\"V\",\"B\",\"B\",\"V\",\"V\"],\n"
+    " \"edges_foldAngle\": [0,0,0,0,-180,-180,-180,-180,0,0,90,90,0,0,90,90]}\n";
+
+static void test_round_trip(void) {
+    size_t len;
+    char *t = slurp(FOLD_DIR "/ethsim_herringbone.fold", &len);
+    round_trip(square_base, strlen(square_base), "square base (faces rebuilt)");
+    if (!t) SKIP("../shared/fold is absent (the built-in square base passed)");
+    round_trip(t, len, "ethsim_herringbone");
+    free(t);
+    t = slurp(FOLD_DIR "/edemaine_box.fold", &len);
+    if (t) { round_trip(t, len, "edemaine_box"); free(t); }
+}
+
+/* faces_vertices missing: the faces of the planar edge graph */
+static void test_faces_rebuilt(void) {
+    elastori_fold fold;
+    elastori_error err;
+    int f, tri = 0;
+    CHECK_EQ_INT(elastori_fold_read(square_base, strlen(square_base), 0, NULL, &fold, &err), ELASTORI_OK);
+    CHECK_EQ_INT(fold.faces_rebuilt, 1);
+    CHECK_EQ_INT(fold.face_count, 8);
+    for (f = 0; f < fold.face_count; ++f) tri += fold.face_sizes[f] == 3;
+    CHECK_EQ_INT(tri, 8);
+    elastori_fold_free(&fold);
+    {
+        /* a 3x3 grid of squares without faces: 9 quads, whatever the scale (oriedita: hundreds) */
+        char buf[4096];
+        int n = 0, i, j;
+        n += snprintf(buf + n, sizeof buf - (size_t)n, "{\"vertices_coords\":[");
+        for (j = 0; j < 4; ++j) for (i = 0; i < 4; ++i) n += snprintf(buf + n, sizeof buf - (size_t)n, "%s[%d,%d]", i + j ? "," : "", 250 * i, 250 * j);
+        n += snprintf(buf + n, sizeof buf - (size_t)n, "],\"edges_vertices\":[");
+        for (j = 0; j < 4; ++j) for (i = 0; i < 3; ++i) n += snprintf(buf + n, sizeof buf - (size_t)n, "%s[%d,%d]", i + j ? "," : "", 4 * j + i, 4 * j + i + 1);
+        for (j = 0; j < 3; ++j) for (i = 0; i < 4; ++i) n += snprintf(buf + n, sizeof buf - (size_t)n, ",[%d,%d]", 4 * j + i, 4 * j + i + 4);
+        n += snprintf(buf + n, sizeof buf - (size_t)n, "]}");
+        CHECK_EQ_INT(elastori_fold_read(buf, (size_t)n, 0, NULL, &fold, &err), ELASTORI_OK);
+        CHECK_EQ_INT(fold.face_count, 9);
+        for (f = 0; f < fold.face_count; ++f) CHECK_EQ_INT(fold.face_sizes[f], 4);
+        elastori_fold_free(&fold);
+    }
+}
+
+static void test_frames(void) {
+    const char *text = "{\"vertices_coords\":[[0,0],[1,0],[0,1]],\"faces_vertices\":[[0,1,2]],\"edges_vertices\":[[0,1],[1,2],[2,0]],"
+                       "\"file_frames\":[{\"frame_inherit\":true,\"frame_parent\":0,\"vertices_coords\":[[0,0,0],[2,0,0],[0,2,0]]},"
+                       "{\"vertices_coords\":[[0,0],[3,0],[0,3]],\"faces_vertices\":[[0,1,2]]}]}";
+    elastori_fold f;
+    elastori_error err;
+    CHECK_EQ_INT(elastori_fold_read(text, strlen(text), 0, NULL, &f, &err), ELASTORI_OK);
+    CHECK_EQ_INT(f.frame_count, 3);
+    CHECK(f.coords[3] == 1);
+    elastori_fold_free(&f);
+    CHECK_EQ_INT(elastori_fold_read(text, strlen(text), 1, NULL, &f, &err), ELASTORI_OK);
+    CHECK(f.coords[3] == 2);
+    CHECK_EQ_INT(f.edge_count, 3); /* inherited */
+    elastori_fold_free(&f);
+    CHECK_EQ_INT(elastori_fold_read(text, strlen(text), 2, NULL, &f, &err), ELASTORI_OK);
+    CHECK(f.coords[3] == 3);
+    CHECK_EQ_INT(f.edge_count, 0); /* not inherited */
+    elastori_fold_free(&f);
+    CHECK_EQ_INT(elastori_fold_read(text, strlen(text), 3, NULL, &f, &err), ELASTORI_ERROR_INVALID_ARGUMENT);
+    CHECK(strstr(err.message, "frame 3") != NULL);
+}
+
+static void expect_refused(const char *text, const char *needle) {
+    elastori_fold f;
+    elastori_error err;
+    elastori_result r;
+    err.message[0] = 0;
+    r = elastori_fold_read(text, strlen(text), 0, NULL, &f, &err);
+    CHECK(r != ELASTORI_OK);
+    CHECK(f.block == NULL && f.vertex_count == 0);
+    if (!strstr(err.message, needle)) { printf("    message \"%s\" lacks \"%s\"\n", err.message, needle); CHECK(0); }
+}
+
+static void test_bad_input(void) {
+    char deep[600];
+    int i;
+    expect_refused("", "expected '{'");
+    expect_refused("{\"vertices_coords\": [[0,0],[1,0],[0,1]], \"faces_vertices\": [[0,1,", "faces_vertices[0][2]: expected a number");
+    expect_refused("{\"vertices_coords\": [[0,0],[1,0],[0,NaN]]}", "vertices_coords[2][1]: expected a number at line 1");
+    expect_refused("{\"vertices_coords\": [[0,0],[1,0],[0,1e999]]}", "vertices_coords[2][1]: number out of range");
+    expect_refused("{\"vertices_coords\": [[0,0],[1,0],[0,1.]]}", "malformed number");
+    expect_refused("{\"vertices_coords\": [[0,0],[1,0],[0]]}", "vertices_coords[2]: too few entries");
+    expect_refused("{\"vertices_coords\": [[0,0],[1,0],[0,1]], \"faces_vertices\": [[0,1,7]]}", "faces_vertices[0][2] = 7 is out of range");
+    expect_refused("{\"vertices_coords\": [[0,0],[1,0],[0,1]], \"edges_vertices\": [[0,1],[1,-2]]}", "edges_vertices[1][1]: expected a non-negative integer");
+    expect_refused("{\"vertices_coords\": [[0,0],[1,0],[0,1]], \"faces_vertices\": [[0,1,2]], \"edges_vertices\": [[0,1]], \"edges_assignment\": [\"M\",\"V\"]}",
+                   "edges_assignment has 2 entries, expected 1");
+    expect_refused("{\"vertices_coords\": [[0,0],[1,0],[0,1]], \"faces_vertices\": [[0,1,2]], \"edges_vertices\": [[0,1]], \"edges_assignment\": [\"X\"]}",
+                   "edges_assignment[0] = \"X\"");
+    expect_refused("{\"vertices_coords\": [[0,0],[1,0],[0,1]], \"faces_vertices\": [[0,1,2]], \"edges_vertices\": [[0,1]], \"edges_foldAngle\": [270]}",
+                   "edges_foldAngle[0] = 270");
+    expect_refused("{\"vertices_coords\": [[0,0],[1,0],[0,1]], \"faces_vertices\": [[0,1,2]]} trailing", "text after the top-level object");
+    expect_refused("{\"faces_vertices\": [[0,1,2]]}", "vertices_coords is missing");
+    for (i = 0; i < 200; ++i) deep[i] = '[';
+    deep[200] = 0;
+    {
+        char text[700];
+        snprintf(text, sizeof text, "{\"other\": %s}", deep);
+        expect_refused(text, "nesting deeper than 64");
+    }
+    /* every prefix of a valid file is refused, none crashes */
+    {
+        size_t n = strlen(square_base), k;
+        int ok = 0;
+        for (k = 0; k < n - 1; ++k) {
+            elastori_fold f;
+            elastori_error err;
+            char *t = (char *)malloc(k + 1);
+            memcpy(t, square_base, k);
+            if (elastori_fold_read(t, k, 0, NULL, &f, &err) == ELASTORI_OK) { ok++; elastori_fold_free(&f); }
+            free(t);
+        }
+        CHECK_EQ_INT(ok, 0);
+    }
+    /* a cut inside the sheet: read, then refused by the model with a message */
+    {
+        const char *cut = "{\"vertices_coords\":[[0,0],[1,0],[1,1],[0,1]],\"faces_vertices\":[[0,1,2],[0,2,3]],"
+                          "\"edges_vertices\":[[0,1],[1,2],[2,3],[3,0],[0,2]],\"edges_assignment\":[\"B\",\"B\",\"B\",\"B\",\"C\"]}";
+        elastori_fold f;
+        elastori_error err;
+        elastori_model_desc d;
+        elastori_model *m = NULL;
+        CHECK_EQ_INT(elastori_fold_read(cut, strlen(cut), 0, NULL, &f, &err), ELASTORI_OK);
+        elastori_fold_desc(&f, 0, 1, &d);
+        CHECK_EQ_INT(elastori_model_create(&d, NULL, &m, &err), ELASTORI_ERROR_INVALID_MESH);
+        CHECK(strstr(err.message, "interior edge as boundary") != NULL);
+        elastori_fold_free(&f);
+    }
+}
+
+/* Folding to the targets: a Miura-ori from flat, the square base; every intermediate state
+   in equilibrium (elastori_actuate only advances on a converged step). */
+static void test_actuation(void) {
+    scene folded, flat;
+    elastori_scene_params p = scene_params(ELASTORI_SCENE_MIURA, 4, 4);
+    real *targets, *ang, reached;
+    elastori_info info;
+    int e, ne;
+    double worst = 0;
+    p.tilt_deg = 45;
+    scene_make(&folded, &p, NULL, NULL);
+    ne = elastori_edge_count(folded.m);
+    targets = (real *)malloc(sizeof(real) * (size_t)ne); ang = (real *)malloc(sizeof(real) * (size_t)ne);
+    elastori_get_fold_angles(folded.m, targets);
+    p.flat = 1;
+    scene_make(&flat, &p, NULL, NULL);
+    for (e = 0; e < ne; ++e) {
+        elastori_edge_kind k = ELASTORI_EDGE_DEFAULT;
+        elastori_edge_info(flat.m, e, NULL, NULL, &k, NULL, NULL);
+        if (k == ELASTORI_EDGE_CREASE) elastori_set_stiffness(flat.m, e, 1);
+    }
+    CHECK_EQ_INT(elastori_actuate(flat.m, targets, NULL, 0, 100, 0, NULL, &reached, &info), ELASTORI_OK);
+    CHECK_NEAR(reached, 100, 0);
+    CHECK_EQ_INT(info.status, ELASTORI_STATUS_CONVERGED);
+    elastori_get_fold_angles(flat.m, ang);
+    for (e = 0; e < ne; ++e) if (fabs(ang[e] - targets[e]) > worst) worst = fabs(ang[e] - targets[e]);
+    printf("    Miura 4x4 (tilt 45) from flat to 100%%: worst angle error %.1e degrees\n", worst);
+    CHECK_LE(worst, 0.1);
+    CHECK_LE(info.equilibrium_residual, 1e-10);
+    free(targets); free(ang);
+    scene_free(&folded); scene_free(&flat);
+    {
+        elastori_fold f;
+        elastori_error err;
+        elastori_model *m = model_from_text(square_base, strlen(square_base), 0, ELASTORI_SOLVER_DENSE, &f, &err);
+        real t[64], a[64];
+        unsigned char has[64];
+        double w = 0;
+        CHECK(m != NULL);
+        if (!m) return;
+        ne = elastori_edge_count(m);
+        elastori_fold_targets(m, &f, t, has);
+        CHECK_EQ_INT(elastori_actuate(m, t, has, 0, 100, 0, NULL, &reached, &info), ELASTORI_OK);
+        elastori_get_fold_angles(m, a);
+        for (e = 0; e < ne; ++e) if (has[e] && fabs(a[e] - t[e]) > w) w = fabs(a[e] - t[e]);
+        printf("    square base to 100%%: reached %.0f%%, worst angle error %.1e degrees\n", reached, w);
+        CHECK_NEAR(reached, 100, 0);
+        CHECK_LE(w, 0.1);
+        elastori_model_destroy(m);
+        elastori_fold_free(&f);
+    }
+}
+
+int main(void) {
+    printf("elastori FOLD tests\n");
+    RUN(test_shared_files_load_or_are_refused);
+    RUN(test_round_trip);
+    RUN(test_faces_rebuilt);
+    RUN(test_frames);
+    RUN(test_bad_input);
+    RUN(test_actuation);
+    return HARNESS_REPORT();
+}
