@@ -13,7 +13,7 @@ FOLD_DIR ?= $(abspath ../shared/fold)
 HAVE_CXX := $(shell command -v $(CXX) >/dev/null 2>&1 && echo yes)
 HAVE_BLAS := $(shell $(CC) tests/probe_blas.c -o /dev/null -lopenblas 2>/dev/null && echo yes)
 
-.PHONY: all demo examples test check-builds bench bench-quick fuzz clean
+.PHONY: all demo examples pictures test check-builds bench bench-quick fuzz clean
 
 all: $(B)/elastori examples
 
@@ -23,10 +23,15 @@ $(B):
 $(B)/elastori: cli/elastori.c $(HDR) | $(B)
 	$(CC) $(WARN) -D_POSIX_C_SOURCE=200809L $(CFLAGS) $< -o $@ $(LDLIBS)
 
-EXAMPLES = $(B)/demo_fig5 $(B)/host_loop
+FIGURES = fig1_twist fig5_miura fig6_eggbox fig7_kinematic fig9_ribbon
+EXAMPLES = $(B)/demo_fig5 $(B)/host_loop $(addprefix $(B)/,$(FIGURES))
 examples: $(EXAMPLES)
-$(B)/%: examples/%.c $(HDR) | $(B)
+$(B)/%: examples/%.c examples/common.h examples/render.h $(HDR) | $(B)
 	$(CC) $(WARN) $(CFLAGS) $< -o $@ $(LDLIBS)
+
+# the pictures under docs/ (SVG, with each state as FOLD and OBJ)
+pictures: $(addprefix $(B)/,$(FIGURES))
+	for f in $(FIGURES); do ./$(B)/$$f || exit 1; done
 
 demo: $(B)/demo_fig5
 	./$(B)/demo_fig5
@@ -60,7 +65,8 @@ $(B)/test_blas: tests/blas_tu.c tests/test_blas.c $(HDR) | $(B)
 
 TESTS = $(B)/test_core $(B)/test_core_float $(B)/test_api $(B)/test_api_float $(B)/test_sparse $(B)/test_sparse_float $(B)/test_fold $(B)/test_static
 RUNS = ./$(B)/test_core ./$(B)/test_core_float ./$(B)/test_api ./$(B)/test_api_float ./$(B)/test_sparse ./$(B)/test_sparse_float ./$(B)/test_fold ./$(B)/test_static \
-       "sh tests/test_cli.sh $(B)/elastori" ./$(B)/demo_fig5 ./$(B)/host_loop
+       "sh tests/test_cli.sh $(B)/elastori" ./$(B)/demo_fig5 ./$(B)/host_loop \
+       $(foreach f,$(FIGURES),"./$(B)/$(f) --fast $(B)")
 ifeq ($(HAVE_CXX),yes)
 TESTS += $(B)/test_cpp
 RUNS += ./$(B)/test_cpp
@@ -99,7 +105,13 @@ $(B)/bench: bench/bench.c $(HDR) | $(B)
 	$(CC) $(WARN) -Wno-unused-function $(BENCHFLAGS) $< -o $@ $(LDLIBS)
 $(B)/bench_float: bench/bench.c $(HDR) | $(B)
 	$(CC) $(WARN) -Wno-unused-function $(BENCHFLAGS) -DELASTORI_FLOAT $< -o $@ $(LDLIBS)
-bench: $(B)/bench $(B)/bench_float
+$(B)/bench_blas: bench/bench.c $(HDR) | $(B)
+	$(CC) $(WARN) -Wno-unused-function $(BENCHFLAGS) -DELASTORI_USE_BLAS $< -o $@ -lopenblas $(LDLIBS)
+BENCH_BINS = $(B)/bench $(B)/bench_float
+ifeq ($(HAVE_BLAS),yes)
+BENCH_BINS += $(B)/bench_blas
+endif
+bench: $(BENCH_BINS)
 	sh bench/run.sh $(B) > bench/RESULTS.md.tmp && mv bench/RESULTS.md.tmp bench/RESULTS.md
 	@echo "wrote bench/RESULTS.md and bench/residual_vs_time.svg"
 bench-quick: $(B)/bench

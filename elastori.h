@@ -405,6 +405,9 @@ ELASTORI_API elastori_result elastori_fold_targets(const elastori_model *m, cons
 typedef int (*elastori_write_fn)(void *user, const char *bytes, size_t len);
 #ifndef ELASTORI_NO_FOLD
 ELASTORI_API elastori_result elastori_write_fold(elastori_model *m, elastori_write_fn write, void *user, const char *creator);
+/* Wavefront OBJ of the current state: v lines (caller's units), f lines (the triangles,
+   counter-clockwise, 1-based), and an l line per crease so that viewers can draw them. */
+ELASTORI_API elastori_result elastori_write_obj(const elastori_model *m, elastori_write_fn write, void *user);
 #endif
 
 #ifdef __cplusplus
@@ -2567,6 +2570,12 @@ static void elastori__measure(const elastori_model *m, const elastori__r *r, ela
     info->rigid_residual = rig;
 }
 
+/* a residual above sqrt(tolerance): too large to be rounding */
+static int elastori__stuck_far(const elastori_info *info, elastori__r tol) {
+    elastori__r far = ELASTORI_SQRT(tol);
+    return info->equilibrium_residual > far || info->length_residual > far || info->anchor_residual > far || info->rigid_residual > far;
+}
+
 static int elastori__converged(const elastori_info *info, elastori__r tol) {
     return info->equilibrium_residual <= tol && info->length_residual <= tol && info->anchor_residual <= tol &&
            info->rigid_residual <= tol;
@@ -2643,7 +2652,9 @@ static elastori_status elastori__correct(elastori_model *m, const elastori_setti
         if (!elastori__all_finite(m->r, rows)) return ELASTORI_STATUS_NON_FINITE;
         elastori__measure(m, m->r, info);
         if (elastori__converged(info, s->tolerance)) return ELASTORI_STATUS_CONVERGED;
-        if (it >= s->max_newton) return incons > (elastori__r)0.5 ? ELASTORI_STATUS_INFEASIBLE : ELASTORI_STATUS_BUDGET_SPENT;
+        /* contradicting constraints leave a residual far above the tolerance; a tiny one that
+           will not go away is the rounding floor of a nearly singular C (a flat sheet) */
+        if (it >= s->max_newton) return incons > (elastori__r)0.5 && elastori__stuck_far(info, s->tolerance) ? ELASTORI_STATUS_INFEASIBLE : ELASTORI_STATUS_BUDGET_SPENT;
         rnorm = elastori__vnorm(m->r, rows);
         info->rank = elastori__factor(m, m->z, s->rank_tolerance);
         if (info->rank == -2) return ELASTORI_STATUS_NON_FINITE;
@@ -2654,7 +2665,7 @@ static elastori_status elastori__correct(elastori_model *m, const elastori_setti
         if (!elastori__all_finite(m->dz, n)) return ELASTORI_STATUS_NON_FINITE;
         /* the residual is (almost) orthogonal to the range of C: a least-squares stationary
            point, not a solution. The constraints contradict each other. */
-        if (incons > (elastori__r)0.999) return ELASTORI_STATUS_INFEASIBLE;
+        if (incons > (elastori__r)0.999 && elastori__stuck_far(info, s->tolerance)) return ELASTORI_STATUS_INFEASIBLE;
         for (tries = 0; tries < 12; ++tries, t /= 2) {
             for (i = 0; i < n; ++i) m->z_trial[i] = m->z[i] + t * m->dz[i];
             elastori__residual_at(m, m->z_trial, m->r_trial, F);
@@ -2663,7 +2674,7 @@ static elastori_status elastori__correct(elastori_model *m, const elastori_setti
         }
         if (!(trial_norm < rnorm)) {
             /* no decrease along the Newton direction: rounding floor or a contradiction */
-            return incons > (elastori__r)0.5 ? ELASTORI_STATUS_INFEASIBLE : ELASTORI_STATUS_BUDGET_SPENT;
+            return incons > (elastori__r)0.5 && elastori__stuck_far(info, s->tolerance) ? ELASTORI_STATUS_INFEASIBLE : ELASTORI_STATUS_BUDGET_SPENT;
         }
         memcpy(m->z, m->z_trial, (size_t)n * sizeof(elastori__r));
         memcpy(m->r, m->r_trial, (size_t)rows * sizeof(elastori__r));
@@ -3732,6 +3743,26 @@ ELASTORI_DEF elastori_result elastori_fold_apply(elastori_model *m, const elasto
     return ELASTORI_OK;
 }
 
+
+ELASTORI_DEF elastori_result elastori_write_obj(const elastori_model *m, elastori_write_fn write, void *user) {
+    elastori__out o;
+    int v, t, e, k;
+    if (!m || !write) return ELASTORI_ERROR_INVALID_ARGUMENT;
+    memset(&o, 0, sizeof o);
+    o.write = write; o.user = user;
+    elastori__put(&o, "# elastori: %d vertices, %d triangles, creases as lines\n", m->nv, m->nt);
+    for (v = 0; v < m->nv; ++v) {
+        elastori__r p[3];
+        for (k = 0; k < 3; ++k) p[k] = m->z[3 * v + k] * m->lbar + m->origin[k];
+        elastori__put_real(&o, "v ", p[0]); elastori__put_real(&o, " ", p[1]); elastori__put_real(&o, " ", p[2]);
+        elastori__put(&o, "\n");
+    }
+    for (t = 0; t < m->nt; ++t) elastori__put(&o, "f %d %d %d\n", m->tri[3 * t] + 1, m->tri[3 * t + 1] + 1, m->tri[3 * t + 2] + 1);
+    for (e = 0; e < m->ne; ++e)
+        if (m->edge_kind[e] == ELASTORI_EDGE_CREASE) elastori__put(&o, "l %d %d\n", m->edge_v[2 * e] + 1, m->edge_v[2 * e + 1] + 1);
+    elastori__flush(&o);
+    return o.failed ? ELASTORI_ERROR_INVALID_ARGUMENT : ELASTORI_OK;
+}
 #endif /* ELASTORI_NO_FOLD */
 
 #endif /* ELASTORI_IMPLEMENTATION_DONE */

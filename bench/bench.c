@@ -228,12 +228,17 @@ static void write_svg(const char *path, series *s, int ns) {
 int main(int argc, char **argv) {
     const char *prec = sizeof(real) == 4 ? "float" : "double";
     int quick = argc > 1 && !strcmp(argv[1], "--quick");
+    int dense_only = argc > 1 && !strcmp(argv[argc - 1], "--dense-only");
     int sizes[5] = {4, 8, 16, 32, 64}, i;
     series svg[8];
     int nsvg = 0;
     double tsp[5];
     int usp[5];
+#ifdef ELASTORI_USE_BLAS
+    printf("\n## %s, dense back-end with CBLAS (OpenBLAS, OPENBLAS_NUM_THREADS=1)\n\n", prec);
+#else
     printf("\n## %s\n\n", prec);
+#endif
     printf("| scene | back-end | unknowns | frame median ms | p95 ms | Newton / frame | factorizations / frame | refinement steps / frame | worst equilibrium | worst length | to 1e-4 ms | 1e-6 | 1e-9 | 1e-12 | memory KiB | bytes / vertex |\n");
     printf("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n");
     for (i = 0; i < 5; ++i) {
@@ -245,6 +250,7 @@ int main(int argc, char **argv) {
             char a[4][32];
             int k;
             if (solver == ELASTORI_SOLVER_DENSE && sizes[i] > (quick ? 8 : 16)) continue;
+            if (dense_only && solver != ELASTORI_SOLVER_DENSE) continue;
             if (solver == ELASTORI_SOLVER_DENSE && sizes[i] == 16) frames = 3;
             if (quick && sizes[i] > 16) continue;
             fprintf(stderr, "bench (%s): miura %dx%d, %s, %d frames...\n", prec, sizes[i], sizes[i], b ? "sparse" : "dense", frames);
@@ -266,7 +272,7 @@ int main(int argc, char **argv) {
         run_result r;
         char a[4][32];
         int k, b;
-        for (b = 0; b < 2; ++b) {
+        for (b = 0; b < (dense_only ? 1 : 2); ++b) {
             fprintf(stderr, "bench (%s): eggbox 8x8, %s...\n", prec, b ? "sparse" : "dense");
             run_scene(ELASTORI_SCENE_EGGBOX, 8, b ? ELASTORI_SOLVER_SPARSE : ELASTORI_SOLVER_DENSE, quick ? 5 : 40, 0, &r, NULL);
             for (k = 0; k < 4; ++k) fmt_reach(a[k], sizeof a[k], r.reach_ms[k]);
@@ -275,6 +281,7 @@ int main(int argc, char **argv) {
                    r.memory / 1024.0, (double)r.memory / r.vertices, r.ok == 1 ? "" : " (not all frames converged)");
         }
     }
+    if (dense_only) return 0;
     {
         int n = quick ? 3 : 5;
         printf("\nGrowth of the sparse back-end's median frame time with the unknowns (Miura n = 4..%d): "

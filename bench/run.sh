@@ -15,5 +15,6 @@ echo "Dense: Householder QR with column pivoting of C^T plus RZ (plain C, no BLA
 echo "KKT matrix in nested-dissection order, kept across frames and refreshed when refinement slows."
 "./$B/bench"
 "./$B/bench_float"
+if [ -x "./$B/bench_blas" ]; then OPENBLAS_NUM_THREADS=1 "./$B/bench_blas" --dense-only; else echo; echo "(dense with CBLAS: not measured, OpenBLAS absent: apt-get install libopenblas-dev)"; fi
 echo
 echo "![residual against time](residual_vs_time.svg)"

@@ -35,7 +35,7 @@ typedef struct options {
     int frame;
     double fold_percent;       /* < 0: no actuation */
     double crease_k, panel_k;  /* < 0: defaults */
-    const char *out;
+    const char *out, *obj;
     elastori_settings settings;
 } options;
 
@@ -46,7 +46,7 @@ static void usage(FILE *f) {
           "         | --fold FILE [--frame K]   add --flat for the flat (bifurcation) state\n"
           "OPTIONS: --support I,J,...  --anchor I,J,... (pinned where they are)\n"
           "         --drag I:X,Y,Z (repeatable; a target position)  --frames N (default 10)\n"
-          "         --solver dense|sparse|cg  --out FILE.fold  --json (final info as one JSON object)\n"
+          "         --solver dense|sparse|cg  --out FILE.fold  --obj FILE.obj  --json (final info as one JSON object)\n"
           "         --tolerance T  --max-newton N  --sub-steps N  --max-step S (mean edge lengths)\n"
           "         --force-density-scale S  --plain-projection  --rigid-panels\n"
           "         --fold-percent P (fold to P%% of the targets: edges_foldAngle, or the Miura's rigid\n"
@@ -188,6 +188,7 @@ static void parse(int argc, char **argv, options *o) {
             if (!strcmp(v, "sparse")) o->solver = ELASTORI_SOLVER_SPARSE;
             else if (strcmp(v, "dense")) die(a, "expected dense, sparse or cg");
         } else if (!strcmp(a, "--out")) o->out = need(argc, argv, &i);
+        else if (!strcmp(a, "--obj")) o->obj = need(argc, argv, &i);
         else if (!strcmp(a, "--json")) o->json = 1;
         else if (!strcmp(a, "--tolerance")) {
             o->settings.tolerance = (elastori_real)parse_double(need(argc, argv, &i), a);
@@ -359,6 +360,11 @@ int main(int argc, char **argv) {
         FILE *fp = fopen(o.out, "wb");
         if (!fp) die("--out", "cannot open the file for writing");
         if (elastori_write_fold(m, write_file, fp, "elastori 0.1.0") != ELASTORI_OK || fclose(fp) != 0) die("--out", "write failed");
+    }
+    if (o.obj) {
+        FILE *fp = fopen(o.obj, "wb");
+        if (!fp) die("--obj", "cannot open the file for writing");
+        if (elastori_write_obj(m, write_file, fp) != ELASTORI_OK || fclose(fp) != 0) die("--obj", "write failed");
     }
     if (o.json) print_info_json(&info, o.frames, iterations);
     else {

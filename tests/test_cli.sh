@@ -29,6 +29,11 @@ expect "fold supports" "$f" '"vertices_elastori:support": \[true,false,true'
 expect "fold reaction" "$f" '"vertices_elastori:reaction": \[\['
 n=$(printf '%s' "$f" | grep -o '"F"' | wc -l)
 [ "$n" -eq 16 ] && ok || no "16 bending edges written as F, got $n"
+$bin solve --miura 3x3 --frames 1 --obj "$tmp/o.obj" >/dev/null
+nvl=$(grep -c '^v ' "$tmp/o.obj"); nfl=$(grep -c '^f ' "$tmp/o.obj")
+[ "$nvl" -eq 16 ] && [ "$nfl" -eq 18 ] && ok || no "obj: expected 16 v and 18 f lines, got $nvl and $nfl"
+out=$($bin solve --miura 4x4 --fold-percent 100)
+expect "miura folds from flat to its rigid angles" "$out" 'folded to 100% of the targets'
 out=$($bin solve --miura 3x3 --anchor 5 --drag 5:9,9,9 --frames 2)
 expect "anchored vertex does not follow a drag" "$out" 'status converged'
 
