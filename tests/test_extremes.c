@@ -1,0 +1,216 @@
+/* The numerics at their extremes. Each case either converges or returns a documented status
+   with a finite state: never NaN or Inf in an output, never "converged" above the tolerance.
+   Prints one table row per case (the README's table of what each case reaches). */
+#define ELASTORI_IMPLEMENTATION
+#include "test_util.h"
+#include "harness.h"
+
+HARNESS_STATE
+
+#ifdef ELASTORI_FLOAT
+#define TOL 2e-5
+#else
+#define TOL 1e-12
+#endif
+
+/* every output finite; a CONVERGED status backed by the residuals */
+static void check_honest(elastori_model *m, const elastori_info *info, const char *name) {
+    int nv = elastori_vertex_count(m), ne = elastori_edge_count(m), i, finite = 1;
+    real *x = (real *)malloc(sizeof(real) * 3 * (size_t)nv), *R = (real *)malloc(sizeof(real) * 3 * (size_t)nv);
+    real *w = (real *)malloc(sizeof(real) * (size_t)ne), *a = (real *)malloc(sizeof(real) * (size_t)ne);
+    elastori_info now;
+    elastori_get_positions(m, x); elastori_get_reactions(m, R); elastori_get_force_densities(m, w); elastori_get_fold_angles(m, a);
+    for (i = 0; i < 3 * nv; ++i) finite &= x[i] == x[i] && x[i] - x[i] == 0 && R[i] == R[i] && R[i] - R[i] == 0;
+    for (i = 0; i < ne; ++i) finite &= w[i] == w[i] && w[i] - w[i] == 0 && a[i] == a[i] && a[i] - a[i] == 0;
+    CHECK(finite);
+    elastori_evaluate(m, NULL, &now);
+    if (info->status == ELASTORI_STATUS_CONVERGED) {
+        CHECK_LE(now.equilibrium_residual, TOL);
+        CHECK_LE(now.length_residual, TOL);
+    }
+    printf("    | %-44s | %-12s | %8.1e | %8.1e | %3d |\n", name, elastori_status_string(info->status), (double)now.equilibrium_residual,
+           (double)now.length_residual, info->newton_iterations);
+    free(x); free(R); free(w); free(a);
+}
+
+static double g_crease_k;
+static void edit_crease_k(elastori_model_desc *d, void *ctx) { (void)ctx; d->crease_stiffness = (real)g_crease_k; }
+static void edit_all_free(elastori_model_desc *d, void *ctx) {
+    static real zero[1] = {0};
+    (void)ctx; (void)zero;
+    d->crease_stiffness = 0;
+}
+static void edit_sparse(elastori_model_desc *d, void *ctx) { (void)ctx; d->solver = ELASTORI_SOLVER_SPARSE; d->crease_stiffness = 1; }
+
+static void run_drags(elastori_model *m, int m_, int n_, const char *name) {
+    int sup[6], it = 0;
+    elastori_info info;
+    grid_supports_even(m, m_, n_, 6, sup);
+    drag_frames(m, sup[0], 0, 0, 0.4, 5, &it, &info);
+    drag_frames(m, sup[3], 0.1, 0.1, -0.3, 5, &it, &info);
+    info.newton_iterations = it;
+    check_honest(m, &info, name);
+    CHECK_EQ_INT(info.status, ELASTORI_STATUS_CONVERGED);
+}
+
+static void test_stiffness_ratios(void) {
+    double ratios[5] = {1e-8, 1e-4, 1, 1e4, 1e8};
+    int i;
+    for (i = 0; i < 5; ++i) {
+        scene s;
+        elastori_scene_params p = scene_params(ELASTORI_SCENE_MIURA, 4, 4);
+        char name[64];
+        g_crease_k = ratios[i];
+        scene_make(&s, &p, edit_crease_k, NULL);
+        snprintf(name, sizeof name, "crease/panel stiffness %.0e", ratios[i]);
+        run_drags(s.m, 4, 4, name);
+        scene_free(&s);
+    }
+    {
+        scene s;
+        elastori_scene_params p = scene_params(ELASTORI_SCENE_MIURA, 4, 4);
+        int e;
+        scene_make(&s, &p, edit_all_free, NULL);
+        for (e = 0; e < elastori_edge_count(s.m); ++e) elastori_set_stiffness(s.m, e, 0);
+        CHECK_EQ_INT(elastori_active_hinge_count(s.m), 0);
+        run_drags(s.m, 4, 4, "all hinges free (a bar framework)");
+        scene_free(&s);
+    }
+}
+
+/* fold angles near 180 degrees: a Miura at tilt 89.95 (zig-zag creases 179.9 degrees) */
+static void test_near_flat_folded(void) {
+    scene s;
+    elastori_scene_params p = scene_params(ELASTORI_SCENE_MIURA, 4, 4);
+    real *a;
+    int e;
+    double mx = 0;
+    p.tilt_deg = (real)89.95;
+    scene_make(&s, &p, NULL, NULL);
+    a = (real *)malloc(sizeof(real) * (size_t)elastori_edge_count(s.m));
+    elastori_get_fold_angles(s.m, a);
+    for (e = 0; e < elastori_edge_count(s.m); ++e) if (fabs(a[e]) > mx) mx = fabs(a[e]);
+    CHECK_NEAR(mx, 179.9, sizeof(real) == 8 ? 1e-6 : 1e-2);
+    run_drags(s.m, 4, 4, "Miura folded to 179.9 degrees");
+    free(a);
+    scene_free(&s);
+}
+
+/* the flat sheet is a bifurcation point: whatever the drag does there, it is reported honestly */
+static void test_flat_sheet(void) {
+    scene s;
+    elastori_scene_params p = scene_params(ELASTORI_SCENE_MIURA, 4, 4);
+    int sup[6], it = 0;
+    elastori_info info;
+    p.flat = 1;
+    scene_make(&s, &p, NULL, NULL);
+    grid_supports_even(s.m, 4, 4, 6, sup);
+    drag_frames(s.m, 12, 0, 0, 0.5, 6, &it, &info);
+    info.newton_iterations = it;
+    check_honest(s.m, &info, "flat Miura, centre dragged out of plane");
+    scene_free(&s);
+}
+
+/* sliver triangles: a flat strip of quads of aspect 1e-3 and 1e-6 (height / edge) split into
+   slivers, one end pinned, the other lifted. Measured: neither converges in 6 frames (the
+   flat strip is also a bifurcation point); the status says so and the state stays finite. */
+static void test_slivers(void) {
+    double aspects[2] = {1e-3, 1e-6};
+    int k;
+    for (k = 0; k < 2; ++k) {
+        real X[3 * 12];
+        int F[4 * 5], sizes[5], i;
+        elastori_model_desc d;
+        elastori_model *m;
+        elastori_error err;
+        elastori_info info;
+        char name[64];
+        memset(&d, 0, sizeof d);
+        for (i = 0; i < 6; ++i) {
+            X[3 * i] = (real)i; X[3 * i + 1] = 0; X[3 * i + 2] = 0;
+            X[3 * (6 + i)] = (real)i; X[3 * (6 + i) + 1] = (real)aspects[k]; X[3 * (6 + i) + 2] = 0;
+        }
+        for (i = 0; i < 5; ++i) { sizes[i] = 4; F[4 * i] = i; F[4 * i + 1] = i + 1; F[4 * i + 2] = 7 + i; F[4 * i + 3] = 6 + i; }
+        d.vertex_count = 12; d.dim = 3; d.coords = X; d.face_count = 5; d.face_sizes = sizes; d.face_vertices = F; d.crease_stiffness = 1;
+        snprintf(name, sizeof name, "sliver triangles, height/edge %.0e", aspects[k]);
+        if (elastori_model_create(&d, NULL, &m, &err) != ELASTORI_OK) {
+            printf("    | %-44s | refused: %s |\n", name, err.message);
+            CHECK(sizeof(real) == 4); /* double must take it */
+            continue;
+        }
+        elastori_set_support(m, 0, 1); elastori_set_support(m, 6, 1);
+        {
+            int it = 0;
+            drag_frames(m, 5, 0, 0, 0.5, 6, &it, &info);
+            info.newton_iterations = it;
+        }
+        check_honest(m, &info, name);
+        elastori_model_destroy(m);
+    }
+}
+
+/* a drag a million mean edge lengths away: clamped, finite, converged each frame */
+static void test_far_drag(void) {
+    scene s;
+    elastori_scene_params p = scene_params(ELASTORI_SCENE_EGGBOX, 4, 4);
+    int it = 0;
+    elastori_info info;
+    scene_make(&s, &p, NULL, NULL);
+    elastori_set_support(s.m, 0, 1); elastori_set_support(s.m, 4, 1); elastori_set_support(s.m, 20, 1); elastori_set_support(s.m, 24, 1);
+    drag_frames(s.m, 12, 1e6, -1e6, 1e6, 10, &it, &info);
+    info.newton_iterations = it;
+    check_honest(s.m, &info, "drag 1e6 edge lengths away (10 frames)");
+    CHECK_EQ_INT(info.status, ELASTORI_STATUS_CONVERGED);
+    scene_free(&s);
+}
+
+static void test_support_counts(void) {
+    const char *names[4] = {"no support", "one support", "two supports", "every vertex a support"};
+    int c;
+    for (c = 0; c < 4; ++c) {
+        scene s;
+        elastori_scene_params p = scene_params(ELASTORI_SCENE_MIURA, 3, 3);
+        int it = 0, v;
+        elastori_info info;
+        scene_make(&s, &p, NULL, NULL);
+        if (c == 1) elastori_set_support(s.m, 0, 1);
+        if (c == 2) { elastori_set_support(s.m, 0, 1); elastori_set_support(s.m, 3, 1); }
+        if (c == 3) for (v = 0; v < 16; ++v) elastori_set_support(s.m, v, 1);
+        drag_frames(s.m, 15, 0, 0, 0.4, 5, &it, &info);
+        info.newton_iterations = it;
+        check_honest(s.m, &info, names[c]);
+        CHECK_EQ_INT(info.status, ELASTORI_STATUS_CONVERGED);
+        scene_free(&s);
+    }
+}
+
+/* a ribbon meshed a hundred times finer than Fig. 9 (2400 segments: triangles of aspect 1/200),
+   with the sparse back-end. Measured: it does not converge (the row's status says so); the
+   test asserts only that the state stays finite. */
+static void test_fine_ribbon(void) {
+    scene s;
+    elastori_scene_params p = scene_params(ELASTORI_SCENE_RIBBON, 2400, 0);
+    int it = 0;
+    elastori_info info;
+    if (sizeof(real) == 4) SKIP("float: the sparse back-end is not used for this size in float");
+    p.length = 12; p.width = 1;
+    scene_make(&s, &p, edit_sparse, NULL);
+    elastori_set_support(s.m, 0, 1); elastori_set_support(s.m, 2401, 1);
+    drag_frames(s.m, 2400, -0.5, 0, 1.0, 8, &it, &info);
+    info.newton_iterations = it;
+    check_honest(s.m, &info, "ribbon of 2400 segments (sparse)");
+    scene_free(&s);
+}
+
+int main(void) {
+    printf("elastori extremes (%s)\n", sizeof(real) == 4 ? "float" : "double");
+    printf("    | case                                         | status       | equilibrium | lengths | Newton |\n");
+    RUN(test_stiffness_ratios);
+    RUN(test_near_flat_folded);
+    RUN(test_flat_sheet);
+    RUN(test_slivers);
+    RUN(test_far_drag);
+    RUN(test_support_counts);
+    RUN(test_fine_ribbon);
+    return HARNESS_REPORT();
+}
