@@ -128,8 +128,11 @@ typedef enum elastori_edge_kind {
 typedef enum elastori_solver {
     ELASTORI_SOLVER_DENSE = 0, /* complete orthogonal decomposition (Householder QR, pivoting):
                                   small models, the reference, rank and null-space queries */
-    ELASTORI_SOLVER_SPARSE     /* LDL^T of the quasi-definite KKT matrix in a nested-dissection
+    ELASTORI_SOLVER_SPARSE,    /* LDL^T of the quasi-definite KKT matrix in a nested-dissection
                                   order, with iterative refinement: large models */
+    ELASTORI_SOLVER_CG         /* matrix-free: Jacobi-preconditioned CG on C C^T for the projection,
+                                  LSQR for the Newton steps; no stored factor (small memory, many
+                                  iterations) */
 } elastori_solver;
 
 typedef struct elastori_error {
@@ -192,6 +195,8 @@ typedef struct elastori_model_desc {
                                          Looser is faster; the result then moves along the
                                          manifold by about linear_tolerance x the step per frame
                                          (so it no longer matches the dense back-end exactly).
+   max_iterations        20000           CG back-end: Krylov iterations per linear solve (the
+                                         frame ends with BUDGET_SPENT when they run out)
    plain_projection      0               0: the step is t d, d = (I - C+ C) d0 the projected drag
                                          (eq. 17) and t >= 1 the length that best moves the dragged
                                          vertices to their targets (|d|^2 / |d restricted to
@@ -208,13 +213,15 @@ typedef struct elastori_settings {
     elastori_real rank_tolerance;
     elastori_real linear_tolerance;
     int plain_projection;
+    int max_iterations;
 } elastori_settings;
 
 typedef struct elastori_info {
     elastori_status status;
     int newton_iterations;           /* summed over sub-steps */
     int factorizations;
-    int refinements;                 /* sparse back-end: refinement steps summed over solves */
+    int refinements;                 /* sparse back-end: refinement steps; CG back-end: Krylov
+                                        iterations, summed over the frame's solves */
     int rank;                        /* of C at the last factorization (0 if none) */
     int nullity;                     /* unknowns - rank */
     elastori_real equilibrium_residual; /* max_u |F_u| / (kref / lbar), non-support u */
@@ -612,6 +619,9 @@ struct elastori_model {
     int sp_valid, sp_fresh, sp_refresh; /* kept factor: exists / is of the current blocks / refresh next */
     int sp_fresh_steps;                 /* refinement steps of the last solve with a fresh factor */
     elastori__r sp_last_ratio;
+    /* CG back-end: dual (warm start), Krylov vectors over the rows and the unknowns, row scaling */
+    elastori__r *cg_y, *cg_r, *cg_z, *cg_p, *cg_q, *cg_diag, *cg_v, *cg_w, *cg_t;
+    int cg_iterations_cap, cg_last_iterations;
     int sp_N, sp_nnzL;
     int *sp_perm, *sp_pinv, *sp_Kp, *sp_Ki, *sp_map, *sp_parent, *sp_Lp, *sp_Li, *sp_flag, *sp_pattern, *sp_stack, *sp_Lnz;
     elastori__r *sp_Kx, *sp_Lx, *sp_D, *sp_y, *sp_b, *sp_s, *sp_t, *sp_rhs, *sp_full;
@@ -646,6 +656,7 @@ static elastori_settings elastori__settings(const elastori_settings *s) {
         if (s->rank_tolerance > 0) o.rank_tolerance = s->rank_tolerance;
         if (s->linear_tolerance > 0) o.linear_tolerance = s->linear_tolerance;
         o.plain_projection = s->plain_projection;
+        if (s->max_iterations > 0) o.max_iterations = s->max_iterations;
     }
     return o;
 }
@@ -663,6 +674,7 @@ ELASTORI_DEF elastori_settings elastori_default_settings(void) {
     s.linear_tolerance = 1e-12;
 #endif
     s.max_newton = 20;
+    s.max_iterations = 20000;
     s.sub_steps = 1;
     s.max_step = (elastori__r)0.1;
     s.force_density_scale = 1;
@@ -834,7 +846,7 @@ static elastori_result elastori__check_desc(const elastori_model_desc *d, elasto
         return elastori__fail(err, ELASTORI_ERROR_INVALID_ARGUMENT, "model: diagonal_kind must be BENDING or RIGID");
     if (!elastori__finite(d->crease_stiffness) || d->crease_stiffness < 0 || !elastori__finite(d->bending_stiffness) || d->bending_stiffness < 0)
         return elastori__fail(err, ELASTORI_ERROR_INVALID_ARGUMENT, "model: crease/bending stiffness must be finite and >= 0");
-    if ((int)d->solver != ELASTORI_SOLVER_DENSE && (int)d->solver != ELASTORI_SOLVER_SPARSE) return elastori__fail(err, ELASTORI_ERROR_INVALID_ARGUMENT, "model: unknown solver %d", (int)d->solver);
+    if ((int)d->solver < ELASTORI_SOLVER_DENSE || (int)d->solver > ELASTORI_SOLVER_CG) return elastori__fail(err, ELASTORI_ERROR_INVALID_ARGUMENT, "model: unknown solver %d", (int)d->solver);
     for (i = 0; i < d->dim * d->vertex_count; ++i)
         if (!elastori__finite(d->coords[i]))
             return elastori__fail(err, ELASTORI_ERROR_NON_FINITE, "model: coords of vertex %d are not finite", i / d->dim);
@@ -905,6 +917,19 @@ static void elastori__layout(elastori_model *m, elastori__arena *a, int nv, int 
     m->n = n;
     m->m_max = m_max;
     m->solver = (int)solver;
+    if (solver == ELASTORI_SOLVER_CG) {
+        size_t rows = (size_t)6 * (size_t)nv + (size_t)ne + (size_t)nrigid;
+        m->cg_y = (elastori__r *)elastori__take(a, rows, sizeof(elastori__r));
+        m->cg_r = (elastori__r *)elastori__take(a, rows, sizeof(elastori__r));
+        m->cg_z = (elastori__r *)elastori__take(a, rows, sizeof(elastori__r));
+        m->cg_p = (elastori__r *)elastori__take(a, rows, sizeof(elastori__r));
+        m->cg_q = (elastori__r *)elastori__take(a, rows, sizeof(elastori__r));
+        m->cg_diag = (elastori__r *)elastori__take(a, rows, sizeof(elastori__r));
+        m->cg_v = (elastori__r *)elastori__take(a, (size_t)n, sizeof(elastori__r));
+        m->cg_w = (elastori__r *)elastori__take(a, (size_t)n, sizeof(elastori__r));
+        m->cg_t = (elastori__r *)elastori__take(a, (size_t)n, sizeof(elastori__r));
+        return;
+    }
     if (solver != ELASTORI_SOLVER_DENSE) return;
     /* dense back-end */
     if (n > 0 && (size_t)m_max > ((size_t)-1) / sizeof(elastori__r) / (size_t)n) { a->overflow = 1; return; }
@@ -1186,6 +1211,8 @@ static elastori_result elastori__build(const elastori_model_desc *d, elastori_mo
     m->error[0] = 0;
     if (elastori__build_blocks(m, a) != ELASTORI_OK || (m->solver == ELASTORI_SOLVER_SPARSE && elastori__sparse_analyse(m, a) != ELASTORI_OK))
         return elastori__fail(err, ELASTORI_ERROR_BUFFER_TOO_SMALL, "model: buffer of %lu bytes is too small", (unsigned long)a->size);
+    if (m->cg_y) memset(m->cg_y, 0, ((size_t)6 * (size_t)m->nv + (size_t)m->ne + (size_t)m->nrigid) * sizeof(elastori__r));
+    m->cg_iterations_cap = 20000;
     return ELASTORI_OK;
 }
 
@@ -2437,6 +2464,133 @@ static int elastori__kkt_solve(elastori_model *m, const elastori__r *b, elastori
     return it;
 }
 
+
+/* ---------------------------------------------------------------------------------------- */
+/* Matrix-free back-end: products with the blocks only                                       */
+/*   Projection: CG on (C C^T) y = C d0, preconditioned by diag(C C^T), d = d0 - C^T y; the    */
+/*   dual y is kept as the next frame's start (a primal warm start would keep a null-space    */
+/*   component). Newton: LSQR from 0 on the row-scaled system D^-1/2 C dz = -D^-1/2 r, the    */
+/*   minimum-norm least-squares step, also when r is slightly inconsistent (CGNE diverges     */
+/*   there). Row scaling leaves consistent solutions unchanged and cuts iterations.           */
+/* ---------------------------------------------------------------------------------------- */
+
+/* diag(C C^T): the squared norm of every row (1 for inactive rows, which stay zero). */
+static void elastori__cg_row_norms(elastori_model *m) {
+    int nv = m->nv, u, p, k, l, e, i, q, R = elastori__full_rows(m);
+    elastori__r *d = m->cg_diag;
+    memset(d, 0, (size_t)R * sizeof(elastori__r));
+    for (u = 0; u < nv; ++u)
+        for (p = m->nb_start[u]; p < m->nb_start[u + 1]; ++p)
+            for (k = 0; k < 3; ++k)
+                for (l = 0; l < 3; ++l) d[3 * u + k] += m->xblk[9 * p + 3 * k + l] * m->xblk[9 * p + 3 * k + l];
+    for (e = 0; e < m->ne; ++e) {
+        const elastori__r *dv = m->wvec + 3 * e;
+        for (k = 0; k < 3; ++k) { d[3 * m->edge_v[2 * e] + k] += dv[k] * dv[k]; d[3 * m->edge_v[2 * e + 1] + k] += dv[k] * dv[k]; }
+        d[3 * nv + e] = 2 * elastori__dot(dv, dv);
+    }
+    for (u = 0; u < nv; ++u) for (k = 0; k < 3; ++k) d[3 * nv + m->ne + 3 * u + k] = 1;
+    for (i = 0; i < m->nrigid; ++i) {
+        const int *hv = m->hinge[m->rigid[i]].v;
+        const elastori__r *g = m->gvec + 12 * i;
+        for (q = 0; q < 4; ++q)
+            for (k = 0; k < 3; ++k) { d[3 * hv[q] + k] += g[3 * q + k] * g[3 * q + k]; d[6 * nv + m->ne + i] += g[3 * q + k] * g[3 * q + k]; }
+    }
+    for (i = 0; i < R; ++i) if (!(d[i] > 0)) d[i] = 1;
+}
+
+static elastori__r elastori__dotn(const elastori__r *a, const elastori__r *b, int n) {
+    elastori__r s = 0;
+    int i;
+    for (i = 0; i < n; ++i) s += a[i] * b[i];
+    return s;
+}
+
+/* d = d0 - C^T y with (C C^T) y = C d0 by preconditioned CG from the kept y. Returns the
+   iterations; sets cg_last_iterations. */
+static int elastori__cg_project(elastori_model *m, const elastori__r *d0, elastori__r *d, elastori__r tol, int maxit) {
+    int R = elastori__full_rows(m), n = m->n, it, i;
+    if (tol < 64 * ELASTORI__EPS) tol = 64 * ELASTORI__EPS;
+    elastori__r *y = m->cg_y, *r = m->cg_r, *z = m->cg_z, *p = m->cg_p, *q = m->cg_q, *t = m->cg_t, rz, bnorm;
+    elastori__apply_C(m, d0, r);                       /* r = C d0 - C C^T y */
+    bnorm = elastori__vnorm(r, R);
+    for (i = 0; i < R; ++i) if (!elastori__finite(y[i])) y[i] = 0;
+    elastori__apply_CT(m, y, t);
+    elastori__apply_C(m, t, q);
+    for (i = 0; i < R; ++i) r[i] -= q[i];
+    for (i = 0; i < R; ++i) { z[i] = r[i] / m->cg_diag[i]; p[i] = z[i]; }
+    rz = elastori__dotn(r, z, R);
+    for (it = 0; it < maxit; ++it) {
+        elastori__r alpha, pq, rz1;
+        /* |C d| = |r|: the projection's own residual */
+        if (!(elastori__vnorm(r, R) > tol * bnorm)) break;
+        elastori__apply_CT(m, p, t);
+        pq = elastori__dotn(t, t, n); /* p^T C C^T p = |C^T p|^2 */
+        if (!(pq > 0)) break;
+        alpha = rz / pq;
+        for (i = 0; i < R; ++i) y[i] += alpha * p[i];
+        elastori__apply_C(m, t, q);
+        for (i = 0; i < R; ++i) { r[i] -= alpha * q[i]; z[i] = r[i] / m->cg_diag[i]; }
+        rz1 = elastori__dotn(r, z, R);
+        for (i = 0; i < R; ++i) p[i] = z[i] + (rz1 / rz) * p[i];
+        rz = rz1;
+    }
+    elastori__apply_CT(m, y, t);
+    for (i = 0; i < n; ++i) d[i] = d0[i] - t[i];
+    m->cg_last_iterations = it;
+    return it;
+}
+
+/* dz = -C+ rhs by LSQR on the row-scaled system (Paige and Saunders' recurrences). rhs is in
+   the full row numbering. Returns |rhs + C dz| / |rhs|. */
+static elastori__r elastori__cg_lsqr(elastori_model *m, const elastori__r *rhs, elastori__r *dz, elastori__r tol, int maxit, int *iters) {
+    int R = elastori__full_rows(m), n = m->n, it, i;
+    elastori__r *u = m->cg_r, *s = m->cg_z, *v = m->cg_v, *w = m->cg_w, *t = m->cg_t, *Cx = m->cg_q;
+    elastori__r alpha, beta, phibar, rhobar, bnorm, anorm = 0, rn;
+    if (tol < 64 * ELASTORI__EPS) tol = 64 * ELASTORI__EPS;
+    /* scaled right-hand side b = -D^-1/2 rhs */
+    for (i = 0; i < R; ++i) { s[i] = 1 / ELASTORI_SQRT(m->cg_diag[i]); u[i] = -rhs[i] * s[i]; }
+    memset(dz, 0, (size_t)n * sizeof(elastori__r));
+    beta = elastori__vnorm(u, R);
+    bnorm = beta;
+    *iters = 0;
+    if (!(beta > 0)) return 0;
+    for (i = 0; i < R; ++i) u[i] /= beta;
+    for (i = 0; i < R; ++i) Cx[i] = u[i] * s[i];
+    elastori__apply_CT(m, Cx, v);
+    alpha = elastori__vnorm(v, n);
+    if (alpha > 0) for (i = 0; i < n; ++i) v[i] /= alpha;
+    memcpy(w, v, (size_t)n * sizeof(elastori__r));
+    phibar = beta; rhobar = alpha;
+    for (it = 0; it < maxit; ++it) {
+        elastori__r rho, c, sn, theta, phi;
+        /* u = A v - alpha u, A = D^-1/2 C */
+        elastori__apply_C(m, v, Cx);
+        for (i = 0; i < R; ++i) u[i] = Cx[i] * s[i] - alpha * u[i];
+        beta = elastori__vnorm(u, R);
+        anorm = ELASTORI_SQRT(anorm * anorm + alpha * alpha + beta * beta);
+        if (beta > 0) for (i = 0; i < R; ++i) u[i] /= beta;
+        /* v = A^T u - beta v */
+        for (i = 0; i < R; ++i) Cx[i] = u[i] * s[i];
+        elastori__apply_CT(m, Cx, t);
+        for (i = 0; i < n; ++i) v[i] = t[i] - beta * v[i];
+        alpha = elastori__vnorm(v, n);
+        if (alpha > 0) for (i = 0; i < n; ++i) v[i] /= alpha;
+        rho = ELASTORI_SQRT(rhobar * rhobar + beta * beta);
+        if (!(rho > 0)) break;
+        c = rhobar / rho; sn = beta / rho;
+        theta = sn * alpha; rhobar = -c * alpha;
+        phi = c * phibar; phibar = sn * phibar;
+        for (i = 0; i < n; ++i) { dz[i] += (phi / rho) * w[i]; w[i] = v[i] - (theta / rho) * w[i]; }
+        /* consistent: |r| small; least squares: |A^T r| = phibar alpha |c| small */
+        if (!(phibar > tol * bnorm) || !(phibar * alpha * ELASTORI_FABS(c) > tol * anorm * phibar)) { ++it; break; }
+    }
+    *iters = it;
+    elastori__apply_C(m, dz, Cx);
+    for (i = 0; i < R; ++i) Cx[i] += rhs[i];
+    rn = elastori__vnorm(rhs, R);
+    return rn > 0 ? elastori__vnorm(Cx, R) / rn : 0;
+}
+
 /* ---------------------------------------------------------------------------------------- */
 /* Back-end dispatch: factor C at z, project a drag, take a minimum-norm Newton step         */
 /* ---------------------------------------------------------------------------------------- */
@@ -2468,6 +2622,7 @@ static int elastori__sparse_refactor(elastori_model *m) {
 static int elastori__factor(elastori_model *m, const elastori__r *z, elastori__r rank_tol) {
     if (m->solver == ELASTORI_SOLVER_DENSE) { m->factor_count++; return elastori__dense_factor_at(m, z, rank_tol); }
     elastori__jacobian_blocks(m, z);
+    if (m->solver == ELASTORI_SOLVER_CG) { elastori__cg_row_norms(m); return -1; }
     m->sp_fresh = 0;
     if (!m->sp_valid || m->sp_refresh) return elastori__sparse_refactor(m) ? -1 : -2;
     return -1;
@@ -2490,6 +2645,11 @@ static int elastori__kkt_solve_kept(elastori_model *m, const elastori__r *b, ela
 static void elastori__project(elastori_model *m, const elastori__r *d0, elastori__r *d, elastori__r tol, elastori_info *info) {
     int it;
     if (m->solver == ELASTORI_SOLVER_DENSE) { elastori__dense_project(m, d0, d); return; }
+    if (m->solver == ELASTORI_SOLVER_CG) {
+        it = elastori__cg_project(m, d0, d, tol, m->cg_iterations_cap);
+        if (info) info->refinements += it;
+        return;
+    }
     memset(m->sp_rhs, 0, (size_t)m->sp_N * sizeof(elastori__r));
     memcpy(m->sp_rhs, d0, (size_t)m->n * sizeof(elastori__r));
     it = elastori__kkt_solve_kept(m, m->sp_rhs, m->sp_s, tol);
@@ -2503,6 +2663,14 @@ static elastori__r elastori__min_norm(elastori_model *m, elastori__r *rhs, elast
     int n = m->n, mr = elastori__full_rows(m), i, it;
     elastori__r *full = m->sp_full, *Cdz = m->sp_t, rn, on;
     if (m->solver == ELASTORI_SOLVER_DENSE) return elastori__dense_min_norm(m, rhs, dz);
+    if (m->solver == ELASTORI_SOLVER_CG) {
+        elastori__r inc;
+        elastori__rows_to_full(m, rhs, m->cg_p);
+        inc = elastori__cg_lsqr(m, m->cg_p, dz, tol, m->cg_iterations_cap, &it);
+        m->cg_last_iterations = it;
+        if (info) info->refinements += it;
+        return inc;
+    }
     elastori__rows_to_full(m, rhs, full);
     memset(m->sp_rhs, 0, (size_t)n * sizeof(elastori__r));
     for (i = 0; i < mr; ++i) m->sp_rhs[n + i] = -full[i];
@@ -2686,7 +2854,7 @@ static elastori_result elastori__check_settings(elastori_model *m, const elastor
     if (!s) return ELASTORI_OK;
     if (!elastori__finite(s->tolerance) || s->tolerance < 0 || !elastori__finite(s->max_step) || s->max_step < 0 ||
         !elastori__finite(s->force_density_scale) || s->force_density_scale < 0 || !elastori__finite(s->rank_tolerance) ||
-        s->rank_tolerance < 0 || s->rank_tolerance >= 1 || !elastori__finite(s->linear_tolerance) || s->linear_tolerance < 0 || s->max_newton < 0 || s->sub_steps < 0 || s->sub_steps > 100000)
+        s->rank_tolerance < 0 || s->rank_tolerance >= 1 || !elastori__finite(s->linear_tolerance) || s->linear_tolerance < 0 || s->max_newton < 0 || s->max_iterations < 0 || s->sub_steps < 0 || s->sub_steps > 100000)
         return elastori__model_fail(m, ELASTORI_ERROR_INVALID_ARGUMENT, "settings: every field must be finite and >= 0 (rank_tolerance < 1)");
     return ELASTORI_OK;
 }
@@ -2704,6 +2872,7 @@ ELASTORI_DEF elastori_result elastori_step(elastori_model *m, const elastori_set
     s = elastori__settings(settings);
     n = m->n;
     elastori__apply_scale(m, s.force_density_scale);
+    m->cg_iterations_cap = s.max_iterations;
     memcpy(m->z_backup, m->z, (size_t)n * sizeof(elastori__r));
     factors0 = m->factor_count;
     info->status = ELASTORI_STATUS_CONVERGED;
@@ -2928,6 +3097,7 @@ ELASTORI_DEF elastori_result elastori_project(elastori_model *m, const elastori_
     if (!m || !d0 || !d) return ELASTORI_ERROR_INVALID_ARGUMENT;
     s = elastori__settings(settings);
     elastori__apply_scale(m, s.force_density_scale);
+    m->cg_iterations_cap = s.max_iterations;
     if (elastori__factor(m, m->z, s.rank_tolerance) == -2) return elastori__model_fail(m, ELASTORI_ERROR_NON_FINITE, "project: the factorization failed");
     elastori__project(m, d0, d, 0, NULL);
     return ELASTORI_OK;
@@ -2940,6 +3110,7 @@ ELASTORI_DEF elastori_result elastori_solve_min_norm(elastori_model *m, const el
     if (!m || !b || !x) return ELASTORI_ERROR_INVALID_ARGUMENT;
     s = elastori__settings(settings);
     elastori__apply_scale(m, s.force_density_scale);
+    m->cg_iterations_cap = s.max_iterations;
     rows = elastori__rows(m);
     for (i = 0; i < rows; ++i) m->r_trial[i] = -b[i];
     if (elastori__factor(m, m->z, s.rank_tolerance) == -2) return elastori__model_fail(m, ELASTORI_ERROR_NON_FINITE, "solve_min_norm: the factorization failed");

@@ -239,30 +239,33 @@ int main(int argc, char **argv) {
 #else
     printf("\n## %s\n\n", prec);
 #endif
-    printf("| scene | back-end | unknowns | frame median ms | p95 ms | Newton / frame | factorizations / frame | refinement steps / frame | worst equilibrium | worst length | to 1e-4 ms | 1e-6 | 1e-9 | 1e-12 | memory KiB | bytes / vertex |\n");
+    printf("| scene | back-end | unknowns | frame median ms | p95 ms | Newton / frame | factorizations / frame | refinement (sparse) or Krylov (CG) steps / frame | worst equilibrium | worst length | to 1e-4 ms | 1e-6 | 1e-9 | 1e-12 | memory KiB | bytes / vertex |\n");
     printf("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n");
     for (i = 0; i < 5; ++i) {
         int b;
-        for (b = 0; b < 2; ++b) {
-            elastori_solver solver = b ? ELASTORI_SOLVER_SPARSE : ELASTORI_SOLVER_DENSE;
+        for (b = 0; b < 3; ++b) {
+            elastori_solver solver = b == 2 ? ELASTORI_SOLVER_CG : b ? ELASTORI_SOLVER_SPARSE : ELASTORI_SOLVER_DENSE;
+            const char *bname = b == 2 ? "matrix-free (CG, Jacobi)" : b ? "sparse" : "dense";
             int frames = quick ? 5 : (sizes[i] >= 64 ? 12 : 40);
             run_result r;
             char a[4][32];
             int k;
             if (solver == ELASTORI_SOLVER_DENSE && sizes[i] > (quick ? 8 : 16)) continue;
             if (dense_only && solver != ELASTORI_SOLVER_DENSE) continue;
+            if (solver == ELASTORI_SOLVER_CG && sizes[i] > 8) continue; /* 1e4-1e5 iterations per solve beyond */
+            if (solver == ELASTORI_SOLVER_CG) frames = quick ? 2 : 5;
             if (solver == ELASTORI_SOLVER_DENSE && sizes[i] == 16) frames = 3;
             if (quick && sizes[i] > 16) continue;
-            fprintf(stderr, "bench (%s): miura %dx%d, %s, %d frames...\n", prec, sizes[i], sizes[i], b ? "sparse" : "dense", frames);
+            fprintf(stderr, "bench (%s): miura %dx%d, %s, %d frames...\n", prec, sizes[i], sizes[i], bname, frames);
             run_scene(ELASTORI_SCENE_MIURA, sizes[i], solver, frames, 0, &r, NULL);
             for (k = 0; k < 4; ++k) fmt_reach(a[k], sizeof a[k], r.reach_ms[k]);
             printf("| miura %dx%d | %s | %d | %.3g | %.3g | %.2f | %.2f | %.1f | %.1e | %.1e | %s | %s | %s | %s | %.0f | %.0f |%s\n", sizes[i], sizes[i],
-                   b ? "sparse" : "dense", r.unknowns, r.median_ms, r.p95_ms, r.newton, r.factorizations, r.refinements, r.eq, r.len, a[0], a[1],
+                   bname, r.unknowns, r.median_ms, r.p95_ms, r.newton, r.factorizations, r.refinements, r.eq, r.len, a[0], a[1],
                    a[2], a[3], r.memory / 1024.0, (double)r.memory / r.vertices, r.ok == 1 ? "" : " (not all frames converged)");
-            if (b) { tsp[i] = r.median_ms; usp[i] = r.unknowns; }
-            if (nsvg < 8 && ((b && (sizes[i] == 8 || sizes[i] == 32)) || (!b && sizes[i] == 8))) {
+            if (b == 1) { tsp[i] = r.median_ms; usp[i] = r.unknowns; }
+            if (nsvg < 8 && ((b && (sizes[i] == 8 || (b == 1 && sizes[i] == 32))) || (!b && sizes[i] == 8))) {
                 static char names[8][48];
-                snprintf(names[nsvg], sizeof names[nsvg], "miura %dx%d %s", sizes[i], sizes[i], b ? "sparse" : "dense");
+                snprintf(names[nsvg], sizeof names[nsvg], "miura %dx%d %s", sizes[i], sizes[i], b == 2 ? "matrix-free" : b ? "sparse" : "dense");
                 svg[nsvg].name = names[nsvg]; svg[nsvg].r = r; nsvg++;
             }
             fflush(stdout);

@@ -48,6 +48,7 @@ static void usage(FILE *f) {
           "         --drag I:X,Y,Z (repeatable; a target position)  --frames N (default 10)\n"
           "         --solver dense|sparse|cg  --out FILE.fold  --obj FILE.obj  --json (final info as one JSON object)\n"
           "         --tolerance T  --max-newton N  --sub-steps N  --max-step S (mean edge lengths)\n"
+          "         --linear-tolerance T (sparse, cg)  --max-iterations N (cg: Krylov iterations per solve)\n"
           "         --force-density-scale S  --plain-projection  --rigid-panels\n"
           "         --fold-percent P (fold to P%% of the targets: edges_foldAngle, or the Miura's rigid\n"
           "           angles from flat)  --crease-stiffness K (default 0, or 1 with --fold-percent)\n"
@@ -184,8 +185,8 @@ static void parse(int argc, char **argv, options *o) {
         } else if (!strcmp(a, "--frames")) o->frames = parse_int(need(argc, argv, &i), a, 0, 10000000);
         else if (!strcmp(a, "--solver")) {
             const char *v = need(argc, argv, &i);
-            if (!strcmp(v, "cg")) die(a, "the matrix-free CG back-end is not available yet (issue 3); use sparse");
-            if (!strcmp(v, "sparse")) o->solver = ELASTORI_SOLVER_SPARSE;
+            if (!strcmp(v, "cg")) o->solver = ELASTORI_SOLVER_CG;
+            else if (!strcmp(v, "sparse")) o->solver = ELASTORI_SOLVER_SPARSE;
             else if (strcmp(v, "dense")) die(a, "expected dense, sparse or cg");
         } else if (!strcmp(a, "--out")) o->out = need(argc, argv, &i);
         else if (!strcmp(a, "--obj")) o->obj = need(argc, argv, &i);

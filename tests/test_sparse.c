@@ -234,6 +234,35 @@ static void test_pattern_is_fixed(void) {
     scene_free(&s);
 }
 
+/* The matrix-free back-end: the same scripted drag as dense, and its memory. */
+static void edit_cg(elastori_model_desc *d, void *ctx) { (void)ctx; d->solver = ELASTORI_SOLVER_CG; }
+static void test_matrix_free_agrees(void) {
+    scene a, b;
+    elastori_scene_params p = scene_params(ELASTORI_SCENE_MIURA, 4, 4);
+    real xa[75], xb[75], Ra[75], Rb[75];
+    elastori_info ia, ib;
+    int sup[6], f;
+    scene_make(&a, &p, NULL, NULL);
+    scene_make(&b, &p, edit_cg, NULL);
+    grid_supports_even(a.m, 4, 4, 6, sup);
+    grid_supports_even(b.m, 4, 4, 6, NULL);
+    for (f = 0; f < 2; ++f) {
+        drag_frames(a.m, sup[0], 0, 0, 0.3, 4, NULL, &ia);
+        drag_frames(b.m, sup[0], 0, 0, 0.3, 4, NULL, &ib);
+    }
+    elastori_get_positions(a.m, xa); elastori_get_positions(b.m, xb);
+    elastori_get_reactions(a.m, Ra); elastori_get_reactions(b.m, Rb);
+    printf("    matrix-free vs dense after 8 frames: positions %.1e, reactions %.1e (relative); %d Krylov iterations in the last frame; %lu bytes (dense %lu)\n",
+           rel_diff(xa, xb, 75), rel_diff(Ra, Rb, 75), ib.refinements, (unsigned long)elastori_model_memory(b.m), (unsigned long)elastori_model_memory(a.m));
+    CHECK_EQ_INT(ib.status, ELASTORI_STATUS_CONVERGED);
+    CHECK_LE(ib.equilibrium_residual, TOL_EQ);
+    /* iterative solves to linear_tolerance; the difference accumulates along the manifold */
+    CHECK_LE(rel_diff(xa, xb, 75), sizeof(real) == 8 ? 1e-8 : 1e-3);
+    CHECK_LE(rel_diff(Ra, Rb, 75), sizeof(real) == 8 ? 1e-6 : 1e-1);
+    CHECK(elastori_model_memory(b.m) < elastori_model_memory(a.m) / 3); /* no n x m matrix */
+    scene_free(&a); scene_free(&b);
+}
+
 int main(void) {
     printf("elastori sparse back-end tests (%s)\n", sizeof(real) == 4 ? "float" : "double");
     RUN(test_agreement_with_dense);
@@ -241,5 +270,6 @@ int main(void) {
     RUN(test_large_miura);
     RUN(test_infeasible_anchors_sparse);
     RUN(test_pattern_is_fixed);
+    RUN(test_matrix_free_agrees);
     return HARNESS_REPORT();
 }
