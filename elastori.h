@@ -1020,11 +1020,9 @@ static elastori_result elastori__build(const elastori_model_desc *d, elastori_mo
     int *bucket_start, *edge_of_half;
     elastori__half *half;
     unsigned char *side;
-    size_t mark;
     elastori__r ksum = 0, lsum = 0;
     int kcount = 0;
-    /* first pass: topology in scratch at the top of the arena's current use */
-    mark = a->used;
+    /* first pass: topology, in scratch taken from the arena */
     bucket_start = (int *)elastori__take(a, (size_t)nv + 2, sizeof(int));
     half = (elastori__half *)elastori__take(a, (size_t)nhalf, sizeof(elastori__half));
     edge_of_half = (int *)elastori__take(a, (size_t)nhalf, sizeof(int));
@@ -1083,7 +1081,6 @@ static elastori_result elastori__build(const elastori_model_desc *d, elastori_mo
             /* is an edge a polygon side? (any of its half-edges) and its kind */
             unsigned char *is_side_edge = (unsigned char *)elastori__take(a, (size_t)ne, 1);
             int *ov_kind = (int *)elastori__take(a, (size_t)ne, sizeof(int)); /* override index or -1 */
-            size_t scratch_end;
             if (a->overflow) return elastori__fail(err, ELASTORI_ERROR_BUFFER_TOO_SMALL, "model: buffer of %lu bytes is too small", (unsigned long)a->size);
             memset(is_side_edge, 0, (size_t)ne);
             for (i = 0; i < nhalf; ++i) if (half[i].is_side) is_side_edge[edge_of_half[i]] = 1;
@@ -1117,11 +1114,8 @@ static elastori_result elastori__build(const elastori_model_desc *d, elastori_mo
                     kind_tmp[e] = k;
                     if (k == ELASTORI_EDGE_RIGID) nrigid++;
                 }
-                scratch_end = a->used;
-                if (scratch_end < mark) return ELASTORI_ERROR_INVALID_MESH; /* cannot happen */
-                /* Lay out the model after the scratch, then move it down over the scratch is not
-                   possible in place; instead lay out after the scratch and keep the scratch. The
-                   scratch is small next to the dense workspace. */
+                /* The model's arrays go after the scratch, which stays allocated (the arena has
+                   no free): about 40 bytes per triangle, small next to either solver's storage. */
                 elastori__layout(m, a, nv, ne, nt, nh, nrigid, elastori__max_anchors(d), d->solver);
                 if (a->overflow) return elastori__fail(err, ELASTORI_ERROR_BUFFER_TOO_SMALL, "model: buffer of %lu bytes is too small", (unsigned long)a->size);
                 m->nv = nv; m->ne = ne; m->nt = nt; m->nh = nh; m->nrigid = nrigid; m->max_anchors = elastori__max_anchors(d);
@@ -1160,7 +1154,6 @@ static elastori_result elastori__build(const elastori_model_desc *d, elastori_mo
             }
         }
     }
-    (void)mark;
     /* rest geometry: lbar, origin, internal coordinates, zero-length and zero-area checks */
     {
         elastori__r *x = m->z, cen[3] = {0, 0, 0}, p[3];
@@ -3436,8 +3429,8 @@ static int elastori__jskip(elastori__json *j) {
     return 1;
 }
 
-/* Iterates an array: returns 1 with *first cleared after the opening bracket for each element,
-   0 at the closing bracket or on error. */
+/* Iterates an array: returns 1 before each element (consuming '[' or ','), 0 after the
+   closing bracket or on error (then j->failed is set). *state starts at 0. */
 static int elastori__jnext(elastori__json *j, int *state) {
     if (*state == 0) {
         if (!elastori__expect(j, '[')) return 0;
@@ -3544,7 +3537,8 @@ static int elastori__read_bools(elastori__json *j, const char *key, elastori__ve
     return !j->failed;
 }
 
-/* Reads one frame object; with frames_out, also walks file_frames to frame `want` (>= 1). */
+/* Reads one frame object; with nframes, also walks file_frames and reads frame `want` (>= 1)
+   into chosen. */
 static int elastori__read_frame(elastori__json *j, elastori__frame *f, int want, elastori__frame *chosen, int *nframes) {
     if (!elastori__expect(j, '{')) return 0;
     if (elastori__peek(j) == '}') { j->pos++; return 1; }
