@@ -13,7 +13,7 @@ FOLD_DIR ?= $(abspath ../shared/fold)
 HAVE_CXX := $(shell command -v $(CXX) >/dev/null 2>&1 && echo yes)
 HAVE_BLAS := $(shell $(CC) tests/probe_blas.c -o /dev/null -lopenblas 2>/dev/null && echo yes)
 
-.PHONY: all demo examples pictures test check-builds bench bench-quick fuzz clean
+.PHONY: all demo examples pictures test check-builds check-embedded bench bench-quick fuzz clean
 
 all: $(B)/elastori examples
 
@@ -87,9 +87,25 @@ test: $(TESTS) all
 
 # --- the same suite under other compilers and sanitizers ------------------------------------
 SAN = -fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer
-check-builds: | $(B)
+STRICT = -std=c99 -Wall -Wextra -pedantic -Wconversion -Wshadow -Werror -O2 -c -x c -DELASTORI_IMPLEMENTATION
+check-builds: check-embedded | $(B)
+	gcc $(STRICT) elastori.h -o $(B)/strict_gcc.o && gcc $(STRICT) -DELASTORI_FLOAT elastori.h -o $(B)/strict_gcc_float.o
+	clang $(STRICT) elastori.h -o $(B)/strict_clang.o && clang $(STRICT) -DELASTORI_FLOAT elastori.h -o $(B)/strict_clang_float.o
+	@echo "check-builds: the header is clean under -Wconversion -Wshadow (gcc, clang; double, float)"
 	$(MAKE) --no-print-directory B=$(B)/gcc-san CC=gcc CFLAGS="-O1 -g $(SAN)" test
 	$(MAKE) --no-print-directory B=$(B)/clang CC=clang CXX=clang++ CFLAGS="-O2 -g" test
+
+# the microcontroller build: float, no heap, no stdio, no FOLD; Cortex-M4F with newlib's libm
+ARMCC = arm-none-eabi-gcc
+ARMFLAGS = -std=c99 -Wall -Wextra -Werror -Os -mcpu=cortex-m4 -mthumb -mfloat-abi=hard -mfpu=fpv4-sp-d16 \
+           -ffunction-sections -fdata-sections -Wl,--gc-sections --specs=nosys.specs
+check-embedded: | $(B)
+	$(CC) $(WARN) -O2 -DELASTORI_M4_HOST tests/embedded/miura_m4.c -o $(B)/miura_m4_host $(LDLIBS)
+	./$(B)/miura_m4_host
+	@if command -v $(ARMCC) >/dev/null 2>&1; then \
+	    $(ARMCC) $(ARMFLAGS) tests/embedded/miura_m4.c -o $(B)/miura_m4.elf -lm && arm-none-eabi-size $(B)/miura_m4.elf && \
+	    if arm-none-eabi-nm $(B)/miura_m4.elf | grep -q -E ' (malloc|printf|vsnprintf)$$'; then echo "check-embedded: heap or stdio linked"; exit 1; fi; \
+	else echo "check-embedded: $(ARMCC) absent (apt-get install gcc-arm-none-eabi libnewlib-arm-none-eabi), Cortex-M4F build skipped"; fi
 
 # --- fuzzing the FOLD reader (clang's libFuzzer): FUZZ_SECONDS of it, seeds from ../shared/fold --
 FUZZ_SECONDS ?= 60

@@ -32,6 +32,11 @@
      ELASTORI_SQRT, ELASTORI_FABS, ELASTORI_ATAN2, ELASTORI_SIN, ELASTORI_COS, ELASTORI_TAN
                           replace the libm calls (e.g. with a host's own).
      ELASTORI_ASSERT(x)   checks of the library's own invariants (default: no-op).
+     ELASTORI_NO_FOLD     leaves out FOLD and OBJ I/O.
+     ELASTORI_NO_STDIO    no <stdio.h>: messages use a small built-in formatter (implies NO_FOLD).
+     ELASTORI_NO_MALLOC   no <stdlib.h>: models live in caller buffers (model_init), a NULL
+                          allocator fails with OUT_OF_MEMORY (implies NO_FOLD). With all three the
+                          library needs only libm and memcpy/memset (microcontrollers).
 
    MEMORY
      Nothing is allocated after creation; elastori_step never allocates. Either
@@ -76,6 +81,10 @@
 */
 #ifndef ELASTORI_H
 #define ELASTORI_H
+
+#if (defined(ELASTORI_NO_STDIO) || defined(ELASTORI_NO_MALLOC)) && !defined(ELASTORI_NO_FOLD)
+#define ELASTORI_NO_FOLD /* FOLD text I/O formats and parses numbers with stdio and strtod */
+#endif
 
 #include <stddef.h>
 
@@ -429,10 +438,15 @@ ELASTORI_API elastori_result elastori_write_obj(const elastori_model *m, elastor
 
 #include <math.h>
 #include <string.h>
-#include <stdio.h>  /* snprintf only: messages are formatted into caller-visible buffers */
-#include <stdlib.h> /* malloc/free for the default allocator */
 #include <stdarg.h>
 #include <stdint.h>
+#ifndef ELASTORI_NO_STDIO
+#include <stdio.h>  /* vsnprintf only: messages are formatted into caller-visible buffers */
+#endif
+#ifndef ELASTORI_NO_MALLOC
+#include <stdlib.h> /* malloc/free for the default allocator; strtod for the FOLD reader */
+#endif
+
 #ifndef ELASTORI_NO_FOLD
 #include <locale.h> /* the reader maps JSON's '.' to the locale's decimal point for strtod */
 #endif
@@ -501,12 +515,51 @@ typedef elastori_real elastori__r;
 /* Small helpers: errors, finiteness, 3-vectors                                              */
 /* ---------------------------------------------------------------------------------------- */
 
+#ifdef ELASTORI_NO_STDIO
+/* Freestanding hosts: a formatter for the messages' own conversions (%d %ld %lu %s %c; numbers
+   with a precision or %g print as integers). */
+static void elastori__vformat(char *out, size_t cap, const char *fmt, va_list ap) {
+    size_t k = 0;
+    if (!cap) return;
+    for (; *fmt && k + 1 < cap; ++fmt) {
+        char num[32];
+        const char *s = num;
+        int n = 0, neg = 0, is_long = 0;
+        unsigned long u = 0;
+        if (*fmt != '%') { out[k++] = *fmt; continue; }
+        ++fmt;
+        while (*fmt == '.' || (*fmt >= '0' && *fmt <= '9')) ++fmt;
+        if (*fmt == 'l') { is_long = 1; ++fmt; }
+        switch (*fmt) {
+        case 'd': { long v = is_long ? va_arg(ap, long) : va_arg(ap, int); neg = v < 0; u = neg ? 0ul - (unsigned long)v : (unsigned long)v; break; }
+        case 'u': u = is_long ? va_arg(ap, unsigned long) : va_arg(ap, unsigned); break;
+        case 'f': case 'g': case 'e': { double v = va_arg(ap, double); neg = v < 0; u = (unsigned long)(neg ? -v : v); break; }
+        case 'c': num[0] = (char)va_arg(ap, int); num[1] = 0; goto copy;
+        case 's': s = va_arg(ap, const char *); if (!s) s = "(null)"; goto copy;
+        case '%': num[0] = '%'; num[1] = 0; goto copy;
+        default: num[0] = '?'; num[1] = 0; goto copy;
+        }
+        n = 31; num[n] = 0;
+        do { num[--n] = (char)('0' + u % 10); u /= 10; } while (u && n > 1);
+        if (neg) num[--n] = '-';
+        s = num + n;
+    copy:
+        while (*s && k + 1 < cap) out[k++] = *s++;
+        if (!*fmt) break;
+    }
+    out[k] = 0;
+}
+#define ELASTORI__VFORMAT elastori__vformat
+#else
+#define ELASTORI__VFORMAT vsnprintf
+#endif
+
 static elastori_result elastori__fail(elastori_error *err, elastori_result code, const char *fmt, ...) {
     if (err) {
         va_list ap;
         va_start(ap, fmt);
         err->code = code;
-        vsnprintf(err->message, sizeof err->message, fmt, ap);
+        ELASTORI__VFORMAT(err->message, sizeof err->message, fmt, ap);
         va_end(ap);
     }
     return code;
@@ -636,7 +689,7 @@ struct elastori_model {
 static elastori_result elastori__model_fail(elastori_model *m, elastori_result code, const char *fmt, ...) {
     va_list ap;
     va_start(ap, fmt);
-    vsnprintf(m->error, sizeof m->error, fmt, ap);
+    ELASTORI__VFORMAT(m->error, sizeof m->error, fmt, ap);
     va_end(ap);
     return code;
 }
@@ -767,7 +820,7 @@ ELASTORI_DEF elastori_result elastori_scene_generate(const elastori_scene_params
         for (j = 0; j <= n; ++j)
             for (i = 0; i <= m; ++i) {
                 elastori__r *o = x + 3 * (j * (m + 1) + i);
-                o[0] = i * S; o[1] = j * L + ((i & 1) ? V : 0); o[2] = (j & 1) ? H : 0;
+                o[0] = (elastori__r)i * S; o[1] = (elastori__r)j * L + ((i & 1) ? V : 0); o[2] = (j & 1) ? H : 0;
             }
         elastori__grid_quads(m, n, sizes, fv);
         break;
@@ -779,7 +832,7 @@ ELASTORI_DEF elastori_result elastori_scene_generate(const elastori_scene_params
         for (j = 0; j <= n; ++j)
             for (i = 0; i <= m; ++i) {
                 elastori__r *o = x + 3 * (j * (m + 1) + i);
-                o[0] = i * pitch; o[1] = j * pitch; o[2] = h * (elastori__r)((i & 1) + (j & 1));
+                o[0] = (elastori__r)i * pitch; o[1] = (elastori__r)j * pitch; o[2] = h * (elastori__r)((i & 1) + (j & 1));
             }
         elastori__grid_quads(m, n, sizes, fv);
         if (p->kind == ELASTORI_SCENE_QUAD_GRID) desc->crease_stiffness = 1;
@@ -831,6 +884,9 @@ typedef struct elastori__counts {
     long long nt, nhalf, nrigid_max;
 } elastori__counts;
 
+/* enums may be narrow (-fshort-enums on ARM EABI): range checks go through an int */
+static int elastori__in_range(int v, int lo, int hi) { return v >= lo && v <= hi; }
+
 static elastori_result elastori__check_desc(const elastori_model_desc *d, elastori__counts *c, elastori_error *err) {
     long long off = 0;
     int f, i;
@@ -846,7 +902,7 @@ static elastori_result elastori__check_desc(const elastori_model_desc *d, elasto
         return elastori__fail(err, ELASTORI_ERROR_INVALID_ARGUMENT, "model: diagonal_kind must be BENDING or RIGID");
     if (!elastori__finite(d->crease_stiffness) || d->crease_stiffness < 0 || !elastori__finite(d->bending_stiffness) || d->bending_stiffness < 0)
         return elastori__fail(err, ELASTORI_ERROR_INVALID_ARGUMENT, "model: crease/bending stiffness must be finite and >= 0");
-    if ((int)d->solver < ELASTORI_SOLVER_DENSE || (int)d->solver > ELASTORI_SOLVER_CG) return elastori__fail(err, ELASTORI_ERROR_INVALID_ARGUMENT, "model: unknown solver %d", (int)d->solver);
+    if (!elastori__in_range((int)d->solver, ELASTORI_SOLVER_DENSE, ELASTORI_SOLVER_CG)) return elastori__fail(err, ELASTORI_ERROR_INVALID_ARGUMENT, "model: unknown solver %d", (int)d->solver);
     for (i = 0; i < d->dim * d->vertex_count; ++i)
         if (!elastori__finite(d->coords[i]))
             return elastori__fail(err, ELASTORI_ERROR_NON_FINITE, "model: coords of vertex %d are not finite", i / d->dim);
@@ -871,7 +927,7 @@ static elastori_result elastori__check_desc(const elastori_model_desc *d, elasto
         int u = d->edge_vertices[2 * i], v = d->edge_vertices[2 * i + 1];
         if (u < 0 || v < 0 || u >= d->vertex_count || v >= d->vertex_count || u == v)
             return elastori__fail(err, ELASTORI_ERROR_INVALID_MESH, "model: edge override %d names vertices %d, %d", i, u, v);
-        if (d->edge_kinds && (d->edge_kinds[i] < ELASTORI_EDGE_DEFAULT || d->edge_kinds[i] > ELASTORI_EDGE_RIGID))
+        if (d->edge_kinds && !elastori__in_range((int)d->edge_kinds[i], ELASTORI_EDGE_DEFAULT, ELASTORI_EDGE_RIGID))
             return elastori__fail(err, ELASTORI_ERROR_INVALID_ARGUMENT, "model: edge override %d has unknown kind %d", i, (int)d->edge_kinds[i]);
         if (d->edge_kinds && d->edge_kinds[i] == ELASTORI_EDGE_RIGID) c->nrigid_max++;
         if (d->edge_stiffness && (!elastori__finite(d->edge_stiffness[i]) || d->edge_stiffness[i] < 0))
@@ -1237,8 +1293,14 @@ ELASTORI_DEF elastori_result elastori_model_init(const elastori_model_desc *desc
     return elastori__init_in(desc, buffer, bytes, out, err);
 }
 
+#ifndef ELASTORI_NO_MALLOC
 static void *elastori__default_alloc(size_t bytes, void *user) { (void)user; return malloc(bytes); }
 static void elastori__default_free(void *p, size_t bytes, void *user) { (void)user; (void)bytes; free(p); }
+#else
+/* no heap on this host: a NULL allocator fails cleanly */
+static void *elastori__default_alloc(size_t bytes, void *user) { (void)user; (void)bytes; return NULL; }
+static void elastori__default_free(void *p, size_t bytes, void *user) { (void)user; (void)bytes; (void)p; }
+#endif
 
 /* Builds the model with an allocator. The dense size bound always suffices; the sparse
    back-end's factor size is known only after its ordering, so a too-small first guess is
@@ -1747,7 +1809,7 @@ static void elastori__dense_from_blocks(const elastori_model *m, elastori__r *CT
         if (m->support[u]) continue;
         for (p = m->nb_start[u]; p < m->nb_start[u + 1]; ++p)
             for (k = 0; k < 3; ++k)
-                for (i = 0; i < 3; ++i) CT[(size_t)(row + k) * ld + 3 * m->nb[p] + i] = m->xblk[9 * p + 3 * k + i];
+                for (i = 0; i < 3; ++i) CT[(size_t)(row + k) * ld + (size_t)(3 * m->nb[p] + i)] = m->xblk[9 * p + 3 * k + i];
         row += 3;
     }
     {
@@ -1758,22 +1820,22 @@ static void elastori__dense_from_blocks(const elastori_model *m, elastori__r *CT
             int a = m->edge_v[2 * e], b = m->edge_v[2 * e + 1];
             const elastori__r *dv = m->wvec + 3 * e;
             for (k = 0; k < 3; ++k) {
-                if (row_of[a] >= 0) CT[(size_t)(row_of[a] + k) * ld + 3 * m->nv + e] = dv[k];
-                if (row_of[b] >= 0) CT[(size_t)(row_of[b] + k) * ld + 3 * m->nv + e] = -dv[k];
-                CT[(size_t)(row + e) * ld + 3 * b + k] = dv[k];  /* dL/dx_v = (x_v - x_u)^T */
-                CT[(size_t)(row + e) * ld + 3 * a + k] = -dv[k];
+                if (row_of[a] >= 0) CT[(size_t)(row_of[a] + k) * ld + (size_t)(3 * m->nv + e)] = dv[k];
+                if (row_of[b] >= 0) CT[(size_t)(row_of[b] + k) * ld + (size_t)(3 * m->nv + e)] = -dv[k];
+                CT[(size_t)(row + e) * ld + (size_t)(3 * b + k)] = dv[k];  /* dL/dx_v = (x_v - x_u)^T */
+                CT[(size_t)(row + e) * ld + (size_t)(3 * a + k)] = -dv[k];
             }
         }
         row += m->ne;
         for (i = 0; i < m->nanchors; ++i)
-            for (k = 0; k < 3; ++k, ++row) CT[(size_t)row * ld + 3 * m->anchor_vertex[i] + k] = 1;
+            for (k = 0; k < 3; ++k, ++row) CT[(size_t)row * ld + (size_t)(3 * m->anchor_vertex[i] + k)] = 1;
         for (i = 0; i < m->nrigid; ++i, ++row) {
             const elastori__hinge *hg = &m->hinge[m->rigid[i]];
             const elastori__r *g = m->gvec + 12 * i;
             for (p = 0; p < 4; ++p)
                 for (k = 0; k < 3; ++k) {
-                    if (row_of[hg->v[p]] >= 0) CT[(size_t)(row_of[hg->v[p]] + k) * ld + 3 * m->nv + m->ne + i] += g[3 * p + k];
-                    CT[(size_t)row * ld + 3 * hg->v[p] + k] += g[3 * p + k];
+                    if (row_of[hg->v[p]] >= 0) CT[(size_t)(row_of[hg->v[p]] + k) * ld + (size_t)(3 * m->nv + m->ne + i)] += g[3 * p + k];
+                    CT[(size_t)row * ld + (size_t)(3 * hg->v[p] + k)] += g[3 * p + k];
                 }
         }
     }
@@ -2013,9 +2075,9 @@ static void elastori__rz_factor(elastori_model *m) {
     if (r < mr) {
         for (k = r - 1; k >= 0; --k) {
             /* x = (A[k][k], A[k][r..mr)) */
-            elastori__r alpha = A[(size_t)k * ld + k], xnorm = 0, beta, tau, scale = 0, ssq = 1;
+            elastori__r alpha = A[(size_t)k * ld + (size_t)(k)], xnorm = 0, beta, tau, scale = 0, ssq = 1;
             for (j = r; j < mr; ++j) {
-                elastori__r aa = ELASTORI_FABS(A[(size_t)j * ld + k]);
+                elastori__r aa = ELASTORI_FABS(A[(size_t)j * ld + (size_t)(k)]);
                 if (aa == 0) continue;
                 if (aa > scale) { ssq = 1 + ssq * (scale / aa) * (scale / aa); scale = aa; }
                 else ssq += (aa / scale) * (aa / scale);
@@ -2025,16 +2087,16 @@ static void elastori__rz_factor(elastori_model *m) {
             beta = ELASTORI_SQRT(alpha * alpha + xnorm * xnorm);
             if (alpha > 0) beta = -beta;
             tau = (beta - alpha) / beta;
-            for (j = r; j < mr; ++j) A[(size_t)j * ld + k] /= (alpha - beta);
-            A[(size_t)k * ld + k] = beta;
+            for (j = r; j < mr; ++j) A[(size_t)j * ld + (size_t)(k)] /= (alpha - beta);
+            A[(size_t)k * ld + (size_t)(k)] = beta;
             m->qr_norm0[k] = tau;
             /* apply to rows 0..k-1 from the right: row_i -= tau (row_i . v) v^T */
             for (i = 0; i < k; ++i) {
-                elastori__r s = A[(size_t)k * ld + i];
-                for (j = r; j < mr; ++j) s += A[(size_t)j * ld + i] * A[(size_t)j * ld + k];
+                elastori__r s = A[(size_t)k * ld + (size_t)(i)];
+                for (j = r; j < mr; ++j) s += A[(size_t)j * ld + (size_t)(i)] * A[(size_t)j * ld + (size_t)(k)];
                 s *= tau;
-                A[(size_t)k * ld + i] -= s;
-                for (j = r; j < mr; ++j) A[(size_t)j * ld + i] -= s * A[(size_t)j * ld + k];
+                A[(size_t)k * ld + (size_t)(i)] -= s;
+                for (j = r; j < mr; ++j) A[(size_t)j * ld + (size_t)(i)] -= s * A[(size_t)j * ld + (size_t)(k)];
             }
         }
     } else
@@ -2065,17 +2127,17 @@ static elastori__r elastori__dense_min_norm(elastori_model *m, elastori__r *rhs,
         elastori__r tau = m->qr_norm0[k], s;
         if (tau == 0) continue;
         s = b[k];
-        for (j = r; j < mr; ++j) s += A[(size_t)j * ld + k] * b[j];
+        for (j = r; j < mr; ++j) s += A[(size_t)j * ld + (size_t)(k)] * b[j];
         s *= tau;
         b[k] -= s;
-        for (j = r; j < mr; ++j) b[j] -= s * A[(size_t)j * ld + k];
+        for (j = r; j < mr; ++j) b[j] -= s * A[(size_t)j * ld + (size_t)(k)];
     }
     for (j = r; j < mr; ++j) out2 += b[j] * b[j];
     /* T^T y = b[0..r): T upper triangular in A[k][i] (row i, column k), i <= k */
     for (k = 0; k < r; ++k) {
         elastori__r s = b[k];
-        for (i = 0; i < k; ++i) s -= A[(size_t)k * ld + i] * dz[i];
-        dz[k] = s / A[(size_t)k * ld + k];
+        for (i = 0; i < k; ++i) s -= A[(size_t)k * ld + (size_t)(i)] * dz[i];
+        dz[k] = s / A[(size_t)k * ld + (size_t)(k)];
     }
     for (i = 0; i < r; ++i) dz[i] = -dz[i];
     for (i = r; i < m->n; ++i) dz[i] = 0;
