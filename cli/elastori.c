@@ -242,7 +242,7 @@ int main(int argc, char **argv) {
     memset(&fold, 0, sizeof fold);
     if (o.fold_path) {
         FILE *fp = fopen(o.fold_path, "rb");
-        long len;
+        long len = 0;
         char *text;
         if (!fp) die("--fold", "cannot open the file");
         if (fseek(fp, 0, SEEK_END) != 0 || (len = ftell(fp)) < 0 || fseek(fp, 0, SEEK_SET) != 0) die("--fold", "cannot read the file");
