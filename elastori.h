@@ -38,9 +38,16 @@
                           allocator fails with OUT_OF_MEMORY (implies NO_FOLD). With all three the
                           library needs only libm and memcpy/memset (microcontrollers).
 
+   BACK-ENDS (elastori_model_desc.solver)
+     DENSE   complete orthogonal decomposition of C: small models, the reference, rank queries.
+     SPARSE  LDL^T of the quasi-definite KKT matrix in nested-dissection order, kept across
+             frames as the refinement's preconditioner: large models.
+     CG      matrix-free Krylov solves with the Jacobian's local blocks: least memory.
+
    MEMORY
      Nothing is allocated after creation; elastori_step never allocates. Either
-       - elastori_model_size() gives a byte count (an upper bound computed from the mesh) and
+       - elastori_model_size() gives a byte count (dense and CG: an upper bound computed from
+         the mesh; sparse: the exact size, found by building the model once with malloc) and
          elastori_model_init() builds the model inside your buffer (8-byte aligned), or
        - elastori_model_create() takes an elastori_allocator (NULL: malloc/free) with a user
          context, and allocates exactly what the model uses.
@@ -77,7 +84,8 @@
      change, so the sheet follows the drag more closely (paper section 6).
 
    REVISION HISTORY
-     0.1.0  model, generators, residual and exact Jacobian, dense back-end, stepping.
+     0.1.0  model, generators, residual and exact Jacobian; dense, sparse and matrix-free
+            back-ends; stepping; folding to targets; FOLD and OBJ I/O.
 */
 #ifndef ELASTORI_H
 #define ELASTORI_H
