@@ -105,6 +105,16 @@ check-embedded: | $(B)
 	@if command -v $(ARMCC) >/dev/null 2>&1; then \
 	    $(ARMCC) $(ARMFLAGS) tests/embedded/miura_m4.c -o $(B)/miura_m4.elf -lm && arm-none-eabi-size $(B)/miura_m4.elf && \
 	    if arm-none-eabi-nm $(B)/miura_m4.elf | grep -q -E ' (malloc|printf|vsnprintf)$$'; then echo "check-embedded: heap or stdio linked"; exit 1; fi; \
+	    if command -v qemu-system-arm >/dev/null 2>&1; then \
+	        $(ARMCC) -std=c99 -Os -mcpu=cortex-m4 -mthumb -mfloat-abi=hard -mfpu=fpv4-sp-d16 -DELASTORI_M4_QEMU -T tests/embedded/m4.ld \
+	            --specs=rdimon.specs -nostartfiles tests/embedded/miura_m4.c tests/embedded/m4_qemu_main.c tests/embedded/m4_startup.c \
+	            -o $(B)/miura_m4_qemu.elf -lm -lrdimon -lc && \
+	        timeout 120 qemu-system-arm -M mps2-an386 -cpu cortex-m4 -nographic -semihosting-config enable=on,target=native \
+	            -kernel $(B)/miura_m4_qemu.elf > $(B)/miura_m4_qemu.txt && cat $(B)/miura_m4_qemu.txt && \
+	        ./$(B)/miura_m4_host | sed 's/[0-9]* bytes/N bytes/' > $(B)/m4_host.cmp && sed 's/[0-9]* bytes/N bytes/' $(B)/miura_m4_qemu.txt > $(B)/m4_qemu.cmp && \
+	        cmp -s $(B)/m4_host.cmp $(B)/m4_qemu.cmp && echo "check-embedded: Cortex-M4F under qemu gives the host's status and checksum" || \
+	        { echo "check-embedded: the Cortex-M4F run differs from the host"; exit 1; }; \
+	    else echo "check-embedded: qemu-system-arm absent, the Cortex-M4F binary was built but not run"; fi; \
 	else echo "check-embedded: $(ARMCC) absent (apt-get install gcc-arm-none-eabi libnewlib-arm-none-eabi), Cortex-M4F build skipped"; fi
 
 # --- fuzzing the FOLD reader (clang's libFuzzer): FUZZ_SECONDS of it, seeds from ../shared/fold --

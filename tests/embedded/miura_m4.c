@@ -49,7 +49,9 @@ int elastori_m4_run(void) {
     return info.status == ELASTORI_STATUS_CONVERGED ? 0 : 4;
 }
 
-#ifdef ELASTORI_M4_HOST
+#if defined(ELASTORI_M4_QEMU)
+/* main is in m4_qemu_main.c */
+#elif defined(ELASTORI_M4_HOST)
 #include <stdio.h>
 int main(void) {
     int r = elastori_m4_run();
