@@ -327,6 +327,52 @@ static void test_actuation(void) {
     }
 }
 
+/* Every allocation of the reader made to fail in turn: a clean error each time, nothing leaked. */
+typedef struct counting {
+    int calls, fail_at;
+    long outstanding;
+} counting;
+static void *count_alloc(size_t n, void *u) {
+    counting *c = (counting *)u;
+    if (++c->calls == c->fail_at) return NULL;
+    c->outstanding++;
+    return malloc(n);
+}
+static void count_free(void *p, size_t n, void *u) {
+    counting *c = (counting *)u;
+    (void)n;
+    if (p) c->outstanding--;
+    free(p);
+}
+
+static void test_reader_allocation_failures(void) {
+    int k, total, failures = 0;
+    counting c = {0, 0, 0};
+    elastori_allocator al;
+    elastori_fold f;
+    elastori_error err;
+    al.alloc = count_alloc; al.free = count_free; al.user = &c;
+    CHECK_EQ_INT(elastori_fold_read(square_base, strlen(square_base), 0, &al, &f, &err), ELASTORI_OK);
+    total = c.calls;
+    elastori_fold_free(&f);
+    CHECK_EQ_INT(c.outstanding, 0);
+    for (k = 1; k <= total; ++k) {
+        elastori_result r;
+        c.calls = 0; c.fail_at = k; c.outstanding = 0;
+        r = elastori_fold_read(square_base, strlen(square_base), 0, &al, &f, &err);
+        if (r == ELASTORI_OK) elastori_fold_free(&f);
+        else {
+            failures++;
+            CHECK_EQ_INT(r, ELASTORI_ERROR_OUT_OF_MEMORY);
+            CHECK(f.block == NULL);
+            CHECK(strstr(err.message, "memory") != NULL);
+        }
+        CHECK_EQ_INT(c.outstanding, 0);
+    }
+    printf("    %d allocations in one read; each made to fail: %d clean errors, no leak\n", total, failures);
+    CHECK_EQ_INT(failures, total);
+}
+
 int main(void) {
     printf("elastori FOLD tests\n");
     RUN(test_shared_files_load_or_are_refused);
@@ -335,5 +381,6 @@ int main(void) {
     RUN(test_frames);
     RUN(test_bad_input);
     RUN(test_actuation);
+    RUN(test_reader_allocation_failures);
     return HARNESS_REPORT();
 }
