@@ -368,6 +368,12 @@ ELASTORI_API void elastori_get_z(const elastori_model *m, elastori_real *z);
 ELASTORI_API elastori_result elastori_set_z(elastori_model *m, const elastori_real *z);
 ELASTORI_API elastori_result elastori_residual(elastori_model *m, const elastori_real *z, elastori_real *r);
 ELASTORI_API elastori_result elastori_jacobian_dense(elastori_model *m, const elastori_real *z, elastori_real *C);
+/* The non-zeros of C at state z (NULL: the current one), any back-end: rows in the order of
+   elastori_residual, columns in the order of z. Writes at most cap entries and returns how
+   many there are (call with cap 0 to count). */
+ELASTORI_API int elastori_jacobian_triplets(elastori_model *m, const elastori_real *z, int *rows, int *cols, elastori_real *vals, int cap);
+/* The drag vector d0 the next frame would project (internal units, clamped to max_step). */
+ELASTORI_API elastori_result elastori_drag_vector(elastori_model *m, const elastori_settings *s, elastori_real *d0);
 /* d = (I - C+ C) d0 at the current state, in internal units. */
 ELASTORI_API elastori_result elastori_project(elastori_model *m, const elastori_settings *s,
                                               const elastori_real *d0, elastori_real *d);
@@ -3151,6 +3157,63 @@ ELASTORI_DEF elastori_result elastori_jacobian_dense(elastori_model *m, const el
     elastori__dense_from_blocks(m, m->CT);
     for (j = 0; j < rows; ++j)
         for (i = 0; i < m->n; ++i) C[(size_t)i * (size_t)rows + (size_t)j] = m->CT[(size_t)j * (size_t)m->n + (size_t)i];
+    return ELASTORI_OK;
+}
+
+
+typedef struct elastori__triplets {
+    int *rows, *cols, n, cap;
+    elastori__r *vals;
+} elastori__triplets;
+
+static void elastori__emit(elastori__triplets *t, int r, int c, elastori__r v) {
+    if (v == 0) return;
+    if (t->n < t->cap) { t->rows[t->n] = r; t->cols[t->n] = c; t->vals[t->n] = v; }
+    t->n++;
+}
+
+ELASTORI_DEF int elastori_jacobian_triplets(elastori_model *m, const elastori_real *z, int *rows, int *cols, elastori_real *vals, int cap) {
+    elastori__triplets t;
+    int u, p, k, l, e, i, q, row = 0;
+    if (!m || cap < 0 || (cap > 0 && (!rows || !cols || !vals))) return -1;
+    t.rows = rows; t.cols = cols; t.vals = vals; t.n = 0; t.cap = cap;
+    elastori__jacobian_blocks(m, z ? z : m->z);
+    for (u = 0; u < m->nv; ++u) {
+        if (m->support[u]) continue;
+        for (p = m->nb_start[u]; p < m->nb_start[u + 1]; ++p)
+            for (k = 0; k < 3; ++k)
+                for (l = 0; l < 3; ++l) elastori__emit(&t, row + k, 3 * m->nb[p] + l, m->xblk[9 * p + 3 * k + l]);
+        for (p = m->vedge_start[u]; p < m->vedge_start[u + 1]; ++p) {
+            e = m->vedge[p];
+            for (k = 0; k < 3; ++k) elastori__emit(&t, row + k, 3 * m->nv + e, m->edge_v[2 * e] == u ? m->wvec[3 * e + k] : -m->wvec[3 * e + k]);
+        }
+        for (i = 0; i < m->nrigid; ++i) {
+            const int *hv = m->hinge[m->rigid[i]].v;
+            for (q = 0; q < 4; ++q)
+                if (hv[q] == u) for (k = 0; k < 3; ++k) elastori__emit(&t, row + k, 3 * m->nv + m->ne + i, m->gvec[12 * i + 3 * q + k]);
+        }
+        row += 3;
+    }
+    for (e = 0; e < m->ne; ++e, ++row)
+        for (k = 0; k < 3; ++k) {
+            elastori__emit(&t, row, 3 * m->edge_v[2 * e + 1] + k, m->wvec[3 * e + k]);
+            elastori__emit(&t, row, 3 * m->edge_v[2 * e] + k, -m->wvec[3 * e + k]);
+        }
+    for (i = 0; i < m->nanchors; ++i)
+        for (k = 0; k < 3; ++k, ++row) elastori__emit(&t, row, 3 * m->anchor_vertex[i] + k, 1);
+    for (i = 0; i < m->nrigid; ++i, ++row) {
+        const int *hv = m->hinge[m->rigid[i]].v;
+        for (q = 0; q < 4; ++q)
+            for (k = 0; k < 3; ++k) elastori__emit(&t, row, 3 * hv[q] + k, m->gvec[12 * i + 3 * q + k]);
+    }
+    return t.n;
+}
+
+ELASTORI_DEF elastori_result elastori_drag_vector(elastori_model *m, const elastori_settings *settings, elastori_real *d0) {
+    elastori_settings s;
+    if (!m || !d0) return ELASTORI_ERROR_INVALID_ARGUMENT;
+    s = elastori__settings(settings);
+    elastori__drag_vector(m, s.max_step / (elastori__r)s.sub_steps, d0);
     return ELASTORI_OK;
 }
 

@@ -42,6 +42,9 @@ typedef struct options {
 static void usage(FILE *f) {
     fputs("usage: elastori solve SCENE [OPTIONS]   run the frames, write the final state\n"
           "       elastori info  SCENE [OPTIONS]   print one JSON object (counts, rank, nullity)\n"
+          "       elastori jacobian SCENE [OPTIONS] --out C.mtx   run the frames, write C at the final\n"
+          "                state (Matrix Market) and beside it C_d0.mtx (the drag vector) and C_r.mtx\n"
+          "                (the residual), internal units\n"
           "SCENE:   --miura MxN[:a,b,sector_deg,tilt_deg] | --eggbox MxN[:pitch,height]\n"
           "         | --fold FILE [--frame K]   add --flat for the flat (bifurcation) state\n"
           "OPTIONS: --support I,J,...  --anchor I,J,... (pinned where they are)\n"
@@ -133,7 +136,8 @@ static void parse(int argc, char **argv, options *o) {
     if (argc < 2) { usage(stderr); exit(2); }
     o->command = argv[1];
     if (!strcmp(o->command, "-h") || !strcmp(o->command, "--help")) { usage(stdout); exit(0); }
-    if (strcmp(o->command, "solve") && strcmp(o->command, "info")) die(o->command, "unknown command (solve or info)");
+    if (strcmp(o->command, "solve") && strcmp(o->command, "info") && strcmp(o->command, "jacobian"))
+        die(o->command, "unknown command (solve, info or jacobian)");
     for (i = 2; i < argc; ++i) {
         const char *a = argv[i];
         double par[8];
@@ -212,6 +216,40 @@ static void parse(int argc, char **argv, options *o) {
 
 static int write_file(void *user, const char *bytes, size_t len) {
     return fwrite(bytes, 1, len, (FILE *)user) == len ? 0 : 1;
+}
+
+/* C as coordinate real general, d0 and r as array real general: what other solvers read */
+static void write_jacobian(elastori_model *m, const elastori_settings *s, const char *path) {
+    int n = elastori_unknown_count(m), rows = elastori_equation_count(m), cnt = elastori_jacobian_triplets(m, NULL, NULL, NULL, NULL, 0), i;
+    int *ri = (int *)malloc(sizeof(int) * (size_t)(cnt + 1)), *ci = (int *)malloc(sizeof(int) * (size_t)(cnt + 1));
+    elastori_real *v = (elastori_real *)malloc(sizeof(elastori_real) * (size_t)(cnt + 1));
+    elastori_real *d0 = (elastori_real *)malloc(sizeof(elastori_real) * (size_t)n), *r = (elastori_real *)malloc(sizeof(elastori_real) * (size_t)rows);
+    char stem[1024], name[1100];
+    FILE *fp;
+    size_t len = strlen(path);
+    if (!ri || !ci || !v || !d0 || !r) die("jacobian", "out of memory");
+    if (len >= sizeof stem) die("--out", "path too long");
+    strcpy(stem, path);
+    if (len > 4 && !strcmp(stem + len - 4, ".mtx")) stem[len - 4] = 0;
+    elastori_jacobian_triplets(m, NULL, ri, ci, v, cnt);
+    elastori_drag_vector(m, s, d0);
+    elastori_residual(m, NULL, r);
+    if (!(fp = fopen(path, "w"))) die("--out", "cannot open the file for writing");
+    fprintf(fp, "%%%%MatrixMarket matrix coordinate real general\n%% elastori: C = dr/dz at the final state\n%d %d %d\n", rows, n, cnt);
+    for (i = 0; i < cnt; ++i) fprintf(fp, "%d %d %.17g\n", ri[i] + 1, ci[i] + 1, (double)v[i]);
+    if (fclose(fp)) die("--out", "write failed");
+    snprintf(name, sizeof name, "%s_d0.mtx", stem);
+    if (!(fp = fopen(name, "w"))) die("--out", "cannot write the drag vector");
+    fprintf(fp, "%%%%MatrixMarket matrix array real general\n%% elastori: drag vector d0 (unknowns)\n%d 1\n", n);
+    for (i = 0; i < n; ++i) fprintf(fp, "%.17g\n", (double)d0[i]);
+    if (fclose(fp)) die("--out", "write failed");
+    snprintf(name, sizeof name, "%s_r.mtx", stem);
+    if (!(fp = fopen(name, "w"))) die("--out", "cannot write the residual");
+    fprintf(fp, "%%%%MatrixMarket matrix array real general\n%% elastori: residual r (equations)\n%d 1\n", rows);
+    for (i = 0; i < rows; ++i) fprintf(fp, "%.17g\n", (double)r[i]);
+    if (fclose(fp)) die("--out", "write failed");
+    printf("wrote %s (%d x %d, %d non-zeros) and %s_d0.mtx, %s_r.mtx\n", path, rows, n, cnt, stem, stem);
+    free(ri); free(ci); free(v); free(d0); free(r);
 }
 
 static void print_info_json(const elastori_info *info, int frames, int iterations) {
@@ -357,7 +395,10 @@ int main(int argc, char **argv) {
         iterations += info.newton_iterations;
         if (info.status == ELASTORI_STATUS_NON_FINITE) break;
     }
-    if (o.out) {
+    if (!strcmp(o.command, "jacobian")) {
+        if (!o.out) die("jacobian", "needs --out FILE.mtx");
+        write_jacobian(m, &o.settings, o.out);
+    } else if (o.out) {
         FILE *fp = fopen(o.out, "wb");
         if (!fp) die("--out", "cannot open the file for writing");
         if (elastori_write_fold(m, write_file, fp, "elastori 0.1.0") != ELASTORI_OK || fclose(fp) != 0) die("--out", "write failed");

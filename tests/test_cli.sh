@@ -34,6 +34,13 @@ nvl=$(grep -c '^v ' "$tmp/o.obj"); nfl=$(grep -c '^f ' "$tmp/o.obj")
 [ "$nvl" -eq 16 ] && [ "$nfl" -eq 18 ] && ok || no "obj: expected 16 v and 18 f lines, got $nvl and $nfl"
 out=$($bin solve --miura 4x4 --fold-percent 100)
 expect "miura folds from flat to its rigid angles" "$out" 'folded to 100% of the targets'
+out=$($bin jacobian --miura 4x4 --support 0,2,4,20,22,24 --drag 0:0,0,1 --frames 2 --solver sparse --out "$tmp/C.mtx")
+expect "jacobian export" "$out" '(113 x 131, '
+nnz=$(printf '%s' "$out" | sed -n 's/.*(113 x 131, \([0-9]*\) non-zeros).*/\1/p')
+[ -n "$nnz" ] && [ "$(sed -n 3p "$tmp/C.mtx")" = "113 131 $nnz" ] && ok || no "C.mtx header"
+[ "$(grep -c . "$tmp/C.mtx")" -eq $((nnz + 3)) ] && ok || no "C.mtx has its $nnz entries"
+[ "$(sed -n 3p "$tmp/C_d0.mtx")" = "131 1" ] && ok || no "C_d0.mtx size line"
+[ "$(grep -c . "$tmp/C_r.mtx")" -eq 116 ] && ok || no "C_r.mtx has 113 values"
 out=$($bin solve --miura 3x3 --anchor 5 --drag 5:9,9,9 --frames 2)
 expect "anchored vertex does not follow a drag" "$out" 'status converged'
 

@@ -609,6 +609,27 @@ static void test_fold_angles_extremes(void) {
     elastori_model_destroy(m);
 }
 
+/* The triplet export equals the dense Jacobian entry for entry. */
+static void test_jacobian_triplets(void) {
+    scene s;
+    int n, rows, cnt, i, *ri, *ci;
+    real *C, *v, *D;
+    double worst = 0;
+    make_generic_miura(&s, 3, 3);
+    n = elastori_unknown_count(s.m); rows = elastori_equation_count(s.m);
+    cnt = elastori_jacobian_triplets(s.m, NULL, NULL, NULL, NULL, 0);
+    ri = (int *)malloc(sizeof(int) * (size_t)cnt); ci = (int *)malloc(sizeof(int) * (size_t)cnt); v = (real *)malloc(sizeof(real) * (size_t)cnt);
+    C = (real *)calloc((size_t)n * rows, sizeof(real)); D = (real *)malloc(sizeof(real) * (size_t)n * rows);
+    CHECK_EQ_INT(elastori_jacobian_triplets(s.m, NULL, ri, ci, v, cnt), cnt);
+    for (i = 0; i < cnt; ++i) { CHECK(ri[i] >= 0 && ri[i] < rows && ci[i] >= 0 && ci[i] < n); C[(size_t)ci[i] * rows + ri[i]] += v[i]; }
+    elastori_jacobian_dense(s.m, NULL, D);
+    for (i = 0; i < n * rows; ++i) if (fabs(C[i] - D[i]) > worst) worst = fabs(C[i] - D[i]);
+    printf("    %d non-zeros, max difference to the dense Jacobian %.1e\n", cnt, worst);
+    CHECK(worst == 0);
+    free(ri); free(ci); free(v); free(C); free(D);
+    scene_free(&s);
+}
+
 int main(void) {
     printf("elastori core tests (%s)\n", sizeof(real) == 4 ? "float" : "double");
     RUN(test_bending_forces_are_energy_gradient);
@@ -627,5 +648,6 @@ int main(void) {
     RUN(test_rigid_miura_relation);
     RUN(test_dense_projection_and_min_norm);
     RUN(test_fold_angles_extremes);
+    RUN(test_jacobian_triplets);
     return HARNESS_REPORT();
 }
