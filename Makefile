@@ -13,7 +13,7 @@ FOLD_DIR ?= $(abspath ../shared/fold)
 HAVE_CXX := $(shell command -v $(CXX) >/dev/null 2>&1 && echo yes)
 HAVE_BLAS := $(shell $(CC) tests/probe_blas.c -o /dev/null -lopenblas 2>/dev/null && echo yes)
 
-.PHONY: all demo examples pictures test check-builds check-embedded bench bench-quick fuzz clean
+.PHONY: all demo examples pictures test check-builds check-embedded bench bench-quick bench-peers fuzz clean
 
 all: $(B)/elastori examples
 
@@ -142,6 +142,18 @@ endif
 bench: $(BENCH_BINS)
 	sh bench/run.sh $(B) > bench/RESULTS.md.tmp && mv bench/RESULTS.md.tmp bench/RESULTS.md
 	@echo "wrote bench/RESULTS.md and bench/residual_vs_time.svg"
+HAVE_LAPACKE := $(shell printf '' | $(CC) -x c -E -include lapacke.h - >/dev/null 2>&1 && echo yes)
+bench-peers: | $(B)
+	@if [ "$(HAVE_LAPACKE)" != yes ] || [ "$(HAVE_BLAS)" != yes ]; then \
+	    echo "bench-peers: LAPACKE or OpenBLAS missing: apt-get install liblapacke-dev libopenblas-dev"; exit 0; fi; \
+	$(CC) -std=c99 $(BENCHFLAGS) -Wno-unused-function bench/peers/lapack_peer.c -o $(B)/lapack_peer -llapacke -lopenblas $(LDLIBS) && \
+	$(CC) -std=c99 $(BENCHFLAGS) -Wno-unused-function -DELASTORI_USE_BLAS bench/peers/lapack_peer.c -o $(B)/lapack_peer_blas -llapacke -lopenblas $(LDLIBS) && \
+	{ echo "# elastori against LAPACK on the same projection and Newton step"; echo; \
+	  echo "Made by \`make bench-peers\` on $$(date -u '+%Y-%m-%d %H:%M UTC'), OPENBLAS_NUM_THREADS=1; see bench/peers/lapack_peer.c for the scene and metric."; \
+	  echo "Not measured yet: SuiteSparseQR min2norm and scipy lsqr/lsmr (bench/peers has no driver for them)."; echo; \
+	  OPENBLAS_NUM_THREADS=1 ./$(B)/lapack_peer; echo; OPENBLAS_NUM_THREADS=1 ./$(B)/lapack_peer_blas | grep elastori; } > bench/PEERS.md; \
+	cat bench/PEERS.md
+
 bench-quick: $(B)/bench
 	./$(B)/bench --quick
 
