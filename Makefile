@@ -124,7 +124,7 @@ $(B)/fuzz_fold: tests/fuzz/fuzz_fold.c $(HDR) | $(B)
 fuzz: $(B)/fuzz_fold
 	mkdir -p $(B)/fuzz-corpus
 	if [ -d "$(FOLD_DIR)" ]; then cp $(FOLD_DIR)/*.fold $(B)/fuzz-corpus/ 2>/dev/null || true; else echo "fuzz: $(FOLD_DIR) absent, starting from an empty corpus"; fi
-	./$(B)/fuzz_fold -max_total_time=$(FUZZ_SECONDS) -max_len=65536 -timeout=10 -rss_limit_mb=2048 $(B)/fuzz-corpus
+	./$(B)/fuzz_fold -seed=1 -max_total_time=$(FUZZ_SECONDS) -max_len=65536 -timeout=10 -rss_limit_mb=2048 $(B)/fuzz-corpus
 	@echo "fuzz: $(FUZZ_SECONDS) s without a crash, leak or hang"
 
 # --- benchmark: writes bench/RESULTS.md and bench/residual_vs_time.svg ---------------------
