@@ -356,14 +356,16 @@ ELASTORI_API elastori_result elastori_set_positions(elastori_model *m, const ela
 /* Residuals of the current state (fills the residual fields of info; status CONVERGED if all
    are below settings->tolerance). */
 ELASTORI_API elastori_result elastori_evaluate(elastori_model *m, const elastori_settings *s, elastori_info *info);
-/* Rank and nullity of C at the current state (one factorization). */
+/* Rank and nullity of C at the current state (one factorization). Dense back-end only: the
+   others return ELASTORI_ERROR_INVALID_ARGUMENT (build a dense model of the same mesh to ask). */
 ELASTORI_API elastori_result elastori_rank(elastori_model *m, const elastori_settings *s, int *rank, int *nullity);
 
 /* --- internal-unit access (tests, exporters, other solvers) ---
    z has elastori_unknown_count() entries: x / lbar from the rest centroid (3 V), force densities
    s w lbar^2 / kref (E), rigid moments s mu / kref; r has elastori_equation_count() rows in the
    order: equilibrium of each non-support vertex (3, ascending), lengths (E), anchors (3 each, by
-   vertex), rigid hinges. C is stored column-major (ld = rows). */
+   vertex), rigid hinges. C is stored column-major (ld = rows); elastori_jacobian_dense needs
+   the dense back-end, elastori_jacobian_triplets works with every back-end. */
 ELASTORI_API void elastori_get_z(const elastori_model *m, elastori_real *z);
 ELASTORI_API elastori_result elastori_set_z(elastori_model *m, const elastori_real *z);
 ELASTORI_API elastori_result elastori_residual(elastori_model *m, const elastori_real *z, elastori_real *r);
