@@ -291,6 +291,11 @@ ELASTORI_API elastori_result elastori_scene_generate(const elastori_scene_params
                                                      int *face_sizes, int *face_vertices,
                                                      elastori_model_desc *desc, elastori_error *err);
 
+/* The boundary cycle of a grid scene (MIURA, EGGBOX, QUAD_GRID: 2 (m + n) vertices,
+   counter-clockwise from vertex 0), for choosing supports along it. Writes at most cap
+   vertices; returns the cycle's length, or -1 for scenes that are not grids. */
+ELASTORI_API int elastori_scene_boundary(const elastori_scene_params *p, int *out, int cap);
+
 /* --- lifetime --- */
 ELASTORI_API elastori_result elastori_model_size(const elastori_model_desc *desc, size_t *bytes, elastori_error *err);
 ELASTORI_API elastori_result elastori_model_init(const elastori_model_desc *desc, void *buffer, size_t bytes,
@@ -804,6 +809,20 @@ ELASTORI_DEF elastori_result elastori_scene_counts(const elastori_scene_params *
         return elastori__fail(err, ELASTORI_ERROR_INVALID_ARGUMENT, "scene: %lld vertices is too many", v);
     *nv = (int)v; *nf = (int)f; *ni = (int)idx;
     return ELASTORI_OK;
+}
+
+ELASTORI_DEF int elastori_scene_boundary(const elastori_scene_params *p, int *out, int cap) {
+    int c = 0, i, j, m, n;
+    if (!p || (p->kind != ELASTORI_SCENE_MIURA && p->kind != ELASTORI_SCENE_EGGBOX && p->kind != ELASTORI_SCENE_QUAD_GRID) || p->m < 1 || p->n < 1)
+        return -1;
+    m = p->m; n = p->n;
+#define ELASTORI__PUT(v) do { if (out && c < cap) out[c] = (v); ++c; } while (0)
+    for (i = 0; i <= m; ++i) ELASTORI__PUT(i);
+    for (j = 1; j <= n; ++j) ELASTORI__PUT(j * (m + 1) + m);
+    for (i = m - 1; i >= 0; --i) ELASTORI__PUT(n * (m + 1) + i);
+    for (j = n - 1; j >= 1; --j) ELASTORI__PUT(j * (m + 1));
+#undef ELASTORI__PUT
+    return c;
 }
 
 static void elastori__grid_quads(int m, int n, int *sizes, int *fv) {

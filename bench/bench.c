@@ -45,15 +45,6 @@ typedef struct run_result {
     double drift;                                /* for the linear-tolerance trade */
 } run_result;
 
-static int boundary_cycle(int m, int n, int *out) {
-    int c = 0, i, j;
-    for (i = 0; i <= m; ++i) out[c++] = i;
-    for (j = 1; j <= n; ++j) out[c++] = j * (m + 1) + m;
-    for (i = m - 1; i >= 0; --i) out[c++] = n * (m + 1) + i;
-    for (j = n - 1; j >= 1; --j) out[c++] = j * (m + 1);
-    return c;
-}
-
 static elastori_model *make_scene(elastori_scene_kind kind, int size, elastori_solver solver, int *sup,
                                   real **coords_out, int **sizes_out, int **fv_out) {
     elastori_scene_params p;
@@ -70,7 +61,7 @@ static elastori_model *make_scene(elastori_scene_kind kind, int size, elastori_s
     if (elastori_scene_generate(&p, *coords_out, *sizes_out, *fv_out, &d, &err)) return NULL;
     d.solver = solver;
     if (elastori_model_create(&d, NULL, &m, &err)) { fprintf(stderr, "bench: %s\n", err.message); return NULL; }
-    c = boundary_cycle(size, size, cyc);
+    c = elastori_scene_boundary(&p, cyc, 1024);
     for (i = 0; i < 6; ++i) { sup[i] = cyc[(long)i * c / 6]; elastori_set_support(m, sup[i], 1); }
     return m;
 }

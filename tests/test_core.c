@@ -240,8 +240,10 @@ static void test_counts_eggbox(void) {
 static void test_counts_bar_framework(void) {
     scene s;
     elastori_scene_params p = scene_params(ELASTORI_SCENE_MIURA, 4, 3);
-    int v, n0 = 2 * (4 + 3);
+    int v, n0 = 2 * (4 + 3), cyc[14];
     scene_make(&s, &p, NULL, NULL);
+    CHECK_EQ_INT(elastori_scene_boundary(&p, cyc, 14), n0);
+    CHECK(cyc[0] == 0 && cyc[4] == 4 && cyc[7] == 19 && cyc[13] == 5); /* corners (0,0), (4,0), (4,3); (0,1) */
     for (v = 0; v < elastori_vertex_count(s.m); ++v) elastori_set_support(s.m, v, 1);
     CHECK_EQ_INT(nullity_of(s.m), elastori_edge_count(s.m) + 6 + n0 - 3);
     scene_free(&s);

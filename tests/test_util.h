@@ -47,19 +47,13 @@ static inline void scene_free(scene *s) {
     memset(s, 0, sizeof *s);
 }
 
-/* Vertices of the boundary cycle of an m x n grid scene, counter-clockwise from vertex 0. */
-static inline int grid_boundary(int m, int n, int *out) {
-    int c = 0, i, j;
-    for (i = 0; i <= m; ++i) out[c++] = i;
-    for (j = 1; j <= n; ++j) out[c++] = j * (m + 1) + m;
-    for (i = m - 1; i >= 0; --i) out[c++] = n * (m + 1) + i;
-    for (j = n - 1; j >= 1; --j) out[c++] = j * (m + 1);
-    return c;
-}
-
 /* k supports evenly spaced on the boundary cycle (as in anchors/peer-solves.md). */
 static inline void grid_supports_even(elastori_model *mod, int m, int n, int k, int *chosen) {
-    int cyc[4096], c = grid_boundary(m, n, cyc), i;
+    elastori_scene_params p;
+    int cyc[4096], c, i;
+    memset(&p, 0, sizeof p);
+    p.kind = ELASTORI_SCENE_MIURA; p.m = m; p.n = n;
+    c = elastori_scene_boundary(&p, cyc, 4096);
     for (i = 0; i < k; ++i) {
         int v = cyc[(long)i * c / k];
         elastori_set_support(mod, v, 1);

@@ -55,7 +55,7 @@ int main(int argc, char **argv) {
     int sizes[3] = {4, 8, 16}, si, nsizes = argc > 1 && !strcmp(argv[1], "--quick") ? 2 : 3;
     printf("| Miura | unknowns | problem | solver | median ms | accuracy | difference to dgelsd |\n|---|---|---|---|---|---|---|\n");
     for (si = 0; si < nsizes; ++si) {
-        int nn = sizes[si], nv, nf, ni, n, rows, cnt, i, k, rep, cyc[128], c = 0, sup[6];
+        int nn = sizes[si], nv, nf, ni, n, rows, cnt, i, k, rep, cyc[128], c, sup[6];
         elastori_scene_params p;
         elastori_model_desc d;
         elastori_model *m;
@@ -71,10 +71,7 @@ int main(int argc, char **argv) {
         fs = (int *)malloc(sizeof(int) * (size_t)nf); fv = (int *)malloc(sizeof(int) * (size_t)ni);
         elastori_scene_generate(&p, X, fs, fv, &d, &err);
         if (elastori_model_create(&d, NULL, &m, &err)) { fprintf(stderr, "%s\n", err.message); return 1; }
-        for (i = 0; i <= nn; ++i) cyc[c++] = i;
-        for (i = 1; i <= nn; ++i) cyc[c++] = i * (nn + 1) + nn;
-        for (i = nn - 1; i >= 0; --i) cyc[c++] = nn * (nn + 1) + i;
-        for (i = nn - 1; i >= 1; --i) cyc[c++] = i * (nn + 1);
+        c = elastori_scene_boundary(&p, cyc, 128);
         for (i = 0; i < 6; ++i) { sup[i] = cyc[(long)i * c / 6]; elastori_set_support(m, sup[i], 1); }
         for (k = 0; k < 3; ++k) { /* the generic state of the peers' scene */
             elastori_info info;
