@@ -695,7 +695,7 @@ struct elastori_model {
     elastori__r sp_last_ratio;
     /* CG back-end: dual (warm start), Krylov vectors over the rows and the unknowns, row scaling */
     elastori__r *cg_y, *cg_r, *cg_z, *cg_p, *cg_q, *cg_diag, *cg_v, *cg_w, *cg_t;
-    int cg_iterations_cap, cg_last_iterations;
+    int cg_iterations_cap;
     int sp_N, sp_nnzL;
     int *sp_perm, *sp_pinv, *sp_Kp, *sp_Ki, *sp_map, *sp_parent, *sp_Lp, *sp_Li, *sp_flag, *sp_pattern, *sp_stack, *sp_Lnz;
     elastori__r *sp_Kx, *sp_Lx, *sp_D, *sp_y, *sp_b, *sp_s, *sp_t, *sp_rhs, *sp_full;
@@ -2201,9 +2201,9 @@ static int elastori__dense_factor_at(elastori_model *m, const elastori__r *z, el
 /* ---------------------------------------------------------------------------------------- */
 
 typedef struct elastori__nd_ctx {
-    const elastori__r *pos;   /* 3 per group */
+    const elastori__r *pos;   /* 3 per vertex */
     const int *adj_start, *adj;
-    signed char *side;        /* per group: -1 outside the current part, 0 left, 1 right */
+    signed char *side;        /* per vertex: -1 outside the current part, 0 left, 1 right */
     int *out, nout;
 } elastori__nd_ctx;
 
@@ -2317,7 +2317,7 @@ static void elastori__place_entry(void *ctx, int r, int c, int slot) {
 /* Ordering, pattern of the permuted upper triangle, elimination tree and column counts, and
    the factor's storage. Everything is sized here, once. */
 static elastori_result elastori__sparse_analyse(elastori_model *m, elastori__arena *a) {
-    int V = m->nv, E = m->ne, R = m->nrigid, G = V + E + R, N, g, u, e, i, k, p, nent;
+    int V = m->nv, E = m->ne, R = m->nrigid, N, g, u, e, i, k, p, nent;
     int *adj_start, *adj, *fill, *idx;
     elastori__r *pos;
     elastori__nd_ctx nd;
@@ -2329,7 +2329,6 @@ static elastori_result elastori__sparse_analyse(elastori_model *m, elastori__are
        adds no fill beyond the vertex graph. Then the vertex groups (x_u, equilibrium of u) in
        geometric nested dissection of the vertex graph (two vertices are adjacent when they
        share an edge or a hinge in the pattern). */
-    (void)G;
     adj_start = (int *)elastori__take(a, (size_t)V + 1, sizeof(int));
     fill = (int *)elastori__take(a, (size_t)V + 1, sizeof(int));
     idx = (int *)elastori__take(a, (size_t)V, sizeof(int));
@@ -2596,7 +2595,7 @@ static elastori__r elastori__dotn(const elastori__r *a, const elastori__r *b, in
 }
 
 /* d = d0 - C^T y with (C C^T) y = C d0 by preconditioned CG from the kept y. Returns the
-   iterations; sets cg_last_iterations. */
+   iterations. */
 static int elastori__cg_project(elastori_model *m, const elastori__r *d0, elastori__r *d, elastori__r tol, int maxit) {
     int R = elastori__full_rows(m), n = m->n, it, i;
     if (tol < 64 * ELASTORI__EPS) tol = 64 * ELASTORI__EPS;
@@ -2626,7 +2625,6 @@ static int elastori__cg_project(elastori_model *m, const elastori__r *d0, elasto
     }
     elastori__apply_CT(m, y, t);
     for (i = 0; i < n; ++i) d[i] = d0[i] - t[i];
-    m->cg_last_iterations = it;
     return it;
 }
 
@@ -2757,7 +2755,6 @@ static elastori__r elastori__min_norm(elastori_model *m, elastori__r *rhs, elast
         elastori__r inc;
         elastori__rows_to_full(m, rhs, m->cg_p);
         inc = elastori__cg_lsqr(m, m->cg_p, dz, tol, m->cg_iterations_cap, &it);
-        m->cg_last_iterations = it;
         if (info) info->refinements += it;
         return inc;
     }

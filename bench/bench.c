@@ -77,7 +77,7 @@ static void move(elastori_model *m, int v, double dx, double dy, double dz) {
 
 static void run_scene(elastori_scene_kind kind, int size, elastori_solver solver, int frames, real linear_tol, run_result *out,
                       real *final_x) {
-    real *coords, *x;
+    real *coords;
     int *sizes, *fv, sup[6], f, i, k;
     elastori_model *m = make_scene(kind, size, solver, sup, &coords, &sizes, &fv);
     elastori_settings s;
@@ -138,8 +138,6 @@ static void run_scene(elastori_scene_kind kind, int size, elastori_solver solver
         elastori_set_z(m, z0);
         free(z0);
     }
-    x = NULL;
-    (void)x;
     free(times);
     elastori_model_destroy(m);
     free(coords); free(sizes); free(fv);
