@@ -13,7 +13,7 @@ FOLD_DIR ?= $(abspath ../shared/fold)
 HAVE_CXX := $(shell command -v $(CXX) >/dev/null 2>&1 && echo yes)
 HAVE_BLAS := $(shell $(CC) tests/probe_blas.c -o /dev/null -lopenblas 2>/dev/null && echo yes)
 
-.PHONY: all demo examples pictures test check-builds check-embedded bench bench-quick bench-peers fuzz clean
+.PHONY: all demo examples pictures test check-builds check-embedded bench bench-quick bench-peers fuzz web test-web clean
 
 all: $(B)/elastori examples
 
@@ -116,6 +116,27 @@ check-embedded: | $(B)
 	        { echo "check-embedded: the Cortex-M4F run differs from the host"; exit 1; }; \
 	    else echo "check-embedded: qemu-system-arm absent, the Cortex-M4F binary was built but not run"; fi; \
 	else echo "check-embedded: $(ARMCC) absent (apt-get install gcc-arm-none-eabi libnewlib-arm-none-eabi), Cortex-M4F build skipped"; fi
+
+# --- the browser demo: clang's wasm32-wasi target with Debian's wasi-libc -------------------
+# build/web/ is the whole site (index.html, app.js, elastori.wasm): serve it with any static server.
+WASMCC ?= clang
+WASMFLAGS = --target=wasm32-wasi -std=c99 -Wall -Wextra -Werror -O2 -nostartfiles -Wl,--no-entry -Wl,--strip-all
+web: $(B)/web/elastori.wasm $(B)/web/index.html $(B)/web/app.js
+$(B)/web/elastori.wasm: web/elastori_web.c $(HDR)
+	@mkdir -p $(B)/web
+	@$(WASMCC) --target=wasm32-wasi -print-libgcc-file-name >/dev/null 2>&1 && test -f /usr/lib/wasm32-wasi/libc.a || \
+	    { echo "web: needs clang, lld, wasi-libc and libclang-rt-14-dev-wasm32 (apt-get install clang lld wasi-libc libclang-rt-14-dev-wasm32)"; exit 1; }
+	$(WASMCC) $(WASMFLAGS) web/elastori_web.c -o $@ -lm
+$(B)/web/%: web/%
+	@mkdir -p $(B)/web
+	cp $< $@
+$(B)/replay: web/replay.c web/elastori_web.c $(HDR) | $(B)
+	$(CC) $(WARN) $(CFLAGS) $< -o $@ $(LDLIBS)
+
+# drives the page in headless Chromium (Debian's chromium, playwright-core from npm)
+test-web: web $(B)/replay
+	cd web/test && npm ci --no-audit --no-fund --silent
+	node web/test/test_web.mjs $(B)/web $(B)/replay docs/web_demo.png "$(FOLD_DIR)"
 
 # --- fuzzing the FOLD reader (clang's libFuzzer): FUZZ_SECONDS of it, seeds from ../shared/fold --
 FUZZ_SECONDS ?= 60

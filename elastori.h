@@ -693,12 +693,14 @@ struct elastori_model {
     int sp_valid, sp_fresh, sp_refresh; /* kept factor: exists / is of the current blocks / refresh next */
     int sp_fresh_steps;                 /* refinement steps of the last solve with a fresh factor */
     elastori__r sp_last_ratio;
+    elastori__r sp_eps;                 /* regularization of the kept factor (0: the default) */
     /* CG back-end: dual (warm start), Krylov vectors over the rows and the unknowns, row scaling */
     elastori__r *cg_y, *cg_r, *cg_z, *cg_p, *cg_q, *cg_diag, *cg_v, *cg_w, *cg_t;
     int cg_iterations_cap;
     int sp_N, sp_nnzL;
     int *sp_perm, *sp_pinv, *sp_Kp, *sp_Ki, *sp_map, *sp_parent, *sp_Lp, *sp_Li, *sp_flag, *sp_pattern, *sp_stack, *sp_Lnz;
     elastori__r *sp_Kx, *sp_Lx, *sp_D, *sp_y, *sp_b, *sp_s, *sp_t, *sp_rhs, *sp_full;
+    elastori__r *sp_save, *sp_g;        /* n each: the eps ladder's fallback step and its normal residual */
     elastori__r qr_inconsistency;
     size_t memory;
     const elastori_allocator *alloc_used;
@@ -2416,6 +2418,8 @@ static elastori_result elastori__sparse_analyse(elastori_model *m, elastori__are
     m->sp_t = (elastori__r *)elastori__take(a, (size_t)N, sizeof(elastori__r));
     m->sp_rhs = (elastori__r *)elastori__take(a, (size_t)N, sizeof(elastori__r));
     m->sp_full = (elastori__r *)elastori__take(a, (size_t)N, sizeof(elastori__r));
+    m->sp_save = (elastori__r *)elastori__take(a, (size_t)m->n, sizeof(elastori__r));
+    m->sp_g = (elastori__r *)elastori__take(a, (size_t)m->n, sizeof(elastori__r));
     if (a->overflow) return ELASTORI_ERROR_BUFFER_TOO_SMALL;
     return ELASTORI_OK;
 }
@@ -2683,10 +2687,19 @@ static elastori__r elastori__cg_lsqr(elastori_model *m, const elastori__r *rhs, 
 /* Back-end dispatch: factor C at z, project a drag, take a minimum-norm Newton step         */
 /* ---------------------------------------------------------------------------------------- */
 
+/* The KKT matrix is regularized by eps: K_eps = [[I, C^T], [C, -eps I]]. Refinement with a
+   fresh factor removes the regularization at a rate of eps / (eps + sigma^2) per step for each
+   singular value sigma of C, so near a singular state (sigma^2 << eps) it stalls and Newton stops
+   converging. Then eps is lowered, a factor of 100 at a time down to ELASTORI__KKT_EPS_MIN (a
+   smaller eps makes refinement faster but least-squares solves on inconsistent rows less
+   accurate, by about machine epsilon / eps times cond(C)), and raised back one rung at a time
+   while fresh solves converge in a few steps. */
 #ifdef ELASTORI_FLOAT
 #define ELASTORI__KKT_EPS 1e-5f
+#define ELASTORI__KKT_EPS_MIN 1e-7f
 #else
 #define ELASTORI__KKT_EPS 1e-8
+#define ELASTORI__KKT_EPS_MIN 1e-14
 #endif
 
 /* Sparse factor policy: the LDL^T of an earlier state is kept as the refinement's
@@ -2694,9 +2707,12 @@ static elastori__r elastori__cg_lsqr(elastori_model *m, const elastori__r *rhs, 
    than ELASTORI__REFRESH_STEPS steps (for the next factorization request) or fails to converge
    (at once), and whenever supports, anchors, stiffness or the force-density scale change. */
 #define ELASTORI__REFRESH_STEPS 8
+#define ELASTORI__EASY_STEPS 3 /* a fresh solve this quick lets eps climb back a rung */
+
+static elastori__r elastori__kkt_eps(const elastori_model *m) { return m->sp_eps > 0 ? m->sp_eps : ELASTORI__KKT_EPS; }
 
 static int elastori__sparse_refactor(elastori_model *m) {
-    elastori__sparse_values(m, ELASTORI__KKT_EPS);
+    elastori__sparse_values(m, elastori__kkt_eps(m));
     m->factor_count++;
     m->sp_valid = elastori__ldl_factor(m);
     m->sp_fresh = m->sp_valid;
@@ -2720,13 +2736,52 @@ static int elastori__factor(elastori_model *m, const elastori__r *z, elastori__r
    stale factor, the factor is refreshed and the solve repeated. A stale solve that needs
    ELASTORI__REFRESH_STEPS more steps than a fresh one asks for a refresh at the next
    factorization request. */
-static int elastori__kkt_solve_kept(elastori_model *m, const elastori__r *b, elastori__r *s, elastori__r tol) {
-    int it = elastori__kkt_solve(m, b, s, tol), total = it;
-    if (m->sp_fresh) m->sp_fresh_steps = it;
-    else if (!(m->sp_last_ratio <= 100 * (tol > 256 * ELASTORI__EPS ? tol : 256 * ELASTORI__EPS))) {
-        if (elastori__sparse_refactor(m)) total += (m->sp_fresh_steps = elastori__kkt_solve(m, b, s, tol));
-    } else if (it > m->sp_fresh_steps + ELASTORI__REFRESH_STEPS) m->sp_refresh = 1;
+static int elastori__kkt_stalled(const elastori_model *m, elastori__r tol) {
+    return !(m->sp_last_ratio <= 100 * (tol > 256 * ELASTORI__EPS ? tol : 256 * ELASTORI__EPS));
+}
+
+/* Lowers eps while a solve with a fresh factor stalls. */
+static int elastori__kkt_lower_eps(elastori_model *m, const elastori__r *b, elastori__r *s, elastori__r tol) {
+    int total = 0;
+    while (m->sp_fresh && elastori__kkt_stalled(m, tol) && elastori__kkt_eps(m) > ELASTORI__KKT_EPS_MIN) {
+        m->sp_eps = elastori__kkt_eps(m) * (elastori__r)1e-2;
+        if (!elastori__sparse_refactor(m)) break;
+        total += elastori__kkt_solve(m, b, s, tol);
+    }
     return total;
+}
+
+/* One KKT solve with the kept factor; when it stops short of tol (by a factor of 100) with a
+   stale factor, the factor is refreshed and the solve repeated; with lower_eps, a fresh factor
+   that still stalls has its eps lowered (a consistent system, where that only helps). A stale
+   solve that needs ELASTORI__REFRESH_STEPS more steps than a fresh one asks for a refresh at
+   the next factorization request. */
+static int elastori__kkt_solve_kept(elastori_model *m, const elastori__r *b, elastori__r *s, elastori__r tol, int lower_eps) {
+    int it = elastori__kkt_solve(m, b, s, tol), total = it;
+    if (!m->sp_fresh) {
+        if (!elastori__kkt_stalled(m, tol)) {
+            if (it > m->sp_fresh_steps + ELASTORI__REFRESH_STEPS) m->sp_refresh = 1;
+            return total;
+        }
+        if (!elastori__sparse_refactor(m)) return total;
+        total += (it = elastori__kkt_solve(m, b, s, tol));
+    }
+    if (lower_eps && elastori__kkt_stalled(m, tol)) total += (it = elastori__kkt_lower_eps(m, b, s, tol));
+    m->sp_fresh_steps = it;
+    if (it <= ELASTORI__EASY_STEPS && m->sp_eps > 0 && m->sp_eps < ELASTORI__KKT_EPS) {
+        m->sp_eps *= 100; /* for the next refresh */
+        if (!(m->sp_eps < ELASTORI__KKT_EPS)) m->sp_eps = 0;
+    }
+    return total;
+}
+
+/* |C^T (C dz + rhs)|: how well dz solves the least-squares problem (rhs in full rows). */
+static elastori__r elastori__normal_residual(elastori_model *m, const elastori__r *rhs, const elastori__r *dz) {
+    int i, mr = elastori__full_rows(m);
+    elastori__apply_C(m, dz, m->sp_t);
+    for (i = 0; i < mr; ++i) m->sp_t[i] += rhs[i];
+    elastori__apply_CT(m, m->sp_t, m->sp_g);
+    return elastori__vnorm(m->sp_g, m->n);
 }
 
 /* d = (I - C+ C) d0: the unknown part of K0 [d; y] = [d0; 0]. */
@@ -2740,7 +2795,7 @@ static void elastori__project(elastori_model *m, const elastori__r *d0, elastori
     }
     memset(m->sp_rhs, 0, (size_t)m->sp_N * sizeof(elastori__r));
     memcpy(m->sp_rhs, d0, (size_t)m->n * sizeof(elastori__r));
-    it = elastori__kkt_solve_kept(m, m->sp_rhs, m->sp_s, tol);
+    it = elastori__kkt_solve_kept(m, m->sp_rhs, m->sp_s, tol, 1); /* C d0 is in the range of C */
     if (info) info->refinements += it;
     memcpy(d, m->sp_s, (size_t)m->n * sizeof(elastori__r));
 }
@@ -2761,9 +2816,24 @@ static elastori__r elastori__min_norm(elastori_model *m, elastori__r *rhs, elast
     elastori__rows_to_full(m, rhs, full);
     memset(m->sp_rhs, 0, (size_t)n * sizeof(elastori__r));
     for (i = 0; i < mr; ++i) m->sp_rhs[n + i] = -full[i];
-    it = elastori__kkt_solve_kept(m, m->sp_rhs, m->sp_s, tol);
+    it = elastori__kkt_solve_kept(m, m->sp_rhs, m->sp_s, tol, 0);
     if (info) info->refinements += it;
     memcpy(dz, m->sp_s, (size_t)n * sizeof(elastori__r));
+    if (m->sp_fresh && elastori__kkt_stalled(m, tol) && elastori__kkt_eps(m) > ELASTORI__KKT_EPS_MIN) {
+        /* Stalled with a fresh factor: near a singular state (a smaller eps helps), or rows that
+           contradict each other (a smaller eps only adds rounding). Keep the step that solves
+           the least-squares problem better, and the factor that made it. */
+        elastori__r eps0 = m->sp_eps, g0 = elastori__normal_residual(m, full, dz);
+        memcpy(m->sp_save, dz, (size_t)n * sizeof(elastori__r));
+        it = elastori__kkt_lower_eps(m, m->sp_rhs, m->sp_s, tol);
+        if (info) info->refinements += it;
+        memcpy(dz, m->sp_s, (size_t)n * sizeof(elastori__r));
+        if (!(elastori__normal_residual(m, full, dz) < g0)) {
+            memcpy(dz, m->sp_save, (size_t)n * sizeof(elastori__r));
+            m->sp_eps = eps0;
+            elastori__sparse_refactor(m);
+        }
+    }
     rn = elastori__vnorm(full, mr);
     if (!m->sp_fresh) {
         /* a stale factor that leaves most of the residual unexplained: refresh before the caller

@@ -263,6 +263,62 @@ static void test_matrix_free_agrees(void) {
     scene_free(&a); scene_free(&b);
 }
 
+/* A Miura-ori 6 x 6 on the Fig. 5 supports and its centre vertex, dragged at two corners, passes
+   close to a singular state (found in the browser demo; the dense back-end needs 4-5 Newton
+   iterations in frames 11 and 18 of the second drag). With eps fixed at 1e-8 the sparse
+   refinement stalled there in 50 of the 100 frames (Newton budget spent at residuals near
+   1e-10); with the eps ladder 1 frame ends with the budget spent (residual 2e-12, just above the
+   tolerance) and the next frames go on converged. Near such a state the back-ends' rounding is
+   amplified along the manifold: the final shapes differ by ~3e-4 (relative), not 1e-9. In float
+   the ladder cannot go low enough (floor 1e-7): 41 frames near the singular state end INFEASIBLE
+   (a known mislabel of the float sparse back-end, README), and only the finiteness of the
+   shape and the dense reference are checked. */
+static void test_near_singular_drag(void) {
+    const int supports[7] = {0, 6, 42, 48, 21, 27, 24}, dragged[2] = {0, 48}, frames[2] = {40, 60};
+    const double lift[2][3] = {{1.2, -0.8, -1.4}, {-0.26, 0.95, 1.13}};
+    real x[2][3 * 49];
+    int spent[2], finite[2], other[2], k;
+    elastori_info last[2];
+    for (k = 0; k < 2; ++k) {
+        scene s;
+        elastori_scene_params p = scene_params(ELASTORI_SCENE_MIURA, 6, 6);
+        int i, f, ph;
+        scene_make(&s, &p, k ? edit_sparse : NULL, NULL);
+        for (i = 0; i < 7; ++i) elastori_set_support(s.m, supports[i], 1);
+        spent[k] = other[k] = 0;
+        finite[k] = 1;
+        for (ph = 0; ph < 2; ++ph) {
+            real t[3];
+            int v = dragged[ph];
+            elastori_get_positions(s.m, x[k]);
+            for (i = 0; i < 3; ++i) t[i] = x[k][3 * v + i] + (real)lift[ph][i];
+            elastori_set_drag(s.m, v, t);
+            for (f = 0; f < frames[ph]; ++f) {
+                elastori_step(s.m, NULL, &last[k]);
+                spent[k] += last[k].status == ELASTORI_STATUS_BUDGET_SPENT;
+                other[k] += last[k].status != ELASTORI_STATUS_BUDGET_SPENT && last[k].status != ELASTORI_STATUS_CONVERGED;
+                finite[k] &= last[k].equilibrium_residual < 1;
+            }
+            elastori_clear_drag(s.m, v);
+        }
+        for (f = 0; f < 3; ++f) elastori_step(s.m, NULL, &last[k]); /* settle without a drag */
+        elastori_get_positions(s.m, x[k]);
+        scene_free(&s);
+    }
+    printf("    frames with the Newton budget spent: dense %d, sparse %d of 100 (other statuses: %d, %d; last: %s); final shapes differ by %.1e\n",
+           spent[0], spent[1], other[0], other[1], elastori_status_string(last[1].status), rel_diff(x[0], x[1], 3 * 49));
+    CHECK_EQ_INT(spent[0] + other[0], 0);
+    CHECK(finite[0]);
+    CHECK(vmaxabs(x[1], 3 * 49) < 100); /* finite and on the sheet */
+#ifndef ELASTORI_FLOAT
+    CHECK_LE(spent[1], 2);
+    CHECK_EQ_INT(other[1], 0);
+    CHECK(finite[1]);
+    CHECK_EQ_INT(last[1].status, ELASTORI_STATUS_CONVERGED);
+    CHECK_LE(rel_diff(x[0], x[1], 3 * 49), 1e-2);
+#endif
+}
+
 int main(void) {
     printf("elastori sparse back-end tests (%s)\n", sizeof(real) == 4 ? "float" : "double");
     RUN(test_agreement_with_dense);
@@ -270,6 +326,7 @@ int main(void) {
     RUN(test_large_miura);
     RUN(test_infeasible_anchors_sparse);
     RUN(test_pattern_is_fixed);
+    RUN(test_near_singular_drag);
     RUN(test_matrix_free_agrees);
     return HARNESS_REPORT();
 }
