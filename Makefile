@@ -156,7 +156,10 @@ $(B)/bench_float: bench/bench.c $(HDR) | $(B)
 	$(CC) $(WARN) -Wno-unused-function $(BENCHFLAGS) -DELASTORI_FLOAT $< -o $@ $(LDLIBS)
 $(B)/bench_blas: bench/bench.c $(HDR) | $(B)
 	$(CC) $(WARN) -Wno-unused-function $(BENCHFLAGS) -DELASTORI_USE_BLAS $< -o $@ -lopenblas $(LDLIBS)
-BENCH_BINS = $(B)/bench $(B)/bench_float
+# for callgrind: valgrind does not decode the AVX-512 that -march=native emits on this machine
+$(B)/bench_count: bench/bench.c $(HDR) | $(B)
+	$(CC) -std=c99 -Wall -Wextra -pedantic -Werror -Wno-unused-function -O2 -DNDEBUG $< -o $@ $(LDLIBS)
+BENCH_BINS = $(B)/bench $(B)/bench_float $(B)/bench_count
 ifeq ($(HAVE_BLAS),yes)
 BENCH_BINS += $(B)/bench_blas
 endif
@@ -164,16 +167,35 @@ bench: $(BENCH_BINS)
 	sh bench/run.sh $(B) > bench/RESULTS.md.tmp && mv bench/RESULTS.md.tmp bench/RESULTS.md
 	@echo "wrote bench/RESULTS.md and bench/residual_vs_time.svg"
 HAVE_LAPACKE := $(shell printf '' | $(CC) -x c -E -include lapacke.h - >/dev/null 2>&1 && echo yes)
+# LAPACK (dense) and SuiteSparseQR, scipy (sparse) on the same problems; see bench/README.md.
+# The sparse peers run with glibc's malloc kept from returning memory (SPQR at its best).
+HAVE_SPQR := $(shell test -f /usr/include/suitesparse/SuiteSparseQR.hpp && echo yes)
+HAVE_SCIPY := $(shell /usr/bin/python3 -c "import scipy.sparse.linalg" 2>/dev/null && echo yes)
+PEER_MALLOC = GLIBC_TUNABLES=glibc.malloc.mmap_threshold=1073741824:glibc.malloc.trim_threshold=1073741824
+PEER_SECONDS ?= 40
 bench-peers: | $(B)
-	@if [ "$(HAVE_LAPACKE)" != yes ] || [ "$(HAVE_BLAS)" != yes ]; then \
-	    echo "bench-peers: LAPACKE or OpenBLAS missing: apt-get install liblapacke-dev libopenblas-dev"; exit 0; fi; \
-	$(CC) -std=c99 $(BENCHFLAGS) -Wno-unused-function bench/peers/lapack_peer.c -o $(B)/lapack_peer -llapacke -lopenblas $(LDLIBS) && \
-	$(CC) -std=c99 $(BENCHFLAGS) -Wno-unused-function -DELASTORI_USE_BLAS bench/peers/lapack_peer.c -o $(B)/lapack_peer_blas -llapacke -lopenblas $(LDLIBS) && \
-	{ echo "# elastori against LAPACK on the same projection and Newton step"; echo; \
-	  echo "Made by \`make bench-peers\` on $$(date -u '+%Y-%m-%d %H:%M UTC'), OPENBLAS_NUM_THREADS=1; see bench/peers/lapack_peer.c for the scene and metric."; \
-	  echo "Not measured yet: SuiteSparseQR min2norm and scipy lsqr/lsmr (bench/peers has no driver for them)."; echo; \
-	  OPENBLAS_NUM_THREADS=1 ./$(B)/lapack_peer; echo; OPENBLAS_NUM_THREADS=1 ./$(B)/lapack_peer_blas | grep elastori; } > bench/PEERS.md; \
-	cat bench/PEERS.md
+	@{ echo "# elastori against the peers on the same projection and Newton step"; echo; \
+	  echo "Made by \`make bench-peers\` on $$(date -u '+%Y-%m-%d %H:%M UTC'), one thread (OPENBLAS_NUM_THREADS=1), $$(grep -m1 'model name' /proc/cpuinfo | sed 's/.*: //'); see bench/peers/ for the scenes and metrics."; echo; } > $(B)/PEERS.md
+	@if [ "$(HAVE_LAPACKE)" = yes ] && [ "$(HAVE_BLAS)" = yes ]; then \
+	  $(CC) -std=c99 $(BENCHFLAGS) -Wno-unused-function bench/peers/lapack_peer.c -o $(B)/lapack_peer -llapacke -lopenblas $(LDLIBS) && \
+	  $(CC) -std=c99 $(BENCHFLAGS) -Wno-unused-function -DELASTORI_USE_BLAS bench/peers/lapack_peer.c -o $(B)/lapack_peer_blas -llapacke -lopenblas $(LDLIBS) && \
+	  { echo "## Dense: LAPACK dgelsy and dgelsd (LAPACKE over OpenBLAS) against the dense back-end"; echo; \
+	    OPENBLAS_NUM_THREADS=1 ./$(B)/lapack_peer; echo; OPENBLAS_NUM_THREADS=1 ./$(B)/lapack_peer_blas | grep elastori; echo; } >> $(B)/PEERS.md; \
+	else echo "bench-peers: LAPACKE or OpenBLAS missing (apt-get install liblapacke-dev libopenblas-dev): dense peers skipped" | tee -a $(B)/PEERS.md; fi
+	@if [ "$(HAVE_SPQR)" = yes ]; then \
+	  mkdir -p $(B)/peers && \
+	  $(CXX) -O2 -I/usr/include/suitesparse -c bench/peers/spqr_shim.cpp -o $(B)/spqr_shim.o && \
+	  $(CC) -std=c99 $(BENCHFLAGS) -Wno-unused-function -I/usr/include/suitesparse bench/peers/sparse_peer.c $(B)/spqr_shim.o -o $(B)/sparse_peer \
+	      -lspqr -lcholmod -lsuitesparseconfig -lstdc++ $(LDLIBS) && \
+	  { echo "## Sparse: SuiteSparseQR min2norm against the sparse and matrix-free back-ends"; echo; \
+	    echo "glibc malloc tunables for this part: $(PEER_MALLOC) (SPQR allocates per call)."; echo; \
+	    $(PEER_MALLOC) OPENBLAS_NUM_THREADS=1 ./$(B)/sparse_peer $(B)/peers; echo; } >> $(B)/PEERS.md; \
+	  if [ "$(HAVE_SCIPY)" = yes ]; then \
+	    { echo "## Sparse: scipy.sparse.linalg lsqr and lsmr on the same problems"; echo; \
+	      OPENBLAS_NUM_THREADS=1 /usr/bin/python3 bench/peers/scipy_peer.py $(B)/peers $(PEER_SECONDS); echo; } >> $(B)/PEERS.md; \
+	  else echo "bench-peers: scipy missing (apt-get install python3-scipy): lsqr and lsmr skipped" | tee -a $(B)/PEERS.md; fi; \
+	else echo "bench-peers: SuiteSparseQR missing (apt-get install libsuitesparse-dev): sparse peers skipped" | tee -a $(B)/PEERS.md; fi
+	@cp $(B)/PEERS.md bench/PEERS.md && cat bench/PEERS.md
 
 bench-quick: $(B)/bench
 	./$(B)/bench --quick

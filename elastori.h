@@ -3313,7 +3313,7 @@ ELASTORI_DEF elastori_result elastori_project(elastori_model *m, const elastori_
     elastori__apply_scale(m, s.force_density_scale);
     m->cg_iterations_cap = s.max_iterations;
     if (elastori__factor(m, m->z, s.rank_tolerance) == -2) return elastori__model_fail(m, ELASTORI_ERROR_NON_FINITE, "project: the factorization failed");
-    elastori__project(m, d0, d, 0, NULL);
+    elastori__project(m, d0, d, s.linear_tolerance, NULL);
     return ELASTORI_OK;
 }
 
@@ -3328,7 +3328,7 @@ ELASTORI_DEF elastori_result elastori_solve_min_norm(elastori_model *m, const el
     rows = elastori__rows(m);
     for (i = 0; i < rows; ++i) m->r_trial[i] = -b[i];
     if (elastori__factor(m, m->z, s.rank_tolerance) == -2) return elastori__model_fail(m, ELASTORI_ERROR_NON_FINITE, "solve_min_norm: the factorization failed");
-    elastori__min_norm(m, m->r_trial, x, 0, NULL);
+    elastori__min_norm(m, m->r_trial, x, s.linear_tolerance, NULL);
     return ELASTORI_OK;
 }
 

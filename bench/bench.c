@@ -75,6 +75,12 @@ static void move(elastori_model *m, int v, double dx, double dy, double dz) {
     free(x);
 }
 
+/* The timed frames go through this function so that `valgrind --tool=callgrind
+   --toggle-collect=timed_step` counts their instructions only (bench/run.sh). */
+__attribute__((noinline)) static void timed_step(elastori_model *m, const elastori_settings *s, elastori_info *info) {
+    elastori_step(m, s, info);
+}
+
 static void run_scene(elastori_scene_kind kind, int size, elastori_solver solver, int frames, real linear_tol, run_result *out,
                       real *final_x) {
     real *coords;
@@ -101,7 +107,7 @@ static void run_scene(elastori_scene_kind kind, int size, elastori_solver solver
         move(m, sup[0], 0.05 * cos(a), 0.05 * sin(a), 0);
         move(m, sup[3], 0, 0, 0.03);
         t0 = now();
-        elastori_step(m, &s, &info);
+        timed_step(m, &s, &info);
         times[f] = (now() - t0) * 1e3;
         out->newton += info.newton_iterations; out->factorizations += info.factorizations; out->refinements += info.refinements;
         if (info.equilibrium_residual > out->eq) out->eq = info.equilibrium_residual;
@@ -216,6 +222,13 @@ static void write_svg(const char *path, series *s, int ns) {
 
 int main(int argc, char **argv) {
     const char *prec = sizeof(real) == 4 ? "float" : "double";
+    if (argc == 5 && !strcmp(argv[1], "--frames")) { /* bench --frames SIZE dense|sparse|cg FRAMES: the frames only */
+        run_result r;
+        elastori_solver solver = !strcmp(argv[3], "cg") ? ELASTORI_SOLVER_CG : !strcmp(argv[3], "sparse") ? ELASTORI_SOLVER_SPARSE : ELASTORI_SOLVER_DENSE;
+        run_scene(ELASTORI_SCENE_MIURA, atoi(argv[2]), solver, atoi(argv[4]), 0, &r, NULL);
+        printf("%d %.3g %.3g %.3g\n", r.ok, r.newton, r.factorizations, r.refinements);
+        return r.ok == 1 ? 0 : 1;
+    }
     int quick = argc > 1 && !strcmp(argv[1], "--quick");
     int dense_only = argc > 1 && !strcmp(argv[argc - 1], "--dense-only");
     int sizes[5] = {4, 8, 16, 32, 64}, i;

@@ -1,0 +1,286 @@
+/* make bench-peers (sparse part): the projection and the Newton step of the Miura-ori n x n
+   (n = 4..64, 6 supports evenly spaced on the boundary, the generic state of
+   ../shared/anchors/peer-solves.md: three frames raising supports #0 and #2 by 0.2; the drag
+   raises support #4 by 0.2) solved by
+     - SuiteSparseQR's min2norm (default ordering, default rank tolerance), which factors C^T
+       on every call;
+     - elastori's sparse back-end with a fresh factor (rebuilt on every call, as SPQR does) and
+       with the factor kept from the previous state (its per-frame use);
+     - elastori's matrix-free back-end (Jacobi-preconditioned CG / LSQR, linear tolerance 1e-10,
+       the same stopping level as the scipy peers' btol);
+   and writes each problem as Matrix Market files (C, the right-hand side, the reference) for
+   bench/peers/scipy_peer.py, which runs scipy's lsqr and lsmr on them.
+   Problems, in elastori's internal units (Euclidean metric in x / lbar, w lbar^2 / kref):
+     projection   C dx = -C d0, d = d0 + dx  (accuracy |C d| / |C d0|)
+     Newton step  C1 dz = -r1 at z1 = z + d   (accuracy |C1 dz + r1| / |r1|)
+   The difference column is against SPQR (|d - d_spqr| / |d_spqr|, |dz - dz_spqr| / |dz_spqr|).
+   usage: sparse_peer [--quick] OUT_DIR   (prints a Markdown table) */
+#define _POSIX_C_SOURCE 200809L
+#define ELASTORI_IMPLEMENTATION
+#include "../../elastori.h"
+#include <SuiteSparseQR_C.h>
+/* bench/peers/spqr_shim.cpp: SuiteSparseQR_min2norm<double> with the default ordering and tolerance */
+cholmod_dense *peer_spqr_min2norm(cholmod_sparse *A, cholmod_dense *B, cholmod_common *cc);
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <math.h>
+#include <time.h>
+
+#define REPS 5
+
+static double now(void) {
+    struct timespec t;
+    clock_gettime(CLOCK_MONOTONIC, &t);
+    return (double)t.tv_sec + 1e-9 * (double)t.tv_nsec;
+}
+static int cmp(const void *a, const void *b) { double x = *(const double *)a, y = *(const double *)b; return x < y ? -1 : x > y; }
+static double nrm(const double *v, int n) { double s = 0; int i; for (i = 0; i < n; ++i) s += v[i] * v[i]; return sqrt(s); }
+
+typedef struct triplets { int n, rows, cnt; int *ri, *ci; double *v; } triplets;
+
+static void tri_at(elastori_model *m, triplets *t) {
+    t->n = elastori_unknown_count(m);
+    t->rows = elastori_equation_count(m);
+    t->cnt = elastori_jacobian_triplets(m, NULL, NULL, NULL, NULL, 0);
+    t->ri = (int *)malloc(sizeof(int) * (size_t)t->cnt);
+    t->ci = (int *)malloc(sizeof(int) * (size_t)t->cnt);
+    t->v = (double *)malloc(sizeof(double) * (size_t)t->cnt);
+    elastori_jacobian_triplets(m, NULL, t->ri, t->ci, t->v, t->cnt);
+}
+static void tri_free(triplets *t) { free(t->ri); free(t->ci); free(t->v); }
+static void tri_mv(const triplets *t, const double *x, double *y) {
+    int i;
+    for (i = 0; i < t->rows; ++i) y[i] = 0;
+    for (i = 0; i < t->cnt; ++i) y[t->ri[i]] += t->v[i] * x[t->ci[i]];
+}
+/* |C x - b| / |b| */
+static double tri_acc(const triplets *t, const double *x, const double *b) {
+    double *y = (double *)malloc(sizeof(double) * (size_t)t->rows), a;
+    int i;
+    tri_mv(t, x, y);
+    for (i = 0; i < t->rows; ++i) y[i] -= b[i];
+    a = nrm(y, t->rows) / nrm(b, t->rows);
+    free(y);
+    return a;
+}
+
+static void write_mtx(const char *dir, const char *name, const triplets *t) {
+    char path[1024];
+    FILE *f;
+    int i;
+    snprintf(path, sizeof path, "%s/%s", dir, name);
+    if (!(f = fopen(path, "w"))) { fprintf(stderr, "sparse_peer: cannot write %s\n", path); exit(1); }
+    fprintf(f, "%%%%MatrixMarket matrix coordinate real general\n%d %d %d\n", t->rows, t->n, t->cnt);
+    for (i = 0; i < t->cnt; ++i) fprintf(f, "%d %d %.17g\n", t->ri[i] + 1, t->ci[i] + 1, t->v[i]);
+    fclose(f);
+}
+static void write_vec(const char *dir, const char *name, const double *v, int n) {
+    char path[1024];
+    FILE *f;
+    int i;
+    snprintf(path, sizeof path, "%s/%s", dir, name);
+    if (!(f = fopen(path, "w"))) { fprintf(stderr, "sparse_peer: cannot write %s\n", path); exit(1); }
+    fprintf(f, "%%%%MatrixMarket matrix array real general\n%d 1\n", n);
+    for (i = 0; i < n; ++i) fprintf(f, "%.17g\n", v[i]);
+    fclose(f);
+}
+
+/* SPQR min2norm of C x = b; returns the median ms of REPS calls after a warm-up */
+static double spqr_solve(const triplets *t, const double *b, double *x, cholmod_common *cc) {
+    cholmod_triplet *T = cholmod_l_allocate_triplet((size_t)t->rows, (size_t)t->n, (size_t)t->cnt, 0, CHOLMOD_REAL, cc);
+    cholmod_sparse *A;
+    cholmod_dense *B = cholmod_l_zeros((size_t)t->rows, 1, CHOLMOD_REAL, cc), *X = NULL;
+    SuiteSparse_long *Ti = (SuiteSparse_long *)T->i, *Tj = (SuiteSparse_long *)T->j;
+    double *Tx = (double *)T->x, times[REPS];
+    int i, rep;
+    for (i = 0; i < t->cnt; ++i) { Ti[i] = t->ri[i]; Tj[i] = t->ci[i]; Tx[i] = t->v[i]; }
+    T->nnz = (size_t)t->cnt;
+    A = cholmod_l_triplet_to_sparse(T, (size_t)t->cnt, cc);
+    memcpy(B->x, b, sizeof(double) * (size_t)t->rows);
+    for (rep = 0; rep <= REPS; ++rep) {
+        double t0 = now();
+        if (X) cholmod_l_free_dense(&X, cc);
+        X = peer_spqr_min2norm(A, B, cc);
+        if (rep) times[rep - 1] = (now() - t0) * 1e3;
+    }
+    memcpy(x, X->x, sizeof(double) * (size_t)t->n);
+    cholmod_l_free_dense(&X, cc);
+    cholmod_l_free_dense(&B, cc);
+    cholmod_l_free_sparse(&A, cc);
+    cholmod_l_free_triplet(&T, cc);
+    qsort(times, REPS, sizeof(double), cmp);
+    return times[REPS / 2];
+}
+
+enum { FRESH, KEPT };
+/* elastori: projection d = (I - C+ C) d0 (problem 0) or x = C+ b (problem 1) on model m at state
+   z, timed around the factorization and the solve (the library's internal calls, so that the
+   steps can be counted). Sparse: mode FRESH rebuilds the factor in every call (as SPQR does);
+   KEPT starts every call from the factor of state zk (the previous frame's, or the
+   projection's), which the library refreshes only if refinement needs it. */
+static double elastori_time(elastori_model *m, int problem, int mode, const elastori_real *zk, const elastori_real *z,
+                            const double *in, double *out, int reps, int *factorizations, int *steps) {
+    elastori_settings s = elastori_default_settings();
+    int n = elastori_unknown_count(m), rows = elastori_equation_count(m), rep, i;
+    elastori_real *a = (elastori_real *)malloc(sizeof *a * (size_t)(n > rows ? n : rows)), *b = (elastori_real *)malloc(sizeof *b * (size_t)n);
+    double times[REPS];
+    s.linear_tolerance = m->solver == ELASTORI_SOLVER_CG ? 1e-10 : 1e-12;
+    s.max_iterations = 1000000;
+    elastori__apply_scale(m, s.force_density_scale);
+    m->cg_iterations_cap = s.max_iterations;
+    for (i = 0; i < (problem ? rows : n); ++i) a[i] = (elastori_real)in[i];
+    if (reps < 1) reps = 1;
+    for (rep = 0; rep <= reps; ++rep) {
+        elastori_info info;
+        double t0;
+        memset(&info, 0, sizeof info);
+        if (m->solver == ELASTORI_SOLVER_SPARSE) {
+            if (mode == KEPT) {
+                elastori_set_z(m, zk);
+                m->sp_valid = 0;
+                elastori__factor(m, m->z, s.rank_tolerance);
+            }
+            m->sp_valid = mode == KEPT;
+        }
+        elastori_set_z(m, z);
+        if (m->solver == ELASTORI_SOLVER_CG) memset(m->cg_y, 0, sizeof(elastori__r) * (size_t)elastori__full_rows(m));
+        m->factor_count = 0;
+        t0 = now();
+        elastori__factor(m, m->z, s.rank_tolerance);
+        if (problem == 0) elastori__project(m, a, b, s.linear_tolerance, &info);
+        else {
+            for (i = 0; i < rows; ++i) m->r_trial[i] = -a[i];
+            elastori__min_norm(m, m->r_trial, b, s.linear_tolerance, &info);
+        }
+        if (rep) times[rep - 1] = (now() - t0) * 1e3; /* the first is the warm-up */
+        *factorizations = m->factor_count;
+        *steps = info.refinements;
+        if (reps == 1 && m->solver == ELASTORI_SOLVER_CG && rep == 0) { times[0] = (now() - t0) * 1e3; break; } /* long runs: once */
+    }
+    for (i = 0; i < n; ++i) out[i] = b[i];
+    free(a); free(b);
+    qsort(times, (size_t)reps, sizeof(double), cmp);
+    return times[reps / 2];
+}
+
+static double rel_diff(const double *a, const double *b, int n) {
+    double d = 0;
+    int i;
+    for (i = 0; i < n; ++i) d += (a[i] - b[i]) * (a[i] - b[i]);
+    return sqrt(d) / nrm(b, n);
+}
+
+int main(int argc, char **argv) {
+    int sizes[5] = {4, 8, 16, 32, 64}, si, quick = argc > 2 && !strcmp(argv[1], "--quick"), nsizes = quick ? 2 : 5;
+    const char *dir = argv[argc - 1];
+    cholmod_common cc;
+    FILE *tsv;
+    char tsvpath[1024];
+    if (argc < 2) { fprintf(stderr, "usage: sparse_peer [--quick] OUT_DIR\n"); return 2; }
+    snprintf(tsvpath, sizeof tsvpath, "%s/elastori_times.tsv", dir);
+    if (!(tsv = fopen(tsvpath, "w"))) { fprintf(stderr, "sparse_peer: cannot write %s\n", tsvpath); return 1; }
+    cholmod_l_start(&cc);
+    printf("| Miura | vertices | unknowns | problem | solver | median ms | work | accuracy | difference to SPQR | elastori / SPQR |\n");
+    printf("|---|---|---|---|---|---|---|---|---|---|\n");
+    for (si = 0; si < nsizes; ++si) {
+        int nn = sizes[si], nv, nf, ni, n, rows, i, k, cyc[512], c, sup[6], solver;
+        elastori_scene_params p;
+        elastori_model_desc d;
+        elastori_model *m[2];
+        elastori_error err;
+        elastori_real *X, *x, *zprev, *z, *z1, *tmp;
+        int *fs, *fv;
+        double *d0, *rhs, *ref, *out, *dproj, *r1;
+        triplets C, C1;
+        char name[64];
+        memset(&p, 0, sizeof p);
+        p.kind = ELASTORI_SCENE_MIURA; p.m = nn; p.n = nn;
+        elastori_scene_counts(&p, &nv, &nf, &ni, &err);
+        X = (elastori_real *)malloc(sizeof *X * 3 * (size_t)nv); x = (elastori_real *)malloc(sizeof *x * 3 * (size_t)nv);
+        fs = (int *)malloc(sizeof(int) * (size_t)nf); fv = (int *)malloc(sizeof(int) * (size_t)ni);
+        elastori_scene_generate(&p, X, fs, fv, &d, &err);
+        for (solver = 0; solver < 2; ++solver) {
+            d.solver = solver ? ELASTORI_SOLVER_CG : ELASTORI_SOLVER_SPARSE;
+            if (elastori_model_create(&d, NULL, &m[solver], &err)) { fprintf(stderr, "%s\n", err.message); return 1; }
+        }
+        c = elastori_scene_boundary(&p, cyc, 512);
+        for (i = 0; i < 6; ++i) {
+            sup[i] = cyc[(long)i * c / 6];
+            elastori_set_support(m[0], sup[i], 1);
+            elastori_set_support(m[1], sup[i], 1);
+        }
+        n = elastori_unknown_count(m[0]); rows = elastori_equation_count(m[0]);
+        zprev = (elastori_real *)malloc(sizeof *zprev * (size_t)n); z = (elastori_real *)malloc(sizeof *z * (size_t)n);
+        z1 = (elastori_real *)malloc(sizeof *z1 * (size_t)n); tmp = (elastori_real *)malloc(sizeof *tmp * (size_t)(n > rows ? n : rows));
+        for (k = 0; k < 3; ++k) { /* the generic state (sparse back-end), copied to the CG model */
+            elastori_info info;
+            elastori_get_z(m[0], zprev);
+            elastori_get_positions(m[0], x);
+            for (i = 0; i < 2; ++i) {
+                elastori_real t[3] = {x[3 * sup[2 * i]], x[3 * sup[2 * i] + 1], x[3 * sup[2 * i] + 2] + 0.2};
+                elastori_set_drag(m[0], sup[2 * i], t);
+            }
+            elastori_step(m[0], NULL, &info);
+        }
+        elastori_clear_drags(m[0]);
+        elastori_get_z(m[0], z);
+        elastori_set_z(m[1], z);
+        tri_at(m[0], &C);
+        d0 = (double *)calloc((size_t)n, sizeof(double)); rhs = (double *)malloc(sizeof(double) * (size_t)rows);
+        ref = (double *)malloc(sizeof(double) * (size_t)n); out = (double *)malloc(sizeof(double) * (size_t)n);
+        dproj = (double *)malloc(sizeof(double) * (size_t)n); r1 = (double *)malloc(sizeof(double) * (size_t)rows);
+        d0[3 * sup[4] + 2] = 0.2;
+        for (k = 0; k < 2; ++k) {
+            const triplets *A = k ? &C1 : &C;
+            const char *pname = k ? "Newton step" : "projection";
+            double t_spqr, acc, t;
+            int mode;
+            if (k == 0) { tri_mv(&C, d0, rhs); for (i = 0; i < rows; ++i) rhs[i] = -rhs[i]; }
+            else {
+                /* z1 = z + d (the reference projection), C1 and r1 there */
+                for (i = 0; i < n; ++i) z1[i] = z[i] + (elastori_real)dproj[i];
+                elastori_set_z(m[0], z1);
+                tri_at(m[0], &C1);
+                elastori_residual(m[0], NULL, tmp);
+                for (i = 0; i < rows; ++i) { r1[i] = tmp[i]; rhs[i] = -tmp[i]; }
+                elastori_set_z(m[1], z1);
+            }
+            snprintf(name, sizeof name, "miura%d_%s_C.mtx", nn, k ? "newton" : "projection");
+            write_mtx(dir, name, A);
+            snprintf(name, sizeof name, "miura%d_%s_b.mtx", nn, k ? "newton" : "projection");
+            write_vec(dir, name, rhs, rows);
+            t_spqr = spqr_solve(A, rhs, ref, &cc);
+            if (k == 0) for (i = 0; i < n; ++i) dproj[i] = d0[i] + ref[i];
+            snprintf(name, sizeof name, "miura%d_%s_ref.mtx", nn, k ? "newton" : "projection");
+            write_vec(dir, name, ref, n);
+            if (k == 0) { snprintf(name, sizeof name, "miura%d_projection_d0.mtx", nn); write_vec(dir, name, d0, n); }
+            printf("| %dx%d | %d | %d | %s | SPQR min2norm | %.3g | - | %.1e | (reference) | |\n", nn, nn, nv, n, pname, t_spqr,
+                   tri_acc(A, ref, rhs));
+            fprintf(tsv, "%d\t%s\tspqr\t%.6g\t%.3g\n", nn, k ? "newton" : "projection", t_spqr, tri_acc(A, ref, rhs));
+            for (mode = FRESH; mode <= KEPT + 1; ++mode) {
+                int cg = mode > KEPT, fz, st;
+                if (cg && nn > 16) continue; /* matrix-free past 16 x 16: minutes per solve */
+                t = elastori_time(m[cg], k, cg ? FRESH : mode, k ? z : zprev, k ? z1 : z, k ? rhs : d0, out, cg && nn > 8 ? 1 : REPS, &fz, &st);
+                if (k == 0) for (i = 0; i < n; ++i) out[i] -= d0[i]; /* dx = d - d0 */
+                acc = tri_acc(A, out, rhs);
+                if (k == 0) for (i = 0; i < n; ++i) out[i] += d0[i];
+                if (cg) snprintf(name, sizeof name, "%d Krylov iterations", st);
+                else snprintf(name, sizeof name, "%d factor., %d refinement steps", fz, st);
+                fprintf(tsv, "%d\t%s\t%s\t%.6g\t%.3g\n", nn, k ? "newton" : "projection", cg ? "matrix-free" : mode == FRESH ? "sparse-fresh" : "sparse-kept", t, acc);
+                printf("| %dx%d | %d | %d | %s | elastori %s | %.3g | %s | %.1e | %.1e | %.2f |\n", nn, nn, nv, n, pname,
+                       cg ? "matrix-free (Jacobi CG / LSQR to 1e-10)" : mode == FRESH ? "sparse, fresh factor" :
+                       k ? "sparse, factor of the projection's state" : "sparse, factor of the previous frame's state",
+                       t, name, acc, rel_diff(out, k ? ref : dproj, n), t / t_spqr);
+            }
+            fflush(stdout);
+        }
+        tri_free(&C); tri_free(&C1);
+        free(X); free(x); free(fs); free(fv); free(zprev); free(z); free(z1); free(tmp);
+        free(d0); free(rhs); free(ref); free(out); free(dproj); free(r1);
+        elastori_model_destroy(m[0]); elastori_model_destroy(m[1]);
+    }
+    cholmod_l_finish(&cc);
+    fclose(tsv);
+    return 0;
+}
