@@ -682,7 +682,7 @@ struct elastori_model {
     int *edge_blk, *hinge_blk;
     elastori__r *xblk, *wvec, *gvec;
     /* workspace */
-    elastori__r *z_backup, *z_keep, *z_trial, *r, *r_trial, *dz, *d0;
+    elastori__r *z_backup, *z_sub, *z_keep, *z_trial, *r, *r_trial, *dz, *d0;
     elastori__r *CT;         /* dense: n x m_max, C transposed, column-major */
     elastori__r *qr_tau, *qr_norm, *qr_norm0, *qr_work;
     int *qr_perm;
@@ -694,6 +694,7 @@ struct elastori_model {
     int sp_fresh_steps;                 /* refinement steps of the last solve with a fresh factor */
     elastori__r sp_last_ratio;
     elastori__r sp_eps;                 /* regularization of the kept factor (0: the default) */
+    int solve_stalled;                  /* the last minimum-norm solve stopped short of its tolerance */
     /* CG back-end: dual (warm start), Krylov vectors over the rows and the unknowns, row scaling */
     elastori__r *cg_y, *cg_r, *cg_z, *cg_p, *cg_q, *cg_diag, *cg_v, *cg_w, *cg_t;
     int cg_iterations_cap;
@@ -1001,6 +1002,7 @@ static void elastori__layout(elastori_model *m, elastori__arena *a, int nv, int 
     m->drag_p = (elastori__r *)elastori__take(a, (size_t)3 * (size_t)nv, sizeof(elastori__r));
     m->z = (elastori__r *)elastori__take(a, (size_t)n, sizeof(elastori__r));
     m->z_backup = (elastori__r *)elastori__take(a, (size_t)n, sizeof(elastori__r));
+    m->z_sub = (elastori__r *)elastori__take(a, (size_t)n, sizeof(elastori__r));
     m->z_keep = (elastori__r *)elastori__take(a, (size_t)n, sizeof(elastori__r));
     m->z_trial = (elastori__r *)elastori__take(a, (size_t)n, sizeof(elastori__r));
     m->dz = (elastori__r *)elastori__take(a, (size_t)n, sizeof(elastori__r));
@@ -2805,12 +2807,14 @@ static void elastori__project(elastori_model *m, const elastori__r *d0, elastori
 static elastori__r elastori__min_norm(elastori_model *m, elastori__r *rhs, elastori__r *dz, elastori__r tol, elastori_info *info) {
     int n = m->n, mr = elastori__full_rows(m), i, it;
     elastori__r *full = m->sp_full, *Cdz = m->sp_t, rn, on;
+    m->solve_stalled = 0;
     if (m->solver == ELASTORI_SOLVER_DENSE) return elastori__dense_min_norm(m, rhs, dz);
     if (m->solver == ELASTORI_SOLVER_CG) {
         elastori__r inc;
         elastori__rows_to_full(m, rhs, m->cg_p);
         inc = elastori__cg_lsqr(m, m->cg_p, dz, tol, m->cg_iterations_cap, &it);
         if (info) info->refinements += it;
+        m->solve_stalled = it >= m->cg_iterations_cap;
         return inc;
     }
     elastori__rows_to_full(m, rhs, full);
@@ -2859,6 +2863,14 @@ static elastori__r elastori__min_norm(elastori_model *m, elastori__r *rhs, elast
         elastori__ldl_solve(m, m->sp_rhs, m->sp_s);
         for (i = 0; i < n; ++i) dz[i] += m->sp_s[i];
         if (info) info->refinements++;
+    }
+    /* trustworthy when dz satisfies the normal equations C^T (C dz + r) = 0 (consistent or
+       not) to about sqrt(tol) of |C^T r| */
+    {
+        elastori__r g = elastori__normal_residual(m, full, dz), g0;
+        elastori__apply_CT(m, full, m->sp_g);
+        g0 = elastori__vnorm(m->sp_g, n);
+        m->solve_stalled = g > ELASTORI_SQRT(tol > 256 * ELASTORI__EPS ? tol : 256 * ELASTORI__EPS) * g0;
     }
     return rn > 0 ? on / rn : 0;
 }
@@ -2964,6 +2976,14 @@ static void elastori__accept_angles(elastori_model *m) {
     }
 }
 
+/* The constraints contradict each other when the least-squares step leaves more than `share`
+   of the residual unexplained, the residual stays far above the tolerance, and the linear
+   solve reached its own tolerance (an inaccurate solve proves nothing: BUDGET_SPENT then). */
+static int elastori__contradiction(const elastori_model *m, elastori__r incons, elastori__r share, const elastori_info *info,
+                                   const elastori_settings *s) {
+    return incons > share && elastori__stuck_far(info, s->tolerance) && !m->solve_stalled;
+}
+
 /* Newton-Raphson with minimum-norm least-squares steps and a backtracking safeguard.
    Returns the status; iterations and factorizations are added to info. */
 static elastori_status elastori__correct(elastori_model *m, const elastori_settings *s, elastori_info *info) {
@@ -2979,7 +2999,7 @@ static elastori_status elastori__correct(elastori_model *m, const elastori_setti
         if (elastori__converged(info, s->tolerance)) return ELASTORI_STATUS_CONVERGED;
         /* contradicting constraints leave a residual far above the tolerance; a tiny one that
            will not go away is the rounding floor of a nearly singular C (a flat sheet) */
-        if (it >= s->max_newton) return incons > (elastori__r)0.5 && elastori__stuck_far(info, s->tolerance) ? ELASTORI_STATUS_INFEASIBLE : ELASTORI_STATUS_BUDGET_SPENT;
+        if (it >= s->max_newton) return elastori__contradiction(m, incons, (elastori__r)0.5, info, s) ? ELASTORI_STATUS_INFEASIBLE : ELASTORI_STATUS_BUDGET_SPENT;
         rnorm = elastori__vnorm(m->r, rows);
         info->rank = elastori__factor(m, m->z, s->rank_tolerance);
         if (info->rank == -2) return ELASTORI_STATUS_NON_FINITE;
@@ -2990,7 +3010,7 @@ static elastori_status elastori__correct(elastori_model *m, const elastori_setti
         if (!elastori__all_finite(m->dz, n)) return ELASTORI_STATUS_NON_FINITE;
         /* the residual is (almost) orthogonal to the range of C: a least-squares stationary
            point, not a solution. The constraints contradict each other. */
-        if (incons > (elastori__r)0.999 && elastori__stuck_far(info, s->tolerance)) return ELASTORI_STATUS_INFEASIBLE;
+        if (elastori__contradiction(m, incons, (elastori__r)0.999, info, s)) return ELASTORI_STATUS_INFEASIBLE;
         for (tries = 0; tries < 12; ++tries, t /= 2) {
             for (i = 0; i < n; ++i) m->z_trial[i] = m->z[i] + t * m->dz[i];
             elastori__residual_at(m, m->z_trial, m->r_trial, F);
@@ -2999,8 +3019,11 @@ static elastori_status elastori__correct(elastori_model *m, const elastori_setti
         }
         if (!(trial_norm < rnorm)) {
             /* no decrease along the Newton direction: rounding floor or a contradiction */
-            return incons > (elastori__r)0.5 && elastori__stuck_far(info, s->tolerance) ? ELASTORI_STATUS_INFEASIBLE : ELASTORI_STATUS_BUDGET_SPENT;
+            return elastori__contradiction(m, incons, (elastori__r)0.5, info, s) ? ELASTORI_STATUS_INFEASIBLE : ELASTORI_STATUS_BUDGET_SPENT;
         }
+        /* an inaccurate solve (stalled refinement or Krylov budget) is not minimum-norm: its
+           step may carry a large null-space part, so it is taken only when it pays well */
+        if (m->solve_stalled && !(trial_norm < (elastori__r)0.5 * rnorm)) return ELASTORI_STATUS_BUDGET_SPENT;
         memcpy(m->z, m->z_trial, (size_t)n * sizeof(elastori__r));
         memcpy(m->r, m->r_trial, (size_t)rows * sizeof(elastori__r));
         elastori__accept_angles(m);
@@ -3014,6 +3037,32 @@ static elastori_result elastori__check_settings(elastori_model *m, const elastor
         s->rank_tolerance < 0 || s->rank_tolerance >= 1 || !elastori__finite(s->linear_tolerance) || s->linear_tolerance < 0 || s->max_newton < 0 || s->max_iterations < 0 || s->sub_steps < 0 || s->sub_steps > 100000)
         return elastori__model_fail(m, ELASTORI_ERROR_INVALID_ARGUMENT, "settings: every field must be finite and >= 0 (rank_tolerance < 1)");
     return ELASTORI_OK;
+}
+
+/* A frame's drag is halved at most this many times when its correction fails (elastori_step). */
+#define ELASTORI__MAX_HALVINGS 6
+
+/* One sub-step: the drag's share of this sub-step projected (eq. 17), the step t d scaled by
+   `scale`, then the correction. *dragged tells whether there was a drag to take. */
+static elastori_status elastori__drag_and_correct(elastori_model *m, const elastori_settings *s, elastori__r scale, elastori_info *info,
+                                                  int *dragged) {
+    int n = m->n, i;
+    elastori__r share = s->max_step / (elastori__r)s->sub_steps;
+    elastori__r dnorm = scale > 0 ? elastori__drag_vector(m, share, m->d0) : 0;
+    *dragged = dnorm > 0;
+    if (dnorm > 0) {
+        elastori__r t;
+        info->rank = elastori__factor(m, m->z, s->rank_tolerance);
+        info->nullity = info->rank >= 0 ? n - info->rank : -1;
+        if (info->rank == -2) return ELASTORI_STATUS_NON_FINITE;
+        elastori__project(m, m->d0, m->dz, s->linear_tolerance, info);
+        t = scale * (s->plain_projection ? 1 : elastori__drag_step_length(m, m->dz, share));
+        for (i = 0; i < n; ++i) m->z[i] += t * m->dz[i];
+        info->drag_applied += scale * dnorm;
+        info->drag_projected += t * elastori__vnorm(m->dz, n);
+        elastori__accept_angles(m);
+    }
+    return elastori__all_finite(m->z, n) ? elastori__correct(m, s, info) : ELASTORI_STATUS_NON_FINITE;
 }
 
 ELASTORI_DEF elastori_result elastori_step(elastori_model *m, const elastori_settings *settings, elastori_info *info) {
@@ -3034,22 +3083,31 @@ ELASTORI_DEF elastori_result elastori_step(elastori_model *m, const elastori_set
     factors0 = m->factor_count;
     info->status = ELASTORI_STATUS_CONVERGED;
     for (sub = 0; sub < s.sub_steps && info->status != ELASTORI_STATUS_NON_FINITE; ++sub) {
-        elastori__r dnorm = elastori__drag_vector(m, s.max_step / (elastori__r)s.sub_steps, m->d0);
-        if (dnorm > 0) {
-            int i;
-            elastori__r t;
-            info->rank = elastori__factor(m, m->z, s.rank_tolerance);
-            info->nullity = info->rank >= 0 ? n - info->rank : -1;
-            if (info->rank == -2) { info->status = ELASTORI_STATUS_NON_FINITE; break; }
-            elastori__project(m, m->d0, m->dz, s.linear_tolerance, info);
-            t = s.plain_projection ? 1 : elastori__drag_step_length(m, m->dz, s.max_step / (elastori__r)s.sub_steps);
-            for (i = 0; i < n; ++i) m->z[i] += t * m->dz[i];
-            info->drag_applied += dnorm;
-            info->drag_projected += t * elastori__vnorm(m->dz, n);
+        elastori__r scale = 1, applied = info->drag_applied, projected = info->drag_projected;
+        int halvings = 0, at_rest;
+        memcpy(m->z_sub, m->z, (size_t)n * sizeof(elastori__r));
+        elastori__residual_at(m, m->z, m->r, m->d0);
+        elastori__measure(m, m->r, info);
+        at_rest = elastori__all_finite(m->r, elastori__rows(m)) && elastori__converged(info, s.tolerance);
+        /* a state far from equilibrium (an earlier frame spent its budget there) is corrected
+           before it is dragged further: drags never pile up on a state that is running away */
+        if (!at_rest && elastori__stuck_far(info, s.tolerance)) scale = 0;
+        for (;;) {
+            int dragged = 0;
+            info->status = elastori__drag_and_correct(m, &s, scale, info, &dragged);
+            if (info->status == ELASTORI_STATUS_CONVERGED || info->status == ELASTORI_STATUS_BUDGET_SPENT) break;
+            /* From an equilibrium, a correction that fails (INFEASIBLE, NON_FINITE) means the
+               step carried the state beyond Newton's reach, not that the constraints
+               contradict each other: undo it and take half the step. */
+            if (!at_rest || !dragged || halvings >= ELASTORI__MAX_HALVINGS) break;
+            memcpy(m->z, m->z_sub, (size_t)n * sizeof(elastori__r));
             elastori__accept_angles(m);
+            if (info->status == ELASTORI_STATUS_NON_FINITE) m->sp_valid = 0;
+            info->drag_applied = applied;
+            info->drag_projected = projected;
+            scale /= 2;
+            ++halvings;
         }
-        info->status = elastori__correct(m, &s, info);
-        if (!elastori__all_finite(m->z, n)) info->status = ELASTORI_STATUS_NON_FINITE;
     }
     if (info->status == ELASTORI_STATUS_NON_FINITE) {
         /* undo the frame: the caller keeps the last good state */

@@ -185,8 +185,9 @@ static void test_support_counts(void) {
 }
 
 /* a ribbon meshed a hundred times finer than Fig. 9 (2400 segments: triangles of aspect 1/200),
-   with the sparse back-end. Measured: it does not converge (the row's status says so); the
-   test asserts only that the state stays finite. */
+   with the sparse back-end. Measured: it does not converge; the sparse solves stall, and the
+   frames say BUDGET_SPENT (until the second round they said INFEASIBLE, at a residual of 1e8: a
+   wrong label, and a state that ran away). Asserted: finite, not mislabelled, and kept near. */
 static void test_fine_ribbon(void) {
     scene s;
     elastori_scene_params p = scene_params(ELASTORI_SCENE_RIBBON, 2400, 0);
@@ -199,6 +200,12 @@ static void test_fine_ribbon(void) {
     drag_frames(s.m, 2400, -0.5, 0, 1.0, 8, &it, &info);
     info.newton_iterations = it;
     check_honest(s.m, &info, "ribbon of 2400 segments (sparse)");
+    CHECK(info.status != ELASTORI_STATUS_INFEASIBLE); /* the ribbon can bend: nothing contradicts */
+    {
+        elastori_info now;
+        elastori_evaluate(s.m, NULL, &now);
+        CHECK_LE(now.equilibrium_residual, 1); /* the sheet did not run away */
+    }
     scene_free(&s);
 }
 

@@ -270,9 +270,9 @@ static void test_matrix_free_agrees(void) {
    1e-10); with the eps ladder 1 frame ends with the budget spent (residual 2e-12, just above the
    tolerance) and the next frames go on converged. Near such a state the back-ends' rounding is
    amplified along the manifold: the final shapes differ by ~3e-4 (relative), not 1e-9. In float
-   the ladder cannot go low enough (floor 1e-7): 41 frames near the singular state end INFEASIBLE
-   (a known mislabel of the float sparse back-end, README), and only the finiteness of the
-   shape and the dense reference are checked. */
+   the ladder cannot go low enough (floor 1e-7): 39 frames near the singular state spend their
+   budget and the sheet ends on another shape (10x the size apart, relative); only the dense
+   reference and the finiteness of the sparse shape are checked. */
 static void test_near_singular_drag(void) {
     const int supports[7] = {0, 6, 42, 48, 21, 27, 24}, dragged[2] = {0, 48}, frames[2] = {40, 60};
     const double lift[2][3] = {{1.2, -0.8, -1.4}, {-0.26, 0.95, 1.13}};
