@@ -23,7 +23,7 @@ $(B):
 $(B)/elastori: cli/elastori.c $(HDR) | $(B)
 	$(CC) $(WARN) -D_POSIX_C_SOURCE=200809L $(CFLAGS) $< -o $@ $(LDLIBS)
 
-FIGURES = fig1_twist fig5_miura fig6_eggbox fig7_kinematic fig9_ribbon
+FIGURES = fig1_twist fig5_miura fig6_eggbox fig7_kinematic fig8_fan fig9_ribbon
 EXAMPLES = $(B)/demo_fig5 $(B)/host_loop $(addprefix $(B)/,$(FIGURES))
 examples: $(EXAMPLES)
 $(B)/%: examples/%.c examples/common.h examples/render.h $(HDR) | $(B)
