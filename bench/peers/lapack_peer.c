@@ -19,13 +19,7 @@
 #define ELASTORI_LABEL "elastori dense (COD, plain C)"
 #endif
 
-static double now(void) {
-    struct timespec t;
-    clock_gettime(CLOCK_MONOTONIC, &t);
-    return (double)t.tv_sec + 1e-9 * (double)t.tv_nsec;
-}
-static int cmp(const void *a, const void *b) { double x = *(const double *)a, y = *(const double *)b; return x < y ? -1 : x > y; }
-static double nrm(const double *v, int n) { double s = 0; int i; for (i = 0; i < n; ++i) s += v[i] * v[i]; return sqrt(s); }
+#include "peer_util.h"
 
 /* y = C x with C dense column-major rows x n */
 static void mv(const double *C, int rows, int n, const double *x, double *y) {
@@ -55,7 +49,7 @@ int main(int argc, char **argv) {
     int sizes[3] = {4, 8, 16}, si, nsizes = argc > 1 && !strcmp(argv[1], "--quick") ? 2 : 3;
     printf("| Miura | unknowns | problem | solver | median ms | accuracy | difference to dgelsd |\n|---|---|---|---|---|---|---|\n");
     for (si = 0; si < nsizes; ++si) {
-        int nn = sizes[si], nv, nf, ni, n, rows, cnt, i, k, rep, cyc[128], c, sup[6];
+        int nn = sizes[si], nv, n, rows, cnt, i, k, rep, cyc[128], c, sup[6];
         elastori_scene_params p;
         elastori_model_desc d;
         elastori_model *m;
@@ -64,12 +58,10 @@ int main(int argc, char **argv) {
         int *fs, *fv, *ri, *ci;
         double *C, *d0, *r, *rhs, *out[3], *Cx, times[3][5];
         elastori_real *v;
+        nv = peer_miura(nn, &d, &X, &fs, &fv);
+        x = (elastori_real *)malloc(sizeof *x * 3 * (size_t)nv);
         memset(&p, 0, sizeof p);
         p.kind = ELASTORI_SCENE_MIURA; p.m = nn; p.n = nn;
-        elastori_scene_counts(&p, &nv, &nf, &ni, &err);
-        X = (elastori_real *)malloc(sizeof *X * 3 * (size_t)nv); x = (elastori_real *)malloc(sizeof *x * 3 * (size_t)nv);
-        fs = (int *)malloc(sizeof(int) * (size_t)nf); fv = (int *)malloc(sizeof(int) * (size_t)ni);
-        elastori_scene_generate(&p, X, fs, fv, &d, &err);
         if (elastori_model_create(&d, NULL, &m, &err)) { fprintf(stderr, "%s\n", err.message); return 1; }
         c = elastori_scene_boundary(&p, cyc, 128);
         for (i = 0; i < 6; ++i) { sup[i] = cyc[(long)i * c / 6]; elastori_set_support(m, sup[i], 1); }

@@ -29,13 +29,7 @@ cholmod_dense *peer_spqr_min2norm(cholmod_sparse *A, cholmod_dense *B, cholmod_c
 
 #define REPS 5
 
-static double now(void) {
-    struct timespec t;
-    clock_gettime(CLOCK_MONOTONIC, &t);
-    return (double)t.tv_sec + 1e-9 * (double)t.tv_nsec;
-}
-static int cmp(const void *a, const void *b) { double x = *(const double *)a, y = *(const double *)b; return x < y ? -1 : x > y; }
-static double nrm(const double *v, int n) { double s = 0; int i; for (i = 0; i < n; ++i) s += v[i] * v[i]; return sqrt(s); }
+#include "peer_util.h"
 
 typedef struct triplets { int n, rows, cnt; int *ri, *ci; double *v; } triplets;
 
@@ -184,7 +178,7 @@ int main(int argc, char **argv) {
     printf("| Miura | vertices | unknowns | problem | solver | median ms | work | accuracy | difference to SPQR | elastori / SPQR |\n");
     printf("|---|---|---|---|---|---|---|---|---|---|\n");
     for (si = 0; si < nsizes; ++si) {
-        int nn = sizes[si], nv, nf, ni, n, rows, i, k, cyc[512], c, sup[6], solver;
+        int nn = sizes[si], nv, n, rows, i, k, cyc[512], c, sup[6], solver;
         elastori_scene_params p;
         elastori_model_desc d;
         elastori_model *m[2];
@@ -194,12 +188,10 @@ int main(int argc, char **argv) {
         double *d0, *rhs, *ref, *out, *dproj, *r1;
         triplets C, C1;
         char name[64];
+        nv = peer_miura(nn, &d, &X, &fs, &fv);
+        x = (elastori_real *)malloc(sizeof *x * 3 * (size_t)nv);
         memset(&p, 0, sizeof p);
         p.kind = ELASTORI_SCENE_MIURA; p.m = nn; p.n = nn;
-        elastori_scene_counts(&p, &nv, &nf, &ni, &err);
-        X = (elastori_real *)malloc(sizeof *X * 3 * (size_t)nv); x = (elastori_real *)malloc(sizeof *x * 3 * (size_t)nv);
-        fs = (int *)malloc(sizeof(int) * (size_t)nf); fv = (int *)malloc(sizeof(int) * (size_t)ni);
-        elastori_scene_generate(&p, X, fs, fv, &d, &err);
         for (solver = 0; solver < 2; ++solver) {
             d.solver = solver ? ELASTORI_SOLVER_CG : ELASTORI_SOLVER_SPARSE;
             if (elastori_model_create(&d, NULL, &m[solver], &err)) { fprintf(stderr, "%s\n", err.message); return 1; }
