@@ -2510,11 +2510,27 @@ static void elastori__ldl_solve(const elastori_model *m, const elastori__r *b, e
     const elastori__r *Lx = m->sp_Lx, *D = m->sp_D;
     elastori__r *t = m->sp_t;
     for (j = 0; j < N; ++j) t[j] = b[m->sp_perm[j]];
-    for (j = 0; j < N; ++j)
-        for (p = Lp[j]; p < Lp[j + 1]; ++p) t[Li[p]] -= Lx[p] * t[j];
+    /* t[j] is held in a local and the backward sums in four accumulators: through memory the
+       compiler must assume t[Li[p]] may be t[j], and one accumulator is a chain of dependent
+       additions (the two loops are three quarters of a sparse frame) */
+    for (j = 0; j < N; ++j) {
+        const elastori__r tj = t[j];
+        if (tj != 0)
+            for (p = Lp[j]; p < Lp[j + 1]; ++p) t[Li[p]] -= Lx[p] * tj;
+    }
     for (j = 0; j < N; ++j) t[j] /= D[j];
-    for (j = N - 1; j >= 0; --j)
-        for (p = Lp[j]; p < Lp[j + 1]; ++p) t[j] -= Lx[p] * t[Li[p]];
+    for (j = N - 1; j >= 0; --j) {
+        elastori__r s0 = 0, s1 = 0, s2 = 0, s3 = 0;
+        const int end = Lp[j + 1];
+        for (p = Lp[j]; p + 3 < end; p += 4) {
+            s0 += Lx[p] * t[Li[p]];
+            s1 += Lx[p + 1] * t[Li[p + 1]];
+            s2 += Lx[p + 2] * t[Li[p + 2]];
+            s3 += Lx[p + 3] * t[Li[p + 3]];
+        }
+        for (; p < end; ++p) s0 += Lx[p] * t[Li[p]];
+        t[j] -= (s0 + s1) + (s2 + s3);
+    }
     for (j = 0; j < N; ++j) x[m->sp_perm[j]] = t[j];
 }
 

@@ -226,7 +226,7 @@ int main(int argc, char **argv) {
         run_result r;
         elastori_solver solver = !strcmp(argv[3], "cg") ? ELASTORI_SOLVER_CG : !strcmp(argv[3], "sparse") ? ELASTORI_SOLVER_SPARSE : ELASTORI_SOLVER_DENSE;
         run_scene(ELASTORI_SCENE_MIURA, atoi(argv[2]), solver, atoi(argv[4]), 0, &r, NULL);
-        printf("%d %.3g %.3g %.3g\n", r.ok, r.newton, r.factorizations, r.refinements);
+        printf("%d %.3g %.3g %.3g %.4g\n", r.ok, r.newton, r.factorizations, r.refinements, r.median_ms);
         return r.ok == 1 ? 0 : 1;
     }
     int quick = argc > 1 && !strcmp(argv[1], "--quick");
