@@ -128,9 +128,13 @@ typedef enum elastori_result {
 
 typedef enum elastori_status {
     ELASTORI_STATUS_CONVERGED = 0,   /* every residual below the tolerance */
-    ELASTORI_STATUS_BUDGET_SPENT,    /* Newton budget used up first; the next frame goes on */
+    ELASTORI_STATUS_BUDGET_SPENT,    /* Newton budget used up first, or the linear solves were too
+                                        inaccurate to go on; the next frame goes on from there
+                                        (and, when the state is far from equilibrium, corrects
+                                        it before applying any drag) */
     ELASTORI_STATUS_INFEASIBLE,      /* the constraints contradict each other (e.g. anchors vs.
-                                        lengths): the state is the least-squares nearest one */
+                                        lengths), as shown by an accurate least-squares step:
+                                        the state is the least-squares nearest one */
     ELASTORI_STATUS_NON_FINITE       /* a non-finite value appeared; the frame was undone */
 } elastori_status;
 
@@ -208,7 +212,7 @@ typedef struct elastori_model_desc {
    max_step              0.1             largest drag displacement per frame, in mean edge lengths
    force_density_scale   1               metric of the projection (see UNITS above)
    rank_tolerance        1e-10 / 1e-5    |R_kk| <= rank_tolerance |R_00| ends the rank
-   linear_tolerance      1e-12 / 1e-5    sparse back-end: relative accuracy of each linear solve.
+   linear_tolerance      1e-12 / 1e-5    sparse and CG back-ends: relative accuracy of each linear solve.
                                          Looser is faster; the result then moves along the
                                          manifold by about linear_tolerance x the step per frame
                                          (so it no longer matches the dense back-end exactly).
@@ -334,7 +338,11 @@ ELASTORI_API elastori_result elastori_set_rest_angle(elastori_model *m, int e, e
 ELASTORI_API int elastori_is_support(const elastori_model *m, int v);
 ELASTORI_API int elastori_is_anchor(const elastori_model *m, int v);
 
-/* --- the per-frame call --- */
+/* --- the per-frame call ---
+   One frame: for each sub-step, the drags (clamped to max_step) are projected onto the tangent
+   space (eq. 17), the state moves by the projected step, and minimum-norm Newton-Raphson
+   corrects it to equilibrium. A sub-step that starts far from equilibrium (residual above
+   sqrt(tolerance)) only corrects. A NON_FINITE frame is undone entirely. */
 ELASTORI_API elastori_result elastori_step(elastori_model *m, const elastori_settings *s, elastori_info *info);
 ELASTORI_API elastori_settings elastori_default_settings(void);
 /* Folds to targets: drives the rest angle of every edge e with has_target[e] from
@@ -682,7 +690,7 @@ struct elastori_model {
     int *edge_blk, *hinge_blk;
     elastori__r *xblk, *wvec, *gvec;
     /* workspace */
-    elastori__r *z_backup, *z_sub, *z_keep, *z_trial, *r, *r_trial, *dz, *d0;
+    elastori__r *z_backup, *z_keep, *z_trial, *r, *r_trial, *dz, *d0;
     elastori__r *CT;         /* dense: n x m_max, C transposed, column-major */
     elastori__r *qr_tau, *qr_norm, *qr_norm0, *qr_work;
     int *qr_perm;
@@ -1002,7 +1010,6 @@ static void elastori__layout(elastori_model *m, elastori__arena *a, int nv, int 
     m->drag_p = (elastori__r *)elastori__take(a, (size_t)3 * (size_t)nv, sizeof(elastori__r));
     m->z = (elastori__r *)elastori__take(a, (size_t)n, sizeof(elastori__r));
     m->z_backup = (elastori__r *)elastori__take(a, (size_t)n, sizeof(elastori__r));
-    m->z_sub = (elastori__r *)elastori__take(a, (size_t)n, sizeof(elastori__r));
     m->z_keep = (elastori__r *)elastori__take(a, (size_t)n, sizeof(elastori__r));
     m->z_trial = (elastori__r *)elastori__take(a, (size_t)n, sizeof(elastori__r));
     m->dz = (elastori__r *)elastori__take(a, (size_t)n, sizeof(elastori__r));
@@ -3055,26 +3062,21 @@ static elastori_result elastori__check_settings(elastori_model *m, const elastor
     return ELASTORI_OK;
 }
 
-/* A frame's drag is halved at most this many times when its correction fails (elastori_step). */
-#define ELASTORI__MAX_HALVINGS 6
-
-/* One sub-step: the drag's share of this sub-step projected (eq. 17), the step t d scaled by
-   `scale`, then the correction. *dragged tells whether there was a drag to take. */
-static elastori_status elastori__drag_and_correct(elastori_model *m, const elastori_settings *s, elastori__r scale, elastori_info *info,
-                                                  int *dragged) {
+/* One sub-step: (with drag) the drag's share of this sub-step projected (eq. 17) and the step
+   t d taken, then the correction. */
+static elastori_status elastori__drag_and_correct(elastori_model *m, const elastori_settings *s, int drag, elastori_info *info) {
     int n = m->n, i;
     elastori__r share = s->max_step / (elastori__r)s->sub_steps;
-    elastori__r dnorm = scale > 0 ? elastori__drag_vector(m, share, m->d0) : 0;
-    *dragged = dnorm > 0;
+    elastori__r dnorm = drag ? elastori__drag_vector(m, share, m->d0) : 0;
     if (dnorm > 0) {
         elastori__r t;
         info->rank = elastori__factor(m, m->z, s->rank_tolerance);
         info->nullity = info->rank >= 0 ? n - info->rank : -1;
         if (info->rank == -2) return ELASTORI_STATUS_NON_FINITE;
         elastori__project(m, m->d0, m->dz, s->linear_tolerance, info);
-        t = scale * (s->plain_projection ? 1 : elastori__drag_step_length(m, m->dz, share));
+        t = s->plain_projection ? 1 : elastori__drag_step_length(m, m->dz, share);
         for (i = 0; i < n; ++i) m->z[i] += t * m->dz[i];
-        info->drag_applied += scale * dnorm;
+        info->drag_applied += dnorm;
         info->drag_projected += t * elastori__vnorm(m->dz, n);
         elastori__accept_angles(m);
     }
@@ -3099,31 +3101,15 @@ ELASTORI_DEF elastori_result elastori_step(elastori_model *m, const elastori_set
     factors0 = m->factor_count;
     info->status = ELASTORI_STATUS_CONVERGED;
     for (sub = 0; sub < s.sub_steps && info->status != ELASTORI_STATUS_NON_FINITE; ++sub) {
-        elastori__r scale = 1, applied = info->drag_applied, projected = info->drag_projected;
-        int halvings = 0, at_rest;
-        memcpy(m->z_sub, m->z, (size_t)n * sizeof(elastori__r));
-        elastori__residual_at(m, m->z, m->r, m->d0);
-        elastori__measure(m, m->r, info);
-        at_rest = elastori__all_finite(m->r, elastori__rows(m)) && elastori__converged(info, s.tolerance);
         /* a state far from equilibrium (an earlier frame spent its budget there) is corrected
            before it is dragged further: drags never pile up on a state that is running away */
-        if (!at_rest && elastori__stuck_far(info, s.tolerance)) scale = 0;
-        for (;;) {
-            int dragged = 0;
-            info->status = elastori__drag_and_correct(m, &s, scale, info, &dragged);
-            if (info->status == ELASTORI_STATUS_CONVERGED || info->status == ELASTORI_STATUS_BUDGET_SPENT) break;
-            /* From an equilibrium, a correction that fails (INFEASIBLE, NON_FINITE) means the
-               step carried the state beyond Newton's reach, not that the constraints
-               contradict each other: undo it and take half the step. */
-            if (!at_rest || !dragged || halvings >= ELASTORI__MAX_HALVINGS) break;
-            memcpy(m->z, m->z_sub, (size_t)n * sizeof(elastori__r));
-            elastori__accept_angles(m);
-            if (info->status == ELASTORI_STATUS_NON_FINITE) m->sp_valid = 0;
-            info->drag_applied = applied;
-            info->drag_projected = projected;
-            scale /= 2;
-            ++halvings;
+        int drag = 1;
+        elastori__residual_at(m, m->z, m->r, m->d0);
+        if (elastori__all_finite(m->r, elastori__rows(m))) {
+            elastori__measure(m, m->r, info);
+            drag = !elastori__stuck_far(info, s.tolerance);
         }
+        info->status = elastori__drag_and_correct(m, &s, drag, info);
     }
     if (info->status == ELASTORI_STATUS_NON_FINITE) {
         /* undo the frame: the caller keeps the last good state */
