@@ -54,6 +54,8 @@ $(B)/test_fold: tests/test_fold.c tests/test_util.h tests/harness.h $(HDR) | $(B
 	$(CC) $(WARN) -D_DEFAULT_SOURCE $(CFLAGS) -DFOLD_DIR='"$(FOLD_DIR)"' $< -o $@ $(LDLIBS)
 $(B)/test_extremes: tests/test_extremes.c tests/test_util.h tests/harness.h $(HDR) | $(B)
 	$(CC) $(WARN) $(CFLAGS) $< -o $@ $(LDLIBS)
+$(B)/test_extremes_float: tests/test_extremes.c tests/test_util.h tests/harness.h $(HDR) | $(B)
+	$(CC) $(WARN) $(CFLAGS) -DELASTORI_FLOAT $< -o $@ $(LDLIBS)
 $(B)/test_static: tests/static_tu.c tests/static_main.c $(HDR) | $(B)
 	$(CC) $(WARN) $(CFLAGS) -DSTATIC_TU_NAME=static_a -c tests/static_tu.c -o $(B)/static_a.o
 	$(CC) $(WARN) $(CFLAGS) -DSTATIC_TU_NAME=static_b -c tests/static_tu.c -o $(B)/static_b.o
@@ -65,8 +67,8 @@ $(B)/test_blas: tests/blas_tu.c tests/test_blas.c $(HDR) | $(B)
 	$(CC) $(WARN) $(CFLAGS) -DELASTORI_USE_BLAS -DBLAS_TU_NAME=run_blas -c tests/blas_tu.c -o $(B)/blas_blas.o
 	$(CC) $(WARN) $(CFLAGS) tests/test_blas.c $(B)/blas_plain.o $(B)/blas_blas.o -o $@ -lopenblas $(LDLIBS)
 
-TESTS = $(B)/test_core $(B)/test_core_float $(B)/test_api $(B)/test_api_float $(B)/test_sparse $(B)/test_sparse_float $(B)/test_fold $(B)/test_extremes $(B)/test_static
-RUNS = ./$(B)/test_core ./$(B)/test_core_float ./$(B)/test_api ./$(B)/test_api_float ./$(B)/test_sparse ./$(B)/test_sparse_float ./$(B)/test_fold ./$(B)/test_extremes ./$(B)/test_static \
+TESTS = $(B)/test_core $(B)/test_core_float $(B)/test_api $(B)/test_api_float $(B)/test_sparse $(B)/test_sparse_float $(B)/test_fold $(B)/test_extremes $(B)/test_extremes_float $(B)/test_static
+RUNS = ./$(B)/test_core ./$(B)/test_core_float ./$(B)/test_api ./$(B)/test_api_float ./$(B)/test_sparse ./$(B)/test_sparse_float ./$(B)/test_fold ./$(B)/test_extremes ./$(B)/test_extremes_float ./$(B)/test_static \
        "sh tests/test_cli.sh $(B)/elastori" ./$(B)/demo_fig5 ./$(B)/host_loop \
        $(foreach f,$(FIGURES),"./$(B)/$(f) --fast $(B)")
 ifeq ($(HAVE_CXX),yes)

@@ -8,6 +8,7 @@
        with the factor kept from the previous state (its per-frame use);
      - elastori's matrix-free back-end (Jacobi-preconditioned CG / LSQR, linear tolerance 1e-10,
        the same stopping level as the scipy peers' btol);
+   (up to 32 x 32: one run each past 8 x 8)
    and writes each problem as Matrix Market files (C, the right-hand side, the reference) for
    bench/peers/scipy_peer.py, which runs scipy's lsqr and lsmr on them.
    Problems, in elastori's internal units (Euclidean metric in x / lbar, w lbar^2 / kref):
@@ -252,7 +253,7 @@ int main(int argc, char **argv) {
             fprintf(tsv, "%d\t%s\tspqr\t%.6g\t%.3g\n", nn, k ? "newton" : "projection", t_spqr, tri_acc(A, ref, rhs));
             for (mode = FRESH; mode <= KEPT + 1; ++mode) {
                 int cg = mode > KEPT, fz, st;
-                if (cg && nn > 16) continue; /* matrix-free past 16 x 16: minutes per solve */
+                if (cg && nn > 32) continue; /* matrix-free at 64 x 64: minutes per solve */
                 t = elastori_time(m[cg], k, cg ? FRESH : mode, k ? z : zprev, k ? z1 : z, k ? rhs : d0, out, cg && nn > 8 ? 1 : REPS, &fz, &st);
                 if (k == 0) for (i = 0; i < n; ++i) out[i] -= d0[i]; /* dx = d - d0 */
                 acc = tri_acc(A, out, rhs);
