@@ -13,7 +13,7 @@ FOLD_DIR ?= $(abspath ../shared/fold)
 HAVE_CXX := $(shell command -v $(CXX) >/dev/null 2>&1 && echo yes)
 HAVE_BLAS := $(shell $(CC) tests/probe_blas.c -o /dev/null -lopenblas 2>/dev/null && echo yes)
 
-.PHONY: all demo examples pictures test check-builds check-embedded bench bench-quick bench-peers fuzz web test-web clean
+.PHONY: all demo examples pictures test check-builds check-embedded bench bench-quick bench-peers fuzz web test-web test-interop clean
 
 all: $(B)/elastori examples
 
@@ -139,6 +139,20 @@ $(B)/replay: web/replay.c web/elastori_web.c $(HDR) | $(B)
 test-web: web $(B)/replay
 	cd web/test && npm ci --no-audit --no-fund --silent
 	node web/test/test_web.mjs $(B)/web $(B)/replay docs/web_demo.png "$(FOLD_DIR)"
+
+# our FOLD output read by the FOLD project's JavaScript library (npm "fold", pinned in
+# tests/interop/package.json): the figures' files, and crease patterns of ../shared/fold loaded,
+# folded half way and written again
+INTEROP_FILES = ethsim_hat.fold ethsim_squarebase.fold ethsim_caterpillar.fold
+test-interop: $(B)/elastori
+	@mkdir -p $(B)/interop
+	./$(B)/elastori solve --miura 4x4 --support 0,4,20 --drag 24:4,4,1 --frames 5 --out $(B)/interop/miura.fold
+	./$(B)/elastori solve --eggbox 4x4 --support 0,4,20,24 --drag 12:2,2,1 --frames 5 --out $(B)/interop/eggbox.fold
+	@for f in $(INTEROP_FILES); do \
+	    if [ -f "$(FOLD_DIR)/$$f" ]; then ./$(B)/elastori solve --fold "$(FOLD_DIR)/$$f" --fold-percent 50 --out "$(B)/interop/$$f" || exit 1; \
+	    else echo "test-interop: $(FOLD_DIR)/$$f absent, skipped"; fi; done
+	cd tests/interop && npm ci --no-audit --no-fund --silent
+	node tests/interop/check_fold.mjs $(B)/interop/*.fold docs/*.fold
 
 # --- fuzzing the FOLD reader (clang's libFuzzer): FUZZ_SECONDS of it, seeds from ../shared/fold --
 FUZZ_SECONDS ?= 60
