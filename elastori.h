@@ -218,6 +218,12 @@ typedef struct elastori_model_desc {
                                          (so it no longer matches the dense back-end exactly).
    max_iterations        20000           CG back-end: Krylov iterations per linear solve (the
                                          frame ends with BUDGET_SPENT when they run out)
+   clock, clock_user     NULL            a host clock: clock(clock_user) returns seconds (any origin,
+                                         non-decreasing). With time_budget it bounds a frame's time.
+   time_budget           0 (none)        seconds per elastori_step call: checked before every Newton
+                                         iteration and every 64 Krylov iterations; when it is spent
+                                         the frame ends with BUDGET_SPENT (the state is kept, the
+                                         next frame goes on from there)
    plain_projection      0               0: the step is t d, d = (I - C+ C) d0 the projected drag
                                          (eq. 17) and t >= 1 the length that best moves the dragged
                                          vertices to their targets (|d|^2 / |d restricted to
@@ -235,6 +241,9 @@ typedef struct elastori_settings {
     elastori_real linear_tolerance;
     int plain_projection;
     int max_iterations;
+    double (*clock)(void *clock_user);
+    void *clock_user;
+    elastori_real time_budget;
 } elastori_settings;
 
 typedef struct elastori_info {
@@ -706,6 +715,9 @@ struct elastori_model {
     /* CG back-end: dual (warm start), Krylov vectors over the rows and the unknowns, row scaling */
     elastori__r *cg_y, *cg_r, *cg_z, *cg_p, *cg_q, *cg_diag, *cg_v, *cg_w, *cg_t;
     int cg_iterations_cap;
+    double (*clock)(void *);             /* the frame's clock and deadline (settings.time_budget) */
+    void *clock_user;
+    double deadline;
     int sp_N, sp_nnzL;
     int *sp_perm, *sp_pinv, *sp_Kp, *sp_Ki, *sp_map, *sp_parent, *sp_Lp, *sp_Li, *sp_flag, *sp_pattern, *sp_stack, *sp_Lnz;
     elastori__r *sp_Kx, *sp_Lx, *sp_D, *sp_y, *sp_b, *sp_s, *sp_t, *sp_rhs, *sp_full;
@@ -742,6 +754,9 @@ static elastori_settings elastori__settings(const elastori_settings *s) {
         if (s->linear_tolerance > 0) o.linear_tolerance = s->linear_tolerance;
         o.plain_projection = s->plain_projection;
         if (s->max_iterations > 0) o.max_iterations = s->max_iterations;
+        o.clock = s->clock;
+        o.clock_user = s->clock_user;
+        if (s->time_budget > 0) o.time_budget = s->time_budget;
     }
     return o;
 }
@@ -2592,6 +2607,9 @@ static int elastori__kkt_solve(elastori_model *m, const elastori__r *b, elastori
 /*   there). Row scaling leaves consistent solutions unchanged and cuts iterations.           */
 /* ---------------------------------------------------------------------------------------- */
 
+/* settings.time_budget: the frame's deadline passed (only inside elastori_step) */
+static int elastori__out_of_time(const elastori_model *m) { return m->clock && !(m->clock(m->clock_user) < m->deadline); }
+
 /* diag(C C^T): the squared norm of every row (1 for inactive rows, which stay zero). */
 static void elastori__cg_row_norms(elastori_model *m) {
     int nv = m->nv, u, p, k, l, e, i, q, R = elastori__full_rows(m);
@@ -2641,6 +2659,7 @@ static int elastori__cg_project(elastori_model *m, const elastori__r *d0, elasto
         elastori__r alpha, pq, rz1;
         /* |C d| = |r|: the projection's own residual */
         if (!(elastori__vnorm(r, R) > tol * bnorm)) break;
+        if ((it & 63) == 63 && elastori__out_of_time(m)) break;
         elastori__apply_CT(m, p, t);
         pq = elastori__dotn(t, t, n); /* p^T C C^T p = |C^T p|^2 */
         if (!(pq > 0)) break;
@@ -2680,6 +2699,7 @@ static elastori__r elastori__cg_lsqr(elastori_model *m, const elastori__r *rhs, 
     phibar = beta; rhobar = alpha;
     for (it = 0; it < maxit; ++it) {
         elastori__r rho, c, sn, theta, phi;
+        if ((it & 63) == 63 && elastori__out_of_time(m)) break;
         /* u = A v - alpha u, A = D^-1/2 C */
         elastori__apply_C(m, v, Cx);
         for (i = 0; i < R; ++i) u[i] = Cx[i] * s[i] - alpha * u[i];
@@ -2837,7 +2857,7 @@ static elastori__r elastori__min_norm(elastori_model *m, elastori__r *rhs, elast
         elastori__rows_to_full(m, rhs, m->cg_p);
         inc = elastori__cg_lsqr(m, m->cg_p, dz, tol, m->cg_iterations_cap, &it);
         if (info) info->refinements += it;
-        m->solve_stalled = it >= m->cg_iterations_cap;
+        m->solve_stalled = it >= m->cg_iterations_cap || elastori__out_of_time(m);
         return inc;
     }
     elastori__rows_to_full(m, rhs, full);
@@ -3020,6 +3040,7 @@ static elastori_status elastori__correct(elastori_model *m, const elastori_setti
         if (!elastori__all_finite(m->r, rows)) return ELASTORI_STATUS_NON_FINITE;
         elastori__measure(m, m->r, info);
         if (elastori__converged(info, s->tolerance)) return ELASTORI_STATUS_CONVERGED;
+        if (elastori__out_of_time(m)) return ELASTORI_STATUS_BUDGET_SPENT;
         /* contradicting constraints leave a residual far above the tolerance; a tiny one that
            will not go away is the rounding floor of a nearly singular C (a flat sheet) */
         if (it >= s->max_newton) return elastori__contradiction(m, incons, (elastori__r)0.5, info, s) ? ELASTORI_STATUS_INFEASIBLE : ELASTORI_STATUS_BUDGET_SPENT;
@@ -3057,7 +3078,7 @@ static elastori_result elastori__check_settings(elastori_model *m, const elastor
     if (!s) return ELASTORI_OK;
     if (!elastori__finite(s->tolerance) || s->tolerance < 0 || !elastori__finite(s->max_step) || s->max_step < 0 ||
         !elastori__finite(s->force_density_scale) || s->force_density_scale < 0 || !elastori__finite(s->rank_tolerance) ||
-        s->rank_tolerance < 0 || s->rank_tolerance >= 1 || !elastori__finite(s->linear_tolerance) || s->linear_tolerance < 0 || s->max_newton < 0 || s->max_iterations < 0 || s->sub_steps < 0 || s->sub_steps > 100000)
+        s->rank_tolerance < 0 || s->rank_tolerance >= 1 || !elastori__finite(s->linear_tolerance) || s->linear_tolerance < 0 || !elastori__finite(s->time_budget) || s->time_budget < 0 || s->max_newton < 0 || s->max_iterations < 0 || s->sub_steps < 0 || s->sub_steps > 100000)
         return elastori__model_fail(m, ELASTORI_ERROR_INVALID_ARGUMENT, "settings: every field must be finite and >= 0 (rank_tolerance < 1)");
     return ELASTORI_OK;
 }
@@ -3097,6 +3118,9 @@ ELASTORI_DEF elastori_result elastori_step(elastori_model *m, const elastori_set
     n = m->n;
     elastori__apply_scale(m, s.force_density_scale);
     m->cg_iterations_cap = s.max_iterations;
+    m->clock = s.time_budget > 0 ? s.clock : NULL;
+    m->clock_user = s.clock_user;
+    if (m->clock) m->deadline = m->clock(m->clock_user) + (double)s.time_budget;
     memcpy(m->z_backup, m->z, (size_t)n * sizeof(elastori__r));
     factors0 = m->factor_count;
     info->status = ELASTORI_STATUS_CONVERGED;
@@ -3118,6 +3142,7 @@ ELASTORI_DEF elastori_result elastori_step(elastori_model *m, const elastori_set
         m->sp_valid = 0;
     }
     info->factorizations = m->factor_count - factors0;
+    m->clock = NULL;
     return ELASTORI_OK;
 }
 

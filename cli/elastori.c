@@ -11,6 +11,15 @@
 #include <string.h>
 #include <errno.h>
 #include <math.h>
+#include <time.h>
+
+/* the host clock for --time-budget */
+static double monotonic_seconds(void *user) {
+    struct timespec t;
+    (void)user;
+    clock_gettime(CLOCK_MONOTONIC, &t);
+    return (double)t.tv_sec + 1e-9 * (double)t.tv_nsec;
+}
 
 #define MAX_LIST 4096
 
@@ -53,6 +62,7 @@ static void usage(FILE *f) {
           "         --tolerance T  --max-newton N  --sub-steps N  --max-step S (mean edge lengths)\n"
           "         --linear-tolerance T (sparse, cg)  --max-iterations N (cg: Krylov iterations per solve)\n"
           "         --force-density-scale S  --plain-projection  --rigid-panels\n"
+          "         --time-budget MS (per frame, on the monotonic clock; a frame out of time ends BUDGET_SPENT)\n"
           "         --fold-percent P (fold to P%% of the targets: edges_foldAngle, or the Miura's rigid\n"
           "           angles from flat)  --crease-stiffness K (default 0, or 1 with --fold-percent)\n"
           "           --panel-stiffness K (default 1)\n",
@@ -206,6 +216,10 @@ static void parse(int argc, char **argv, options *o) {
         } else if (!strcmp(a, "--force-density-scale")) {
             o->settings.force_density_scale = (elastori_real)parse_double(need(argc, argv, &i), a);
             if (!(o->settings.force_density_scale > 0)) die(a, "must be > 0");
+        } else if (!strcmp(a, "--time-budget")) {
+            o->settings.time_budget = (elastori_real)(parse_double(need(argc, argv, &i), a) * 1e-3);
+            if (!(o->settings.time_budget > 0)) die(a, "must be > 0 (milliseconds)");
+            o->settings.clock = monotonic_seconds;
         } else if (!strcmp(a, "--plain-projection")) o->settings.plain_projection = 1;
         else if (!strcmp(a, "--rigid-panels")) o->rigid_panels = 1;
         else die(a, "unknown option (see elastori --help)");

@@ -165,6 +165,54 @@ static void test_non_finite_frame_is_undone(void) {
     scene_free(&s);
 }
 
+/* settings.time_budget with a host clock: a fake clock that advances one second per call makes
+   the cut deterministic. A budget of half a second ends the frame at its first check: after the
+   drag step, before any Newton iteration (dense), or after the first 64 Krylov iterations of the
+   projection (CG, which needs hundreds there). The state stays finite and the next frames,
+   without a budget, converge from it. */
+static double fake_clock(void *user) {
+    double *t = (double *)user;
+    *t += 1;
+    return *t;
+}
+
+static void edit_cg(elastori_model_desc *d, void *ctx) { (void)ctx; d->solver = ELASTORI_SOLVER_CG; }
+
+static void test_time_budget(void) {
+    int k;
+    for (k = 0; k < 2; ++k) {
+        scene s;
+        elastori_scene_params p = scene_params(ELASTORI_SCENE_MIURA, 4, 4);
+        elastori_settings st = elastori_default_settings();
+        elastori_info info;
+        double t = 0;
+        real x[75], tg[3];
+        int sup[6], f;
+        scene_make(&s, &p, k ? edit_cg : NULL, NULL);
+        grid_supports_even(s.m, 4, 4, 6, sup);
+        elastori_get_positions(s.m, x);
+        tg[0] = x[3 * sup[0]]; tg[1] = x[3 * sup[0] + 1]; tg[2] = x[3 * sup[0] + 2] + (real)0.1;
+        elastori_set_drag(s.m, sup[0], tg);
+        st.clock = fake_clock;
+        st.clock_user = &t;
+        st.time_budget = (real)0.5;
+        CHECK_EQ_INT(elastori_step(s.m, &st, &info), ELASTORI_OK);
+        printf("    %s: with half a second on a one-second-per-call clock: %s, %d Newton iterations, %d Krylov iterations, %g clock calls\n",
+               k ? "CG" : "dense", elastori_status_string(info.status), info.newton_iterations, info.refinements, t);
+        CHECK_EQ_INT(info.status, ELASTORI_STATUS_BUDGET_SPENT);
+        CHECK_EQ_INT(info.newton_iterations, 0);
+        if (k) CHECK(info.refinements <= 64);
+        CHECK(t >= 2);
+        elastori_get_positions(s.m, x);
+        CHECK(vmaxabs(x, 75) < 100);
+        for (f = 0; f < 3; ++f) elastori_step(s.m, NULL, &info); /* no budget: it goes on from there */
+        CHECK_EQ_INT(info.status, ELASTORI_STATUS_CONVERGED);
+        st.time_budget = (real)NAN;
+        CHECK_EQ_INT(elastori_step(s.m, &st, &info), ELASTORI_ERROR_INVALID_ARGUMENT);
+        scene_free(&s);
+    }
+}
+
 /* --- memory --------------------------------------------------------------------------------- */
 
 static void run_script(elastori_model *m, real *out) {
@@ -304,6 +352,7 @@ int main(void) {
     RUN(test_bad_meshes);
     RUN(test_bad_calls_leave_model_intact);
     RUN(test_non_finite_frame_is_undone);
+    RUN(test_time_budget);
     RUN(test_caller_buffer);
     RUN(test_allocation_failures);
     RUN(test_step_allocates_nothing);

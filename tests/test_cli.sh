@@ -19,6 +19,13 @@ expect "eggbox nullity" "$out" '"nullity": 12'
 out=$($bin info --miura 4x4:1,1,60,0 --support 0,2,4,20,22,24)
 expect "flat miura nullity" "$out" '"nullity": 32'
 
+# a per-frame time budget far too small for the matrix-free solves: the frame says so, and a
+# frame without a budget goes on from there
+out=$($bin solve --miura 8x8 --solver cg --support 0,8,80 --drag 40:4,4,1 --frames 1 --time-budget 0.001 --json)
+expect "time budget spent" "$out" '"status": "budget spent"'
+out=$($bin solve --miura 8x8 --solver cg --support 0,8,80 --drag 40:4,4,1 --frames 1 --json)
+expect "no time budget: converged" "$out" '"status": "converged"'
+
 out=$($bin solve --miura 4x4 --support 0,2,4,20,22,24 --drag 0:0,0,1 --frames 6 --json --out "$tmp/o.fold")
 expect "solve converges" "$out" '"status": "converged"'
 expect "solve nullity" "$out" '"nullity": 18'
