@@ -2566,6 +2566,9 @@ static void elastori__kkt_apply(const elastori_model *m, const elastori__r *s, e
     for (i = 0; i < 3 * m->nv; ++i) if (m->anchor_of[i / 3] < 0) out[n + 3 * m->nv + m->ne + i] = -s[n + 3 * m->nv + m->ne + i];
 }
 
+/* The accuracy a sparse solve is asked for: tol, but not below the rounding floor. */
+static elastori__r elastori__kkt_tol(elastori__r tol) { return tol > 256 * ELASTORI__EPS ? tol : 256 * ELASTORI__EPS; }
+
 /* Solves K0 s = b by iterative refinement with the kept factor of K_eps. With a fresh factor
    it converges at a rate of about eps / sigma_min(C)^2 per step; with a factor of an earlier
    state, at a rate set by how far the state has moved. It stops when the update of the
@@ -2576,7 +2579,7 @@ static void elastori__kkt_apply(const elastori_model *m, const elastori__r *s, e
 static int elastori__kkt_solve(elastori_model *m, const elastori__r *b, elastori__r *s, elastori__r tol) {
     int N = m->sp_N, n = m->n, it, i;
     elastori__r *res = m->sp_b, *delta = m->sp_y, prev = 1, ratio = 0;
-    if (tol < 256 * ELASTORI__EPS) tol = 256 * ELASTORI__EPS;
+    tol = elastori__kkt_tol(tol);
     memset(s, 0, (size_t)N * sizeof(elastori__r));
     memcpy(res, b, (size_t)N * sizeof(elastori__r));
     for (it = 1; it <= 40; ++it) {
@@ -2782,7 +2785,7 @@ static int elastori__factor(elastori_model *m, const elastori__r *z, elastori__r
    ELASTORI__REFRESH_STEPS more steps than a fresh one asks for a refresh at the next
    factorization request. */
 static int elastori__kkt_stalled(const elastori_model *m, elastori__r tol) {
-    return !(m->sp_last_ratio <= 100 * (tol > 256 * ELASTORI__EPS ? tol : 256 * ELASTORI__EPS));
+    return !(m->sp_last_ratio <= 100 * elastori__kkt_tol(tol));
 }
 
 /* Lowers eps while a solve with a fresh factor stalls. */
@@ -2913,7 +2916,7 @@ static elastori__r elastori__min_norm(elastori_model *m, elastori__r *rhs, elast
         elastori__r g = elastori__normal_residual(m, full, dz), g0;
         elastori__apply_CT(m, full, m->sp_g);
         g0 = elastori__vnorm(m->sp_g, n);
-        m->solve_stalled = g > ELASTORI_SQRT(tol > 256 * ELASTORI__EPS ? tol : 256 * ELASTORI__EPS) * g0;
+        m->solve_stalled = g > ELASTORI_SQRT(elastori__kkt_tol(tol)) * g0;
     }
     return rn > 0 ? on / rn : 0;
 }

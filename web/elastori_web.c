@@ -32,9 +32,12 @@ static struct {
     double fold_percent;           /* the actuation reached so far */
     elastori_info info;
     elastori_settings settings;
-    double last_max_residual;
     char message[256];
 } web;
+
+static elastori_solver web_solver_for(int vertex_count) {
+    return vertex_count <= WEB_DENSE_LIMIT ? ELASTORI_SOLVER_DENSE : ELASTORI_SOLVER_SPARSE;
+}
 
 static void web_set_message(const char *what, const char *detail) {
     size_t n = strlen(what), k = detail ? strlen(detail) : 0;
@@ -67,7 +70,7 @@ static void web_refresh(void) {
 static int web_build(elastori_model_desc *desc) {
     elastori_error err;
     int nv, ne, e;
-    desc->solver = desc->vertex_count <= WEB_DENSE_LIMIT ? ELASTORI_SOLVER_DENSE : ELASTORI_SOLVER_SPARSE;
+    desc->solver = web_solver_for(desc->vertex_count);
     if (elastori_model_create(desc, NULL, &web.model, &err) != ELASTORI_OK) {
         web_set_message("model", err.message);
         return 1;
@@ -171,7 +174,7 @@ WEB_EXPORT(web_has_targets) int web_has_targets(void) {
 WEB_EXPORT(web_is_support) int web_is_support(int v) { return web.model ? elastori_is_support(web.model, v) : 0; }
 WEB_EXPORT(web_is_anchor) int web_is_anchor(int v) { return web.model ? elastori_is_anchor(web.model, v) : 0; }
 WEB_EXPORT(web_solver) int web_solver(void) {
-    return web.model && elastori_vertex_count(web.model) > WEB_DENSE_LIMIT ? ELASTORI_SOLVER_SPARSE : ELASTORI_SOLVER_DENSE;
+    return (int)web_solver_for(web_vertex_count());
 }
 
 static int web_check(elastori_result r) {

@@ -186,7 +186,7 @@ int main(int argc, char **argv) {
         elastori_error err;
         elastori_real *X, *x, *zprev, *z, *z1, *tmp;
         int *fs, *fv;
-        double *d0, *rhs, *ref, *out, *dproj, *r1;
+        double *d0, *rhs, *ref, *out, *dproj;
         triplets C, C1;
         char name[64];
         nv = peer_miura(nn, &d, &X, &fs, &fv);
@@ -222,7 +222,7 @@ int main(int argc, char **argv) {
         tri_at(m[0], &C);
         d0 = (double *)calloc((size_t)n, sizeof(double)); rhs = (double *)malloc(sizeof(double) * (size_t)rows);
         ref = (double *)malloc(sizeof(double) * (size_t)n); out = (double *)malloc(sizeof(double) * (size_t)n);
-        dproj = (double *)malloc(sizeof(double) * (size_t)n); r1 = (double *)malloc(sizeof(double) * (size_t)rows);
+        dproj = (double *)malloc(sizeof(double) * (size_t)n);
         d0[3 * sup[4] + 2] = 0.2;
         for (k = 0; k < 2; ++k) {
             const triplets *A = k ? &C1 : &C;
@@ -236,7 +236,7 @@ int main(int argc, char **argv) {
                 elastori_set_z(m[0], z1);
                 tri_at(m[0], &C1);
                 elastori_residual(m[0], NULL, tmp);
-                for (i = 0; i < rows; ++i) { r1[i] = tmp[i]; rhs[i] = -tmp[i]; }
+                for (i = 0; i < rows; ++i) rhs[i] = -tmp[i];
                 elastori_set_z(m[1], z1);
             }
             snprintf(name, sizeof name, "miura%d_%s_C.mtx", nn, k ? "newton" : "projection");
@@ -270,7 +270,7 @@ int main(int argc, char **argv) {
         }
         tri_free(&C); tri_free(&C1);
         free(X); free(x); free(fs); free(fv); free(zprev); free(z); free(z1); free(tmp);
-        free(d0); free(rhs); free(ref); free(out); free(dproj); free(r1);
+        free(d0); free(rhs); free(ref); free(out); free(dproj);
         elastori_model_destroy(m[0]); elastori_model_destroy(m[1]);
     }
     cholmod_l_finish(&cc);
