@@ -2680,12 +2680,16 @@ static int elastori__cg_project(elastori_model *m, const elastori__r *d0, elasto
 }
 
 /* dz = -C+ rhs by LSQR on the row-scaled system (Paige and Saunders' recurrences). rhs is in
-   the full row numbering. Returns |rhs + C dz| / |rhs|. */
-static elastori__r elastori__cg_lsqr(elastori_model *m, const elastori__r *rhs, elastori__r *dz, elastori__r tol, int maxit, int *iters) {
+   the full row numbering. Stops at a relative residual of tol (consistent rows) or when the
+   normal equations hold to ls_tol (a least-squares solution): a loose tol must not loosen the
+   second test, which an ill-conditioned C passes early. Returns |rhs + C dz| / |rhs|. */
+static elastori__r elastori__cg_lsqr(elastori_model *m, const elastori__r *rhs, elastori__r *dz, elastori__r tol, elastori__r ls_tol,
+                                     int maxit, int *iters) {
     int R = elastori__full_rows(m), n = m->n, it, i;
     elastori__r *u = m->cg_r, *s = m->cg_z, *v = m->cg_v, *w = m->cg_w, *t = m->cg_t, *Cx = m->cg_q;
     elastori__r alpha, beta, phibar, rhobar, bnorm, anorm = 0, rn;
     if (tol < 64 * ELASTORI__EPS) tol = 64 * ELASTORI__EPS;
+    if (ls_tol < 64 * ELASTORI__EPS) ls_tol = 64 * ELASTORI__EPS;
     /* scaled right-hand side b = -D^-1/2 rhs */
     for (i = 0; i < R; ++i) { s[i] = 1 / ELASTORI_SQRT(m->cg_diag[i]); u[i] = -rhs[i] * s[i]; }
     memset(dz, 0, (size_t)n * sizeof(elastori__r));
@@ -2722,7 +2726,7 @@ static elastori__r elastori__cg_lsqr(elastori_model *m, const elastori__r *rhs, 
         phi = c * phibar; phibar = sn * phibar;
         for (i = 0; i < n; ++i) { dz[i] += (phi / rho) * w[i]; w[i] = v[i] - (theta / rho) * w[i]; }
         /* consistent: |r| small; least squares: |A^T r| = phibar alpha |c| small */
-        if (!(phibar > tol * bnorm) || !(phibar * alpha * ELASTORI_FABS(c) > tol * anorm * phibar)) { ++it; break; }
+        if (!(phibar > tol * bnorm) || !(phibar * alpha * ELASTORI_FABS(c) > ls_tol * anorm * phibar)) { ++it; break; }
     }
     *iters = it;
     elastori__apply_C(m, dz, Cx);
@@ -2848,9 +2852,11 @@ static void elastori__project(elastori_model *m, const elastori__r *d0, elastori
     memcpy(d, m->sp_s, (size_t)m->n * sizeof(elastori__r));
 }
 
-/* dz = -C+ rhs (rhs in the compact row order): the unknown part of K0 [dz; y] = [0; -rhs].
-   Returns |rhs + C dz| / |rhs|. */
-static elastori__r elastori__min_norm(elastori_model *m, elastori__r *rhs, elastori__r *dz, elastori__r tol, elastori_info *info) {
+/* dz = -C+ rhs (rhs in the compact row order): the unknown part of K0 [dz; y] = [0; -rhs],
+   to a relative accuracy tol (a Newton step's forcing term); ls_tol is the accuracy of the
+   least-squares test on inconsistent rows (CG back-end). Returns |rhs + C dz| / |rhs|. */
+static elastori__r elastori__min_norm(elastori_model *m, elastori__r *rhs, elastori__r *dz, elastori__r tol, elastori__r ls_tol,
+                                      elastori_info *info) {
     int n = m->n, mr = elastori__full_rows(m), i, it;
     elastori__r *full = m->sp_full, *Cdz = m->sp_t, rn, on;
     m->solve_stalled = 0;
@@ -2858,7 +2864,7 @@ static elastori__r elastori__min_norm(elastori_model *m, elastori__r *rhs, elast
     if (m->solver == ELASTORI_SOLVER_CG) {
         elastori__r inc;
         elastori__rows_to_full(m, rhs, m->cg_p);
-        inc = elastori__cg_lsqr(m, m->cg_p, dz, tol, m->cg_iterations_cap, &it);
+        inc = elastori__cg_lsqr(m, m->cg_p, dz, tol, ls_tol, m->cg_iterations_cap, &it);
         if (info) info->refinements += it;
         m->solve_stalled = it >= m->cg_iterations_cap || elastori__out_of_time(m);
         return inc;
@@ -2903,7 +2909,7 @@ static elastori__r elastori__min_norm(elastori_model *m, elastori__r *rhs, elast
         /* An inconsistent right-hand side (contradicting constraints) leaves rounding from the
            refinement's growing row part in dz. Polish with iterated Tikhonov steps, which keep
            no row part: p = (C^T C + eps I)^-1 C^T (-(r + C dz)), from K_eps [p; q] = [0; -(r + C dz)]. */
-        if (!(on > 1e3 * ELASTORI__EPS * rn) || it >= 4) break;
+        if (!(on > (tol > 1e3 * ELASTORI__EPS ? tol : 1e3 * ELASTORI__EPS) * rn) || it >= 4) break;
         memset(m->sp_rhs, 0, (size_t)n * sizeof(elastori__r));
         for (i = 0; i < mr; ++i) m->sp_rhs[n + i] = -Cdz[i];
         elastori__ldl_solve(m, m->sp_rhs, m->sp_s);
@@ -3030,6 +3036,20 @@ static int elastori__contradiction(const elastori_model *m, elastori__r incons, 
     return incons > share && elastori__stuck_far(info, s->tolerance) && !m->solve_stalled;
 }
 
+/* Inexact Newton: the step's linear solve need only be accurate enough that its error (about
+   eta times the residual) stays a tenth below the tolerance; the quadratic convergence is kept
+   and a stale factor or a Krylov method stops many steps earlier on the first iterations. At
+   most 1e-2, at least linear_tolerance. */
+static elastori__r elastori__newton_forcing(const elastori_info *info, const elastori_settings *s) {
+    elastori__r worst = info->equilibrium_residual, eta;
+    if (info->length_residual > worst) worst = info->length_residual;
+    if (info->anchor_residual > worst) worst = info->anchor_residual;
+    if (info->rigid_residual > worst) worst = info->rigid_residual;
+    eta = worst > 0 ? (elastori__r)0.1 * s->tolerance / worst : 0;
+    if (!(eta < (elastori__r)1e-2)) eta = (elastori__r)1e-2;
+    return eta > s->linear_tolerance ? eta : s->linear_tolerance;
+}
+
 /* Newton-Raphson with minimum-norm least-squares steps and a backtracking safeguard.
    Returns the status; iterations and factorizations are added to info. */
 static elastori_status elastori__correct(elastori_model *m, const elastori_settings *s, elastori_info *info) {
@@ -3053,7 +3073,7 @@ static elastori_status elastori__correct(elastori_model *m, const elastori_setti
         info->nullity = info->rank >= 0 ? n - info->rank : -1;
         info->newton_iterations++;
         memcpy(m->r_trial, m->r, (size_t)rows * sizeof(elastori__r));
-        incons = elastori__min_norm(m, m->r_trial, m->dz, s->linear_tolerance, info);
+        incons = elastori__min_norm(m, m->r_trial, m->dz, elastori__newton_forcing(info, s), s->linear_tolerance, info);
         if (!elastori__all_finite(m->dz, n)) return ELASTORI_STATUS_NON_FINITE;
         /* the residual is (almost) orthogonal to the range of C: a least-squares stationary
            point, not a solution. The constraints contradict each other. */
@@ -3416,7 +3436,7 @@ ELASTORI_DEF elastori_result elastori_solve_min_norm(elastori_model *m, const el
     rows = elastori__rows(m);
     for (i = 0; i < rows; ++i) m->r_trial[i] = -b[i];
     if (elastori__factor(m, m->z, s.rank_tolerance) == -2) return elastori__model_fail(m, ELASTORI_ERROR_NON_FINITE, "solve_min_norm: the factorization failed");
-    elastori__min_norm(m, m->r_trial, x, s.linear_tolerance, NULL);
+    elastori__min_norm(m, m->r_trial, x, s.linear_tolerance, s.linear_tolerance, NULL);
     return ELASTORI_OK;
 }
 
