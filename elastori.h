@@ -385,8 +385,8 @@ ELASTORI_API elastori_result elastori_rank(elastori_model *m, const elastori_set
 /* --- internal-unit access (tests, exporters, other solvers) ---
    z has elastori_unknown_count() entries: x / lbar from the rest centroid (3 V), force densities
    s w lbar^2 / kref (E), rigid moments s mu / kref; r has elastori_equation_count() rows in the
-   order: equilibrium of each non-support vertex (3, ascending), lengths (E), anchors (3 each, by
-   vertex), rigid hinges. C is stored column-major (ld = rows); elastori_jacobian_dense needs
+   order: equilibrium of each non-support vertex (3, ascending), lengths (E: (l^2 - l0^2) / (2 l0),
+   internal units), anchors (3 each, by vertex), rigid hinges. C is stored column-major (ld = rows); elastori_jacobian_dense needs
    the dense back-end, elastori_jacobian_triplets works with every back-end. */
 ELASTORI_API void elastori_get_z(const elastori_model *m, elastori_real *z);
 ELASTORI_API elastori_result elastori_set_z(elastori_model *m, const elastori_real *z);
@@ -697,7 +697,7 @@ struct elastori_model {
     int *nb_start, *nb, nnb;
     int *vedge_start, *vedge;  /* edges at each vertex */
     int *edge_blk, *hinge_blk;
-    elastori__r *xblk, *wvec, *gvec;
+    elastori__r *xblk, *wvec, *lvec, *gvec;
     /* workspace */
     elastori__r *z_backup, *z_keep, *z_trial, *r, *r_trial, *dz, *d0;
     elastori__r *CT;         /* dense: n x m_max, C transposed, column-major */
@@ -1704,10 +1704,13 @@ static void elastori__residual_at(const elastori_model *m, const elastori__r *z,
     for (e = 0; e < m->ne; ++e) {
         elastori__r dv[3];
         elastori__sub(dv, x + 3 * m->edge_v[2 * e + 1], x + 3 * m->edge_v[2 * e]);
-        /* (|d|^2 - l0^2)/2 written as (|d| - l0)(|d| + l0)/2 loses nothing near the solution */
+        /* (|d|^2 - l0^2) / (2 l0) written as (|d| - l0)(|d| + l0) / (2 l0) loses nothing near
+           the solution. The 1 / l0 equilibrates the rows: every length row's gradient is a unit
+           vector, so a short edge's row is not mistaken for rounding by the rank decisions and
+           the regularization (it changes neither the constraint set nor the projection). */
         {
             elastori__r len = elastori__norm3(dv);
-            r[row++] = (len - m->l0[e]) * (len + m->l0[e]) / 2;
+            r[row++] = (len - m->l0[e]) * (len + m->l0[e]) / (2 * m->l0[e]);
         }
     }
     for (i = 0; i < m->nanchors; ++i) {
@@ -1725,8 +1728,9 @@ static void elastori__residual_at(const elastori_model *m, const elastori__r *z,
 /* ---------------------------------------------------------------------------------------- */
 /* Jacobian C = dr/dz (eqs. 11-16 with the exact hinge Hessian), kept as local blocks that   */
 /* every back-end reads: a 3x3 block d(F_u)/d(x_v) for each pair of vertices that share an   */
-/* edge or a hinge, the edge vectors (x_v - x_u) (they are both dF/dw, eq. 12, and dL/dx,    */
-/* eq. 13), and the angle gradients of the rigid hinges (dF/dmu and the rigid rows).         */
+/* edge or a hinge, the edge vectors (x_v - x_u) (dF/dw, eq. 12; over l0 they are dL/dx,    */
+/* eq. 13, of the equilibrated length rows), and the angle gradients of the rigid hinges     */
+/* (dF/dmu and the rigid rows).                                                              */
 /* The pattern is fixed for the model's life: supports and anchors only switch rows on/off.  */
 /* ---------------------------------------------------------------------------------------- */
 
@@ -1811,6 +1815,7 @@ static elastori_result elastori__build_blocks(elastori_model *m, elastori__arena
     m->hinge_blk = (int *)elastori__take(a, (size_t)16 * (size_t)m->nh, sizeof(int));
     m->xblk = (elastori__r *)elastori__take(a, (size_t)9 * (size_t)total, sizeof(elastori__r));
     m->wvec = (elastori__r *)elastori__take(a, (size_t)3 * (size_t)m->ne, sizeof(elastori__r));
+    m->lvec = (elastori__r *)elastori__take(a, (size_t)3 * (size_t)m->ne, sizeof(elastori__r));
     m->gvec = (elastori__r *)elastori__take(a, (size_t)12 * (size_t)(m->nrigid > 0 ? m->nrigid : 1), sizeof(elastori__r));
     if (a->overflow) return ELASTORI_ERROR_BUFFER_TOO_SMALL;
     for (e = 0; e < m->ne; ++e) {
@@ -1834,6 +1839,7 @@ static void elastori__jacobian_blocks(elastori_model *m, const elastori__r *z) {
     for (e = 0; e < m->ne; ++e) {
         const int *bk = m->edge_blk + 4 * e;
         elastori__sub(m->wvec + 3 * e, x + 3 * m->edge_v[2 * e + 1], x + 3 * m->edge_v[2 * e]);
+        for (k = 0; k < 3; ++k) m->lvec[3 * e + k] = m->wvec[3 * e + k] / m->l0[e];
         for (k = 0; k < 3; ++k) {
             m->xblk[9 * bk[0] + 4 * k] -= w[e]; m->xblk[9 * bk[1] + 4 * k] += w[e];
             m->xblk[9 * bk[2] + 4 * k] += w[e]; m->xblk[9 * bk[3] + 4 * k] -= w[e];
@@ -1879,12 +1885,12 @@ static void elastori__dense_from_blocks(const elastori_model *m, elastori__r *CT
         for (u = 0; u < m->nv; ++u) { row_of[u] = m->support[u] ? -1 : r; if (!m->support[u]) r += 3; }
         for (e = 0; e < m->ne; ++e) {
             int a = m->edge_v[2 * e], b = m->edge_v[2 * e + 1];
-            const elastori__r *dv = m->wvec + 3 * e;
+            const elastori__r *dv = m->wvec + 3 * e, *lv = m->lvec + 3 * e;
             for (k = 0; k < 3; ++k) {
                 if (row_of[a] >= 0) CT[(size_t)(row_of[a] + k) * ld + (size_t)(3 * m->nv + e)] = dv[k];
                 if (row_of[b] >= 0) CT[(size_t)(row_of[b] + k) * ld + (size_t)(3 * m->nv + e)] = -dv[k];
-                CT[(size_t)(row + e) * ld + (size_t)(3 * b + k)] = dv[k];  /* dL/dx_v = (x_v - x_u)^T */
-                CT[(size_t)(row + e) * ld + (size_t)(3 * a + k)] = -dv[k];
+                CT[(size_t)(row + e) * ld + (size_t)(3 * b + k)] = lv[k];  /* dL/dx_v = (x_v - x_u)^T / l0 */
+                CT[(size_t)(row + e) * ld + (size_t)(3 * a + k)] = -lv[k];
             }
         }
         row += m->ne;
@@ -1922,11 +1928,11 @@ static void elastori__apply_C(const elastori_model *m, const elastori__r *v, ela
     }
     for (e = 0; e < m->ne; ++e) {
         int a = m->edge_v[2 * e], b = m->edge_v[2 * e + 1];
-        const elastori__r *dv = m->wvec + 3 * e;
+        const elastori__r *dv = m->wvec + 3 * e, *lv = m->lvec + 3 * e;
         for (k = 0; k < 3; ++k) {
             if (!m->support[a]) yeq[3 * a + k] += dv[k] * vw[e];
             if (!m->support[b]) yeq[3 * b + k] -= dv[k] * vw[e];
-            ylen[e] += dv[k] * (v[3 * b + k] - v[3 * a + k]);
+            ylen[e] += lv[k] * (v[3 * b + k] - v[3 * a + k]);
         }
     }
     for (u = 0; u < nv; ++u)
@@ -1959,12 +1965,12 @@ static void elastori__apply_CT(const elastori_model *m, const elastori__r *y, el
     }
     for (e = 0; e < m->ne; ++e) {
         int a = m->edge_v[2 * e], b = m->edge_v[2 * e + 1];
-        const elastori__r *dv = m->wvec + 3 * e;
+        const elastori__r *dv = m->wvec + 3 * e, *lv = m->lvec + 3 * e;
         for (k = 0; k < 3; ++k) {
             if (!m->support[a]) vw[e] += dv[k] * yeq[3 * a + k];
             if (!m->support[b]) vw[e] -= dv[k] * yeq[3 * b + k];
-            v[3 * b + k] += dv[k] * ylen[e];
-            v[3 * a + k] -= dv[k] * ylen[e];
+            v[3 * b + k] += lv[k] * ylen[e];
+            v[3 * a + k] -= lv[k] * ylen[e];
         }
     }
     for (u = 0; u < nv; ++u)
@@ -2471,11 +2477,11 @@ static void elastori__sparse_values(elastori_model *m, elastori__r eps) {
                 for (l = 0; l < 3; ++l, ++slot) Kx[map[slot]] = m->support[u] ? 0 : m->xblk[9 * p + 3 * k + l];
     for (e = 0; e < m->ne; ++e) {
         int a = m->edge_v[2 * e], b = m->edge_v[2 * e + 1];
-        const elastori__r *dv = m->wvec + 3 * e;
+        const elastori__r *dv = m->wvec + 3 * e, *lv = m->lvec + 3 * e;
         for (k = 0; k < 3; ++k, ++slot) Kx[map[slot]] = m->support[a] ? 0 : dv[k];
         for (k = 0; k < 3; ++k, ++slot) Kx[map[slot]] = m->support[b] ? 0 : -dv[k];
-        for (k = 0; k < 3; ++k, ++slot) Kx[map[slot]] = -dv[k];
-        for (k = 0; k < 3; ++k, ++slot) Kx[map[slot]] = dv[k];
+        for (k = 0; k < 3; ++k, ++slot) Kx[map[slot]] = -lv[k];
+        for (k = 0; k < 3; ++k, ++slot) Kx[map[slot]] = lv[k];
     }
     for (u = 0; u < m->nv; ++u)
         for (k = 0; k < 3; ++k, ++slot) Kx[map[slot]] = m->anchor_of[u] >= 0 ? 1 : 0;
@@ -2625,7 +2631,7 @@ static void elastori__cg_row_norms(elastori_model *m) {
     for (e = 0; e < m->ne; ++e) {
         const elastori__r *dv = m->wvec + 3 * e;
         for (k = 0; k < 3; ++k) { d[3 * m->edge_v[2 * e] + k] += dv[k] * dv[k]; d[3 * m->edge_v[2 * e + 1] + k] += dv[k] * dv[k]; }
-        d[3 * nv + e] = 2 * elastori__dot(dv, dv);
+        d[3 * nv + e] = 2 * elastori__dot(m->lvec + 3 * e, m->lvec + 3 * e);
     }
     for (u = 0; u < nv; ++u) for (k = 0; k < 3; ++k) d[3 * nv + m->ne + 3 * u + k] = 1;
     for (i = 0; i < m->nrigid; ++i) {
@@ -3050,6 +3056,25 @@ static elastori__r elastori__newton_forcing(const elastori_info *info, const ela
     return eta > s->linear_tolerance ? eta : s->linear_tolerance;
 }
 
+/* The dense rank decision (|R_kk| <= rank_tolerance |R_00|) can discard rows that are only
+   badly scaled (a sliver's hinge makes its rows 1 / height^2 larger than the others): the
+   residual left in them then looks like a contradiction. Before a step is taken for one, C is
+   factored again with the tolerance a hundred times lower, down to 1e3 machine epsilon; rows that
+   really contradict each other (structurally dependent, as two anchors and the edge between
+   them) stay unexplained at every tolerance. Returns the new share left unexplained. */
+static elastori__r elastori__dense_rank_ladder(elastori_model *m, const elastori_settings *s, elastori__r incons, elastori_info *info) {
+    elastori__r tol = s->rank_tolerance, floor_tol = 1e3 * ELASTORI__EPS;
+    int rows = elastori__rows(m), full = rows < m->n ? rows : m->n;
+    while (incons > (elastori__r)0.5 && elastori__stuck_far(info, s->tolerance) && m->qr_rank < full && tol > floor_tol) {
+        tol = tol * (elastori__r)1e-2 > floor_tol ? tol * (elastori__r)1e-2 : floor_tol;
+        info->rank = elastori__factor(m, m->z, tol);
+        info->nullity = m->n - info->rank;
+        memcpy(m->r_trial, m->r, (size_t)rows * sizeof(elastori__r));
+        incons = elastori__min_norm(m, m->r_trial, m->dz, s->linear_tolerance, s->linear_tolerance, info);
+    }
+    return incons;
+}
+
 /* Newton-Raphson with minimum-norm least-squares steps and a backtracking safeguard.
    Returns the status; iterations and factorizations are added to info. */
 static elastori_status elastori__correct(elastori_model *m, const elastori_settings *s, elastori_info *info) {
@@ -3074,6 +3099,7 @@ static elastori_status elastori__correct(elastori_model *m, const elastori_setti
         info->newton_iterations++;
         memcpy(m->r_trial, m->r, (size_t)rows * sizeof(elastori__r));
         incons = elastori__min_norm(m, m->r_trial, m->dz, elastori__newton_forcing(info, s), s->linear_tolerance, info);
+        if (m->solver == ELASTORI_SOLVER_DENSE) incons = elastori__dense_rank_ladder(m, s, incons, info);
         if (!elastori__all_finite(m->dz, n)) return ELASTORI_STATUS_NON_FINITE;
         /* the residual is (almost) orthogonal to the range of C: a least-squares stationary
            point, not a solution. The constraints contradict each other. */
@@ -3392,8 +3418,8 @@ ELASTORI_DEF int elastori_jacobian_triplets(elastori_model *m, const elastori_re
     }
     for (e = 0; e < m->ne; ++e, ++row)
         for (k = 0; k < 3; ++k) {
-            elastori__emit(&t, row, 3 * m->edge_v[2 * e + 1] + k, m->wvec[3 * e + k]);
-            elastori__emit(&t, row, 3 * m->edge_v[2 * e] + k, -m->wvec[3 * e + k]);
+            elastori__emit(&t, row, 3 * m->edge_v[2 * e + 1] + k, m->lvec[3 * e + k]);
+            elastori__emit(&t, row, 3 * m->edge_v[2 * e] + k, -m->lvec[3 * e + k]);
         }
     for (i = 0; i < m->nanchors; ++i)
         for (k = 0; k < 3; ++k, ++row) elastori__emit(&t, row, 3 * m->anchor_vertex[i] + k, 1);
