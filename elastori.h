@@ -361,11 +361,29 @@ ELASTORI_API elastori_settings elastori_default_settings(void);
    and halved, down to 1/64 of the largest step; there the pattern cannot go on (a lock, a
    bifurcation or an infeasible target) and the call stops. *reached_percent is the last
    percent at which the state was in equilibrium; info is that of the last step tried. Only
-   hinges with a positive stiffness are driven. */
+   hinges with a positive stiffness are driven. Whether the targets are a rigid state at all
+   (else only an elastic compromise exists): elastori_check_target_closure. */
 ELASTORI_API elastori_result elastori_actuate(elastori_model *m, const elastori_real *target_deg, const unsigned char *has_target,
                                               elastori_real from_percent, elastori_real to_percent, elastori_real max_step_percent,
                                               const elastori_settings *s, elastori_real *reached_percent, elastori_info *info);
 
+/* Rigid loop closure of target angles: can the panels stay flat with every edge at its target?
+   Around an interior vertex, the rotations by its sector angles (from the rest lengths) and by
+   its edges' fold angles (target_deg x percent / 100 where has_target; 0, a flat panel, for
+   bending edges without one) must compose to the identity. A vertex where they do not has no
+   rigid state with those angles: actuation can only reach an elastic compromise there (panels
+   bend). has_target NULL: every edge has one. Vertices with a crease that has no target, or on
+   the boundary, are not checked.
+   tolerance: the largest |product - I| (Frobenius) counted as closed (0: 1e-6). */
+typedef struct elastori_closure {
+    int checked;                /* interior vertices whose edges all have an angle */
+    int open;                   /* of those, the ones whose loop does not close */
+    int worst_vertex;           /* -1 if none was checked */
+    elastori_real worst_error;  /* |product - I| there */
+} elastori_closure;
+ELASTORI_API elastori_result elastori_check_target_closure(const elastori_model *m, const elastori_real *target_deg,
+                                                           const unsigned char *has_target, elastori_real percent,
+                                                           elastori_real tolerance, elastori_closure *out);
 
 /* --- results, in the caller's units --- */
 ELASTORI_API void elastori_get_positions(const elastori_model *m, elastori_real *xyz);       /* 3 V */
@@ -3282,6 +3300,67 @@ ELASTORI_DEF elastori_result elastori_actuate(elastori_model *m, const elastori_
             step /= 2;
             if (step < maxstep / 64) break;
         }
+    }
+    return ELASTORI_OK;
+}
+
+/* The product of R_z(sector) R_x(fold) around vertex v, walking the triangles in their
+   orientation; returns |product - I|, or -1 when v is on the boundary or has a crease with no
+   angle. The walk uses the hinges' wings: the triangle (v, a, next) follows spoke a. */
+static elastori__r elastori__vertex_closure(const elastori_model *m, int v, const elastori_real *target_deg, const unsigned char *has_target,
+                                            elastori__r fraction) {
+    elastori__r M[9] = {1, 0, 0, 0, 1, 0, 0, 0, 1}, err = 0;
+    int deg = m->vedge_start[v + 1] - m->vedge_start[v], e0, a, steps, i, j, k;
+    if (deg < 3) return -1;
+    e0 = m->vedge[m->vedge_start[v]];
+    a = m->edge_v[2 * e0] == v ? m->edge_v[2 * e0 + 1] : m->edge_v[2 * e0];
+    for (steps = 0; steps < deg; ++steps) {
+        int e = elastori_find_edge(m, v, a), h, b, eb, ab;
+        elastori__r rho, la, lb, lab, c, sn, T[9], R[9];
+        if (e < 0 || (h = m->edge_hinge[e]) < 0) return -1;
+        if (!has_target || has_target[e]) rho = fraction * target_deg[e] / ELASTORI__DEG;
+        else if (m->edge_kind[e] == ELASTORI_EDGE_CREASE) return -1;
+        else rho = 0;
+        b = m->hinge[h].v[0] == v ? m->hinge[h].v[2] : m->hinge[h].v[3];
+        eb = elastori_find_edge(m, v, b); ab = elastori_find_edge(m, a, b);
+        if (eb < 0 || ab < 0) return -1;
+        la = m->l0[e]; lb = m->l0[eb]; lab = m->l0[ab];
+        c = (la * la + lb * lb - lab * lab) / (2 * la * lb);
+        c = c > 1 ? 1 : c < -1 ? -1 : c;
+        sn = ELASTORI_SQRT(1 - c * c);
+        /* R = R_x(rho) R_z(sector): fold about the spoke, then turn to the next one */
+        R[0] = c; R[1] = -sn; R[2] = 0;
+        R[3] = ELASTORI_COS(rho) * sn; R[4] = ELASTORI_COS(rho) * c; R[5] = -ELASTORI_SIN(rho);
+        R[6] = ELASTORI_SIN(rho) * sn; R[7] = ELASTORI_SIN(rho) * c; R[8] = ELASTORI_COS(rho);
+        for (i = 0; i < 3; ++i)
+            for (j = 0; j < 3; ++j) {
+                T[3 * i + j] = 0;
+                for (k = 0; k < 3; ++k) T[3 * i + j] += M[3 * i + k] * R[3 * k + j];
+            }
+        memcpy(M, T, sizeof M);
+        a = b;
+        if (steps + 1 < deg && a == (m->edge_v[2 * e0] == v ? m->edge_v[2 * e0 + 1] : m->edge_v[2 * e0])) return -1; /* not a disc */
+    }
+    if (a != (m->edge_v[2 * e0] == v ? m->edge_v[2 * e0 + 1] : m->edge_v[2 * e0])) return -1;
+    for (i = 0; i < 9; ++i) err += (M[i] - (i % 4 == 0)) * (M[i] - (i % 4 == 0));
+    return ELASTORI_SQRT(err);
+}
+
+ELASTORI_DEF elastori_result elastori_check_target_closure(const elastori_model *m, const elastori_real *target_deg,
+                                                           const unsigned char *has_target, elastori_real percent,
+                                                           elastori_real tolerance, elastori_closure *out) {
+    int v, e;
+    elastori__r tol = tolerance > 0 ? tolerance : (elastori__r)1e-6;
+    if (!m || !target_deg || !out || !elastori__finite(percent) || !elastori__finite(tolerance)) return ELASTORI_ERROR_INVALID_ARGUMENT;
+    for (e = 0; e < m->ne; ++e)
+        if ((!has_target || has_target[e]) && !elastori__finite(target_deg[e])) return ELASTORI_ERROR_NON_FINITE;
+    out->checked = out->open = 0; out->worst_vertex = -1; out->worst_error = 0;
+    for (v = 0; v < m->nv; ++v) {
+        elastori__r err = elastori__vertex_closure(m, v, target_deg, has_target, percent / 100);
+        if (err < 0) continue;
+        out->checked++;
+        if (err > tol) out->open++;
+        if (out->worst_vertex < 0 || err > out->worst_error) { out->worst_vertex = v; out->worst_error = err; }
     }
     return ELASTORI_OK;
 }

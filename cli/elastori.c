@@ -378,6 +378,7 @@ int main(int argc, char **argv) {
     if (elastori_evaluate(m, &o.settings, &info) != ELASTORI_OK) die("settings", elastori_model_error(m));
     if (o.fold_percent >= 0) {
         elastori_real reached = 0, *ang;
+        elastori_closure closure;
         double worst = 0;
         int e, driven = 0;
         if (!targets) die("--fold-percent", "the scene has no target angles (edges_foldAngle)");
@@ -397,10 +398,20 @@ int main(int argc, char **argv) {
         if (!driven) die("--fold-percent", "no crease has a target angle (the file has no edges_foldAngle, or --crease-stiffness is 0)");
         fprintf(o.json ? stderr : stdout, "folded to %.4g%% of the targets (asked %.4g%%): %d creases, worst |angle - target| %.3g degrees\n",
                 (double)reached, o.fold_percent, driven, worst);
+        /* are the asked angles a rigid state at all? (if not, only an elastic compromise exists) */
+        elastori_check_target_closure(m, targets, has_target, (elastori_real)o.fold_percent, 0, &closure);
+        if (closure.checked == 0)
+            fprintf(o.json ? stderr : stdout, "rigid loop closure of the targets at %.4g%%: no interior vertex has an angle on every edge\n", o.fold_percent);
+        else
+            fprintf(o.json ? stderr : stdout, "rigid loop closure of the targets at %.4g%%: %d of %d interior vertices do not close (worst %.2g at vertex %d)%s\n",
+                    o.fold_percent, closure.open, closure.checked, (double)closure.worst_error, closure.worst_vertex,
+                    closure.open ? ": no state with flat panels has these angles" : "");
         free(ang);
         if (o.json)
-            printf("{\"fold_percent_reached\": %.6g, \"fold_percent_asked\": %.6g, \"creases\": %d, \"worst_angle_error_deg\": %.4g, \"status\": \"%s\"}\n",
-                   (double)reached, o.fold_percent, driven, worst, elastori_status_string(info.status));
+            printf("{\"fold_percent_reached\": %.6g, \"fold_percent_asked\": %.6g, \"creases\": %d, \"worst_angle_error_deg\": %.4g, \"status\": \"%s\", "
+                   "\"closure_checked\": %d, \"closure_open\": %d, \"closure_worst\": %.4g}\n",
+                   (double)reached, o.fold_percent, driven, worst, elastori_status_string(info.status), closure.checked, closure.open,
+                   (double)closure.worst_error);
         o.frames = 0;
         o.json = 0;
     }

@@ -41,6 +41,9 @@ nvl=$(grep -c '^v ' "$tmp/o.obj"); nfl=$(grep -c '^f ' "$tmp/o.obj")
 [ "$nvl" -eq 16 ] && [ "$nfl" -eq 18 ] && ok || no "obj: expected 16 v and 18 f lines, got $nvl and $nfl"
 out=$($bin solve --miura 4x4 --fold-percent 100)
 expect "miura folds from flat to its rigid angles" "$out" 'folded to 100% of the targets'
+expect "its targets close as a rigid state" "$out" '0 of 9 interior vertices do not close'
+out=$($bin solve --miura 4x4 --fold-percent 50 --json 2>/dev/null)
+expect "half of each rigid angle is not a rigid state" "$out" '"closure_checked": 9, "closure_open": 9'
 out=$($bin jacobian --miura 4x4 --support 0,2,4,20,22,24 --drag 0:0,0,1 --frames 2 --solver sparse --out "$tmp/C.mtx")
 expect "jacobian export" "$out" '(113 x 131, '
 nnz=$(printf '%s' "$out" | sed -n 's/.*(113 x 131, \([0-9]*\) non-zeros).*/\1/p')

@@ -327,6 +327,82 @@ static void test_actuation(void) {
     }
 }
 
+/* Rigid loop closure of targets: the fold angles of a rigid folded Miura close at every interior
+   vertex (to rounding) and at 0 percent; a single crease moved by 2 degrees opens the loops at
+   its interior ends only; files from ../shared/fold whose targets are a rigid state close, one
+   whose targets are not (measured in the second round with a separate script) does not. */
+static void test_target_closure(void) {
+    scene folded;
+    elastori_scene_params p = scene_params(ELASTORI_SCENE_MIURA, 4, 4);
+    real *targets;
+    elastori_closure c;
+    int ne, e, u, v, interior_ends;
+    p.tilt_deg = 45;
+    scene_make(&folded, &p, NULL, NULL);
+    ne = elastori_edge_count(folded.m);
+    targets = (real *)malloc(sizeof(real) * (size_t)ne);
+    elastori_get_fold_angles(folded.m, targets);
+    CHECK_EQ_INT(elastori_check_target_closure(folded.m, targets, NULL, 100, 0, &c), ELASTORI_OK);
+    printf("    Miura 4x4 (tilt 45), its own fold angles: %d interior vertices checked, %d open, worst %.1e\n", c.checked, c.open,
+           (double)c.worst_error);
+    CHECK_EQ_INT(c.checked, 9);
+    CHECK_EQ_INT(c.open, 0);
+    CHECK_LE(c.worst_error, sizeof(real) == 4 ? 1e-5 : 1e-12);
+    CHECK_EQ_INT(elastori_check_target_closure(folded.m, targets, NULL, 0, 0, &c), ELASTORI_OK);
+    CHECK_LE(c.worst_error, sizeof(real) == 4 ? 1e-5 : 1e-12); /* flat closes: the sectors sum to 360 degrees */
+    /* an interior crease (both ends interior) moved by 2 degrees */
+    for (e = 0; e < ne; ++e) {
+        elastori_edge_kind k;
+        elastori_edge_info(folded.m, e, &u, &v, &k, NULL, NULL);
+        if (k == ELASTORI_EDGE_CREASE && u == 6 && (v == 7 || v == 11)) break;
+    }
+    CHECK(e < ne);
+    if (e < ne) {
+        targets[e] += 2;
+        CHECK_EQ_INT(elastori_check_target_closure(folded.m, targets, NULL, 100, 0, &c), ELASTORI_OK);
+        interior_ends = c.open;
+        printf("    one crease (%d-%d) moved 2 degrees: %d open, worst %.2e at vertex %d\n", u, v, c.open, (double)c.worst_error, c.worst_vertex);
+        CHECK_EQ_INT(interior_ends, 2);
+        CHECK(c.worst_vertex == u || c.worst_vertex == v);
+        CHECK(c.worst_error > 1e-2);
+    }
+    CHECK_EQ_INT(elastori_check_target_closure(folded.m, NULL, NULL, 100, 0, &c), ELASTORI_ERROR_INVALID_ARGUMENT);
+    free(targets);
+    scene_free(&folded);
+    {
+        const char *files[3] = {"ethsim_herringbone", "ethsim_squarebase", "ethsim_waterbomb"};
+        int closes[3] = {1, 1, 0}, i;
+        for (i = 0; i < 3; ++i) {
+            char path[256];
+            size_t len;
+            char *t;
+            elastori_fold f;
+            elastori_error err;
+            elastori_model *m;
+            real *tg;
+            unsigned char *has;
+            snprintf(path, sizeof path, "%s/%s.fold", FOLD_DIR, files[i]);
+            t = slurp(path, &len);
+            if (!t) { SKIP("../shared/fold is absent"); }
+            m = model_from_text(t, len, 0, ELASTORI_SOLVER_DENSE, &f, &err);
+            free(t);
+            CHECK(m != NULL);
+            if (!m) continue;
+            tg = (real *)malloc(sizeof(real) * (size_t)elastori_edge_count(m));
+            has = (unsigned char *)malloc((size_t)elastori_edge_count(m));
+            elastori_fold_targets(m, &f, tg, has);
+            CHECK_EQ_INT(elastori_check_target_closure(m, tg, has, 100, 0, &c), ELASTORI_OK);
+            printf("    %s: %d interior vertices checked, %d open, worst %.1e\n", files[i], c.checked, c.open, (double)c.worst_error);
+            CHECK(c.checked > 0);
+            if (closes[i]) CHECK_EQ_INT(c.open, 0);
+            else CHECK(c.open > 0 && c.worst_error > 0.1);
+            free(tg); free(has);
+            elastori_model_destroy(m);
+            elastori_fold_free(&f);
+        }
+    }
+}
+
 /* Every allocation of the reader made to fail in turn: a clean error each time, nothing leaked. */
 typedef struct counting {
     int calls, fail_at;
@@ -381,6 +457,7 @@ int main(void) {
     RUN(test_frames);
     RUN(test_bad_input);
     RUN(test_actuation);
+    RUN(test_target_closure);
     RUN(test_reader_allocation_failures);
     return HARNESS_REPORT();
 }
