@@ -374,7 +374,8 @@ ELASTORI_API elastori_result elastori_actuate(elastori_model *m, const elastori_
    rigid state with those angles: actuation can only reach an elastic compromise there (panels
    bend). has_target NULL: every edge has one. Vertices with a crease that has no target, or on
    the boundary, are not checked.
-   tolerance: the largest |product - I| (Frobenius) counted as closed (0: 1e-6). */
+   tolerance: the largest |product - I| (Frobenius, about the angle error in radians) counted
+   as closed (0: 1e-3, 0.06 degrees: files that round their coordinates leave 1e-5 here). */
 typedef struct elastori_closure {
     int checked;                /* interior vertices whose edges all have an angle */
     int open;                   /* of those, the ones whose loop does not close */
@@ -3350,7 +3351,7 @@ ELASTORI_DEF elastori_result elastori_check_target_closure(const elastori_model 
                                                            const unsigned char *has_target, elastori_real percent,
                                                            elastori_real tolerance, elastori_closure *out) {
     int v, e;
-    elastori__r tol = tolerance > 0 ? tolerance : (elastori__r)1e-6;
+    elastori__r tol = tolerance > 0 ? tolerance : (elastori__r)1e-3;
     if (!m || !target_deg || !out || !elastori__finite(percent) || !elastori__finite(tolerance)) return ELASTORI_ERROR_INVALID_ARGUMENT;
     for (e = 0; e < m->ne; ++e)
         if ((!has_target || has_target[e]) && !elastori__finite(target_deg[e])) return ELASTORI_ERROR_NON_FINITE;
