@@ -738,6 +738,7 @@ struct elastori_model {
     void *clock_user;
     double deadline;
     int sp_N, sp_nnzL;
+    int sp_nsn, *sp_sn;                 /* supernodes: columns sp_sn[s] .. sp_sn[s+1]-1 share a row pattern */
     int *sp_perm, *sp_pinv, *sp_Kp, *sp_Ki, *sp_map, *sp_parent, *sp_Lp, *sp_Li, *sp_flag, *sp_pattern, *sp_stack, *sp_Lnz;
     elastori__r *sp_Kx, *sp_Lx, *sp_D, *sp_y, *sp_b, *sp_s, *sp_t, *sp_rhs, *sp_full;
     elastori__r *sp_save, *sp_g;        /* n each: the eps ladder's fallback step and its normal residual */
@@ -2458,6 +2459,17 @@ static elastori_result elastori__sparse_analyse(elastori_model *m, elastori__are
         m->sp_Lp[k + 1] = m->sp_Lp[k] + m->sp_Lnz[k];
     }
     m->sp_nnzL = m->sp_Lp[N];
+    /* fundamental supernodes: column j+1 is j's parent and j's pattern is j+1 and j+1's (equal
+       counts imply equal patterns in an elimination tree); the solves treat each as a dense block */
+    {
+        int s;
+        m->sp_nsn = 0;
+        for (k = 0; k < N; ++k) if (k == 0 || !(m->sp_parent[k - 1] == k && m->sp_Lnz[k - 1] == m->sp_Lnz[k] + 1)) m->sp_nsn++;
+        m->sp_sn = (int *)elastori__take(a, (size_t)m->sp_nsn + 1, sizeof(int));
+        if (a->overflow) return ELASTORI_ERROR_BUFFER_TOO_SMALL;
+        for (k = 0, s = 0; k < N; ++k) if (k == 0 || !(m->sp_parent[k - 1] == k && m->sp_Lnz[k - 1] == m->sp_Lnz[k] + 1)) m->sp_sn[s++] = k;
+        m->sp_sn[s] = N;
+    }
     m->sp_Li = (int *)elastori__take(a, (size_t)m->sp_nnzL + 1, sizeof(int));
     m->sp_Lx = (elastori__r *)elastori__take(a, (size_t)m->sp_nnzL + 1, sizeof(elastori__r));
     m->sp_D = (elastori__r *)elastori__take(a, (size_t)N, sizeof(elastori__r));
@@ -2550,33 +2562,65 @@ static int elastori__ldl_factor(elastori_model *m) {
     return 1;
 }
 
-/* x = (P K P^T)^-1 applied in the unpermuted numbering: t = P b, L D L^T t' = t, x = P^T t'. */
+/* x = (P K P^T)^-1 applied in the unpermuted numbering: t = P b, L D L^T t' = t, x = P^T t'.
+   Supernode by supernode: the columns j0 .. j0+w-1 of a supernode hold a dense lower triangle
+   and then the same rows S, so column j0+q's entry for S[i] sits at Lp[j0+q] + (w-1-q) + i.
+   Four columns at a time, each row of S is then read and written once per four columns instead
+   of once per entry (the two triangular solves are three quarters of a sparse frame). */
 static void elastori__ldl_solve(const elastori_model *m, const elastori__r *b, elastori__r *x) {
-    int N = m->sp_N, j, p;
+    int N = m->sp_N, j, p, sn, q, i;
     const int *Lp = m->sp_Lp, *Li = m->sp_Li;
     const elastori__r *Lx = m->sp_Lx, *D = m->sp_D;
     elastori__r *t = m->sp_t;
     for (j = 0; j < N; ++j) t[j] = b[m->sp_perm[j]];
-    /* t[j] is held in a local and the backward sums in four accumulators: through memory the
-       compiler must assume t[Li[p]] may be t[j], and one accumulator is a chain of dependent
-       additions (the two loops are three quarters of a sparse frame) */
-    for (j = 0; j < N; ++j) {
-        const elastori__r tj = t[j];
-        if (tj != 0)
-            for (p = Lp[j]; p < Lp[j + 1]; ++p) t[Li[p]] -= Lx[p] * tj;
+    for (sn = 0; sn < m->sp_nsn; ++sn) {
+        const int j0 = m->sp_sn[sn], w = m->sp_sn[sn + 1] - j0, last = j0 + w - 1, ns = Lp[last + 1] - Lp[last];
+        const int *S = Li + Lp[last];
+        for (q = 0; q < w; ++q) { /* the dense triangle */
+            const elastori__r tq = t[j0 + q];
+            for (p = 0; p < w - 1 - q; ++p) t[j0 + q + 1 + p] -= Lx[Lp[j0 + q] + p] * tq;
+        }
+        for (q = 0; q + 3 < w; q += 4) {
+            const elastori__r *l0 = Lx + Lp[j0 + q] + (w - 1 - q), *l1 = Lx + Lp[j0 + q + 1] + (w - 2 - q);
+            const elastori__r *l2 = Lx + Lp[j0 + q + 2] + (w - 3 - q), *l3 = Lx + Lp[j0 + q + 3] + (w - 4 - q);
+            const elastori__r t0 = t[j0 + q], t1 = t[j0 + q + 1], t2 = t[j0 + q + 2], t3 = t[j0 + q + 3];
+            for (i = 0; i < ns; ++i) t[S[i]] -= (l0[i] * t0 + l1[i] * t1) + (l2[i] * t2 + l3[i] * t3);
+        }
+        for (; q < w; ++q) {
+            const elastori__r *l0 = Lx + Lp[j0 + q] + (w - 1 - q), t0 = t[j0 + q];
+            if (t0 != 0) for (i = 0; i < ns; ++i) t[S[i]] -= l0[i] * t0;
+        }
     }
     for (j = 0; j < N; ++j) t[j] /= D[j];
-    for (j = N - 1; j >= 0; --j) {
-        elastori__r s0 = 0, s1 = 0, s2 = 0, s3 = 0;
-        const int end = Lp[j + 1];
-        for (p = Lp[j]; p + 3 < end; p += 4) {
-            s0 += Lx[p] * t[Li[p]];
-            s1 += Lx[p + 1] * t[Li[p + 1]];
-            s2 += Lx[p + 2] * t[Li[p + 2]];
-            s3 += Lx[p + 3] * t[Li[p + 3]];
+    for (sn = m->sp_nsn - 1; sn >= 0; --sn) {
+        const int j0 = m->sp_sn[sn], w = m->sp_sn[sn + 1] - j0, last = j0 + w - 1, ns = Lp[last + 1] - Lp[last];
+        const int *S = Li + Lp[last];
+        /* columns from the last down, four at a time: first the rows S (final already), then
+           the triangle below each column (final: the columns descend) */
+        for (q = w - 1; q >= 0; q -= 4) {
+            int lo = q >= 3 ? q - 3 : 0, c;
+            if (q - lo == 3) {
+                const elastori__r *l0 = Lx + Lp[j0 + q] + (w - 1 - q), *l1 = Lx + Lp[j0 + q - 1] + (w - q);
+                const elastori__r *l2 = Lx + Lp[j0 + q - 2] + (w + 1 - q), *l3 = Lx + Lp[j0 + q - 3] + (w + 2 - q);
+                elastori__r s0 = 0, s1 = 0, s2 = 0, s3 = 0;
+                for (i = 0; i < ns; ++i) {
+                    const elastori__r ti = t[S[i]];
+                    s0 += l0[i] * ti; s1 += l1[i] * ti; s2 += l2[i] * ti; s3 += l3[i] * ti;
+                }
+                t[j0 + q] -= s0; t[j0 + q - 1] -= s1; t[j0 + q - 2] -= s2; t[j0 + q - 3] -= s3;
+            } else
+                for (c = q; c >= lo; --c) {
+                    const elastori__r *lc = Lx + Lp[j0 + c] + (w - 1 - c);
+                    elastori__r s0 = 0;
+                    for (i = 0; i < ns; ++i) s0 += lc[i] * t[S[i]];
+                    t[j0 + c] -= s0;
+                }
+            for (c = q; c >= lo; --c) {
+                elastori__r s0 = 0;
+                for (p = 0; p < w - 1 - c; ++p) s0 += Lx[Lp[j0 + c] + p] * t[j0 + c + 1 + p];
+                t[j0 + c] -= s0;
+            }
         }
-        for (; p < end; ++p) s0 += Lx[p] * t[Li[p]];
-        t[j] -= (s0 + s1) + (s2 + s3);
     }
     for (j = 0; j < N; ++j) x[m->sp_perm[j]] = t[j];
 }

@@ -267,8 +267,12 @@ static void test_matrix_free_agrees(void) {
    close to a singular state (found in the browser demo; the dense back-end needs 4-5 Newton
    iterations in frames 11 and 18 of the second drag). With eps fixed at 1e-8 the sparse
    refinement stalled there in 50 of the 100 frames (Newton budget spent at residuals near
-   1e-10); with the eps ladder 1 frame ends with the budget spent (residual 2e-12, just above the
-   tolerance) and the next frames go on converged. Near such a state the back-ends' rounding is
+   1e-10); with the eps ladder a few frames end with the budget spent and the next frames go on
+   converged. How many is decided by rounding: at eps 1e-14 two summation orders of the same
+   triangular solves differ by 1e-12 to 1e-10 there, and gave 2 frames (residuals 1.5e-12) with
+   the column-by-column solve and 5 (four at 1.4e-12 to 2.6e-12, one at 1e-10) with the
+   supernodal one. The test holds the sparse back-end to at most 10 such frames (the bug had 50),
+   none above 1e-9, and converged at the end. Near such a state the back-ends' rounding is
    amplified along the manifold: the final shapes differ by ~3e-4 (relative), not 1e-9. In float
    the ladder cannot go low enough (floor 1e-7): 39 frames near the singular state spend their
    budget and the sheet wanders off (its coordinates reach 10 to 50 times the sheet's size,
@@ -280,6 +284,7 @@ static void test_near_singular_drag(void) {
     const double lift[2][3] = {{1.2, -0.8, -1.4}, {-0.26, 0.95, 1.13}};
     real x[2][3 * 49];
     int spent[2], finite[2], other[2], k;
+    double worst_spent[2] = {0, 0};
     elastori_info last[2];
     for (k = 0; k < 2; ++k) {
         scene s;
@@ -298,6 +303,10 @@ static void test_near_singular_drag(void) {
             for (f = 0; f < frames[ph]; ++f) {
                 elastori_step(s.m, NULL, &last[k]);
                 spent[k] += last[k].status == ELASTORI_STATUS_BUDGET_SPENT;
+                if (last[k].status == ELASTORI_STATUS_BUDGET_SPENT) {
+                    double r = last[k].equilibrium_residual > last[k].length_residual ? last[k].equilibrium_residual : last[k].length_residual;
+                    if (r > worst_spent[k]) worst_spent[k] = r;
+                }
                 other[k] += last[k].status != ELASTORI_STATUS_BUDGET_SPENT && last[k].status != ELASTORI_STATUS_CONVERGED;
                 finite[k] &= last[k].equilibrium_residual < 1;
             }
@@ -307,13 +316,14 @@ static void test_near_singular_drag(void) {
         elastori_get_positions(s.m, x[k]);
         scene_free(&s);
     }
-    printf("    frames with the Newton budget spent: dense %d, sparse %d of 100 (other statuses: %d, %d; last: %s); final shapes differ by %.1e\n",
-           spent[0], spent[1], other[0], other[1], elastori_status_string(last[1].status), rel_diff(x[0], x[1], 3 * 49));
+    printf("    frames with the Newton budget spent: dense %d, sparse %d of 100 (worst residual there %.1e; other statuses: %d, %d; last: %s); final shapes differ by %.1e\n",
+           spent[0], spent[1], worst_spent[1], other[0], other[1], elastori_status_string(last[1].status), rel_diff(x[0], x[1], 3 * 49));
     CHECK_EQ_INT(spent[0] + other[0], 0);
     CHECK(finite[0]);
     CHECK(vmaxabs(x[1], 3 * 49) < 1e30); /* finite */
 #ifndef ELASTORI_FLOAT
-    CHECK_LE(spent[1], 2);
+    CHECK_LE(spent[1], 10);
+    CHECK_LE(worst_spent[1], 1e-9);
     CHECK_EQ_INT(other[1], 0);
     CHECK(finite[1]);
     CHECK_EQ_INT(last[1].status, ELASTORI_STATUS_CONVERGED);
