@@ -40,6 +40,7 @@ typedef struct options {
     int json;
     int rigid_panels;
     elastori_solver solver;
+    int preconditioner;        /* < 0: none asked; else the back-end it names */
     const char *fold_path;
     int frame;
     double fold_percent;       /* < 0: no actuation */
@@ -59,6 +60,8 @@ static void usage(FILE *f) {
           "OPTIONS: --support I,J,...  --anchor I,J,... (pinned where they are)\n"
           "         --drag I:X,Y,Z (repeatable; a target position)  --frames N (default 10)\n"
           "         --solver dense|sparse|cg  --out FILE.fold  --obj FILE.obj  --json (final info as one JSON object)\n"
+          "         --preconditioner jacobi|factor (with --solver cg: jacobi, the matrix-free back-end (default);\n"
+          "           factor, the kept LDL^T factor, which is the sparse back-end)\n"
           "         --tolerance T  --max-newton N  --sub-steps N  --max-step S (mean edge lengths)\n"
           "         --linear-tolerance T (sparse, cg)  --max-iterations N (cg: Krylov iterations per solve)\n"
           "         --force-density-scale S  --plain-projection  --rigid-panels\n"
@@ -142,7 +145,7 @@ static void parse(int argc, char **argv, options *o) {
     int i;
     memset(o, 0, sizeof *o);
     o->frames = 10;
-    o->fold_percent = -1; o->crease_k = -1; o->panel_k = -1;
+    o->fold_percent = -1; o->crease_k = -1; o->panel_k = -1; o->preconditioner = -1;
     if (argc < 2) { usage(stderr); exit(2); }
     o->command = argv[1];
     if (!strcmp(o->command, "-h") || !strcmp(o->command, "--help")) { usage(stdout); exit(0); }
@@ -202,6 +205,14 @@ static void parse(int argc, char **argv, options *o) {
             if (!strcmp(v, "cg")) o->solver = ELASTORI_SOLVER_CG;
             else if (!strcmp(v, "sparse")) o->solver = ELASTORI_SOLVER_SPARSE;
             else if (strcmp(v, "dense")) die(a, "expected dense, sparse or cg");
+        } else if (!strcmp(a, "--preconditioner")) {
+            /* the iterative back-ends by their preconditioner: jacobi is the matrix-free back-end
+               (no stored factor), factor the kept LDL^T of the sparse back-end (refinement
+               preconditioned by a factor of an earlier state) */
+            const char *v = need(argc, argv, &i);
+            if (!strcmp(v, "jacobi")) o->preconditioner = ELASTORI_SOLVER_CG;
+            else if (!strcmp(v, "factor")) o->preconditioner = ELASTORI_SOLVER_SPARSE;
+            else die(a, "expected jacobi or factor");
         } else if (!strcmp(a, "--out")) o->out = need(argc, argv, &i);
         else if (!strcmp(a, "--obj")) o->obj = need(argc, argv, &i);
         else if (!strcmp(a, "--json")) o->json = 1;
@@ -226,6 +237,10 @@ static void parse(int argc, char **argv, options *o) {
     }
     if (!o->have_scene) die(o->command, "missing SCENE (--miura MxN, --eggbox MxN or --fold FILE)");
     if (o->frame && !o->fold_path) die("--frame", "needs --fold FILE");
+    if (o->preconditioner >= 0) {
+        if (o->solver == ELASTORI_SOLVER_DENSE) die("--preconditioner", "needs --solver cg (the dense back-end is direct)");
+        o->solver = (elastori_solver)o->preconditioner;
+    }
 }
 
 static int write_file(void *user, const char *bytes, size_t len) {

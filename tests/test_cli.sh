@@ -42,6 +42,12 @@ nvl=$(grep -c '^v ' "$tmp/o.obj"); nfl=$(grep -c '^f ' "$tmp/o.obj")
 out=$($bin solve --miura 4x4 --fold-percent 100)
 expect "miura folds from flat to its rigid angles" "$out" 'folded to 100% of the targets'
 expect "its targets close as a rigid state" "$out" '0 of 9 interior vertices do not close'
+out=$($bin solve --miura 4x4 --support 0,4,20,24 --drag 12:0,0,1 --frames 3 --solver cg --preconditioner factor --json)
+expect "cg with the factor preconditioner is the sparse back-end" "$out" '"status": "converged", "frames": 3'
+kr=$(printf '%s' "$out" | sed -n 's/.*"refinements": \([0-9]*\).*/\1/p')
+[ -n "$kr" ] && [ "$kr" -lt 100 ] && ok || no "factor-preconditioned frame: a few refinement steps, got '$kr'"
+out=$($bin solve --miura 4x4 --preconditioner factor 2>&1)
+expect "a preconditioner needs an iterative back-end" "$out" 'needs --solver cg'
 out=$($bin solve --miura 4x4 --fold-percent 50 --json 2>/dev/null)
 expect "half of each rigid angle is not a rigid state" "$out" '"closure_checked": 9, "closure_open": 9'
 out=$($bin jacobian --miura 4x4 --support 0,2,4,20,22,24 --drag 0:0,0,1 --frames 2 --solver sparse --out "$tmp/C.mtx")
