@@ -212,7 +212,9 @@ typedef struct elastori_model_desc {
    max_step              0.1             largest drag displacement per frame, in mean edge lengths
    force_density_scale   1               metric of the projection (see UNITS above)
    rank_tolerance        1e-10 / 1e-5    |R_kk| <= rank_tolerance |R_00| ends the rank
-   linear_tolerance      1e-12 / 1e-5    sparse and CG back-ends: relative accuracy of each linear solve.
+   linear_tolerance      1e-12 / 1e-5    sparse and CG back-ends: relative accuracy of the projection's
+                                         solve and the floor for the Newton steps' (each is solved
+                                         to a tenth of tolerance over the residual, at most 1e-2).
                                          Looser is faster; the result then moves along the
                                          manifold by about linear_tolerance x the step per frame
                                          (so it no longer matches the dense back-end exactly).
@@ -3108,7 +3110,10 @@ static int elastori__contradiction(const elastori_model *m, elastori__r incons, 
 /* Inexact Newton: the step's linear solve need only be accurate enough that its error (about
    eta times the residual) stays a tenth below the tolerance; the quadratic convergence is kept
    and a stale factor or a Krylov method stops many steps earlier on the first iterations. At
-   most 1e-2, at least linear_tolerance. */
+   most 1e-2, at least linear_tolerance. (A looser eta, of the order of the residual, as far
+   from the solution the quadratic term allows, was tried: 15% fewer refinement steps, but the
+   step's error along the null space moved the frames' states 6e-8 off the minimum-norm path
+   the dense back-end follows.) */
 static elastori__r elastori__newton_forcing(const elastori_info *info, const elastori_settings *s) {
     elastori__r worst = info->equilibrium_residual, eta;
     if (info->length_residual > worst) worst = info->length_residual;

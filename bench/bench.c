@@ -81,6 +81,8 @@ __attribute__((noinline)) static void timed_step(elastori_model *m, const elasto
     elastori_step(m, s, info);
 }
 
+static real g_tolerance = 0; /* settings.tolerance of the runs (0: the default) */
+
 static void run_scene(elastori_scene_kind kind, int size, elastori_solver solver, int frames, real linear_tol, run_result *out,
                       real *final_x) {
     real *coords;
@@ -93,6 +95,7 @@ static void run_scene(elastori_scene_kind kind, int size, elastori_solver solver
     if (!m) return;
     memset(&s, 0, sizeof s);
     s.linear_tolerance = linear_tol;
+    s.tolerance = g_tolerance;
     out->memory = elastori_model_memory(m);
     out->unknowns = elastori_unknown_count(m);
     out->vertices = elastori_vertex_count(m);
@@ -312,6 +315,28 @@ int main(int argc, char **argv) {
                    r.factorizations, k ? "" : "(reference) ", d);
         }
         free(x_ref); free(x);
+    }
+    /* the matrix-free issue's targets are stated for frames corrected to a relative residual of
+       1e-9: the same drag at tolerance 1e-9, with the projection solved to 1e-6 */
+    if (sizeof(real) == 8) {
+        int n = quick ? 2 : 3, k;
+        int tsz[3] = {16, 32, 64};
+        double tt[3];
+        int tu[3];
+        run_result r;
+        printf("\nSparse back-end at the matrix-free issue's setting (tolerance 1e-9, linear_tolerance 1e-6; targets: 32x32 <= 16 ms, "
+               "64x64 <= 50 ms, growth <= 1.2):\n\n");
+        printf("| scene | frame median ms | p95 ms | Newton / frame | refinement steps / frame | factorizations / frame | worst equilibrium | memory bytes / vertex |\n|---|---|---|---|---|---|---|---|\n");
+        g_tolerance = (real)1e-9;
+        for (k = 0; k < n; ++k) {
+            fprintf(stderr, "bench (%s): miura %dx%d sparse at tolerance 1e-9...\n", prec, tsz[k], tsz[k]);
+            run_scene(ELASTORI_SCENE_MIURA, tsz[k], ELASTORI_SOLVER_SPARSE, quick ? 5 : (tsz[k] >= 64 ? 12 : 40), (real)1e-6, &r, NULL);
+            printf("| miura %dx%d | %.3g | %.3g | %.2f | %.1f | %.2f | %.1e | %.0f |%s\n", tsz[k], tsz[k], r.median_ms, r.p95_ms, r.newton, r.refinements,
+                   r.factorizations, r.eq, (double)r.memory / r.vertices, r.ok == 1 ? "" : " (not all frames converged)");
+            tt[k] = r.median_ms; tu[k] = r.unknowns;
+        }
+        g_tolerance = 0;
+        printf("\nGrowth exponent over these sizes: %.2f.\n", growth(tt, tu, n));
     }
     if (sizeof(real) == 8) write_svg("bench/residual_vs_time.svg", svg, nsvg);
     return 0;
