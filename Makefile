@@ -201,8 +201,9 @@ bench-peers: | $(B)
 	@if [ "$(HAVE_SPQR)" = yes ]; then \
 	  mkdir -p $(B)/peers && \
 	  $(CXX) -O2 -I/usr/include/suitesparse -c bench/peers/spqr_shim.cpp -o $(B)/spqr_shim.o && \
-	  $(CC) -std=c99 $(BENCHFLAGS) -Wno-unused-function -I/usr/include/suitesparse bench/peers/sparse_peer.c $(B)/spqr_shim.o -o $(B)/sparse_peer \
-	      -lspqr -lcholmod -lsuitesparseconfig -lstdc++ $(LDLIBS) && \
+	  $(CC) -std=c99 $(BENCHFLAGS) -Wno-unused-function -I/usr/include/suitesparse $(if $(filter yes,$(HAVE_LAPACKE)),-DPEER_SVD) \
+	      bench/peers/sparse_peer.c $(B)/spqr_shim.o -o $(B)/sparse_peer \
+	      -lspqr -lcholmod -lsuitesparseconfig -lstdc++ $(if $(filter yes,$(HAVE_LAPACKE)),-llapacke -lopenblas) $(LDLIBS) && \
 	  { echo "## Sparse: SuiteSparseQR min2norm against the sparse and matrix-free back-ends"; echo; \
 	    echo "glibc malloc tunables for this part: $(PEER_MALLOC) (SPQR allocates per call)."; echo; \
 	    $(PEER_MALLOC) OPENBLAS_NUM_THREADS=1 ./$(B)/sparse_peer $(B)/peers; echo; } >> $(B)/PEERS.md; \

@@ -407,8 +407,9 @@ ELASTORI_API elastori_result elastori_rank(elastori_model *m, const elastori_set
    z has elastori_unknown_count() entries: x / lbar from the rest centroid (3 V), force densities
    s w lbar^2 / kref (E), rigid moments s mu / kref; r has elastori_equation_count() rows in the
    order: equilibrium of each non-support vertex (3, ascending), lengths (E: (l^2 - l0^2) / (2 l0),
-   internal units), anchors (3 each, by vertex), rigid hinges. C is stored column-major (ld = rows); elastori_jacobian_dense needs
-   the dense back-end, elastori_jacobian_triplets works with every back-end. */
+   internal units), anchors (3 each, by vertex), rigid hinges. C is stored column-major
+   (ld = rows); elastori_jacobian_dense needs the dense back-end, elastori_jacobian_triplets
+   works with every back-end. */
 ELASTORI_API void elastori_get_z(const elastori_model *m, elastori_real *z);
 ELASTORI_API elastori_result elastori_set_z(elastori_model *m, const elastori_real *z);
 ELASTORI_API elastori_result elastori_residual(elastori_model *m, const elastori_real *z, elastori_real *r);
@@ -2370,6 +2371,11 @@ static void elastori__place_entry(void *ctx, int r, int c, int slot) {
 
 /* Ordering, pattern of the permuted upper triangle, elimination tree and column counts, and
    the factor's storage. Everything is sized here, once. */
+/* Column k begins a new supernode unless column k - 1 is its child with one more entry. */
+static int elastori__starts_supernode(const elastori_model *m, int k) {
+    return k == 0 || !(m->sp_parent[k - 1] == k && m->sp_Lnz[k - 1] == m->sp_Lnz[k] + 1);
+}
+
 static elastori_result elastori__sparse_analyse(elastori_model *m, elastori__arena *a) {
     int V = m->nv, E = m->ne, R = m->nrigid, N, g, u, e, i, k, p, nent;
     int *adj_start, *adj, *fill, *idx;
@@ -2466,10 +2472,10 @@ static elastori_result elastori__sparse_analyse(elastori_model *m, elastori__are
     {
         int s;
         m->sp_nsn = 0;
-        for (k = 0; k < N; ++k) if (k == 0 || !(m->sp_parent[k - 1] == k && m->sp_Lnz[k - 1] == m->sp_Lnz[k] + 1)) m->sp_nsn++;
+        for (k = 0; k < N; ++k) m->sp_nsn += elastori__starts_supernode(m, k);
         m->sp_sn = (int *)elastori__take(a, (size_t)m->sp_nsn + 1, sizeof(int));
         if (a->overflow) return ELASTORI_ERROR_BUFFER_TOO_SMALL;
-        for (k = 0, s = 0; k < N; ++k) if (k == 0 || !(m->sp_parent[k - 1] == k && m->sp_Lnz[k - 1] == m->sp_Lnz[k] + 1)) m->sp_sn[s++] = k;
+        for (k = 0, s = 0; k < N; ++k) if (elastori__starts_supernode(m, k)) m->sp_sn[s++] = k;
         m->sp_sn[s] = N;
     }
     m->sp_Li = (int *)elastori__take(a, (size_t)m->sp_nnzL + 1, sizeof(int));
@@ -3360,10 +3366,10 @@ ELASTORI_DEF elastori_result elastori_actuate(elastori_model *m, const elastori_
 static elastori__r elastori__vertex_closure(const elastori_model *m, int v, const elastori_real *target_deg, const unsigned char *has_target,
                                             elastori__r fraction) {
     elastori__r M[9] = {1, 0, 0, 0, 1, 0, 0, 0, 1}, err = 0;
-    int deg = m->vedge_start[v + 1] - m->vedge_start[v], e0, a, steps, i, j, k;
+    int deg = m->vedge_start[v + 1] - m->vedge_start[v], e0, first, a, steps, i, j, k;
     if (deg < 3) return -1;
     e0 = m->vedge[m->vedge_start[v]];
-    a = m->edge_v[2 * e0] == v ? m->edge_v[2 * e0 + 1] : m->edge_v[2 * e0];
+    first = a = m->edge_v[2 * e0] == v ? m->edge_v[2 * e0 + 1] : m->edge_v[2 * e0];
     for (steps = 0; steps < deg; ++steps) {
         int e = elastori_find_edge(m, v, a), h, b, eb, ab;
         elastori__r rho, la, lb, lab, c, sn, T[9], R[9];
@@ -3389,9 +3395,9 @@ static elastori__r elastori__vertex_closure(const elastori_model *m, int v, cons
             }
         memcpy(M, T, sizeof M);
         a = b;
-        if (steps + 1 < deg && a == (m->edge_v[2 * e0] == v ? m->edge_v[2 * e0 + 1] : m->edge_v[2 * e0])) return -1; /* not a disc */
+        if (steps + 1 < deg && a == first) return -1; /* back too early: not a disc */
     }
-    if (a != (m->edge_v[2 * e0] == v ? m->edge_v[2 * e0 + 1] : m->edge_v[2 * e0])) return -1;
+    if (a != first) return -1;
     for (i = 0; i < 9; ++i) err += (M[i] - (i % 4 == 0)) * (M[i] - (i % 4 == 0));
     return ELASTORI_SQRT(err);
 }

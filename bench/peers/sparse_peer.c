@@ -14,7 +14,9 @@
    Problems, in elastori's internal units (Euclidean metric in x / lbar, w lbar^2 / kref):
      projection   C dx = -C d0, d = d0 + dx  (accuracy |C d| / |C d0|)
      Newton step  C1 dz = -r1 at z1 = z + d   (accuracy |C1 dz + r1| / |r1|)
-   The difference column is against SPQR (|d - d_spqr| / |d_spqr|, |dz - dz_spqr| / |dz_spqr|).
+   The difference column is against SPQR (|d - d_spqr| / |d_spqr|, |dz - dz_spqr| / |dz_spqr|);
+   built with PEER_SVD (LAPACKE present), up to 16 x 16 every solver is also compared with the
+   minimum-norm solution from an SVD (LAPACK dgelsd on C stored densely, rcond -1).
    usage: sparse_peer [--quick] OUT_DIR   (prints a Markdown table) */
 #define _POSIX_C_SOURCE 200809L
 #define ELASTORI_IMPLEMENTATION
@@ -33,6 +35,27 @@ cholmod_dense *peer_spqr_min2norm(cholmod_sparse *A, cholmod_dense *B, cholmod_c
 #include "peer_util.h"
 
 typedef struct triplets { int n, rows, cnt; int *ri, *ci; double *v; } triplets;
+
+#define SVD_MAX_SIZE 16 /* Miura n x n with C dense: 1667 x 1409 at 16 x 16 */
+#ifdef PEER_SVD
+#include <lapacke.h>
+/* x = C+ b by dgelsd (SVD, singular values below machine precision times the largest dropped).
+   Returns 0 on success. */
+static int svd_solve(const triplets *t, const double *b, double *x) {
+    size_t rows = (size_t)t->rows, n = (size_t)t->n, ld = rows > n ? rows : n, i;
+    double *A = (double *)calloc(rows * n, sizeof(double)), *B = (double *)calloc(ld, sizeof(double));
+    double *sv = (double *)malloc(sizeof(double) * (rows < n ? rows : n));
+    lapack_int rank, info;
+    for (i = 0; i < (size_t)t->cnt; ++i) A[(size_t)t->ci[i] * rows + (size_t)t->ri[i]] += t->v[i];
+    memcpy(B, b, rows * sizeof(double));
+    info = LAPACKE_dgelsd(LAPACK_COL_MAJOR, (lapack_int)rows, (lapack_int)n, 1, A, (lapack_int)rows, B, (lapack_int)ld, sv, -1, &rank);
+    memcpy(x, B, n * sizeof(double));
+    free(A); free(B); free(sv);
+    return info != 0;
+}
+#else
+static int svd_solve(const triplets *t, const double *b, double *x) { (void)t; (void)b; (void)x; return 1; }
+#endif
 
 static void tri_at(elastori_model *m, triplets *t) {
     t->n = elastori_unknown_count(m);
@@ -146,7 +169,7 @@ static double elastori_time(elastori_model *m, int problem, int mode, const elas
         if (problem == 0) elastori__project(m, a, b, s.linear_tolerance, &info);
         else {
             for (i = 0; i < rows; ++i) m->r_trial[i] = -a[i];
-            elastori__min_norm(m, m->r_trial, b, s.linear_tolerance, &info);
+            elastori__min_norm(m, m->r_trial, b, s.linear_tolerance, s.linear_tolerance, &info);
         }
         if (rep) times[rep - 1] = (now() - t0) * 1e3; /* the first is the warm-up */
         *factorizations = m->factor_count;
@@ -176,8 +199,8 @@ int main(int argc, char **argv) {
     snprintf(tsvpath, sizeof tsvpath, "%s/elastori_times.tsv", dir);
     if (!(tsv = fopen(tsvpath, "w"))) { fprintf(stderr, "sparse_peer: cannot write %s\n", tsvpath); return 1; }
     cholmod_l_start(&cc);
-    printf("| Miura | vertices | unknowns | problem | solver | median ms | work | accuracy | difference to SPQR | elastori / SPQR |\n");
-    printf("|---|---|---|---|---|---|---|---|---|---|\n");
+    printf("| Miura | vertices | unknowns | problem | solver | median ms | work | accuracy | difference to SPQR | difference to the SVD | elastori / SPQR |\n");
+    printf("|---|---|---|---|---|---|---|---|---|---|---|\n");
     for (si = 0; si < nsizes; ++si) {
         int nn = sizes[si], nv, n, rows, i, k, cyc[512], c, sup[6], solver;
         elastori_scene_params p;
@@ -186,7 +209,7 @@ int main(int argc, char **argv) {
         elastori_error err;
         elastori_real *X, *x, *zprev, *z, *z1, *tmp;
         int *fs, *fv;
-        double *d0, *rhs, *ref, *out, *dproj;
+        double *d0, *rhs, *ref, *out, *dproj, *svd, *svd_full;
         triplets C, C1;
         char name[64];
         nv = peer_miura(nn, &d, &X, &fs, &fv);
@@ -223,12 +246,14 @@ int main(int argc, char **argv) {
         d0 = (double *)calloc((size_t)n, sizeof(double)); rhs = (double *)malloc(sizeof(double) * (size_t)rows);
         ref = (double *)malloc(sizeof(double) * (size_t)n); out = (double *)malloc(sizeof(double) * (size_t)n);
         dproj = (double *)malloc(sizeof(double) * (size_t)n);
+        svd = (double *)malloc(sizeof(double) * (size_t)n); svd_full = (double *)malloc(sizeof(double) * (size_t)n);
         d0[3 * sup[4] + 2] = 0.2;
         for (k = 0; k < 2; ++k) {
             const triplets *A = k ? &C1 : &C;
             const char *pname = k ? "Newton step" : "projection";
             double t_spqr, acc, t;
-            int mode;
+            int mode, have_svd;
+            char svd_diff[32];
             if (k == 0) { tri_mv(&C, d0, rhs); for (i = 0; i < rows; ++i) rhs[i] = -rhs[i]; }
             else {
                 /* z1 = z + d (the reference projection), C1 and r1 there */
@@ -248,8 +273,13 @@ int main(int argc, char **argv) {
             snprintf(name, sizeof name, "miura%d_%s_ref.mtx", nn, k ? "newton" : "projection");
             write_vec(dir, name, ref, n);
             if (k == 0) { snprintf(name, sizeof name, "miura%d_projection_d0.mtx", nn); write_vec(dir, name, d0, n); }
-            printf("| %dx%d | %d | %d | %s | SPQR min2norm | %.3g | - | %.1e | (reference) | |\n", nn, nn, nv, n, pname, t_spqr,
-                   tri_acc(A, ref, rhs));
+            /* the SVD reference, compared as the solvers' outputs are: d (projection), dz (Newton) */
+            have_svd = nn <= SVD_MAX_SIZE && !svd_solve(A, rhs, svd);
+            if (have_svd) for (i = 0; i < n; ++i) svd_full[i] = svd[i] + (k ? 0 : d0[i]);
+            for (i = 0; i < n; ++i) out[i] = ref[i] + (k ? 0 : d0[i]);
+            if (have_svd) snprintf(svd_diff, sizeof svd_diff, "%.1e", rel_diff(out, svd_full, n)); else snprintf(svd_diff, sizeof svd_diff, "-");
+            printf("| %dx%d | %d | %d | %s | SPQR min2norm | %.3g | - | %.1e | (reference) | %s | |\n", nn, nn, nv, n, pname, t_spqr,
+                   tri_acc(A, ref, rhs), svd_diff);
             fprintf(tsv, "%d\t%s\tspqr\t%.6g\t%.3g\n", nn, k ? "newton" : "projection", t_spqr, tri_acc(A, ref, rhs));
             for (mode = FRESH; mode <= KEPT + 1; ++mode) {
                 int cg = mode > KEPT, fz, st;
@@ -261,16 +291,17 @@ int main(int argc, char **argv) {
                 if (cg) snprintf(name, sizeof name, "%d Krylov iterations", st);
                 else snprintf(name, sizeof name, "%d factor., %d refinement steps", fz, st);
                 fprintf(tsv, "%d\t%s\t%s\t%.6g\t%.3g\n", nn, k ? "newton" : "projection", cg ? "matrix-free" : mode == FRESH ? "sparse-fresh" : "sparse-kept", t, acc);
-                printf("| %dx%d | %d | %d | %s | elastori %s | %.3g | %s | %.1e | %.1e | %.2f |\n", nn, nn, nv, n, pname,
+                if (have_svd) snprintf(svd_diff, sizeof svd_diff, "%.1e", rel_diff(out, svd_full, n));
+                printf("| %dx%d | %d | %d | %s | elastori %s | %.3g | %s | %.1e | %.1e | %s | %.2f |\n", nn, nn, nv, n, pname,
                        cg ? "matrix-free (Jacobi CG / LSQR to 1e-10)" : mode == FRESH ? "sparse, fresh factor" :
                        k ? "sparse, factor of the projection's state" : "sparse, factor of the previous frame's state",
-                       t, name, acc, rel_diff(out, k ? ref : dproj, n), t / t_spqr);
+                       t, name, acc, rel_diff(out, k ? ref : dproj, n), svd_diff, t / t_spqr);
             }
             fflush(stdout);
         }
         tri_free(&C); tri_free(&C1);
         free(X); free(x); free(fs); free(fv); free(zprev); free(z); free(z1); free(tmp);
-        free(d0); free(rhs); free(ref); free(out); free(dproj);
+        free(d0); free(rhs); free(ref); free(out); free(dproj); free(svd); free(svd_full);
         elastori_model_destroy(m[0]); elastori_model_destroy(m[1]);
     }
     cholmod_l_finish(&cc);
