@@ -395,11 +395,15 @@ int main(int argc, char **argv) {
         elastori_real reached = 0, *ang;
         elastori_closure closure;
         double worst = 0;
-        int e, driven = 0;
+        int e, driven = 0, flat_start = 1;
+        const char *stopped = NULL;
         if (!targets) die("--fold-percent", "the scene has no target angles (edges_foldAngle)");
+        ang = (elastori_real *)malloc(sizeof *ang * (size_t)elastori_edge_count(m));
+        if (!ang) die("--fold-percent", "out of memory");
+        elastori_get_fold_angles(m, ang);
+        for (e = 0; e < elastori_edge_count(m); ++e) if (fabs(ang[e]) > 1e-6) flat_start = 0;
         if (elastori_actuate(m, targets, has_target, 0, (elastori_real)o.fold_percent, 0, &o.settings, &reached, &info) != ELASTORI_OK)
             die("--fold-percent", elastori_model_error(m));
-        ang = (elastori_real *)malloc(sizeof *ang * (size_t)elastori_edge_count(m));
         elastori_get_fold_angles(m, ang);
         for (e = 0; e < elastori_edge_count(m); ++e) {
             elastori_edge_kind kind;
@@ -421,12 +425,19 @@ int main(int argc, char **argv) {
             fprintf(o.json ? stderr : stdout, "rigid loop closure of the targets at %.4g%%: %d of %d interior vertices do not close (worst %.2g at vertex %d)%s\n",
                     o.fold_percent, closure.open, closure.checked, (double)closure.worst_error, closure.worst_vertex,
                     closure.open ? ": no state with flat panels has these angles" : "");
+        if (reached < o.fold_percent) {
+            /* where the pattern cannot go on: no continuation step converged from here */
+            stopped = reached == 0 && flat_start ? "flat start" : "on the way";
+            fprintf(o.json ? stderr : stdout, "stopped at %.4g%%: %s\n", (double)reached,
+                    reached == 0 && flat_start ? "no step off the flat sheet converged (the flat sheet is a bifurcation point)"
+                                               : "no continuation step converged from there (a lock or a bifurcation)");
+        }
         free(ang);
         if (o.json)
             printf("{\"fold_percent_reached\": %.6g, \"fold_percent_asked\": %.6g, \"creases\": %d, \"worst_angle_error_deg\": %.4g, \"status\": \"%s\", "
-                   "\"closure_checked\": %d, \"closure_open\": %d, \"closure_worst\": %.4g}\n",
+                   "\"closure_checked\": %d, \"closure_open\": %d, \"closure_worst\": %.4g, \"stopped\": %s%s%s}\n",
                    (double)reached, o.fold_percent, driven, worst, elastori_status_string(info.status), closure.checked, closure.open,
-                   (double)closure.worst_error);
+                   (double)closure.worst_error, stopped ? "\"" : "", stopped ? stopped : "null", stopped ? "\"" : "");
         o.frames = 0;
         o.json = 0;
     }

@@ -50,6 +50,7 @@ out=$($bin solve --miura 4x4 --preconditioner factor 2>&1)
 expect "a preconditioner needs an iterative back-end" "$out" 'needs --solver cg'
 out=$($bin solve --miura 4x4 --fold-percent 50 --json 2>/dev/null)
 expect "half of each rigid angle is not a rigid state" "$out" '"closure_checked": 9, "closure_open": 9'
+expect "and is reached elastically all the same" "$out" '"fold_percent_reached": 50, .*"stopped": null'
 out=$($bin jacobian --miura 4x4 --support 0,2,4,20,22,24 --drag 0:0,0,1 --frames 2 --solver sparse --out "$tmp/C.mtx")
 expect "jacobian export" "$out" '(113 x 131, '
 nnz=$(printf '%s' "$out" | sed -n 's/.*(113 x 131, \([0-9]*\) non-zeros).*/\1/p')
