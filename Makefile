@@ -167,7 +167,7 @@ fuzz: $(B)/fuzz_fold
 # --- benchmark: writes bench/RESULTS.md and bench/residual_vs_time.svg ---------------------
 BENCHFLAGS = -O2 -march=native -DNDEBUG
 $(B)/bench: bench/bench.c $(HDR) | $(B)
-	$(CC) $(WARN) -Wno-unused-function $(BENCHFLAGS) $< -o $@ $(LDLIBS)
+	$(CC) $(WARN) -Wno-unused-function $(BENCHFLAGS) -DFOLD_DIR='"$(FOLD_DIR)"' $< -o $@ $(LDLIBS)
 $(B)/bench_float: bench/bench.c $(HDR) | $(B)
 	$(CC) $(WARN) -Wno-unused-function $(BENCHFLAGS) -DELASTORI_FLOAT $< -o $@ $(LDLIBS)
 $(B)/bench_blas: bench/bench.c $(HDR) | $(B)

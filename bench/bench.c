@@ -152,6 +152,86 @@ static void run_scene(elastori_scene_kind kind, int size, elastori_solver solver
     free(coords); free(sizes); free(fv);
 }
 
+/* The largest crease patterns of ../shared/fold (FOLD_DIR), sparse back-end, creases and panels
+   of stiffness 1: a flat sheet, so the drag starts at a bifurcation point. Supports: the
+   vertices nearest to the corners of the bounding box and the midpoints of two sides; three
+   warm-up frames raise supports #0 and #2 by 0.2 mean edge lengths, then each timed frame moves
+   support #0 by 0.05 along a circle and raises support #3 by 0.03 (as for the Miura-ori). */
+#ifndef FOLD_DIR
+#define FOLD_DIR "../shared/fold"
+#endif
+static void bench_fold(const char *name, int frames) {
+    char path[512], *text;
+    FILE *fp;
+    long len;
+    elastori_fold fold;
+    elastori_model_desc d;
+    elastori_model *m;
+    elastori_error err;
+    elastori_settings s;
+    elastori_info info;
+    real *x, lbar = 0, lo[2] = {1e30f, 1e30f}, hi[2] = {-1e30f, -1e30f};
+    double *times, newton = 0, refine = 0, fact = 0, worst = 0;
+    int nv, ne, i, k, f, sup[6], converged = 0;
+    snprintf(path, sizeof path, "%s/%s.fold", FOLD_DIR, name);
+    if (!(fp = fopen(path, "rb"))) { printf("| %s | (skipped: %s is absent) |\n", name, path); return; }
+    fseek(fp, 0, SEEK_END); len = ftell(fp); fseek(fp, 0, SEEK_SET);
+    text = (char *)malloc((size_t)len);
+    if (fread(text, 1, (size_t)len, fp) != (size_t)len) { fclose(fp); free(text); return; }
+    fclose(fp);
+    if (elastori_fold_read(text, (size_t)len, 0, NULL, &fold, &err) != ELASTORI_OK) { printf("| %s | (refused: %s) |\n", name, err.message); free(text); return; }
+    free(text);
+    elastori_fold_desc(&fold, 1, 1, &d);
+    d.solver = ELASTORI_SOLVER_SPARSE;
+    if (elastori_model_create(&d, NULL, &m, &err) != ELASTORI_OK) { printf("| %s | (refused: %s) |\n", name, err.message); elastori_fold_free(&fold); return; }
+    nv = elastori_vertex_count(m); ne = elastori_edge_count(m);
+    x = (real *)malloc(sizeof(real) * 3 * (size_t)nv);
+    elastori_get_positions(m, x);
+    for (i = 0; i < ne; ++i) {
+        int u, v;
+        elastori_edge_info(m, i, &u, &v, NULL, NULL, NULL);
+        lbar += (real)sqrt((double)((x[3 * u] - x[3 * v]) * (x[3 * u] - x[3 * v]) + (x[3 * u + 1] - x[3 * v + 1]) * (x[3 * u + 1] - x[3 * v + 1]) +
+                                    (x[3 * u + 2] - x[3 * v + 2]) * (x[3 * u + 2] - x[3 * v + 2])));
+    }
+    lbar /= (real)ne;
+    for (i = 0; i < nv; ++i) for (k = 0; k < 2; ++k) { if (x[3 * i + k] < lo[k]) lo[k] = x[3 * i + k]; if (x[3 * i + k] > hi[k]) hi[k] = x[3 * i + k]; }
+    for (k = 0; k < 6; ++k) {
+        const double px[6] = {0, 1, 1, 0, 0.5, 0.5}, py[6] = {0, 0, 1, 1, 0, 1};
+        double tx = lo[0] + px[k] * (hi[0] - lo[0]), ty = lo[1] + py[k] * (hi[1] - lo[1]), best = 1e300;
+        for (i = 0; i < nv; ++i) {
+            double dd = (x[3 * i] - tx) * (x[3 * i] - tx) + (x[3 * i + 1] - ty) * (x[3 * i + 1] - ty);
+            if (dd < best) { best = dd; sup[k] = i; }
+        }
+        elastori_set_support(m, sup[k], 1);
+    }
+    memset(&s, 0, sizeof s);
+    for (f = 0; f < 3; ++f) {
+        move(m, sup[0], 0, 0, 0.2 * lbar); move(m, sup[2], 0, 0, 0.2 * lbar);
+        elastori_step(m, &s, &info);
+    }
+    elastori_clear_drags(m);
+    times = (double *)malloc(sizeof(double) * (size_t)frames);
+    for (f = 0; f < frames; ++f) {
+        double a = 2 * 3.14159265358979 * f / 16, t0, r;
+        move(m, sup[0], 0.05 * lbar * cos(a), 0.05 * lbar * sin(a), 0);
+        move(m, sup[3], 0, 0, 0.03 * lbar);
+        t0 = now();
+        elastori_step(m, &s, &info);
+        times[f] = (now() - t0) * 1e3;
+        newton += info.newton_iterations; refine += info.refinements; fact += info.factorizations;
+        r = info.equilibrium_residual > info.length_residual ? info.equilibrium_residual : info.length_residual;
+        if (r > worst) worst = r;
+        converged += info.status == ELASTORI_STATUS_CONVERGED;
+    }
+    qsort(times, (size_t)frames, sizeof(double), cmp_double);
+    printf("| %s | %d | %d | %.3g | %.3g | %.2f | %.2f | %.1f | %.1e | %d of %d | %.0f |\n", name, nv, elastori_unknown_count(m), times[frames / 2],
+           times[(int)(0.95 * (frames - 1) + 0.5)], newton / frames, fact / frames, refine / frames, worst, converged, frames,
+           (double)elastori_model_memory(m) / nv);
+    free(times); free(x);
+    elastori_model_destroy(m);
+    elastori_fold_free(&fold);
+}
+
 static void fmt_reach(char *buf, size_t n, double v) {
     if (v < 0) snprintf(buf, n, "-");
     else snprintf(buf, n, "%.3g", v);
@@ -337,6 +417,19 @@ int main(int argc, char **argv) {
         }
         g_tolerance = 0;
         printf("\nGrowth exponent over these sizes: %.2f.\n", growth(tt, tu, n));
+    }
+    if (sizeof(real) == 8) {
+        const char *files[3] = {"ethsim_herringbone_large", "ethsim_hugehuffman", "origamisim_BoxPleatPyramid"};
+        int k;
+        printf("\nThe largest crease patterns of ../shared/fold, sparse back-end, default settings (flat sheets: the drag starts at a "
+               "bifurcation point; supports at the bounding box's corners and two side midpoints, the Miura-ori's drag in mean edge lengths):\n\n");
+        printf("| pattern | vertices | unknowns | frame median ms | p95 ms | Newton / frame | factorizations / frame | refinement steps / frame | worst residual | converged frames | memory bytes / vertex |\n");
+        printf("|---|---|---|---|---|---|---|---|---|---|---|\n");
+        for (k = 0; k < (quick ? 1 : 3); ++k) {
+            fprintf(stderr, "bench (%s): %s, sparse...\n", prec, files[k]);
+            bench_fold(files[k], quick ? 3 : (k == 2 ? 8 : 16));
+            fflush(stdout);
+        }
     }
     if (sizeof(real) == 8) write_svg("bench/residual_vs_time.svg", svg, nsvg);
     return 0;
