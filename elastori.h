@@ -3105,12 +3105,34 @@ static void elastori__accept_angles(elastori_model *m) {
     }
 }
 
+/* Dense back-end, before a contradiction is reported: the rows of C at z scaled to unit norm
+   and the residual with them, factored at the rank ladder's floor. Rows that really contradict
+   each other (two anchors and the edge between them) stay dependent under any row scaling; rows
+   that only looked dependent because others are orders of magnitude larger (a sliver's hinge
+   rows scale as 1 / height^2) do not. Only the label depends on it: the step is not changed
+   (the factor is: the next iteration factors again). */
+static int elastori__dense_contradiction_holds(elastori_model *m, elastori__r share) {
+    int rows = elastori__rows(m), j, i;
+    size_t ld = (size_t)m->n;
+    elastori__jacobian_blocks(m, m->z);
+    elastori__dense_from_blocks(m, m->CT);
+    for (j = 0; j < rows; ++j) {
+        elastori__r *col = m->CT + (size_t)j * ld, nrm = elastori__vnorm(col, m->n), sc = nrm > 0 ? 1 / nrm : 1;
+        for (i = 0; i < m->n; ++i) col[i] *= sc;
+        m->r_trial[j] = m->r[j] * sc;
+    }
+    m->factor_count++;
+    elastori__qr_factor(m, rows, 1e3 * ELASTORI__EPS);
+    return elastori__dense_min_norm(m, m->r_trial, m->z_trial) > share; /* scratch: the step m->dz is kept */
+}
+
 /* The constraints contradict each other when the least-squares step leaves more than `share`
    of the residual unexplained, the residual stays far above the tolerance, and the linear
    solve reached its own tolerance (an inaccurate solve proves nothing: BUDGET_SPENT then). */
-static int elastori__contradiction(const elastori_model *m, elastori__r incons, elastori__r share, const elastori_info *info,
+static int elastori__contradiction(elastori_model *m, elastori__r incons, elastori__r share, const elastori_info *info,
                                    const elastori_settings *s) {
-    return incons > share && elastori__stuck_far(info, s->tolerance) && !m->solve_stalled;
+    return incons > share && elastori__stuck_far(info, s->tolerance) && !m->solve_stalled &&
+           (m->solver != ELASTORI_SOLVER_DENSE || elastori__dense_contradiction_holds(m, share));
 }
 
 /* Inexact Newton: the step's linear solve need only be accurate enough that its error (about

@@ -117,7 +117,10 @@ static void test_flat_sheet(void) {
 
 /* sliver triangles: a flat strip of quads of aspect 1e-3 and 1e-6 (height / edge) split into
    slivers, one end pinned, the other lifted. Measured: neither converges in 6 frames (the
-   flat strip is also a bifurcation point); the status says so and the state stays finite. */
+   flat strip is also a bifurcation point); the status says so and the state stays finite. The
+   drag is feasible (turning the strip about its pinned end keeps every length), so it must not
+   be called INFEASIBLE: the 1e-6 strip was, until contradictions were confirmed on C with its
+   rows scaled to unit norm (its hinge rows are 1e12 times the others). */
 static void test_slivers(void) {
     double aspects[2] = {1e-3, 1e-6};
     int k;
@@ -149,6 +152,7 @@ static void test_slivers(void) {
             info.newton_iterations = it;
         }
         check_honest(m, &info, name);
+        CHECK(info.status != ELASTORI_STATUS_INFEASIBLE);
         elastori_model_destroy(m);
     }
 }
