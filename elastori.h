@@ -2369,13 +2369,13 @@ static void elastori__place_entry(void *ctx, int r, int c, int slot) {
     p->map[slot] = pos;
 }
 
-/* Ordering, pattern of the permuted upper triangle, elimination tree and column counts, and
-   the factor's storage. Everything is sized here, once. */
 /* Column k begins a new supernode unless column k - 1 is its child with one more entry. */
 static int elastori__starts_supernode(const elastori_model *m, int k) {
     return k == 0 || !(m->sp_parent[k - 1] == k && m->sp_Lnz[k - 1] == m->sp_Lnz[k] + 1);
 }
 
+/* Ordering, pattern of the permuted upper triangle, elimination tree and column counts, and
+   the factor's storage. Everything is sized here, once. */
 static elastori_result elastori__sparse_analyse(elastori_model *m, elastori__arena *a) {
     int V = m->nv, E = m->ne, R = m->nrigid, N, g, u, e, i, k, p, nent;
     int *adj_start, *adj, *fill, *idx;
@@ -3105,6 +3105,10 @@ static void elastori__accept_angles(elastori_model *m) {
     }
 }
 
+/* The lowest rank tolerance the dense back-end uses (the rank ladder's floor): below it R_kk
+   is rounding. */
+#define ELASTORI__RANK_TOL_FLOOR (1e3 * ELASTORI__EPS)
+
 /* Dense back-end, before a contradiction is reported: the rows of C at z scaled to unit norm
    and the residual with them, factored at the rank ladder's floor. Rows that really contradict
    each other (two anchors and the edge between them) stay dependent under any row scaling; rows
@@ -3122,7 +3126,7 @@ static int elastori__dense_contradiction_holds(elastori_model *m, elastori__r sh
         m->r_trial[j] = m->r[j] * sc;
     }
     m->factor_count++;
-    elastori__qr_factor(m, rows, 1e3 * ELASTORI__EPS);
+    elastori__qr_factor(m, rows, ELASTORI__RANK_TOL_FLOOR);
     return elastori__dense_min_norm(m, m->r_trial, m->z_trial) > share; /* scratch: the step m->dz is kept */
 }
 
@@ -3159,7 +3163,7 @@ static elastori__r elastori__newton_forcing(const elastori_info *info, const ela
    really contradict each other (structurally dependent, as two anchors and the edge between
    them) stay unexplained at every tolerance. Returns the new share left unexplained. */
 static elastori__r elastori__dense_rank_ladder(elastori_model *m, const elastori_settings *s, elastori__r incons, elastori_info *info) {
-    elastori__r tol = s->rank_tolerance, floor_tol = 1e3 * ELASTORI__EPS;
+    elastori__r tol = s->rank_tolerance, floor_tol = ELASTORI__RANK_TOL_FLOOR;
     int rows = elastori__rows(m), full = rows < m->n ? rows : m->n;
     while (incons > (elastori__r)0.5 && elastori__stuck_far(info, s->tolerance) && m->qr_rank < full && tol > floor_tol) {
         tol = tol * (elastori__r)1e-2 > floor_tol ? tol * (elastori__r)1e-2 : floor_tol;

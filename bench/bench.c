@@ -43,6 +43,7 @@ typedef struct run_result {
     double curve_t[64], curve_r[64];             /* residual against time for the SVG */
     int curve_n;
     double drift;                                /* for the linear-tolerance trade */
+    int converged;                               /* timed frames that converged */
 } run_result;
 
 static elastori_model *make_scene(elastori_scene_kind kind, int size, elastori_solver solver, int *sup,
@@ -83,14 +84,45 @@ __attribute__((noinline)) static void timed_step(elastori_model *m, const elasto
 
 static real g_tolerance = 0; /* settings.tolerance of the runs (0: the default) */
 
+/* The scripted drag on supports sup[6], distances in `unit` (1 for the generators; the mean edge
+   length for files): 3 warm-up frames, then `frames` timed ones. Fills the per-frame figures of
+   out (Newton, factorizations, refinements averaged; worst residuals; medians; converged). */
+static void scripted_drag(elastori_model *m, const int *sup, double unit, const elastori_settings *s, int frames, run_result *out) {
+    elastori_info info;
+    double *times = (double *)malloc(sizeof(double) * (size_t)frames);
+    int f;
+    for (f = 0; f < 3; ++f) { /* warm-up: the generic state of the peers' scene */
+        move(m, sup[0], 0, 0, 0.2 * unit); move(m, sup[2], 0, 0, 0.2 * unit);
+        elastori_step(m, s, &info);
+    }
+    elastori_clear_drags(m);
+    for (f = 0; f < frames; ++f) {
+        double a = 2 * 3.14159265358979 * f / 16, t0;
+        move(m, sup[0], 0.05 * unit * cos(a), 0.05 * unit * sin(a), 0);
+        move(m, sup[3], 0, 0, 0.03 * unit);
+        t0 = now();
+        timed_step(m, s, &info);
+        times[f] = (now() - t0) * 1e3;
+        out->newton += info.newton_iterations; out->factorizations += info.factorizations; out->refinements += info.refinements;
+        if (info.equilibrium_residual > out->eq) out->eq = info.equilibrium_residual;
+        if (info.length_residual > out->len) out->len = info.length_residual;
+        out->converged += info.status == ELASTORI_STATUS_CONVERGED;
+    }
+    out->ok = out->converged == frames ? 1 : -1;
+    out->newton /= frames; out->factorizations /= frames; out->refinements /= frames;
+    qsort(times, (size_t)frames, sizeof(double), cmp_double);
+    out->median_ms = times[frames / 2];
+    out->p95_ms = times[(int)(0.95 * (frames - 1) + 0.5)];
+    free(times);
+}
+
 static void run_scene(elastori_scene_kind kind, int size, elastori_solver solver, int frames, real linear_tol, run_result *out,
                       real *final_x) {
     real *coords;
-    int *sizes, *fv, sup[6], f, i, k;
+    int *sizes, *fv, sup[6], i, k;
     elastori_model *m = make_scene(kind, size, solver, sup, &coords, &sizes, &fv);
     elastori_settings s;
     elastori_info info;
-    double *times;
     memset(out, 0, sizeof *out);
     if (!m) return;
     memset(&s, 0, sizeof s);
@@ -99,29 +131,7 @@ static void run_scene(elastori_scene_kind kind, int size, elastori_solver solver
     out->memory = elastori_model_memory(m);
     out->unknowns = elastori_unknown_count(m);
     out->vertices = elastori_vertex_count(m);
-    for (f = 0; f < 3; ++f) { /* warm-up: the generic state of the peers' scene */
-        move(m, sup[0], 0, 0, 0.2); move(m, sup[2], 0, 0, 0.2);
-        elastori_step(m, &s, &info);
-    }
-    elastori_clear_drags(m);
-    times = (double *)malloc(sizeof(double) * (size_t)frames);
-    for (f = 0; f < frames; ++f) {
-        double a = 2 * 3.14159265358979 * f / 16, t0;
-        move(m, sup[0], 0.05 * cos(a), 0.05 * sin(a), 0);
-        move(m, sup[3], 0, 0, 0.03);
-        t0 = now();
-        timed_step(m, &s, &info);
-        times[f] = (now() - t0) * 1e3;
-        out->newton += info.newton_iterations; out->factorizations += info.factorizations; out->refinements += info.refinements;
-        if (info.equilibrium_residual > out->eq) out->eq = info.equilibrium_residual;
-        if (info.length_residual > out->len) out->len = info.length_residual;
-        if (info.status != ELASTORI_STATUS_CONVERGED) out->ok = -1;
-    }
-    if (out->ok == 0) out->ok = 1;
-    out->newton /= frames; out->factorizations /= frames; out->refinements /= frames;
-    qsort(times, (size_t)frames, sizeof(double), cmp_double);
-    out->median_ms = times[frames / 2];
-    out->p95_ms = times[(int)(0.95 * (frames - 1) + 0.5)];
+    scripted_drag(m, sup, 1, &s, frames, out);
     if (final_x) elastori_get_positions(m, final_x);
     /* time to a tolerance: the same next frame from the same state, one Newton iteration at a
        time (max_newton = 1 per call), timing each and recording the residual reached */
@@ -147,7 +157,6 @@ static void run_scene(elastori_scene_kind kind, int size, elastori_solver solver
         elastori_set_z(m, z0);
         free(z0);
     }
-    free(times);
     elastori_model_destroy(m);
     free(coords); free(sizes); free(fv);
 }
@@ -169,10 +178,9 @@ static void bench_fold(const char *name, int frames) {
     elastori_model *m;
     elastori_error err;
     elastori_settings s;
-    elastori_info info;
+    run_result r;
     real *x, lbar = 0, lo[2] = {1e30f, 1e30f}, hi[2] = {-1e30f, -1e30f};
-    double *times, newton = 0, refine = 0, fact = 0, worst = 0;
-    int nv, ne, i, k, f, sup[6], converged = 0;
+    int nv, ne, i, k, sup[6];
     snprintf(path, sizeof path, "%s/%s.fold", FOLD_DIR, name);
     if (!(fp = fopen(path, "rb"))) { printf("| %s | (skipped: %s is absent) |\n", name, path); return; }
     fseek(fp, 0, SEEK_END); len = ftell(fp); fseek(fp, 0, SEEK_SET);
@@ -205,29 +213,12 @@ static void bench_fold(const char *name, int frames) {
         elastori_set_support(m, sup[k], 1);
     }
     memset(&s, 0, sizeof s);
-    for (f = 0; f < 3; ++f) {
-        move(m, sup[0], 0, 0, 0.2 * lbar); move(m, sup[2], 0, 0, 0.2 * lbar);
-        elastori_step(m, &s, &info);
-    }
-    elastori_clear_drags(m);
-    times = (double *)malloc(sizeof(double) * (size_t)frames);
-    for (f = 0; f < frames; ++f) {
-        double a = 2 * 3.14159265358979 * f / 16, t0, r;
-        move(m, sup[0], 0.05 * lbar * cos(a), 0.05 * lbar * sin(a), 0);
-        move(m, sup[3], 0, 0, 0.03 * lbar);
-        t0 = now();
-        elastori_step(m, &s, &info);
-        times[f] = (now() - t0) * 1e3;
-        newton += info.newton_iterations; refine += info.refinements; fact += info.factorizations;
-        r = info.equilibrium_residual > info.length_residual ? info.equilibrium_residual : info.length_residual;
-        if (r > worst) worst = r;
-        converged += info.status == ELASTORI_STATUS_CONVERGED;
-    }
-    qsort(times, (size_t)frames, sizeof(double), cmp_double);
-    printf("| %s | %d | %d | %.3g | %.3g | %.2f | %.2f | %.1f | %.1e | %d of %d | %.0f |\n", name, nv, elastori_unknown_count(m), times[frames / 2],
-           times[(int)(0.95 * (frames - 1) + 0.5)], newton / frames, fact / frames, refine / frames, worst, converged, frames,
+    memset(&r, 0, sizeof r);
+    scripted_drag(m, sup, lbar, &s, frames, &r);
+    printf("| %s | %d | %d | %.3g | %.3g | %.2f | %.2f | %.1f | %.1e | %d of %d | %.0f |\n", name, nv, elastori_unknown_count(m), r.median_ms,
+           r.p95_ms, r.newton, r.factorizations, r.refinements, r.eq > r.len ? r.eq : r.len, r.converged, frames,
            (double)elastori_model_memory(m) / nv);
-    free(times); free(x);
+    free(x);
     elastori_model_destroy(m);
     elastori_fold_free(&fold);
 }
