@@ -193,15 +193,15 @@ bench-peers: | $(B)
 	@{ echo "# elastori against the peers on the same projection and Newton step"; echo; \
 	  echo "Made by \`make bench-peers\` on $$(date -u '+%Y-%m-%d %H:%M UTC'), one thread (OPENBLAS_NUM_THREADS=1), $$(grep -m1 'model name' /proc/cpuinfo | sed 's/.*: //'); see bench/peers/ for the scenes and metrics."; echo; } > $(B)/PEERS.md
 	@if [ "$(HAVE_LAPACKE)" = yes ] && [ "$(HAVE_BLAS)" = yes ]; then \
-	  $(CC) -std=c99 $(BENCHFLAGS) -Wno-unused-function bench/peers/lapack_peer.c -o $(B)/lapack_peer -llapacke -lopenblas $(LDLIBS) && \
-	  $(CC) -std=c99 $(BENCHFLAGS) -Wno-unused-function -DELASTORI_USE_BLAS bench/peers/lapack_peer.c -o $(B)/lapack_peer_blas -llapacke -lopenblas $(LDLIBS) && \
+	  $(CC) -std=c99 $(BENCHFLAGS) -Wno-unused-function -DFOLD_DIR='"$(FOLD_DIR)"' bench/peers/lapack_peer.c -o $(B)/lapack_peer -llapacke -lopenblas $(LDLIBS) && \
+	  $(CC) -std=c99 $(BENCHFLAGS) -Wno-unused-function -DFOLD_DIR='"$(FOLD_DIR)"' -DELASTORI_USE_BLAS bench/peers/lapack_peer.c -o $(B)/lapack_peer_blas -llapacke -lopenblas $(LDLIBS) && \
 	  { echo "## Dense: LAPACK dgelsy and dgelsd (LAPACKE over OpenBLAS) against the dense back-end"; echo; \
 	    OPENBLAS_NUM_THREADS=1 ./$(B)/lapack_peer; echo; OPENBLAS_NUM_THREADS=1 ./$(B)/lapack_peer_blas | grep elastori; echo; } >> $(B)/PEERS.md; \
 	else echo "bench-peers: LAPACKE or OpenBLAS missing (apt-get install liblapacke-dev libopenblas-dev): dense peers skipped" | tee -a $(B)/PEERS.md; fi
 	@if [ "$(HAVE_SPQR)" = yes ]; then \
 	  mkdir -p $(B)/peers && \
 	  $(CXX) -O2 -I/usr/include/suitesparse -c bench/peers/spqr_shim.cpp -o $(B)/spqr_shim.o && \
-	  $(CC) -std=c99 $(BENCHFLAGS) -Wno-unused-function -I/usr/include/suitesparse $(if $(filter yes,$(HAVE_LAPACKE)),-DPEER_SVD) \
+	  $(CC) -std=c99 $(BENCHFLAGS) -Wno-unused-function -DFOLD_DIR='"$(FOLD_DIR)"' -I/usr/include/suitesparse $(if $(filter yes,$(HAVE_LAPACKE)),-DPEER_SVD) \
 	      bench/peers/sparse_peer.c $(B)/spqr_shim.o -o $(B)/sparse_peer \
 	      -lspqr -lcholmod -lsuitesparseconfig -lstdc++ $(if $(filter yes,$(HAVE_LAPACKE)),-llapacke -lopenblas) $(LDLIBS) && \
 	  { echo "## Sparse: SuiteSparseQR min2norm against the sparse and matrix-free back-ends"; echo; \

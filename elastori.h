@@ -570,6 +570,9 @@ ELASTORI_API elastori_result elastori_write_obj(const elastori_model *m, elastor
 typedef elastori_real elastori__r;
 #define ELASTORI__PI ((elastori__r)3.14159265358979323846)
 #define ELASTORI__DEG ((elastori__r)(180.0 / 3.14159265358979323846))
+#define ELASTORI__QR_NB 32 /* panel width of the dense back-end's blocked QR */
+#define ELASTORI__QR_BLOCK_MIN (2 * ELASTORI__QR_NB) /* fewer rows: the pivoted QR alone */
+#define ELASTORI__QR_BLOCK_SKIP 8 /* factorizations left to the pivoted QR after it had to decide */
 
 /* ---------------------------------------------------------------------------------------- */
 /* Small helpers: errors, finiteness, 3-vectors                                              */
@@ -723,9 +726,9 @@ struct elastori_model {
     /* workspace */
     elastori__r *z_backup, *z_keep, *z_trial, *r, *r_trial, *dz, *d0;
     elastori__r *CT;         /* dense: n x m_max, C transposed, column-major */
-    elastori__r *qr_tau, *qr_norm, *qr_norm0, *qr_work;
+    elastori__r *qr_tau, *qr_norm, *qr_norm0, *qr_work, *qr_blk;
     int *qr_perm;
-    int m_max, qr_rank, qr_m, qr_cod;
+    int m_max, qr_rank, qr_m, qr_cod, qr_blk_skip;
     /* sparse back-end (see its section) */
     int solver;
     int factor_count;                  /* numeric factorizations so far (both back-ends) */
@@ -1079,6 +1082,8 @@ static void elastori__layout(elastori_model *m, elastori__arena *a, int nv, int 
     m->qr_norm0 = (elastori__r *)elastori__take(a, (size_t)m_max, sizeof(elastori__r));
     m->qr_work = (elastori__r *)elastori__take(a, (size_t)n + (size_t)m_max, sizeof(elastori__r)); /* BLAS: v and w */
     m->qr_perm = (int *)elastori__take(a, (size_t)m_max, sizeof(int));
+    if (m_max >= ELASTORI__QR_BLOCK_MIN) /* the blocked QR's T and W */
+        m->qr_blk = (elastori__r *)elastori__take(a, (size_t)ELASTORI__QR_NB * ((size_t)ELASTORI__QR_NB + (size_t)m_max), sizeof(elastori__r));
 }
 
 /* Scratch used only while the edges are found: one bucket entry per half-edge. */
@@ -2137,6 +2142,197 @@ static int elastori__qr_factor(elastori_model *m, int mr, elastori__r rank_tol) 
     return rank;
 }
 
+/* Blocked Householder QR without pivoting, for the usual case of a well-conditioned C of full
+   row rank: the same factors (P = I, rank mr) at level-3 speed. A panel of ELASTORI__QR_NB
+   columns is factored column by column; its reflectors are gathered into the compact WY form
+   H_0 .. H_{nb-1} = I - V T V^T (as LAPACK's dlarft) and the rest of the matrix is updated
+   once per panel, A2 -= V T^T (V^T A2), so each trailing column is read once per panel instead
+   of once per reflector. Whether the pivoted QR would have found a lower rank is decided
+   afterwards from an estimate of cond(R) (see elastori__qr_accept_full_rank). */
+
+/* T (kb x kb, upper, leading dimension ELASTORI__QR_NB) of the panel's reflectors, whose
+   vectors start at A[(k0 + i) ld + k0 + i] with the unit diagonal implied. */
+static void elastori__qr_form_t(const elastori__r *A, size_t ld, int n, int k0, int kb, const elastori__r *tau, elastori__r *T) {
+    int i, l, r;
+    for (i = 0; i < kb; ++i) {
+        const elastori__r *vi = A + (size_t)(k0 + i) * ld;
+        elastori__r *ti = T + (size_t)i * ELASTORI__QR_NB;
+        for (l = 0; l < i; ++l) { /* t_l = -tau_i V(:, l)^T v_i */
+            const elastori__r *vl = A + (size_t)(k0 + l) * ld;
+            elastori__r s = vl[k0 + i];
+            for (r = k0 + i + 1; r < n; ++r) s += vl[r] * vi[r];
+            ti[l] = -tau[k0 + i] * s;
+        }
+        for (l = 0; l < i; ++l) { /* T(0:i, i) = T(0:i, 0:i) t */
+            elastori__r s = 0;
+            for (r = l; r < i; ++r) s += T[(size_t)r * ELASTORI__QR_NB + (size_t)l] * ti[r];
+            ti[l] = s;
+        }
+        ti[i] = tau[k0 + i];
+    }
+}
+
+/* Columns j0..mr-1 of A (rows k0..n-1) times (I - V T V^T)^T, the panel's Q^T. W: mr x kb. */
+static void elastori__qr_update_trailing(elastori__r *A, size_t ld, int n, int k0, int kb, int j0, int mr, const elastori__r *T,
+                                         elastori__r *W) {
+    int m2 = mr - j0, i, j;
+    if (m2 <= 0) return;
+#ifdef ELASTORI_USE_BLAS
+    {
+        const elastori__r *V1 = A + (size_t)k0 * ld + k0, *V2 = V1 + kb;
+        elastori__r *A2a = A + (size_t)j0 * ld + k0, *A2b = A2a + kb;
+        int below = n - k0 - kb;
+        for (i = 0; i < kb; ++i)
+            for (j = 0; j < m2; ++j) W[(size_t)i * (size_t)m2 + (size_t)j] = A2a[(size_t)j * ld + (size_t)i];
+#ifdef ELASTORI_FLOAT
+#define ELASTORI__TRMM cblas_strmm
+#define ELASTORI__GEMM cblas_sgemm
+#else
+#define ELASTORI__TRMM cblas_dtrmm
+#define ELASTORI__GEMM cblas_dgemm
+#endif
+        ELASTORI__TRMM(CblasColMajor, CblasRight, CblasLower, CblasNoTrans, CblasUnit, m2, kb, 1, V1, (int)ld, W, m2);
+        if (below > 0) ELASTORI__GEMM(CblasColMajor, CblasTrans, CblasNoTrans, m2, kb, below, 1, A2b, (int)ld, V2, (int)ld, 1, W, m2);
+        ELASTORI__TRMM(CblasColMajor, CblasRight, CblasUpper, CblasNoTrans, CblasNonUnit, m2, kb, 1, T, ELASTORI__QR_NB, W, m2);
+        if (below > 0) ELASTORI__GEMM(CblasColMajor, CblasNoTrans, CblasTrans, below, m2, kb, -1, V2, (int)ld, W, m2, 1, A2b, (int)ld);
+        ELASTORI__TRMM(CblasColMajor, CblasRight, CblasLower, CblasTrans, CblasUnit, m2, kb, 1, V1, (int)ld, W, m2);
+#undef ELASTORI__TRMM
+#undef ELASTORI__GEMM
+        for (i = 0; i < kb; ++i)
+            for (j = 0; j < m2; ++j) A2a[(size_t)j * ld + (size_t)i] -= W[(size_t)i * (size_t)m2 + (size_t)j];
+    }
+#else
+    /* four columns at a time: w = T^T V^T a, a -= V w; each element of V (n x kb, kept in
+       cache across the columns) is loaded once for four multiply-adds */
+    for (j = j0; j < mr; j += 4) {
+        elastori__r *a[4], *w = W;
+        int nc = mr - j < 4 ? mr - j : 4, c, l, r;
+        for (c = 0; c < 4; ++c) a[c] = A + (size_t)(j + (c < nc ? c : 0)) * ld; /* a short group repeats its first column */
+        for (i = 0; i < kb; ++i) {
+            const elastori__r *v = A + (size_t)(k0 + i) * ld;
+            elastori__r s0 = a[0][k0 + i], s1 = a[1][k0 + i], s2 = a[2][k0 + i], s3 = a[3][k0 + i];
+            for (r = k0 + i + 1; r < n; ++r) { s0 += v[r] * a[0][r]; s1 += v[r] * a[1][r]; s2 += v[r] * a[2][r]; s3 += v[r] * a[3][r]; }
+            w[4 * i] = s0; w[4 * i + 1] = s1; w[4 * i + 2] = s2; w[4 * i + 3] = s3;
+        }
+        for (i = kb - 1; i >= 0; --i) /* w = T^T w, T upper: from the last row up */
+            for (c = 0; c < 4; ++c) {
+                elastori__r s = 0;
+                for (l = 0; l <= i; ++l) s += T[(size_t)i * ELASTORI__QR_NB + (size_t)l] * w[4 * l + c];
+                w[4 * i + c] = s;
+            }
+        for (i = 0; i < kb; ++i) {
+            const elastori__r *v = A + (size_t)(k0 + i) * ld;
+            elastori__r w0 = w[4 * i], w1 = w[4 * i + 1], w2 = w[4 * i + 2], w3 = w[4 * i + 3];
+            if (nc < 4) w3 = 0;
+            if (nc < 3) w2 = 0;
+            if (nc < 2) w1 = 0;
+            a[0][k0 + i] -= w0; a[1][k0 + i] -= w1; a[2][k0 + i] -= w2; a[3][k0 + i] -= w3;
+            for (r = k0 + i + 1; r < n; ++r) { a[0][r] -= w0 * v[r]; a[1][r] -= w1 * v[r]; a[2][r] -= w2 * v[r]; a[3][r] -= w3 * v[r]; }
+        }
+    }
+#endif
+}
+
+/* R y = x (transpose = 0) or R^T y = x, in place; R = the first mr columns' upper triangle. */
+static void elastori__qr_solve_r(const elastori__r *A, size_t ld, int mr, elastori__r *x, int transpose) {
+    int k, i;
+    if (transpose)
+        for (k = 0; k < mr; ++k) {
+            const elastori__r *col = A + (size_t)k * ld;
+            elastori__r s = x[k];
+            for (i = 0; i < k; ++i) s -= col[i] * x[i];
+            x[k] = s / col[k];
+        }
+    else
+        for (k = mr - 1; k >= 0; --k) {
+            const elastori__r *col = A + (size_t)k * ld;
+            elastori__r y = x[k] / col[k];
+            x[k] = y;
+            for (i = 0; i < k; ++i) x[i] -= y * col[i];
+        }
+}
+
+/* Estimate of |R^-1|_1 (Hager's method with Higham's extra test vector): a lower bound, as a
+   rule within a small factor of the true norm, from a few triangular solves. x: 2 mr. */
+static elastori__r elastori__qr_inverse_norm1(const elastori__r *A, size_t ld, int mr, elastori__r *x) {
+    elastori__r *z = x + mr, est = 0, alt = 0;
+    int it, i, j = -1; /* j: the unit vector e_j that x is (-1: the first, e / mr) */
+    for (i = 0; i < mr; ++i) x[i] = (elastori__r)1 / (elastori__r)mr;
+    for (it = 0; it < 5; ++it) {
+        elastori__r s = 0, zx = 0, zmax = -1;
+        int jnew = 0;
+        elastori__qr_solve_r(A, ld, mr, x, 0); /* x = R^-1 x */
+        for (i = 0; i < mr; ++i) s += ELASTORI_FABS(x[i]);
+        if (it > 0 && !(s > est)) break;
+        est = s;
+        for (i = 0; i < mr; ++i) z[i] = x[i] >= 0 ? 1 : -1;
+        elastori__qr_solve_r(A, ld, mr, z, 1); /* z = R^-T sign(x) */
+        for (i = 0; i < mr; ++i) {
+            if (ELASTORI_FABS(z[i]) > zmax) { zmax = ELASTORI_FABS(z[i]); jnew = i; }
+            zx += z[i];
+        }
+        zx = j < 0 ? zx / (elastori__r)mr : z[j];
+        if (zmax <= zx) break; /* no unit vector promises a larger |R^-1 e_j|_1 */
+        j = jnew;
+        for (i = 0; i < mr; ++i) x[i] = 0;
+        x[j] = 1;
+    }
+    for (i = 0; i < mr; ++i) x[i] = (i % 2 ? -1 : 1) * (1 + (elastori__r)i / (elastori__r)(mr > 1 ? mr - 1 : 1));
+    elastori__qr_solve_r(A, ld, mr, x, 0);
+    for (i = 0; i < mr; ++i) alt += ELASTORI_FABS(x[i]);
+    alt = 2 * alt / (3 * (elastori__r)mr);
+    return alt > est ? alt : est;
+}
+
+/* The pivoted QR stops the rank at the first |R_kk| <= rank_tol |R_00|. With pivoting
+   |R_kk| >= sigma_min(C) and |R_00| <= sigma_max(C) at every k, so it returns the full rank
+   whenever cond_2(C) < 1 / rank_tol. Here cond_2 = |R|_2 |R^-1|_2 is bounded above by
+   min(sqrt(mr) |R|_1, |R|_F) sqrt(mr) |R^-1|_1, with a factor 10 of margin because the
+   estimate of |R^-1|_1 is a lower bound; below it the unpivoted factors are kept. */
+static int elastori__qr_accept_full_rank(const elastori__r *A, size_t ld, int mr, elastori__r rank_tol, elastori__r *x) {
+    elastori__r norm1 = 0, frob2 = 0, sq = ELASTORI_SQRT((elastori__r)mr), norm2, cond;
+    int k, i;
+    for (k = 0; k < mr; ++k) {
+        const elastori__r *col = A + (size_t)k * ld;
+        elastori__r s = 0;
+        if (!(ELASTORI_FABS(col[k]) > 0)) return 0;
+        for (i = 0; i <= k; ++i) { s += ELASTORI_FABS(col[i]); frob2 += col[i] * col[i]; }
+        if (s > norm1) norm1 = s;
+    }
+    norm2 = sq * norm1 < ELASTORI_SQRT(frob2) ? sq * norm1 : ELASTORI_SQRT(frob2);
+    cond = norm2 * sq * elastori__qr_inverse_norm1(A, ld, mr, x);
+    return elastori__finite(cond) && 10 * cond * rank_tol < 1;
+}
+
+/* Unpivoted blocked QR of CT (n x mr, mr <= n). Returns the rank mr when it is accepted,
+   -1 when the pivoted QR must decide (CT is overwritten: the caller refills it). */
+static int elastori__qr_factor_blocked(elastori_model *m, int mr, elastori__r rank_tol) {
+    elastori__r *A = m->CT, *T = m->qr_blk, *W = m->qr_blk + ELASTORI__QR_NB * ELASTORI__QR_NB;
+    size_t ld = (size_t)m->n;
+    int n = m->n, k0, k, j;
+    for (k0 = 0; k0 < mr; k0 += ELASTORI__QR_NB) {
+        int kb = mr - k0 < ELASTORI__QR_NB ? mr - k0 : ELASTORI__QR_NB;
+        for (k = k0; k < k0 + kb; ++k) {
+            elastori__r *ck = A + (size_t)k * ld + k, beta = elastori__householder(ck, n - k, 1, &m->qr_tau[k]), save = ck[0];
+            if (!(ELASTORI_FABS(beta) > 0)) return -1;
+            ck[0] = 1;
+            elastori__apply_left(A, ld, k, n - k, m->qr_tau[k], ck, k + 1, k0 + kb, m->qr_work);
+            ck[0] = save;
+            ck[0] = beta;
+        }
+        if (k0 + kb < mr) {
+            elastori__qr_form_t(A, ld, n, k0, kb, m->qr_tau, T);
+            elastori__qr_update_trailing(A, ld, n, k0, kb, k0 + kb, mr, T, W);
+        }
+    }
+    if (!elastori__qr_accept_full_rank(A, ld, mr, rank_tol, m->qr_work)) return -1;
+    for (j = 0; j < mr; ++j) m->qr_perm[j] = j;
+    m->qr_rank = mr;
+    m->qr_m = mr;
+    m->qr_cod = 0;
+    return mr;
+}
+
 /* t = Q^T t (apply H_0 .. H_{r-1}) or t = Q t (reverse order). */
 static void elastori__apply_q(const elastori_model *m, elastori__r *t, int transpose) {
     size_t ld = (size_t)m->n;
@@ -2236,9 +2432,19 @@ static elastori__r elastori__dense_min_norm(elastori_model *m, elastori__r *rhs,
 }
 
 static int elastori__dense_factor_at(elastori_model *m, const elastori__r *z, elastori__r rank_tol) {
+    int rows = elastori__rows(m);
     elastori__jacobian_blocks(m, z);
     elastori__dense_from_blocks(m, m->CT);
-    return elastori__qr_factor(m, elastori__rows(m), rank_tol);
+    if (m->qr_blk_skip > 0) m->qr_blk_skip--;
+    else if (m->qr_blk && rows <= m->n && rows >= ELASTORI__QR_BLOCK_MIN) {
+        int r = elastori__qr_factor_blocked(m, rows, rank_tol);
+        if (r >= 0) return r;
+        /* near a rank drop the pivoted QR decides, alone for the next few factorizations
+           (neighbouring states are as ill-conditioned: a second QR each time would be waste) */
+        m->qr_blk_skip = ELASTORI__QR_BLOCK_SKIP;
+        elastori__dense_from_blocks(m, m->CT);
+    }
+    return elastori__qr_factor(m, rows, rank_tol);
 }
 
 /* ---------------------------------------------------------------------------------------- */

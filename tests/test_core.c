@@ -584,6 +584,62 @@ static void test_dense_projection_and_min_norm(void) {
     scene_free(&s);
 }
 
+/* The blocked, unpivoted QR (kept when cond(C) is well below 1 / rank_tolerance) and the
+   pivoted QR give the same minimum-norm step and projection; a dependent row or an
+   ill-conditioned one is left to the pivoted QR, which decides the rank (white box: the
+   factorizations are called directly). */
+static void test_dense_blocked_qr(void) {
+    scene s;
+    elastori_model *m;
+    int n, rows, i, k, rank[2];
+    elastori__r *rhs, *x[2], *d0, *d[2], *b;
+    /* tol: a rank tolerance at which this C is well-conditioned in both precisions; the
+       dependent row is judged at the precision's default rank tolerance */
+    const elastori__r tol = (elastori__r)1e-10, tol_rank = (elastori__r)(sizeof(real) == 4 ? 1e-5 : 1e-10);
+    const double agree = sizeof(real) == 4 ? 1e-3 : 1e-10; /* eps cond(C), cond ~1e4-1e5 */
+    make_generic_miura(&s, 6, 6);
+    m = s.m;
+    n = m->n; rows = elastori__rows(m);
+    CHECK(rows >= 2 * ELASTORI__QR_NB && rows <= n); /* a few panels and a partial one */
+    rhs = (elastori__r *)malloc(sizeof *rhs * (size_t)rows); b = (elastori__r *)malloc(sizeof *b * (size_t)rows);
+    d0 = (elastori__r *)malloc(sizeof *d0 * (size_t)n);
+    for (k = 0; k < 2; ++k) { x[k] = (elastori__r *)malloc(sizeof *x[k] * (size_t)n); d[k] = (elastori__r *)malloc(sizeof *d[k] * (size_t)n); }
+    for (i = 0; i < rows; ++i) rhs[i] = (elastori__r)rnd();
+    for (i = 0; i < n; ++i) d0[i] = (elastori__r)rnd();
+    elastori__jacobian_blocks(m, m->z);
+    for (k = 0; k < 2; ++k) {
+        elastori__dense_from_blocks(m, m->CT);
+        rank[k] = k ? elastori__qr_factor(m, rows, tol) : elastori__qr_factor_blocked(m, rows, tol);
+        memcpy(b, rhs, sizeof *b * (size_t)rows);
+        elastori__dense_min_norm(m, b, x[k]);
+        elastori__dense_project(m, d0, d[k]);
+    }
+    CHECK_EQ_INT(rank[0], rows);
+    CHECK_EQ_INT(rank[1], rows);
+    {
+        double ex = 0, ed = 0;
+        for (i = 0; i < n; ++i) { ex += (double)(x[0][i] - x[1][i]) * (x[0][i] - x[1][i]); ed += (double)(d[0][i] - d[1][i]) * (d[0][i] - d[1][i]); }
+        ex = sqrt(ex) / vnorm(x[1], n); ed = sqrt(ed) / vnorm(d[1], n);
+        printf("    blocked against pivoted QR (Miura 6x6, %d x %d): step %.1e, projection %.1e\n", n, rows, ex, ed);
+        CHECK_LE(ex, agree);
+        CHECK_LE(ed, agree);
+    }
+    /* row 5 of C made a copy of row 0: rejected, and the pivoted QR finds rank rows - 1 */
+    elastori__dense_from_blocks(m, m->CT);
+    memcpy(m->CT + (size_t)5 * (size_t)n, m->CT, sizeof(elastori__r) * (size_t)n);
+    CHECK_EQ_INT(elastori__qr_factor_blocked(m, rows, tol_rank), -1);
+    elastori__dense_from_blocks(m, m->CT);
+    memcpy(m->CT + (size_t)5 * (size_t)n, m->CT, sizeof(elastori__r) * (size_t)n);
+    CHECK_EQ_INT(elastori__qr_factor(m, rows, tol_rank), rows - 1);
+    /* row 5 scaled by 1e-9: full rank, but cond(C) too near 1 / rank_tolerance to skip pivoting */
+    elastori__dense_from_blocks(m, m->CT);
+    for (i = 0; i < n; ++i) m->CT[(size_t)5 * (size_t)n + (size_t)i] *= (elastori__r)1e-9;
+    CHECK_EQ_INT(elastori__qr_factor_blocked(m, rows, tol), -1);
+    free(rhs); free(b); free(d0);
+    for (k = 0; k < 2; ++k) { free(x[k]); free(d[k]); }
+    scene_free(&s);
+}
+
 /* --- fold angles ------------------------------------------------------------------------- */
 
 static void test_fold_angles_extremes(void) {
@@ -649,6 +705,7 @@ int main(void) {
     RUN(test_splitting_and_scaling_consistency);
     RUN(test_rigid_miura_relation);
     RUN(test_dense_projection_and_min_norm);
+    RUN(test_dense_blocked_qr);
     RUN(test_fold_angles_extremes);
     RUN(test_jacobian_triplets);
     return HARNESS_REPORT();

@@ -32,18 +32,27 @@ def run(solver, C, b, cap):
 
 
 def main():
-    sizes = sorted({int(f[5:f.index('_')]) for f in os.listdir(DIR) if f.startswith('miura') and f.endswith('_C.mtx')})
+    # the scenes, in order, from the header lines sparse_peer wrote: "#scene<TAB>name<TAB>label<TAB>vertices"
+    ours, scenes = {}, []
+    with open(os.path.join(DIR, "elastori_times.tsv")) as f:
+        for line in f:
+            parts = line.rstrip("\n").split("\t")
+            if parts[0] == "#scene":
+                scenes.append((parts[1], parts[2]))
+            else:
+                name, problem, solver, ms, acc = parts
+                ours[(name, problem, solver)] = (float(ms), float(acc))
     print(f"scipy {scipy.__version__}, numpy {np.__version__}; time limit {LIMIT:g} s per run\n")
-    print("| Miura | unknowns | problem | solver | median ms | iterations (istop) | accuracy | difference to SPQR |")
+    print("| scene | unknowns | problem | solver | median ms | iterations (istop) | accuracy | difference to SPQR |")
     print("|---|---|---|---|---|---|---|---|")
     peers = {}
-    for n in sizes:
+    for name, label in scenes:
         for problem in ("projection", "newton"):
-            C = load(f"miura{n}_{problem}_C.mtx").tocsr()
-            b = load(f"miura{n}_{problem}_b.mtx").ravel()
-            ref = load(f"miura{n}_{problem}_ref.mtx").ravel()
-            d0 = load(f"miura{n}_projection_d0.mtx").ravel() if problem == "projection" else None
-            for name, solver in (("lsqr", sla.lsqr), ("lsmr", sla.lsmr)):
+            C = load(f"{name}_{problem}_C.mtx").tocsr()
+            b = load(f"{name}_{problem}_b.mtx").ravel()
+            ref = load(f"{name}_{problem}_ref.mtx").ravel()
+            d0 = load(f"{name}_projection_d0.mtx").ravel() if problem == "projection" else None
+            for sname, solver in (("lsqr", sla.lsqr), ("lsmr", sla.lsmr)):
                 # probe: the cost per iteration, so that the cap fits the time limit
                 t, _, _, _ = run(solver, C, b, 50)
                 cap = max(100, int(LIMIT / max(t / 50, 1e-7)))
@@ -58,18 +67,13 @@ def main():
                 else:
                     diff = np.linalg.norm(x - ref) / np.linalg.norm(ref)
                 capped = " cap hit" if iters >= cap else ""
-                label = "projection" if problem == "projection" else "Newton step"
-                print(f"| {n}x{n} | {C.shape[1]} | {label} | scipy {name} | {ms:.4g} | {iters} ({istop}{capped}) | {acc:.1e} | {diff:.1e} |",
+                plabel = "projection" if problem == "projection" else "Newton step"
+                print(f"| {label} | {C.shape[1]} | {plabel} | scipy {sname} | {ms:.4g} | {iters} ({istop}{capped}) | {acc:.1e} | {diff:.1e} |",
                       flush=True)
-                peers[(n, problem, name)] = (ms, acc, iters >= cap)
-    ours = {}
-    with open(os.path.join(DIR, "elastori_times.tsv")) as f:
-        for line in f:
-            n, problem, solver, ms, acc = line.split()
-            ours[(int(n), problem, solver)] = (float(ms), float(acc))
+                peers[(name, problem, sname)] = (ms, acc, iters >= cap)
     print("\nRatios elastori / peer, same run (below 1: elastori is faster). Accuracy reached: elastori sparse and SPQR"
           " about 1e-15, the Krylov solvers (elastori matrix-free, lsqr, lsmr) about 1e-10.\n")
-    print("| Miura | problem | elastori sparse (kept factor) / SPQR | elastori sparse (kept) / lsqr | elastori sparse (fresh) / SPQR |"
+    print("| scene | problem | elastori sparse (kept factor) / SPQR | elastori sparse (kept) / lsqr | elastori sparse (fresh) / SPQR |"
           " elastori matrix-free / lsqr | elastori matrix-free / lsmr |")
     print("|---|---|---|---|---|---|---|")
 
@@ -78,12 +82,12 @@ def main():
             return "-"
         return f"{a[0] / b[0]:.3g}" + (" (peer capped)" if len(b) > 2 and b[2] else "")
 
-    for n in sizes:
+    for name, label in scenes:
         for problem in ("projection", "newton"):
-            g = lambda s: ours.get((n, problem, s))
-            print(f"| {n}x{n} | {'projection' if problem == 'projection' else 'Newton step'} | {ratio(g('sparse-kept'), g('spqr'))} |"
-                  f" {ratio(g('sparse-kept'), peers.get((n, problem, 'lsqr')))} | {ratio(g('sparse-fresh'), g('spqr'))} |"
-                  f" {ratio(g('matrix-free'), peers.get((n, problem, 'lsqr')))} | {ratio(g('matrix-free'), peers.get((n, problem, 'lsmr')))} |")
+            g = lambda s: ours.get((name, problem, s))
+            print(f"| {label} | {'projection' if problem == 'projection' else 'Newton step'} | {ratio(g('sparse-kept'), g('spqr'))} |"
+                  f" {ratio(g('sparse-kept'), peers.get((name, problem, 'lsqr')))} | {ratio(g('sparse-fresh'), g('spqr'))} |"
+                  f" {ratio(g('matrix-free'), peers.get((name, problem, 'lsqr')))} | {ratio(g('matrix-free'), peers.get((name, problem, 'lsmr')))} |")
 
 
 if __name__ == "__main__":

@@ -1,21 +1,22 @@
-/* make bench-peers (sparse part): the projection and the Newton step of the Miura-ori n x n
-   (n = 4..64, 6 supports evenly spaced on the boundary, the generic state of
-   ../shared/anchors/peer-solves.md: three frames raising supports #0 and #2 by 0.2; the drag
-   raises support #4 by 0.2) solved by
+/* make bench-peers (sparse part): the projection and the Newton step of the peers' scenes
+   (peer_util.h: the Miura-ori n x n for n = 4..64, the eggbox 8 x 8, and the largest crease
+   patterns of ../shared/fold; 6 supports; the generic state of ../shared/anchors/peer-solves.md:
+   three frames raising supports #0 and #2 by 0.2 units; the drag raises support #4 by 0.2)
+   solved by
      - SuiteSparseQR's min2norm (default ordering, default rank tolerance), which factors C^T
        on every call;
      - elastori's sparse back-end with a fresh factor (rebuilt on every call, as SPQR does) and
        with the factor kept from the previous state (its per-frame use);
      - elastori's matrix-free back-end (Jacobi-preconditioned CG / LSQR, linear tolerance 1e-10,
        the same stopping level as the scipy peers' btol);
-   (up to 32 x 32: one run each past 8 x 8)
+   (up to 1100 vertices: one run each past 81)
    and writes each problem as Matrix Market files (C, the right-hand side, the reference) for
    bench/peers/scipy_peer.py, which runs scipy's lsqr and lsmr on them.
    Problems, in elastori's internal units (Euclidean metric in x / lbar, w lbar^2 / kref):
      projection   C dx = -C d0, d = d0 + dx  (accuracy |C d| / |C d0|)
      Newton step  C1 dz = -r1 at z1 = z + d   (accuracy |C1 dz + r1| / |r1|)
    The difference column is against SPQR (|d - d_spqr| / |d_spqr|, |dz - dz_spqr| / |dz_spqr|);
-   built with PEER_SVD (LAPACKE present), up to 16 x 16 every solver is also compared with the
+   built with PEER_SVD (LAPACKE present), up to 300 vertices every solver is also compared with the
    minimum-norm solution from an SVD (LAPACK dgelsd on C stored densely, rcond -1).
    usage: sparse_peer [--quick] OUT_DIR   (prints a Markdown table) */
 #define _POSIX_C_SOURCE 200809L
@@ -36,7 +37,7 @@ cholmod_dense *peer_spqr_min2norm(cholmod_sparse *A, cholmod_dense *B, cholmod_c
 
 typedef struct triplets { int n, rows, cnt; int *ri, *ci; double *v; } triplets;
 
-#define SVD_MAX_SIZE 16 /* Miura n x n with C dense: 1667 x 1409 at 16 x 16 */
+#define SVD_MAX_VERTICES 300 /* C dense: 1667 x 1649 at Miura 16 x 16 (289 vertices) */
 #ifdef PEER_SVD
 #include <lapacke.h>
 /* x = C+ b by dgelsd (SVD, singular values below machine precision times the largest dropped).
@@ -189,8 +190,105 @@ static double rel_diff(const double *a, const double *b, int n) {
     return sqrt(d) / nrm(b, n);
 }
 
+/* One scene: the generic state (sparse back-end, copied to the matrix-free model), the two
+   problems written for scipy and solved by SPQR and by elastori. The matrix-free back-end runs
+   up to 1100 vertices (minutes per solve beyond); the SVD reference up to 300. */
+static void peer_run_scene(peer_scene *sc, const char *dir, FILE *tsv, cholmod_common *cc) {
+    int nv, n, rows, i, k, sup[6], solver;
+    elastori_model *m[2];
+    elastori_error err;
+    elastori_real *zprev, *z, *z1, *tmp;
+    double *d0, *rhs, *ref, *out, *dproj, *svd, *svd_full, unit;
+    triplets C, C1;
+    char name[96];
+    for (solver = 0; solver < 2; ++solver) {
+        sc->desc.solver = solver ? ELASTORI_SOLVER_CG : ELASTORI_SOLVER_SPARSE;
+        if (elastori_model_create(&sc->desc, NULL, &m[solver], &err)) { printf("(%s refused: %s)\n", sc->label, err.message); exit(1); }
+    }
+    nv = elastori_vertex_count(m[0]);
+    unit = peer_supports(sc, m[0], sup);
+    peer_supports(sc, m[1], sup);
+    n = elastori_unknown_count(m[0]); rows = elastori_equation_count(m[0]);
+    zprev = (elastori_real *)malloc(sizeof *zprev * (size_t)n); z = (elastori_real *)malloc(sizeof *z * (size_t)n);
+    z1 = (elastori_real *)malloc(sizeof *z1 * (size_t)n); tmp = (elastori_real *)malloc(sizeof *tmp * (size_t)(n > rows ? n : rows));
+    /* the generic state; zprev: the state one frame before it (the kept factor's) */
+    peer_generic_state(m[0], sup, unit, 2);
+    elastori_get_z(m[0], zprev);
+    peer_generic_state(m[0], sup, unit, 1);
+    elastori_get_z(m[0], z);
+    elastori_set_z(m[1], z);
+    fprintf(tsv, "#scene\t%s\t%s\t%d\n", sc->name, sc->label, nv);
+    tri_at(m[0], &C);
+    d0 = (double *)calloc((size_t)n, sizeof(double)); rhs = (double *)malloc(sizeof(double) * (size_t)rows);
+    ref = (double *)malloc(sizeof(double) * (size_t)n); out = (double *)malloc(sizeof(double) * (size_t)n);
+    dproj = (double *)malloc(sizeof(double) * (size_t)n);
+    svd = (double *)malloc(sizeof(double) * (size_t)n); svd_full = (double *)malloc(sizeof(double) * (size_t)n);
+    d0[3 * sup[4] + 2] = 0.2 * unit;
+    for (k = 0; k < 2; ++k) {
+        const triplets *A = k ? &C1 : &C;
+        const char *pname = k ? "Newton step" : "projection", *pkey = k ? "newton" : "projection";
+        double t_spqr, acc, t;
+        int mode, have_svd;
+        char svd_diff[32];
+        if (k == 0) { tri_mv(&C, d0, rhs); for (i = 0; i < rows; ++i) rhs[i] = -rhs[i]; }
+        else {
+            /* z1 = z + d (the reference projection), C1 and r1 there */
+            for (i = 0; i < n; ++i) z1[i] = z[i] + (elastori_real)dproj[i];
+            elastori_set_z(m[0], z1);
+            tri_at(m[0], &C1);
+            elastori_residual(m[0], NULL, tmp);
+            for (i = 0; i < rows; ++i) rhs[i] = -tmp[i];
+            elastori_set_z(m[1], z1);
+        }
+        snprintf(name, sizeof name, "%s_%s_C.mtx", sc->name, pkey);
+        write_mtx(dir, name, A);
+        snprintf(name, sizeof name, "%s_%s_b.mtx", sc->name, pkey);
+        write_vec(dir, name, rhs, rows);
+        t_spqr = spqr_solve(A, rhs, ref, cc);
+        if (k == 0) for (i = 0; i < n; ++i) dproj[i] = d0[i] + ref[i];
+        snprintf(name, sizeof name, "%s_%s_ref.mtx", sc->name, pkey);
+        write_vec(dir, name, ref, n);
+        if (k == 0) { snprintf(name, sizeof name, "%s_projection_d0.mtx", sc->name); write_vec(dir, name, d0, n); }
+        /* the SVD reference, compared as the solvers' outputs are: d (projection), dz (Newton) */
+        have_svd = nv <= SVD_MAX_VERTICES && !svd_solve(A, rhs, svd);
+        if (have_svd) for (i = 0; i < n; ++i) svd_full[i] = svd[i] + (k ? 0 : d0[i]);
+        for (i = 0; i < n; ++i) out[i] = ref[i] + (k ? 0 : d0[i]);
+        if (have_svd) snprintf(svd_diff, sizeof svd_diff, "%.1e", rel_diff(out, svd_full, n)); else snprintf(svd_diff, sizeof svd_diff, "-");
+        printf("| %s | %d | %d | %s | SPQR min2norm | %.3g | - | %.1e | (reference) | %s | |\n", sc->label, nv, n, pname, t_spqr,
+               tri_acc(A, ref, rhs), svd_diff);
+        fprintf(tsv, "%s\t%s\tspqr\t%.6g\t%.3g\n", sc->name, pkey, t_spqr, tri_acc(A, ref, rhs));
+        for (mode = FRESH; mode <= KEPT + 1; ++mode) {
+            int cg = mode > KEPT, fz, st;
+            if (cg && nv > 1100) continue; /* matrix-free past 32 x 32: minutes per solve */
+            t = elastori_time(m[cg], k, cg ? FRESH : mode, k ? z : zprev, k ? z1 : z, k ? rhs : d0, out, cg && nv > 81 ? 1 : REPS, &fz, &st);
+            if (k == 0) for (i = 0; i < n; ++i) out[i] -= d0[i]; /* dx = d - d0 */
+            acc = tri_acc(A, out, rhs);
+            if (k == 0) for (i = 0; i < n; ++i) out[i] += d0[i];
+            if (cg) snprintf(name, sizeof name, "%d Krylov iterations", st);
+            else snprintf(name, sizeof name, "%d factor., %d refinement steps", fz, st);
+            fprintf(tsv, "%s\t%s\t%s\t%.6g\t%.3g\n", sc->name, pkey, cg ? "matrix-free" : mode == FRESH ? "sparse-fresh" : "sparse-kept", t, acc);
+            if (have_svd) snprintf(svd_diff, sizeof svd_diff, "%.1e", rel_diff(out, svd_full, n));
+            printf("| %s | %d | %d | %s | elastori %s | %.3g | %s | %.1e | %.1e | %s | %.2f |\n", sc->label, nv, n, pname,
+                   cg ? "matrix-free (Jacobi CG / LSQR to 1e-10)" : mode == FRESH ? "sparse, fresh factor" :
+                   k ? "sparse, factor of the projection's state" : "sparse, factor of the previous frame's state",
+                   t, name, acc, rel_diff(out, k ? ref : dproj, n), svd_diff, t / t_spqr);
+        }
+        fflush(stdout);
+    }
+    tri_free(&C); tri_free(&C1);
+    free(zprev); free(z); free(z1); free(tmp);
+    free(d0); free(rhs); free(ref); free(out); free(dproj); free(svd); free(svd_full);
+    elastori_model_destroy(m[0]); elastori_model_destroy(m[1]);
+}
+
+#ifndef FOLD_DIR
+#define FOLD_DIR "../shared/fold"
+#endif
+
 int main(int argc, char **argv) {
-    int sizes[5] = {4, 8, 16, 32, 64}, si, quick = argc > 2 && !strcmp(argv[1], "--quick"), nsizes = quick ? 2 : 5;
+    const int sizes[5] = {4, 8, 16, 32, 64};
+    const char *files[3] = {"ethsim_herringbone_large", "ethsim_hugehuffman", "origamisim_BoxPleatPyramid"};
+    int quick = argc > 2 && !strcmp(argv[1], "--quick"), k;
     const char *dir = argv[argc - 1];
     cholmod_common cc;
     FILE *tsv;
@@ -199,110 +297,15 @@ int main(int argc, char **argv) {
     snprintf(tsvpath, sizeof tsvpath, "%s/elastori_times.tsv", dir);
     if (!(tsv = fopen(tsvpath, "w"))) { fprintf(stderr, "sparse_peer: cannot write %s\n", tsvpath); return 1; }
     cholmod_l_start(&cc);
-    printf("| Miura | vertices | unknowns | problem | solver | median ms | work | accuracy | difference to SPQR | difference to the SVD | elastori / SPQR |\n");
+    printf("| scene | vertices | unknowns | problem | solver | median ms | work | accuracy | difference to SPQR | difference to the SVD | elastori / SPQR |\n");
     printf("|---|---|---|---|---|---|---|---|---|---|---|\n");
-    for (si = 0; si < nsizes; ++si) {
-        int nn = sizes[si], nv, n, rows, i, k, cyc[512], c, sup[6], solver;
-        elastori_scene_params p;
-        elastori_model_desc d;
-        elastori_model *m[2];
-        elastori_error err;
-        elastori_real *X, *x, *zprev, *z, *z1, *tmp;
-        int *fs, *fv;
-        double *d0, *rhs, *ref, *out, *dproj, *svd, *svd_full;
-        triplets C, C1;
-        char name[64];
-        nv = peer_miura(nn, &d, &X, &fs, &fv);
-        x = (elastori_real *)malloc(sizeof *x * 3 * (size_t)nv);
-        memset(&p, 0, sizeof p);
-        p.kind = ELASTORI_SCENE_MIURA; p.m = nn; p.n = nn;
-        for (solver = 0; solver < 2; ++solver) {
-            d.solver = solver ? ELASTORI_SOLVER_CG : ELASTORI_SOLVER_SPARSE;
-            if (elastori_model_create(&d, NULL, &m[solver], &err)) { fprintf(stderr, "%s\n", err.message); return 1; }
-        }
-        c = elastori_scene_boundary(&p, cyc, 512);
-        for (i = 0; i < 6; ++i) {
-            sup[i] = cyc[(long)i * c / 6];
-            elastori_set_support(m[0], sup[i], 1);
-            elastori_set_support(m[1], sup[i], 1);
-        }
-        n = elastori_unknown_count(m[0]); rows = elastori_equation_count(m[0]);
-        zprev = (elastori_real *)malloc(sizeof *zprev * (size_t)n); z = (elastori_real *)malloc(sizeof *z * (size_t)n);
-        z1 = (elastori_real *)malloc(sizeof *z1 * (size_t)n); tmp = (elastori_real *)malloc(sizeof *tmp * (size_t)(n > rows ? n : rows));
-        for (k = 0; k < 3; ++k) { /* the generic state (sparse back-end), copied to the CG model */
-            elastori_info info;
-            elastori_get_z(m[0], zprev);
-            elastori_get_positions(m[0], x);
-            for (i = 0; i < 2; ++i) {
-                elastori_real t[3] = {x[3 * sup[2 * i]], x[3 * sup[2 * i] + 1], x[3 * sup[2 * i] + 2] + 0.2};
-                elastori_set_drag(m[0], sup[2 * i], t);
-            }
-            elastori_step(m[0], NULL, &info);
-        }
-        elastori_clear_drags(m[0]);
-        elastori_get_z(m[0], z);
-        elastori_set_z(m[1], z);
-        tri_at(m[0], &C);
-        d0 = (double *)calloc((size_t)n, sizeof(double)); rhs = (double *)malloc(sizeof(double) * (size_t)rows);
-        ref = (double *)malloc(sizeof(double) * (size_t)n); out = (double *)malloc(sizeof(double) * (size_t)n);
-        dproj = (double *)malloc(sizeof(double) * (size_t)n);
-        svd = (double *)malloc(sizeof(double) * (size_t)n); svd_full = (double *)malloc(sizeof(double) * (size_t)n);
-        d0[3 * sup[4] + 2] = 0.2;
-        for (k = 0; k < 2; ++k) {
-            const triplets *A = k ? &C1 : &C;
-            const char *pname = k ? "Newton step" : "projection";
-            double t_spqr, acc, t;
-            int mode, have_svd;
-            char svd_diff[32];
-            if (k == 0) { tri_mv(&C, d0, rhs); for (i = 0; i < rows; ++i) rhs[i] = -rhs[i]; }
-            else {
-                /* z1 = z + d (the reference projection), C1 and r1 there */
-                for (i = 0; i < n; ++i) z1[i] = z[i] + (elastori_real)dproj[i];
-                elastori_set_z(m[0], z1);
-                tri_at(m[0], &C1);
-                elastori_residual(m[0], NULL, tmp);
-                for (i = 0; i < rows; ++i) rhs[i] = -tmp[i];
-                elastori_set_z(m[1], z1);
-            }
-            snprintf(name, sizeof name, "miura%d_%s_C.mtx", nn, k ? "newton" : "projection");
-            write_mtx(dir, name, A);
-            snprintf(name, sizeof name, "miura%d_%s_b.mtx", nn, k ? "newton" : "projection");
-            write_vec(dir, name, rhs, rows);
-            t_spqr = spqr_solve(A, rhs, ref, &cc);
-            if (k == 0) for (i = 0; i < n; ++i) dproj[i] = d0[i] + ref[i];
-            snprintf(name, sizeof name, "miura%d_%s_ref.mtx", nn, k ? "newton" : "projection");
-            write_vec(dir, name, ref, n);
-            if (k == 0) { snprintf(name, sizeof name, "miura%d_projection_d0.mtx", nn); write_vec(dir, name, d0, n); }
-            /* the SVD reference, compared as the solvers' outputs are: d (projection), dz (Newton) */
-            have_svd = nn <= SVD_MAX_SIZE && !svd_solve(A, rhs, svd);
-            if (have_svd) for (i = 0; i < n; ++i) svd_full[i] = svd[i] + (k ? 0 : d0[i]);
-            for (i = 0; i < n; ++i) out[i] = ref[i] + (k ? 0 : d0[i]);
-            if (have_svd) snprintf(svd_diff, sizeof svd_diff, "%.1e", rel_diff(out, svd_full, n)); else snprintf(svd_diff, sizeof svd_diff, "-");
-            printf("| %dx%d | %d | %d | %s | SPQR min2norm | %.3g | - | %.1e | (reference) | %s | |\n", nn, nn, nv, n, pname, t_spqr,
-                   tri_acc(A, ref, rhs), svd_diff);
-            fprintf(tsv, "%d\t%s\tspqr\t%.6g\t%.3g\n", nn, k ? "newton" : "projection", t_spqr, tri_acc(A, ref, rhs));
-            for (mode = FRESH; mode <= KEPT + 1; ++mode) {
-                int cg = mode > KEPT, fz, st;
-                if (cg && nn > 32) continue; /* matrix-free at 64 x 64: minutes per solve */
-                t = elastori_time(m[cg], k, cg ? FRESH : mode, k ? z : zprev, k ? z1 : z, k ? rhs : d0, out, cg && nn > 8 ? 1 : REPS, &fz, &st);
-                if (k == 0) for (i = 0; i < n; ++i) out[i] -= d0[i]; /* dx = d - d0 */
-                acc = tri_acc(A, out, rhs);
-                if (k == 0) for (i = 0; i < n; ++i) out[i] += d0[i];
-                if (cg) snprintf(name, sizeof name, "%d Krylov iterations", st);
-                else snprintf(name, sizeof name, "%d factor., %d refinement steps", fz, st);
-                fprintf(tsv, "%d\t%s\t%s\t%.6g\t%.3g\n", nn, k ? "newton" : "projection", cg ? "matrix-free" : mode == FRESH ? "sparse-fresh" : "sparse-kept", t, acc);
-                if (have_svd) snprintf(svd_diff, sizeof svd_diff, "%.1e", rel_diff(out, svd_full, n));
-                printf("| %dx%d | %d | %d | %s | elastori %s | %.3g | %s | %.1e | %.1e | %s | %.2f |\n", nn, nn, nv, n, pname,
-                       cg ? "matrix-free (Jacobi CG / LSQR to 1e-10)" : mode == FRESH ? "sparse, fresh factor" :
-                       k ? "sparse, factor of the projection's state" : "sparse, factor of the previous frame's state",
-                       t, name, acc, rel_diff(out, k ? ref : dproj, n), svd_diff, t / t_spqr);
-            }
-            fflush(stdout);
-        }
-        tri_free(&C); tri_free(&C1);
-        free(X); free(x); free(fs); free(fv); free(zprev); free(z); free(z1); free(tmp);
-        free(d0); free(rhs); free(ref); free(out); free(dproj); free(svd); free(svd_full);
-        elastori_model_destroy(m[0]); elastori_model_destroy(m[1]);
+    for (k = 0; k < (quick ? 2 : 9); ++k) {
+        peer_scene sc;
+        int ok = k < 5 ? peer_scene_generated(&sc, ELASTORI_SCENE_MIURA, sizes[k])
+                 : k == 5 ? peer_scene_generated(&sc, ELASTORI_SCENE_EGGBOX, 8) : peer_scene_fold(&sc, FOLD_DIR, files[k - 6]);
+        fprintf(stderr, "sparse_peer: %s...\n", sc.label);
+        if (ok) peer_run_scene(&sc, dir, tsv, &cc);
+        peer_scene_free(&sc);
     }
     cholmod_l_finish(&cc);
     fclose(tsv);
