@@ -196,7 +196,7 @@ bench-peers: | $(B)
 	  $(CC) -std=c99 $(BENCHFLAGS) -Wno-unused-function -DFOLD_DIR='"$(FOLD_DIR)"' bench/peers/lapack_peer.c -o $(B)/lapack_peer -llapacke -lopenblas $(LDLIBS) && \
 	  $(CC) -std=c99 $(BENCHFLAGS) -Wno-unused-function -DFOLD_DIR='"$(FOLD_DIR)"' -DELASTORI_USE_BLAS bench/peers/lapack_peer.c -o $(B)/lapack_peer_blas -llapacke -lopenblas $(LDLIBS) && \
 	  { echo "## Dense: LAPACK dgelsy and dgelsd (LAPACKE over OpenBLAS) against the dense back-end"; echo; \
-	    OPENBLAS_NUM_THREADS=1 ./$(B)/lapack_peer; echo; OPENBLAS_NUM_THREADS=1 ./$(B)/lapack_peer_blas | grep elastori; echo; } >> $(B)/PEERS.md; \
+	    OPENBLAS_NUM_THREADS=1 ./$(B)/lapack_peer; echo; echo "With CBLAS kernels (dgelsy again, in the same process):"; echo; OPENBLAS_NUM_THREADS=1 ./$(B)/lapack_peer_blas | grep -E "elastori|dgelsy"; echo; } >> $(B)/PEERS.md; \
 	else echo "bench-peers: LAPACKE or OpenBLAS missing (apt-get install liblapacke-dev libopenblas-dev): dense peers skipped" | tee -a $(B)/PEERS.md; fi
 	@if [ "$(HAVE_SPQR)" = yes ]; then \
 	  mkdir -p $(B)/peers && \

@@ -2086,55 +2086,146 @@ static void elastori__apply_left(elastori__r *A, size_t ld, int k, int len, elas
 #endif
 }
 
-/* Factor CT (n x mr) in place. Returns the rank. */
+/* Small dense kernels of the pivoted QR (column-major; CBLAS when ELASTORI_USE_BLAS).
+   y = alpha A^T x (A: rows x cols). */
+static void elastori__gemv_t(int rows, int cols, elastori__r alpha, const elastori__r *A, size_t ld, const elastori__r *x, elastori__r *y) {
+    int i, j;
+    if (cols <= 0) return;
+#ifdef ELASTORI_USE_BLAS
+    if (rows > 0) {
+#ifdef ELASTORI_FLOAT
+        cblas_sgemv(CblasColMajor, CblasTrans, rows, cols, alpha, A, (int)ld, x, 1, 0.0f, y, 1);
+#else
+        cblas_dgemv(CblasColMajor, CblasTrans, rows, cols, alpha, A, (int)ld, x, 1, 0.0, y, 1);
+#endif
+        return;
+    }
+#endif
+    for (j = 0; j < cols; ++j) {
+        const elastori__r *a = A + (size_t)j * ld;
+        elastori__r s = 0;
+        for (i = 0; i < rows; ++i) s += a[i] * x[i];
+        y[j] = alpha * s;
+    }
+}
+
+/* y += alpha A x, x and y with strides (A: rows x cols). */
+static void elastori__gemv_n(int rows, int cols, elastori__r alpha, const elastori__r *A, size_t ld, const elastori__r *x, size_t incx,
+                             elastori__r *y, size_t incy) {
+    if (rows <= 0 || cols <= 0) return;
+#ifdef ELASTORI_USE_BLAS
+#ifdef ELASTORI_FLOAT
+    cblas_sgemv(CblasColMajor, CblasNoTrans, rows, cols, alpha, A, (int)ld, x, (int)incx, 1.0f, y, (int)incy);
+#else
+    cblas_dgemv(CblasColMajor, CblasNoTrans, rows, cols, alpha, A, (int)ld, x, (int)incx, 1.0, y, (int)incy);
+#endif
+#else
+    int i, j;
+    for (j = 0; j < cols; ++j) {
+        const elastori__r *a = A + (size_t)j * ld;
+        elastori__r s = alpha * x[(size_t)j * incx];
+        if (s == 0) continue;
+        for (i = 0; i < rows; ++i) y[(size_t)i * incy] += s * a[i];
+    }
+#endif
+}
+
+/* C -= V F^T (C: rows x cols, V: rows x k, F: cols x k). */
+static void elastori__gemm_nt_sub(int rows, int cols, int k, const elastori__r *V, size_t ldv, const elastori__r *F, size_t ldf, elastori__r *C,
+                                  size_t ldc) {
+    if (rows <= 0 || cols <= 0 || k <= 0) return;
+#ifdef ELASTORI_USE_BLAS
+#ifdef ELASTORI_FLOAT
+    cblas_sgemm(CblasColMajor, CblasNoTrans, CblasTrans, rows, cols, k, -1.0f, V, (int)ldv, F, (int)ldf, 1.0f, C, (int)ldc);
+#else
+    cblas_dgemm(CblasColMajor, CblasNoTrans, CblasTrans, rows, cols, k, -1.0, V, (int)ldv, F, (int)ldf, 1.0, C, (int)ldc);
+#endif
+#else
+    int i, j, l;
+    for (j = 0; j < cols; ++j) {
+        elastori__r *c = C + (size_t)j * ldc;
+        for (l = 0; l < k; ++l) {
+            const elastori__r *v = V + (size_t)l * ldv;
+            elastori__r f = F[(size_t)l * ldf + (size_t)j];
+            if (f == 0) continue;
+            for (i = 0; i < rows; ++i) c[i] -= f * v[i];
+        }
+    }
+#endif
+}
+
+/* Householder QR with column pivoting of CT (n x mr) in place, blocked as LAPACK's dlaqps: in a
+   panel of nb columns each reflector is applied at once only to the pivot column and to the
+   pivot row (whose updated entries downdate the partial column norms exactly); the rest of the
+   matrix is updated once per panel, A -= V F^T, with F = A^T V T accumulated column by column.
+   A panel ends early when a norm lost too many digits to downdating (it is recomputed after the
+   update). nb = 1 (no panel workspace: small models) is the textbook column-by-column QR.
+   The rank ends at the first |R_kk| <= rank_tol |R_00|. Returns the rank. */
 static int elastori__qr_factor(elastori_model *m, int mr, elastori__r rank_tol) {
-    elastori__r *A = m->CT;
-    size_t ld = (size_t)m->n;
-    int n = m->n, kmax = n < mr ? n : mr, j, k, rank = 0;
-    elastori__r r00 = 0;
+    elastori__r *A = m->CT, *vn1 = m->qr_norm, *vn2 = m->qr_norm0, r00 = 0;
+    const int nb = m->qr_blk ? ELASTORI__QR_NB : 1;
+    elastori__r *F = m->qr_blk ? m->qr_blk + ELASTORI__QR_NB * ELASTORI__QR_NB : m->qr_work; /* mr x nb */
+    elastori__r *aux = m->qr_blk ? m->qr_blk : m->qr_work + mr;                                /* nb + 1 */
+    size_t ld = (size_t)m->n, ldf = (size_t)mr;
+    int n = m->n, kmax = n < mr ? n : mr, j, k = 0, rank = 0, done = 0;
     for (j = 0; j < mr; ++j) {
         m->qr_perm[j] = j;
-        m->qr_norm[j] = m->qr_norm0[j] = elastori__vnorm(A + (size_t)j * ld, n);
+        vn1[j] = vn2[j] = elastori__vnorm(A + (size_t)j * ld, n);
     }
-    for (k = 0; k < kmax; ++k) {
-        int p = k;
-        elastori__r beta;
-        for (j = k + 1; j < mr; ++j) if (m->qr_norm[j] > m->qr_norm[p]) p = j;
-        if (p != k) {
-            elastori__r *cp = A + (size_t)p * ld, *ck = A + (size_t)k * ld, t;
-            int i, ti;
-            for (i = 0; i < n; ++i) { t = cp[i]; cp[i] = ck[i]; ck[i] = t; }
-            ti = m->qr_perm[p]; m->qr_perm[p] = m->qr_perm[k]; m->qr_perm[k] = ti;
-            t = m->qr_norm[p]; m->qr_norm[p] = m->qr_norm[k]; m->qr_norm[k] = t;
-            t = m->qr_norm0[p]; m->qr_norm0[p] = m->qr_norm0[k]; m->qr_norm0[k] = t;
-        }
-        {
-            elastori__r *ck = A + (size_t)k * ld + k;
-            beta = elastori__householder(ck, n - k, 1, &m->qr_tau[k]);
-            if (k == 0) r00 = ELASTORI_FABS(beta);
-            if (!(ELASTORI_FABS(beta) > rank_tol * r00) || r00 == 0) { m->qr_tau[k] = 0; break; }
-            {
-                elastori__r save = ck[0];
-                ck[0] = 1;
-                elastori__apply_left(A, ld, k, n - k, m->qr_tau[k], ck, k + 1, mr, m->qr_work);
-                ck[0] = save;
+    while (k < kmax && !done) {
+        int k0 = k, jb = 0, stale = 0, c;
+        while (jb < nb && k0 + jb < kmax && !stale) {
+            int kk = k0 + jb, p = kk, i;
+            elastori__r *ck = A + (size_t)kk * ld, beta, tau;
+            for (c = kk + 1; c < mr; ++c) if (vn1[c] > vn1[p]) p = c;
+            if (p != kk) {
+                elastori__r *cp = A + (size_t)p * ld, t;
+                int ti;
+                for (i = 0; i < n; ++i) { t = cp[i]; cp[i] = ck[i]; ck[i] = t; }
+                for (i = 0; i < jb; ++i) { t = F[(size_t)i * ldf + (size_t)p]; F[(size_t)i * ldf + (size_t)p] = F[(size_t)i * ldf + (size_t)kk]; F[(size_t)i * ldf + (size_t)kk] = t; }
+                ti = m->qr_perm[p]; m->qr_perm[p] = m->qr_perm[kk]; m->qr_perm[kk] = ti;
+                t = vn1[p]; vn1[p] = vn1[kk]; vn1[kk] = t;
+                t = vn2[p]; vn2[p] = vn2[kk]; vn2[kk] = t;
             }
-            ck[0] = beta;
-        }
-        rank = k + 1;
-        /* downdate partial column norms; recompute where cancellation ate the digits */
-        for (j = k + 1; j < mr; ++j) {
-            elastori__r *cj = A + (size_t)j * ld;
-            if (m->qr_norm[j] != 0) {
-                elastori__r t = ELASTORI_FABS(cj[k]) / m->qr_norm[j], t2;
-                t = 1 - t * t; if (t < 0) t = 0;
-                t2 = t * (m->qr_norm[j] / m->qr_norm0[j]) * (m->qr_norm[j] / m->qr_norm0[j]);
-                if (t2 <= ELASTORI_SQRT(ELASTORI__EPS)) {
-                    m->qr_norm[j] = elastori__vnorm(cj + k + 1, n - k - 1);
-                    m->qr_norm0[j] = m->qr_norm[j];
-                } else m->qr_norm[j] *= ELASTORI_SQRT(t);
+            /* the panel's earlier reflectors on the pivot column, rows kk..n-1 */
+            elastori__gemv_n(n - kk, jb, -1, A + (size_t)k0 * ld + kk, ld, F + kk, ldf, ck + kk, 1);
+            beta = elastori__householder(ck + kk, n - kk, 1, &m->qr_tau[kk]);
+            tau = m->qr_tau[kk];
+            if (kk == 0) r00 = ELASTORI_FABS(beta);
+            if (!(ELASTORI_FABS(beta) > rank_tol * r00) || r00 == 0) { m->qr_tau[kk] = 0; done = 1; break; }
+            ck[kk] = 1;
+            /* F(:, jb) = tau A^T v - tau F(:, 0:jb) (V^T v), for the columns right of the pivot */
+            for (c = k0; c <= kk; ++c) F[(size_t)jb * ldf + (size_t)c] = 0;
+            elastori__gemv_t(n - kk, mr - kk - 1, tau, A + (size_t)(kk + 1) * ld + kk, ld, ck + kk, F + (size_t)jb * ldf + (size_t)(kk + 1));
+            if (jb > 0) {
+                elastori__gemv_t(n - kk, jb, -tau, A + (size_t)k0 * ld + kk, ld, ck + kk, aux);
+                elastori__gemv_n(mr - kk - 1, jb, 1, F + kk + 1, ldf, aux, 1, F + (size_t)jb * ldf + (size_t)(kk + 1), 1);
             }
+            /* the pivot row, all the panel's reflectors: A(kk, c) -= F(c, 0:jb+1) V(kk, 0:jb+1)^T */
+            for (i = 0; i < jb; ++i) aux[i] = A[(size_t)(k0 + i) * ld + (size_t)kk];
+            aux[jb] = 1;
+            elastori__gemv_n(mr - kk - 1, jb + 1, -1, F + kk + 1, ldf, aux, 1, A + (size_t)(kk + 1) * ld + kk, ld);
+            ck[kk] = beta;
+            rank = kk + 1;
+            /* downdate the partial column norms with the updated pivot row */
+            for (c = kk + 1; c < mr; ++c) {
+                if (vn1[c] != 0) {
+                    elastori__r t = ELASTORI_FABS(A[(size_t)c * ld + (size_t)kk]) / vn1[c], t2;
+                    t = 1 - t * t; if (t < 0) t = 0;
+                    t2 = t * (vn1[c] / vn2[c]) * (vn1[c] / vn2[c]);
+                    if (t2 <= ELASTORI_SQRT(ELASTORI__EPS)) { vn2[c] = -1; stale = 1; } /* recompute after the update */
+                    else vn1[c] *= ELASTORI_SQRT(t);
+                }
+            }
+            jb++;
         }
+        k = k0 + jb;
+        if (done) break;
+        /* the rest of the matrix: rows and columns from k, A -= V F^T */
+        elastori__gemm_nt_sub(n - k, mr - k, jb, A + (size_t)k0 * ld + k, ld, F + k, ldf, A + (size_t)k * ld + k, ld);
+        if (stale)
+            for (c = k; c < mr; ++c)
+                if (vn2[c] < 0) vn1[c] = vn2[c] = elastori__vnorm(A + (size_t)c * ld + k, n - k);
     }
     m->qr_rank = rank;
     m->qr_m = mr;
@@ -2353,15 +2444,18 @@ static void elastori__apply_q(const elastori_model *m, elastori__r *t, int trans
 }
 
 /* RZ step on the r x m upper trapezoid: row k's reflector touches columns k and r..m-1. Its
-   vector lives in row k of columns r..m-1; its tau in qr_norm0[k] (no longer needed). */
+   vector lives in row k of columns r..m-1; its tau in qr_norm0[k] (no longer needed). Applied
+   to rows 0..k-1 column-wise (s = A(0:k, k) + A(0:k, r:m) v, then a rank-one update), so that
+   every access runs down a column. */
 static void elastori__rz_factor(elastori_model *m) {
-    elastori__r *A = m->CT;
+    elastori__r *A = m->CT, *s = m->qr_work, *v = m->qr_work + m->qr_rank;
     size_t ld = (size_t)m->n;
     int r = m->qr_rank, mr = m->qr_m, k, i, j;
     if (r < mr) {
         for (k = r - 1; k >= 0; --k) {
             /* x = (A[k][k], A[k][r..mr)) */
             elastori__r alpha = A[(size_t)k * ld + (size_t)(k)], xnorm = 0, beta, tau, scale = 0, ssq = 1;
+            elastori__r *ak = A + (size_t)k * ld;
             for (j = r; j < mr; ++j) {
                 elastori__r aa = ELASTORI_FABS(A[(size_t)j * ld + (size_t)(k)]);
                 if (aa == 0) continue;
@@ -2373,16 +2467,18 @@ static void elastori__rz_factor(elastori_model *m) {
             beta = ELASTORI_SQRT(alpha * alpha + xnorm * xnorm);
             if (alpha > 0) beta = -beta;
             tau = (beta - alpha) / beta;
-            for (j = r; j < mr; ++j) A[(size_t)j * ld + (size_t)(k)] /= (alpha - beta);
-            A[(size_t)k * ld + (size_t)(k)] = beta;
+            for (j = r; j < mr; ++j) v[j - r] = A[(size_t)j * ld + (size_t)(k)] /= (alpha - beta);
+            ak[k] = beta;
             m->qr_norm0[k] = tau;
-            /* apply to rows 0..k-1 from the right: row_i -= tau (row_i . v) v^T */
-            for (i = 0; i < k; ++i) {
-                elastori__r s = A[(size_t)k * ld + (size_t)(i)];
-                for (j = r; j < mr; ++j) s += A[(size_t)j * ld + (size_t)(i)] * A[(size_t)j * ld + (size_t)(k)];
-                s *= tau;
-                A[(size_t)k * ld + (size_t)(i)] -= s;
-                for (j = r; j < mr; ++j) A[(size_t)j * ld + (size_t)(i)] -= s * A[(size_t)j * ld + (size_t)(k)];
+            if (k == 0) continue;
+            /* rows 0..k-1 from the right: row_i -= tau (row_i . (1, v)) (1, v)^T */
+            memcpy(s, ak, (size_t)k * sizeof(elastori__r));
+            elastori__gemv_n(k, mr - r, 1, A + (size_t)r * ld, ld, v, 1, s, 1);
+            for (i = 0; i < k; ++i) ak[i] -= tau * s[i];
+            for (j = r; j < mr; ++j) {
+                elastori__r *aj = A + (size_t)j * ld, f = tau * v[j - r];
+                if (f == 0) continue;
+                for (i = 0; i < k; ++i) aj[i] -= f * s[i];
             }
         }
     } else

@@ -624,13 +624,30 @@ static void test_dense_blocked_qr(void) {
         CHECK_LE(ex, agree);
         CHECK_LE(ed, agree);
     }
-    /* row 5 of C made a copy of row 0: rejected, and the pivoted QR finds rank rows - 1 */
+    /* row 5 of C made a copy of row 0: rejected, and the pivoted QR finds rank rows - 1, with
+       panels and column by column (no panel workspace), to the same least-squares step */
     elastori__dense_from_blocks(m, m->CT);
     memcpy(m->CT + (size_t)5 * (size_t)n, m->CT, sizeof(elastori__r) * (size_t)n);
     CHECK_EQ_INT(elastori__qr_factor_blocked(m, rows, tol_rank), -1);
-    elastori__dense_from_blocks(m, m->CT);
-    memcpy(m->CT + (size_t)5 * (size_t)n, m->CT, sizeof(elastori__r) * (size_t)n);
-    CHECK_EQ_INT(elastori__qr_factor(m, rows, tol_rank), rows - 1);
+    for (k = 0; k < 2; ++k) {
+        elastori__r *panels = m->qr_blk;
+        if (k) m->qr_blk = NULL;
+        elastori__dense_from_blocks(m, m->CT);
+        memcpy(m->CT + (size_t)5 * (size_t)n, m->CT, sizeof(elastori__r) * (size_t)n);
+        rank[k] = elastori__qr_factor(m, rows, tol_rank);
+        memcpy(b, rhs, sizeof *b * (size_t)rows);
+        elastori__dense_min_norm(m, b, x[k]);
+        m->qr_blk = panels;
+    }
+    CHECK_EQ_INT(rank[0], rows - 1);
+    CHECK_EQ_INT(rank[1], rows - 1);
+    {
+        double ex = 0;
+        for (i = 0; i < n; ++i) ex += (double)(x[0][i] - x[1][i]) * (x[0][i] - x[1][i]);
+        ex = sqrt(ex) / vnorm(x[1], n);
+        printf("    pivoted QR with panels of %d against column by column (rank %d of %d): step %.1e\n", ELASTORI__QR_NB, rank[0], rows, ex);
+        CHECK_LE(ex, agree);
+    }
     /* row 5 scaled by 1e-9: full rank, but cond(C) too near 1 / rank_tolerance to skip pivoting */
     elastori__dense_from_blocks(m, m->CT);
     for (i = 0; i < n; ++i) m->CT[(size_t)5 * (size_t)n + (size_t)i] *= (elastori__r)1e-9;
