@@ -570,6 +570,11 @@ ELASTORI_API elastori_result elastori_write_obj(const elastori_model *m, elastor
 typedef elastori_real elastori__r;
 #define ELASTORI__PI ((elastori__r)3.14159265358979323846)
 #define ELASTORI__DEG ((elastori__r)(180.0 / 3.14159265358979323846))
+#if defined(__cplusplus)
+#define ELASTORI__RESTRICT __restrict
+#else
+#define ELASTORI__RESTRICT restrict
+#endif
 #define ELASTORI__QR_NB 32 /* panel width of the dense back-end's blocked QR */
 #define ELASTORI__QR_BLOCK_MIN (2 * ELASTORI__QR_NB) /* fewer rows: the pivoted QR alone */
 #define ELASTORI__QR_BLOCK_SKIP 8 /* factorizations left to the pivoted QR after it had to decide */
@@ -2032,6 +2037,21 @@ static void elastori__rows_to_full(const elastori_model *m, const elastori__r *r
 /*   R12 block (rows 0..r-1 of columns r..m-1).                                               */
 /* ---------------------------------------------------------------------------------------- */
 
+/* x . y and y += alpha x over len entries, unrolled by four so that compilers vectorize them
+   at -O2 too (the two arrays never overlap: columns of one matrix). */
+static elastori__r elastori__dot_unrolled(int len, const elastori__r *ELASTORI__RESTRICT x, const elastori__r *ELASTORI__RESTRICT y) {
+    elastori__r s0 = 0, s1 = 0, s2 = 0, s3 = 0;
+    int i = 0;
+    for (; i + 4 <= len; i += 4) { s0 += x[i] * y[i]; s1 += x[i + 1] * y[i + 1]; s2 += x[i + 2] * y[i + 2]; s3 += x[i + 3] * y[i + 3]; }
+    for (; i < len; ++i) s0 += x[i] * y[i];
+    return (s0 + s1) + (s2 + s3);
+}
+static void elastori__axpy_unrolled(int len, elastori__r alpha, const elastori__r *ELASTORI__RESTRICT x, elastori__r *ELASTORI__RESTRICT y) {
+    int i = 0;
+    for (; i + 4 <= len; i += 4) { y[i] += alpha * x[i]; y[i + 1] += alpha * x[i + 1]; y[i + 2] += alpha * x[i + 2]; y[i + 3] += alpha * x[i + 3]; }
+    for (; i < len; ++i) y[i] += alpha * x[i];
+}
+
 /* Householder reflector for x[0..len): returns beta, stores v (v[0] = 1 implied) over x[1..],
    and tau; H = I - tau v v^T maps x to beta e1. */
 static elastori__r elastori__householder(elastori__r *x, int len, int stride, elastori__r *tau) {
@@ -2059,10 +2079,10 @@ static elastori__r elastori__householder(elastori__r *x, int len, int stride, el
    columns j0..j1-1 of the column-major block starting at row k. */
 static void elastori__apply_left(elastori__r *A, size_t ld, int k, int len, elastori__r tau, const elastori__r *v, int j0, int j1,
                                  elastori__r *work) {
-    int i;
     if (tau == 0 || j1 <= j0) return;
 #ifdef ELASTORI_USE_BLAS
     {
+        int i;
         /* v with the implied 1: temporarily stored in work[0..len) */
         for (i = 0; i < len; ++i) work[i] = i ? v[i] : 1;
 #ifdef ELASTORI_FLOAT
@@ -2077,11 +2097,10 @@ static void elastori__apply_left(elastori__r *A, size_t ld, int k, int len, elas
     int j;
     (void)work;
     for (j = j0; j < j1; ++j) {
-        elastori__r *col = A + (size_t)j * ld + k, s = col[0];
-        for (i = 1; i < len; ++i) s += v[i] * col[i];
+        elastori__r *col = A + (size_t)j * ld + k, s = col[0] + elastori__dot_unrolled(len - 1, v + 1, col + 1);
         s *= tau;
         col[0] -= s;
-        for (i = 1; i < len; ++i) col[i] -= s * v[i];
+        elastori__axpy_unrolled(len - 1, -s, v + 1, col + 1);
     }
 #endif
 }
@@ -2089,7 +2108,7 @@ static void elastori__apply_left(elastori__r *A, size_t ld, int k, int len, elas
 /* Small dense kernels of the pivoted QR (column-major; CBLAS when ELASTORI_USE_BLAS).
    y = alpha A^T x (A: rows x cols). */
 static void elastori__gemv_t(int rows, int cols, elastori__r alpha, const elastori__r *A, size_t ld, const elastori__r *x, elastori__r *y) {
-    int i, j;
+    int j;
     if (cols <= 0) return;
 #ifdef ELASTORI_USE_BLAS
     if (rows > 0) {
@@ -2101,12 +2120,7 @@ static void elastori__gemv_t(int rows, int cols, elastori__r alpha, const elasto
         return;
     }
 #endif
-    for (j = 0; j < cols; ++j) {
-        const elastori__r *a = A + (size_t)j * ld;
-        elastori__r s = 0;
-        for (i = 0; i < rows; ++i) s += a[i] * x[i];
-        y[j] = alpha * s;
-    }
+    for (j = 0; j < cols; ++j) y[j] = alpha * elastori__dot_unrolled(rows, A + (size_t)j * ld, x);
 }
 
 /* y += alpha A x, x and y with strides (A: rows x cols). */
@@ -2125,7 +2139,8 @@ static void elastori__gemv_n(int rows, int cols, elastori__r alpha, const elasto
         const elastori__r *a = A + (size_t)j * ld;
         elastori__r s = alpha * x[(size_t)j * incx];
         if (s == 0) continue;
-        for (i = 0; i < rows; ++i) y[(size_t)i * incy] += s * a[i];
+        if (incy == 1) elastori__axpy_unrolled(rows, s, a, y);
+        else for (i = 0; i < rows; ++i) y[(size_t)i * incy] += s * a[i];
     }
 #endif
 }
@@ -2141,16 +2156,12 @@ static void elastori__gemm_nt_sub(int rows, int cols, int k, const elastori__r *
     cblas_dgemm(CblasColMajor, CblasNoTrans, CblasTrans, rows, cols, k, -1.0, V, (int)ldv, F, (int)ldf, 1.0, C, (int)ldc);
 #endif
 #else
-    int i, j, l;
-    for (j = 0; j < cols; ++j) {
-        elastori__r *c = C + (size_t)j * ldc;
+    int j, l;
+    for (j = 0; j < cols; ++j)
         for (l = 0; l < k; ++l) {
-            const elastori__r *v = V + (size_t)l * ldv;
             elastori__r f = F[(size_t)l * ldf + (size_t)j];
-            if (f == 0) continue;
-            for (i = 0; i < rows; ++i) c[i] -= f * v[i];
+            if (f != 0) elastori__axpy_unrolled(rows, -f, V + (size_t)l * ldv, C + (size_t)j * ldc);
         }
-    }
 #endif
 }
 
@@ -2293,32 +2304,23 @@ static void elastori__qr_update_trailing(elastori__r *A, size_t ld, int n, int k
             for (j = 0; j < m2; ++j) A2a[(size_t)j * ld + (size_t)i] -= W[(size_t)i * (size_t)m2 + (size_t)j];
     }
 #else
-    /* four columns at a time: w = T^T V^T a, a -= V w; each element of V (n x kb, kept in
-       cache across the columns) is loaded once for four multiply-adds */
-    for (j = j0; j < mr; j += 4) {
-        elastori__r *a[4], *w = W;
-        int nc = mr - j < 4 ? mr - j : 4, c, l, r;
-        for (c = 0; c < 4; ++c) a[c] = A + (size_t)(j + (c < nc ? c : 0)) * ld; /* a short group repeats its first column */
+    /* column by column: w = T^T V^T a, a -= V w; V (n x kb) stays in cache across columns */
+    for (j = j0; j < mr; ++j) {
+        elastori__r *a = A + (size_t)j * ld, *w = W;
+        int l, r;
         for (i = 0; i < kb; ++i) {
-            const elastori__r *v = A + (size_t)(k0 + i) * ld;
-            elastori__r s0 = a[0][k0 + i], s1 = a[1][k0 + i], s2 = a[2][k0 + i], s3 = a[3][k0 + i];
-            for (r = k0 + i + 1; r < n; ++r) { s0 += v[r] * a[0][r]; s1 += v[r] * a[1][r]; s2 += v[r] * a[2][r]; s3 += v[r] * a[3][r]; }
-            w[4 * i] = s0; w[4 * i + 1] = s1; w[4 * i + 2] = s2; w[4 * i + 3] = s3;
+            r = k0 + i + 1;
+            w[i] = a[k0 + i] + elastori__dot_unrolled(n - r, A + (size_t)(k0 + i) * ld + r, a + r);
         }
-        for (i = kb - 1; i >= 0; --i) /* w = T^T w, T upper: from the last row up */
-            for (c = 0; c < 4; ++c) {
-                elastori__r s = 0;
-                for (l = 0; l <= i; ++l) s += T[(size_t)i * ELASTORI__QR_NB + (size_t)l] * w[4 * l + c];
-                w[4 * i + c] = s;
-            }
+        for (i = kb - 1; i >= 0; --i) { /* w = T^T w, T upper: from the last row up */
+            elastori__r s = 0;
+            for (l = 0; l <= i; ++l) s += T[(size_t)i * ELASTORI__QR_NB + (size_t)l] * w[l];
+            w[i] = s;
+        }
         for (i = 0; i < kb; ++i) {
-            const elastori__r *v = A + (size_t)(k0 + i) * ld;
-            elastori__r w0 = w[4 * i], w1 = w[4 * i + 1], w2 = w[4 * i + 2], w3 = w[4 * i + 3];
-            if (nc < 4) w3 = 0;
-            if (nc < 3) w2 = 0;
-            if (nc < 2) w1 = 0;
-            a[0][k0 + i] -= w0; a[1][k0 + i] -= w1; a[2][k0 + i] -= w2; a[3][k0 + i] -= w3;
-            for (r = k0 + i + 1; r < n; ++r) { a[0][r] -= w0 * v[r]; a[1][r] -= w1 * v[r]; a[2][r] -= w2 * v[r]; a[3][r] -= w3 * v[r]; }
+            r = k0 + i + 1;
+            a[k0 + i] -= w[i];
+            elastori__axpy_unrolled(n - r, -w[i], A + (size_t)(k0 + i) * ld + r, a + r);
         }
     }
 #endif
@@ -2427,7 +2429,7 @@ static int elastori__qr_factor_blocked(elastori_model *m, int mr, elastori__r ra
 /* t = Q^T t (apply H_0 .. H_{r-1}) or t = Q t (reverse order). */
 static void elastori__apply_q(const elastori_model *m, elastori__r *t, int transpose) {
     size_t ld = (size_t)m->n;
-    int n = m->n, r = m->qr_rank, step, k, i;
+    int n = m->n, r = m->qr_rank, step, k;
     for (step = 0; step < r; ++step) {
         const elastori__r *v;
         elastori__r s, tau;
@@ -2435,11 +2437,9 @@ static void elastori__apply_q(const elastori_model *m, elastori__r *t, int trans
         v = m->CT + (size_t)k * ld + k;
         tau = m->qr_tau[k];
         if (tau == 0) continue;
-        s = t[k];
-        for (i = 1; i < n - k; ++i) s += v[i] * t[k + i];
-        s *= tau;
+        s = (t[k] + elastori__dot_unrolled(n - k - 1, v + 1, t + k + 1)) * tau;
         t[k] -= s;
-        for (i = 1; i < n - k; ++i) t[k + i] -= s * v[i];
+        elastori__axpy_unrolled(n - k - 1, -s, v + 1, t + k + 1);
     }
 }
 
