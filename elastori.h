@@ -2035,6 +2035,10 @@ static void elastori__rows_to_full(const elastori_model *m, const elastori__r *r
 /*   [R11 R12] = [T 0] Z (RZ step, as LAPACK's dtzrzf). C+ = Q [T^-T 0; 0 0] Z P^T.           */
 /*   Reflectors of the QR live below the diagonal of CT's first r columns; those of Z in the  */
 /*   R12 block (rows 0..r-1 of columns r..m-1).                                               */
+/*   Two QRs, both blocked in panels of ELASTORI__QR_NB columns: without pivoting (level 3),  */
+/*   kept when a condition estimate proves the pivoted one would keep the full rank (P = I,   */
+/*   the common case away from singular states), and with column pivoting (dlaqps-style),     */
+/*   which decides the rank otherwise. Kernels first, then the two QRs, then their use.       */
 /* ---------------------------------------------------------------------------------------- */
 
 /* x . y and y += alpha x over len entries, unrolled by four so that compilers vectorize them
