@@ -21,11 +21,7 @@
 
 typedef elastori_real real;
 
-static double now(void) {
-    struct timespec t;
-    clock_gettime(CLOCK_MONOTONIC, &t);
-    return (double)t.tv_sec + 1e-9 * (double)t.tv_nsec;
-}
+#include "peers/peer_util.h" /* now(), and the FOLD scenes with their supports (shared with the peers) */
 
 static int cmp_double(const void *a, const void *b) {
     double x = *(const double *)a, y = *(const double *)b;
@@ -170,57 +166,28 @@ static void run_scene(elastori_scene_kind kind, int size, elastori_solver solver
 #define FOLD_DIR "../shared/fold"
 #endif
 static void bench_fold(const char *name, int frames) {
-    char path[512], *text;
-    FILE *fp;
-    long len;
-    elastori_fold fold;
-    elastori_model_desc d;
+    peer_scene sc;
     elastori_model *m;
     elastori_error err;
     elastori_settings s;
     run_result r;
-    real *x, lbar = 0, lo[2] = {1e30f, 1e30f}, hi[2] = {-1e30f, -1e30f};
-    int nv, ne, i, k, sup[6];
-    snprintf(path, sizeof path, "%s/%s.fold", FOLD_DIR, name);
-    if (!(fp = fopen(path, "rb"))) { printf("| %s | (skipped: %s is absent) |\n", name, path); return; }
-    fseek(fp, 0, SEEK_END); len = ftell(fp); fseek(fp, 0, SEEK_SET);
-    text = (char *)malloc((size_t)len);
-    if (fread(text, 1, (size_t)len, fp) != (size_t)len) { fclose(fp); free(text); return; }
-    fclose(fp);
-    if (elastori_fold_read(text, (size_t)len, 0, NULL, &fold, &err) != ELASTORI_OK) { printf("| %s | (refused: %s) |\n", name, err.message); free(text); return; }
-    free(text);
-    elastori_fold_desc(&fold, 1, 1, &d);
-    d.solver = ELASTORI_SOLVER_SPARSE;
-    if (elastori_model_create(&d, NULL, &m, &err) != ELASTORI_OK) { printf("| %s | (refused: %s) |\n", name, err.message); elastori_fold_free(&fold); return; }
-    nv = elastori_vertex_count(m); ne = elastori_edge_count(m);
-    x = (real *)malloc(sizeof(real) * 3 * (size_t)nv);
-    elastori_get_positions(m, x);
-    for (i = 0; i < ne; ++i) {
-        int u, v;
-        elastori_edge_info(m, i, &u, &v, NULL, NULL, NULL);
-        lbar += (real)sqrt((double)((x[3 * u] - x[3 * v]) * (x[3 * u] - x[3 * v]) + (x[3 * u + 1] - x[3 * v + 1]) * (x[3 * u + 1] - x[3 * v + 1]) +
-                                    (x[3 * u + 2] - x[3 * v + 2]) * (x[3 * u + 2] - x[3 * v + 2])));
+    int nv, sup[6];
+    double unit;
+    if (!peer_scene_fold(&sc, FOLD_DIR, name)) { printf("| %s | (%s) |\n", name, sc.why); peer_scene_free(&sc); return; }
+    sc.desc.solver = ELASTORI_SOLVER_SPARSE;
+    if (elastori_model_create(&sc.desc, NULL, &m, &err) != ELASTORI_OK) {
+        printf("| %s | (refused: %s) |\n", name, err.message); peer_scene_free(&sc); return;
     }
-    lbar /= (real)ne;
-    for (i = 0; i < nv; ++i) for (k = 0; k < 2; ++k) { if (x[3 * i + k] < lo[k]) lo[k] = x[3 * i + k]; if (x[3 * i + k] > hi[k]) hi[k] = x[3 * i + k]; }
-    for (k = 0; k < 6; ++k) {
-        const double px[6] = {0, 1, 1, 0, 0.5, 0.5}, py[6] = {0, 0, 1, 1, 0, 1};
-        double tx = lo[0] + px[k] * (hi[0] - lo[0]), ty = lo[1] + py[k] * (hi[1] - lo[1]), best = 1e300;
-        for (i = 0; i < nv; ++i) {
-            double dd = (x[3 * i] - tx) * (x[3 * i] - tx) + (x[3 * i + 1] - ty) * (x[3 * i + 1] - ty);
-            if (dd < best) { best = dd; sup[k] = i; }
-        }
-        elastori_set_support(m, sup[k], 1);
-    }
+    nv = elastori_vertex_count(m);
+    unit = peer_supports(&sc, m, sup);
     memset(&s, 0, sizeof s);
     memset(&r, 0, sizeof r);
-    scripted_drag(m, sup, lbar, &s, frames, &r);
+    scripted_drag(m, sup, unit, &s, frames, &r);
     printf("| %s | %d | %d | %.3g | %.3g | %.2f | %.2f | %.1f | %.1e | %d of %d | %.0f |\n", name, nv, elastori_unknown_count(m), r.median_ms,
            r.p95_ms, r.newton, r.factorizations, r.refinements, r.eq > r.len ? r.eq : r.len, r.converged, frames,
            (double)elastori_model_memory(m) / nv);
-    free(x);
     elastori_model_destroy(m);
-    elastori_fold_free(&fold);
+    peer_scene_free(&sc);
 }
 
 static void fmt_reach(char *buf, size_t n, double v) {

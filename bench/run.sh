@@ -11,7 +11,7 @@ echo "Scripted drag: Miura-ori n x n (a = b = 1, sector 60, tilt 30), 6 supports
 echo "warm-up frames raise supports #0 and #2 by 0.2; each timed frame moves support #0 along a circle of radius 0.05"
 echo "and raises support #3 by 0.03, then projects and corrects to the default tolerance (1e-12 relative). \"to 1e-4 ms\""
 echo "etc.: one more frame, one Newton iteration per call, the time until the residual reached each level."
-echo "Dense: Householder QR with column pivoting of C^T plus RZ (plain C, no BLAS). Sparse: LDL^T of the quasi-definite"
+echo "Dense: blocked Householder QR of C^T (unpivoted when cond(C) allows, else column-pivoted) plus RZ (plain C, no BLAS). Sparse: LDL^T of the quasi-definite"
 echo "KKT matrix in nested-dissection order, kept across frames and refreshed when refinement slows."
 "./$B/bench"
 "./$B/bench_float"

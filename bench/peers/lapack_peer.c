@@ -148,6 +148,7 @@ int main(int argc, char **argv) {
         int ok = k < 3 ? peer_scene_generated(&sc, ELASTORI_SCENE_MIURA, miura[k])
                  : k == 3 ? peer_scene_generated(&sc, ELASTORI_SCENE_EGGBOX, 8) : peer_scene_fold(&sc, FOLD_DIR, "ethsim_herringbone_large");
         if (ok) peer_run_scene(&sc);
+        else if (sc.why[0]) printf("\n(%s)\n\n", sc.why);
         peer_scene_free(&sc);
     }
     return 0;

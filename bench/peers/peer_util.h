@@ -27,6 +27,7 @@ typedef struct peer_scene {
     int *sizes, *corners;
     elastori_fold fold;
     int is_fold;
+    char why[600]; /* why a FOLD scene could not be made */
 } peer_scene;
 
 static void peer_scene_free(peer_scene *s) {
@@ -51,7 +52,7 @@ static int peer_scene_generated(peer_scene *s, elastori_scene_kind kind, int n) 
     return elastori_scene_generate(&p, s->coords, s->sizes, s->corners, &s->desc, &err) == ELASTORI_OK;
 }
 
-/* dir/stem.fold; 0 (with a message on stdout) when it is absent or refused */
+/* dir/stem.fold; 0 when it is absent or refused, with the reason in s->why */
 static int peer_scene_fold(peer_scene *s, const char *dir, const char *stem) {
     char path[512], *text;
     FILE *fp;
@@ -59,13 +60,17 @@ static int peer_scene_fold(peer_scene *s, const char *dir, const char *stem) {
     elastori_error err;
     memset(s, 0, sizeof *s);
     snprintf(path, sizeof path, "%s/%s.fold", dir, stem);
-    if (!(fp = fopen(path, "rb"))) { printf("(%s skipped: %s is absent)\n\n", stem, path); return 0; }
-    if (fseek(fp, 0, SEEK_END) || (len = ftell(fp)) < 0 || fseek(fp, 0, SEEK_SET)) { fclose(fp); return 0; }
+    if (!(fp = fopen(path, "rb"))) { snprintf(s->why, sizeof s->why, "%s skipped: %s is absent", stem, path); return 0; }
+    if (fseek(fp, 0, SEEK_END) || (len = ftell(fp)) < 0 || fseek(fp, 0, SEEK_SET)) {
+        snprintf(s->why, sizeof s->why, "%s skipped: %s cannot be read", stem, path); fclose(fp); return 0;
+    }
     text = (char *)malloc((size_t)len + 1);
-    if (fread(text, 1, (size_t)len, fp) != (size_t)len) { fclose(fp); free(text); return 0; }
+    if (fread(text, 1, (size_t)len, fp) != (size_t)len) {
+        snprintf(s->why, sizeof s->why, "%s skipped: %s cannot be read", stem, path); fclose(fp); free(text); return 0;
+    }
     fclose(fp);
     if (elastori_fold_read(text, (size_t)len, 0, NULL, &s->fold, &err) != ELASTORI_OK) {
-        printf("(%s refused: %s)\n\n", stem, err.message); free(text); return 0;
+        snprintf(s->why, sizeof s->why, "%s refused: %s", stem, err.message); free(text); return 0;
     }
     free(text);
     s->is_fold = 1;

@@ -305,6 +305,7 @@ int main(int argc, char **argv) {
                  : k == 5 ? peer_scene_generated(&sc, ELASTORI_SCENE_EGGBOX, 8) : peer_scene_fold(&sc, FOLD_DIR, files[k - 6]);
         fprintf(stderr, "sparse_peer: %s...\n", sc.label);
         if (ok) peer_run_scene(&sc, dir, tsv, &cc);
+        else if (sc.why[0]) printf("\n(%s)\n\n", sc.why);
         peer_scene_free(&sc);
     }
     cholmod_l_finish(&cc);
