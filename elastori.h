@@ -2958,7 +2958,8 @@ static elastori__r elastori__kkt_tol(elastori__r tol) { return tol > 256 * ELAST
    unknowns is below tol of their size, or stagnates. On an inconsistent b (contradicting
    constraints) the unknowns still converge to the minimum-norm least-squares step while the
    row part grows along the null space of C^T; the loop watches the unknowns only. b must not
-   be sp_b or sp_y. Returns the steps taken; sp_last_ratio is the last relative update. */
+   be sp_b or sp_y. Returns the steps taken; sp_last_ratio is the last relative update (or the
+   error left it implies). */
 static int elastori__kkt_solve(elastori_model *m, const elastori__r *b, elastori__r *s, elastori__r tol) {
     int N = m->sp_N, n = m->n, it, i;
     elastori__r *res = m->sp_b, *delta = m->sp_y, prev = 1, ratio = 0;
@@ -2972,8 +2973,14 @@ static int elastori__kkt_solve(elastori_model *m, const elastori__r *b, elastori
         dn = elastori__vnorm(delta, n);
         sn = elastori__vnorm(s, n);
         ratio = sn > 0 ? dn / sn : 0;
-        /* converged, or stalled (at the rounding floor, or a factor too stale to help) */
+        /* converged, or stalled (at the rounding floor, or a factor too stale to help). Past
+           the first step the error left is about ratio rho / (1 - rho), rho = ratio / prev the
+           observed contraction: with rho ~ 0.1 one step earlier than ratio itself says. */
         if (!(ratio > tol) || (it >= 3 && !(ratio < prev * (elastori__r)0.9))) break;
+        if (it >= 2 && ratio < prev * (elastori__r)0.5) {
+            elastori__r left = ratio * (ratio / prev) / (1 - ratio / prev);
+            if (!(left > tol)) { ratio = left; break; } /* sp_last_ratio: the error left */
+        }
         prev = ratio;
         elastori__kkt_apply(m, s, res);
         for (i = 0; i < N; ++i) res[i] = b[i] - res[i];
