@@ -2343,9 +2343,8 @@ static void elastori__qr_solve_r(const elastori__r *A, size_t ld, int mr, elasto
     else
         for (k = mr - 1; k >= 0; --k) {
             const elastori__r *col = A + (size_t)k * ld;
-            elastori__r y = x[k] / col[k];
-            x[k] = y;
-            for (i = 0; i < k; ++i) x[i] -= y * col[i];
+            x[k] /= col[k];
+            elastori__axpy_unrolled(k, -x[k], col, x);
         }
 }
 
@@ -2410,11 +2409,10 @@ static int elastori__qr_factor_blocked(elastori_model *m, int mr, elastori__r ra
     for (k0 = 0; k0 < mr; k0 += ELASTORI__QR_NB) {
         int kb = mr - k0 < ELASTORI__QR_NB ? mr - k0 : ELASTORI__QR_NB;
         for (k = k0; k < k0 + kb; ++k) {
-            elastori__r *ck = A + (size_t)k * ld + k, beta = elastori__householder(ck, n - k, 1, &m->qr_tau[k]), save = ck[0];
+            elastori__r *ck = A + (size_t)k * ld + k, beta = elastori__householder(ck, n - k, 1, &m->qr_tau[k]);
             if (!(ELASTORI_FABS(beta) > 0)) return -1;
-            ck[0] = 1;
+            ck[0] = 1; /* v with its unit head, for the rest of the panel */
             elastori__apply_left(A, ld, k, n - k, m->qr_tau[k], ck, k + 1, k0 + kb, m->qr_work);
-            ck[0] = save;
             ck[0] = beta;
         }
         if (k0 + kb < mr) {
@@ -2479,11 +2477,8 @@ static void elastori__rz_factor(elastori_model *m) {
             memcpy(s, ak, (size_t)k * sizeof(elastori__r));
             elastori__gemv_n(k, mr - r, 1, A + (size_t)r * ld, ld, v, 1, s, 1);
             for (i = 0; i < k; ++i) ak[i] -= tau * s[i];
-            for (j = r; j < mr; ++j) {
-                elastori__r *aj = A + (size_t)j * ld, f = tau * v[j - r];
-                if (f == 0) continue;
-                for (i = 0; i < k; ++i) aj[i] -= f * s[i];
-            }
+            for (j = r; j < mr; ++j)
+                if (v[j - r] != 0) elastori__axpy_unrolled(k, -tau * v[j - r], s, A + (size_t)j * ld);
         }
     } else
         for (k = 0; k < r; ++k) m->qr_norm0[k] = 0;

@@ -23,11 +23,6 @@ typedef elastori_real real;
 
 #include "peers/peer_util.h" /* now(), and the FOLD scenes with their supports (shared with the peers) */
 
-static int cmp_double(const void *a, const void *b) {
-    double x = *(const double *)a, y = *(const double *)b;
-    return x < y ? -1 : x > y;
-}
-
 typedef struct run_result {
     int ok;
     double median_ms, p95_ms;
@@ -42,24 +37,15 @@ typedef struct run_result {
     int converged;                               /* timed frames that converged */
 } run_result;
 
-static elastori_model *make_scene(elastori_scene_kind kind, int size, elastori_solver solver, int *sup,
-                                  real **coords_out, int **sizes_out, int **fv_out) {
-    elastori_scene_params p;
-    elastori_model_desc d;
+/* A generated scene on six boundary supports (the peers' scene, peer_util.h); sc owns its
+   description and is freed by the caller. */
+static elastori_model *make_scene(elastori_scene_kind kind, int size, elastori_solver solver, int *sup, peer_scene *sc) {
     elastori_model *m;
     elastori_error err;
-    int nv, nf, ni, cyc[1024], c, i;
-    memset(&p, 0, sizeof p);
-    p.kind = kind; p.m = size; p.n = size;
-    if (elastori_scene_counts(&p, &nv, &nf, &ni, &err)) return NULL;
-    *coords_out = (real *)malloc(sizeof(real) * 3 * (size_t)nv);
-    *sizes_out = (int *)malloc(sizeof(int) * (size_t)nf);
-    *fv_out = (int *)malloc(sizeof(int) * (size_t)ni);
-    if (elastori_scene_generate(&p, *coords_out, *sizes_out, *fv_out, &d, &err)) return NULL;
-    d.solver = solver;
-    if (elastori_model_create(&d, NULL, &m, &err)) { fprintf(stderr, "bench: %s\n", err.message); return NULL; }
-    c = elastori_scene_boundary(&p, cyc, 1024);
-    for (i = 0; i < 6; ++i) { sup[i] = cyc[(long)i * c / 6]; elastori_set_support(m, sup[i], 1); }
+    if (!peer_scene_generated(sc, kind, size)) return NULL;
+    sc->desc.solver = solver;
+    if (elastori_model_create(&sc->desc, NULL, &m, &err)) { fprintf(stderr, "bench: %s\n", err.message); return NULL; }
+    peer_supports(sc, m, sup);
     return m;
 }
 
@@ -106,7 +92,7 @@ static void scripted_drag(elastori_model *m, const int *sup, double unit, const 
     }
     out->ok = out->converged == frames ? 1 : -1;
     out->newton /= frames; out->factorizations /= frames; out->refinements /= frames;
-    qsort(times, (size_t)frames, sizeof(double), cmp_double);
+    qsort(times, (size_t)frames, sizeof(double), cmp);
     out->median_ms = times[frames / 2];
     out->p95_ms = times[(int)(0.95 * (frames - 1) + 0.5)];
     free(times);
@@ -114,13 +100,13 @@ static void scripted_drag(elastori_model *m, const int *sup, double unit, const 
 
 static void run_scene(elastori_scene_kind kind, int size, elastori_solver solver, int frames, real linear_tol, run_result *out,
                       real *final_x) {
-    real *coords;
-    int *sizes, *fv, sup[6], i, k;
-    elastori_model *m = make_scene(kind, size, solver, sup, &coords, &sizes, &fv);
+    peer_scene sc;
+    int sup[6], i, k;
+    elastori_model *m = make_scene(kind, size, solver, sup, &sc);
     elastori_settings s;
     elastori_info info;
     memset(out, 0, sizeof *out);
-    if (!m) return;
+    if (!m) { peer_scene_free(&sc); return; }
     memset(&s, 0, sizeof s);
     s.linear_tolerance = linear_tol;
     s.tolerance = g_tolerance;
@@ -154,7 +140,7 @@ static void run_scene(elastori_scene_kind kind, int size, elastori_solver solver
         free(z0);
     }
     elastori_model_destroy(m);
-    free(coords); free(sizes); free(fv);
+    peer_scene_free(&sc);
 }
 
 /* The largest crease patterns of ../shared/fold (FOLD_DIR), sparse back-end, creases and panels

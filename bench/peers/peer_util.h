@@ -25,6 +25,8 @@ typedef struct peer_scene {
     elastori_model_desc desc;
     elastori_real *coords;
     int *sizes, *corners;
+    elastori_scene_kind kind; /* generated scenes: the generator and its size */
+    int size;
     elastori_fold fold;
     int is_fold;
     char why[600]; /* why a FOLD scene could not be made */
@@ -42,7 +44,7 @@ static int peer_scene_generated(peer_scene *s, elastori_scene_kind kind, int n) 
     int nv, nf, ni;
     memset(s, 0, sizeof *s);
     memset(&p, 0, sizeof p);
-    p.kind = kind; p.m = n; p.n = n;
+    p.kind = s->kind = kind; p.m = p.n = s->size = n;
     snprintf(s->name, sizeof s->name, "%s%d", kind == ELASTORI_SCENE_EGGBOX ? "eggbox" : "miura", n);
     snprintf(s->label, sizeof s->label, "%s %dx%d", kind == ELASTORI_SCENE_EGGBOX ? "eggbox" : "Miura", n, n);
     if (elastori_scene_counts(&p, &nv, &nf, &ni, &err)) return 0;
@@ -84,25 +86,26 @@ static int peer_scene_fold(peer_scene *s, const char *dir, const char *stem) {
    drags: 1 for the generated scenes (edges of about 1), the mean edge length of a FOLD sheet. */
 static double peer_supports(const peer_scene *s, elastori_model *m, int *sup) {
     int nv = elastori_vertex_count(m), ne = elastori_edge_count(m), i, k;
-    elastori_real *x = (elastori_real *)malloc(sizeof *x * 3 * (size_t)nv);
-    double lbar = 0, lo[2] = {1e300, 1e300}, hi[2] = {-1e300, -1e300};
-    elastori_get_positions(m, x);
-    for (i = 0; i < ne; ++i) {
-        int u, v;
-        double l2 = 0;
-        elastori_edge_info(m, i, &u, &v, NULL, NULL, NULL);
-        for (k = 0; k < 3; ++k) l2 += ((double)x[3 * u + k] - x[3 * v + k]) * ((double)x[3 * u + k] - x[3 * v + k]);
-        lbar += sqrt(l2) / ne;
-    }
+    double lbar = 1;
     if (!s->is_fold) {
         elastori_scene_params p;
         int cyc[1024], c;
         memset(&p, 0, sizeof p);
-        p.kind = strncmp(s->name, "eggbox", 6) ? ELASTORI_SCENE_MIURA : ELASTORI_SCENE_EGGBOX;
-        p.m = p.n = atoi(s->name + (p.kind == ELASTORI_SCENE_EGGBOX ? 6 : 5));
+        p.kind = s->kind; p.m = p.n = s->size;
         c = elastori_scene_boundary(&p, cyc, 1024);
         for (k = 0; k < 6; ++k) sup[k] = cyc[(long)k * c / 6];
     } else {
+        elastori_real *x = (elastori_real *)malloc(sizeof *x * 3 * (size_t)nv);
+        double lo[2] = {1e300, 1e300}, hi[2] = {-1e300, -1e300};
+        elastori_get_positions(m, x);
+        lbar = 0;
+        for (i = 0; i < ne; ++i) {
+            int u, v;
+            double l2 = 0;
+            elastori_edge_info(m, i, &u, &v, NULL, NULL, NULL);
+            for (k = 0; k < 3; ++k) l2 += ((double)x[3 * u + k] - x[3 * v + k]) * ((double)x[3 * u + k] - x[3 * v + k]);
+            lbar += sqrt(l2) / ne;
+        }
         for (i = 0; i < nv; ++i)
             for (k = 0; k < 2; ++k) { if (x[3 * i + k] < lo[k]) lo[k] = x[3 * i + k]; if (x[3 * i + k] > hi[k]) hi[k] = x[3 * i + k]; }
         for (k = 0; k < 6; ++k) {
@@ -113,10 +116,10 @@ static double peer_supports(const peer_scene *s, elastori_model *m, int *sup) {
                 if (dd < best) { best = dd; sup[k] = i; }
             }
         }
+        free(x);
     }
     for (k = 0; k < 6; ++k) elastori_set_support(m, sup[k], 1);
-    free(x);
-    return s->is_fold ? lbar : 1;
+    return lbar;
 }
 
 /* The generic state of the peers' scene: three frames (called for `frames` of them) each
