@@ -752,6 +752,7 @@ struct elastori_model {
     int sp_nsn, *sp_sn;                 /* supernodes: columns sp_sn[s] .. sp_sn[s+1]-1 share a row pattern */
     int *sp_perm, *sp_pinv, *sp_Kp, *sp_Ki, *sp_map, *sp_parent, *sp_Lp, *sp_Li, *sp_flag, *sp_pattern, *sp_stack, *sp_Lnz;
     elastori__r *sp_Kx, *sp_Lx, *sp_D, *sp_y, *sp_b, *sp_s, *sp_t, *sp_rhs, *sp_full;
+    elastori__r *sp_gather;             /* the solves' copy of t at a supernode's rows (longest column) */
     elastori__r *sp_save, *sp_g;        /* n each: the eps ladder's fallback step and its normal residual */
     elastori__r qr_inconsistency;
     size_t memory;
@@ -2778,6 +2779,8 @@ static elastori_result elastori__sparse_analyse(elastori_model *m, elastori__are
         if (a->overflow) return ELASTORI_ERROR_BUFFER_TOO_SMALL;
         for (k = 0, s = 0; k < N; ++k) if (elastori__starts_supernode(m, k)) m->sp_sn[s++] = k;
         m->sp_sn[s] = N;
+        for (k = 0, s = 0; k < N; ++k) if (m->sp_Lnz[k] > s) s = m->sp_Lnz[k];
+        m->sp_gather = (elastori__r *)elastori__take(a, (size_t)s + 1, sizeof(elastori__r));
     }
     m->sp_Li = (int *)elastori__take(a, (size_t)m->sp_nnzL + 1, sizeof(int));
     m->sp_Lx = (elastori__r *)elastori__take(a, (size_t)m->sp_nnzL + 1, sizeof(elastori__r));
@@ -2873,62 +2876,51 @@ static int elastori__ldl_factor(elastori_model *m) {
 
 /* x = (P K P^T)^-1 applied in the unpermuted numbering: t = P b, L D L^T t' = t, x = P^T t'.
    Supernode by supernode: the columns j0 .. j0+w-1 of a supernode hold a dense lower triangle
-   and then the same rows S, so column j0+q's entry for S[i] sits at Lp[j0+q] + (w-1-q) + i.
-   Four columns at a time, each row of S is then read and written once per four columns instead
-   of once per entry (the two triangular solves are three quarters of a sparse frame). */
+   and then the same rows S, so column j0+q is its w-1-q triangle entries followed by the ns
+   entries for S. A wider supernode gathers t at S into g once, updates or reads g with the
+   contiguous column kernels of the dense back-end (unrolled: they vectorize, the dot products
+   by summing in four partial sums) and scatters it back once. The two triangular solves are
+   most of a sparse frame: Miura 16x16 / 32x32 / 64x64, 0.18 / 0.95 / 10.4 ms a solve -> 0.11 /
+   0.56 / 7.6 ms against four columns at a time through the index list. */
 static void elastori__ldl_solve(const elastori_model *m, const elastori__r *b, elastori__r *x) {
-    int N = m->sp_N, j, p, sn, q, i;
+    int N = m->sp_N, j, sn, q, i;
     const int *Lp = m->sp_Lp, *Li = m->sp_Li;
     const elastori__r *Lx = m->sp_Lx, *D = m->sp_D;
-    elastori__r *t = m->sp_t;
+    elastori__r *t = m->sp_t, *g = m->sp_gather;
     for (j = 0; j < N; ++j) t[j] = b[m->sp_perm[j]];
     for (sn = 0; sn < m->sp_nsn; ++sn) {
         const int j0 = m->sp_sn[sn], w = m->sp_sn[sn + 1] - j0, last = j0 + w - 1, ns = Lp[last + 1] - Lp[last];
         const int *S = Li + Lp[last];
-        for (q = 0; q < w; ++q) { /* the dense triangle */
-            const elastori__r tq = t[j0 + q];
-            for (p = 0; p < w - 1 - q; ++p) t[j0 + q + 1 + p] -= Lx[Lp[j0 + q] + p] * tq;
+        if (w == 1) {
+            const elastori__r *l = Lx + Lp[j0], tj = t[j0];
+            if (tj != 0) for (i = 0; i < ns; ++i) t[S[i]] -= l[i] * tj;
+            continue;
         }
-        for (q = 0; q + 3 < w; q += 4) {
-            const elastori__r *l0 = Lx + Lp[j0 + q] + (w - 1 - q), *l1 = Lx + Lp[j0 + q + 1] + (w - 2 - q);
-            const elastori__r *l2 = Lx + Lp[j0 + q + 2] + (w - 3 - q), *l3 = Lx + Lp[j0 + q + 3] + (w - 4 - q);
-            const elastori__r t0 = t[j0 + q], t1 = t[j0 + q + 1], t2 = t[j0 + q + 2], t3 = t[j0 + q + 3];
-            for (i = 0; i < ns; ++i) t[S[i]] -= (l0[i] * t0 + l1[i] * t1) + (l2[i] * t2 + l3[i] * t3);
+        for (i = 0; i < ns; ++i) g[i] = t[S[i]];
+        for (q = 0; q < w; ++q) {
+            const elastori__r *l = Lx + Lp[j0 + q], tq = t[j0 + q];
+            if (tq == 0) continue;
+            elastori__axpy_unrolled(w - 1 - q, -tq, l, t + j0 + q + 1);
+            elastori__axpy_unrolled(ns, -tq, l + (w - 1 - q), g);
         }
-        for (; q < w; ++q) {
-            const elastori__r *l0 = Lx + Lp[j0 + q] + (w - 1 - q), t0 = t[j0 + q];
-            if (t0 != 0) for (i = 0; i < ns; ++i) t[S[i]] -= l0[i] * t0;
-        }
+        for (i = 0; i < ns; ++i) t[S[i]] = g[i];
     }
     for (j = 0; j < N; ++j) t[j] /= D[j];
     for (sn = m->sp_nsn - 1; sn >= 0; --sn) {
         const int j0 = m->sp_sn[sn], w = m->sp_sn[sn + 1] - j0, last = j0 + w - 1, ns = Lp[last + 1] - Lp[last];
         const int *S = Li + Lp[last];
-        /* columns from the last down, four at a time: first the rows S (final already), then
-           the triangle below each column (final: the columns descend) */
-        for (q = w - 1; q >= 0; q -= 4) {
-            int lo = q >= 3 ? q - 3 : 0, c;
-            if (q - lo == 3) {
-                const elastori__r *l0 = Lx + Lp[j0 + q] + (w - 1 - q), *l1 = Lx + Lp[j0 + q - 1] + (w - q);
-                const elastori__r *l2 = Lx + Lp[j0 + q - 2] + (w + 1 - q), *l3 = Lx + Lp[j0 + q - 3] + (w + 2 - q);
-                elastori__r s0 = 0, s1 = 0, s2 = 0, s3 = 0;
-                for (i = 0; i < ns; ++i) {
-                    const elastori__r ti = t[S[i]];
-                    s0 += l0[i] * ti; s1 += l1[i] * ti; s2 += l2[i] * ti; s3 += l3[i] * ti;
-                }
-                t[j0 + q] -= s0; t[j0 + q - 1] -= s1; t[j0 + q - 2] -= s2; t[j0 + q - 3] -= s3;
-            } else
-                for (c = q; c >= lo; --c) {
-                    const elastori__r *lc = Lx + Lp[j0 + c] + (w - 1 - c);
-                    elastori__r s0 = 0;
-                    for (i = 0; i < ns; ++i) s0 += lc[i] * t[S[i]];
-                    t[j0 + c] -= s0;
-                }
-            for (c = q; c >= lo; --c) {
-                elastori__r s0 = 0;
-                for (p = 0; p < w - 1 - c; ++p) s0 += Lx[Lp[j0 + c] + p] * t[j0 + c + 1 + p];
-                t[j0 + c] -= s0;
-            }
+        if (w == 1) {
+            const elastori__r *l = Lx + Lp[j0];
+            elastori__r s0 = 0;
+            for (i = 0; i < ns; ++i) s0 += l[i] * t[S[i]];
+            t[j0] -= s0;
+            continue;
+        }
+        for (i = 0; i < ns; ++i) g[i] = t[S[i]];
+        /* from the last column down: the rows S are final, and so is the triangle below */
+        for (q = w - 1; q >= 0; --q) {
+            const elastori__r *l = Lx + Lp[j0 + q];
+            t[j0 + q] -= elastori__dot_unrolled(w - 1 - q, l, t + j0 + q + 1) + elastori__dot_unrolled(ns, l + (w - 1 - q), g);
         }
     }
     for (j = 0; j < N; ++j) x[m->sp_perm[j]] = t[j];
