@@ -129,9 +129,11 @@ typedef enum elastori_result {
 typedef enum elastori_status {
     ELASTORI_STATUS_CONVERGED = 0,   /* every residual below the tolerance */
     ELASTORI_STATUS_BUDGET_SPENT,    /* Newton budget used up first, or the linear solves were too
-                                        inaccurate to go on; the next frame goes on from there
-                                        (and, when the state is far from equilibrium, corrects
-                                        it before applying any drag) */
+                                        inaccurate to go on. If that left the state far from
+                                        equilibrium (a residual above sqrt(tolerance)) the frame
+                                        was undone, unless it started there; else the next frame
+                                        goes on from there (and, from a state far from
+                                        equilibrium, corrects it before applying any drag) */
     ELASTORI_STATUS_INFEASIBLE,      /* the constraints contradict each other (e.g. anchors vs.
                                         lengths), as shown by an accurate least-squares step:
                                         the state is the least-squares nearest one */
@@ -3556,7 +3558,7 @@ static elastori_status elastori__drag_and_correct(elastori_model *m, const elast
 ELASTORI_DEF elastori_result elastori_step(elastori_model *m, const elastori_settings *settings, elastori_info *info) {
     elastori_settings s;
     elastori_info local;
-    int sub, n, factors0;
+    int sub, n, factors0, far_start = 0, far_end;
     elastori_result res;
     if (!m) return ELASTORI_ERROR_INVALID_ARGUMENT;
     if (!info) info = &local;
@@ -3582,13 +3584,27 @@ ELASTORI_DEF elastori_result elastori_step(elastori_model *m, const elastori_set
             elastori__measure(m, m->r, info);
             drag = !elastori__stuck_far(info, s.tolerance);
         }
+        if (sub == 0) far_start = !drag;
         info->status = elastori__drag_and_correct(m, &s, drag, info);
     }
-    if (info->status == ELASTORI_STATUS_NON_FINITE) {
+    /* A frame that started near equilibrium and spent its Newton budget far from it (above
+       sqrt(tolerance)) is undone too: a drag it cannot follow leaves the last good state, not
+       a state running away (float, Miura 64x64: the first dragged frame ended at 6e4 and no
+       later frame recovered). Not when the frame ran out of time_budget: the next frame goes
+       on from there. */
+    far_end = 0;
+    if (info->status == ELASTORI_STATUS_BUDGET_SPENT && !far_start && !elastori__out_of_time(m)) {
+        elastori_info end = *info;
+        elastori__residual_at(m, m->z, m->r, m->d0);
+        far_end = !elastori__all_finite(m->r, elastori__rows(m));
+        if (!far_end) { elastori__measure(m, m->r, &end); far_end = elastori__stuck_far(&end, s.tolerance); }
+    }
+    if (info->status == ELASTORI_STATUS_NON_FINITE || far_end) {
         /* undo the frame: the caller keeps the last good state */
         memcpy(m->z, m->z_backup, (size_t)n * sizeof(elastori__r));
         elastori__accept_angles(m);
         m->sp_valid = 0;
+        if (far_end) { elastori__residual_at(m, m->z, m->r, m->d0); elastori__measure(m, m->r, info); }
     }
     info->factorizations = m->factor_count - factors0;
     m->clock = NULL;

@@ -13,7 +13,8 @@ HARNESS_STATE
 #define TOL 1e-12
 #endif
 
-/* every output finite; a CONVERGED status backed by the residuals */
+/* every output finite; a CONVERGED status backed by the residuals, a BUDGET_SPENT one near
+   equilibrium (within sqrt(TOL)) */
 static void check_honest(elastori_model *m, const elastori_info *info, const char *name) {
     int nv = elastori_vertex_count(m), ne = elastori_edge_count(m), i, finite = 1;
     real *x = (real *)malloc(sizeof(real) * 3 * (size_t)nv), *R = (real *)malloc(sizeof(real) * 3 * (size_t)nv);
@@ -27,6 +28,10 @@ static void check_honest(elastori_model *m, const elastori_info *info, const cha
     if (info->status == ELASTORI_STATUS_CONVERGED) {
         CHECK_LE(now.equilibrium_residual, TOL);
         CHECK_LE(now.length_residual, TOL);
+    }
+    if (info->status == ELASTORI_STATUS_BUDGET_SPENT) { /* every case starts in equilibrium: a frame left far is undone */
+        CHECK_LE(now.equilibrium_residual, sqrt(TOL));
+        CHECK_LE(now.length_residual, sqrt(TOL));
     }
     printf("    | %-44s | %-12s | %8.1e | %8.1e | %3d |\n", name, elastori_status_string(info->status), (double)now.equilibrium_residual,
            (double)now.length_residual, info->newton_iterations);
