@@ -128,12 +128,14 @@ typedef enum elastori_result {
 
 typedef enum elastori_status {
     ELASTORI_STATUS_CONVERGED = 0,   /* every residual below the tolerance */
-    ELASTORI_STATUS_BUDGET_SPENT,    /* Newton budget used up first, or the linear solves were too
-                                        inaccurate to go on. If that left the state far from
-                                        equilibrium (a residual above sqrt(tolerance)) the frame
-                                        was undone, unless it started there; else the next frame
-                                        goes on from there (and, from a state far from
-                                        equilibrium, corrects it before applying any drag) */
+    ELASTORI_STATUS_BUDGET_SPENT,    /* a budget ran out first (max_newton, max_iterations,
+                                        time_budget): the next frame goes on from there (and,
+                                        from a state far from equilibrium, corrects it before
+                                        applying any drag); or no Newton step helped, or the
+                                        linear solves were too inaccurate to go on: then, if
+                                        that left the state far from equilibrium (a residual
+                                        above sqrt(tolerance)) and the frame had started near
+                                        it, the frame was undone */
     ELASTORI_STATUS_INFEASIBLE,      /* the constraints contradict each other (e.g. anchors vs.
                                         lengths), as shown by an accurate least-squares step:
                                         the state is the least-squares nearest one */
@@ -744,6 +746,7 @@ struct elastori_model {
     elastori__r sp_last_ratio;
     elastori__r sp_eps;                 /* regularization of the kept factor (0: the default) */
     int solve_stalled;                  /* the last minimum-norm solve stopped short of its tolerance */
+    int newton_stuck;                   /* the last correction ended with no step that helps (not a budget) */
     /* CG back-end: dual (warm start), Krylov vectors over the rows and the unknowns, row scaling */
     elastori__r *cg_y, *cg_r, *cg_z, *cg_p, *cg_q, *cg_diag, *cg_v, *cg_w, *cg_t;
     int cg_iterations_cap;
@@ -3484,6 +3487,7 @@ static elastori_status elastori__correct(elastori_model *m, const elastori_setti
     int it, rows = elastori__rows(m), n = m->n;
     elastori__r rnorm, incons = 0;
     elastori__residual_at(m, m->z, m->r, F);
+    m->newton_stuck = 0;
     for (it = 0;; ++it) {
         elastori__r trial_norm = 0, t = 1;
         int tries, i;
@@ -3514,11 +3518,15 @@ static elastori_status elastori__correct(elastori_model *m, const elastori_setti
         }
         if (!(trial_norm < rnorm)) {
             /* no decrease along the Newton direction: rounding floor or a contradiction */
+            m->newton_stuck = 1;
             return elastori__contradiction(m, incons, (elastori__r)0.5, info, s) ? ELASTORI_STATUS_INFEASIBLE : ELASTORI_STATUS_BUDGET_SPENT;
         }
         /* an inaccurate solve (stalled refinement or Krylov budget) is not minimum-norm: its
            step may carry a large null-space part, so it is taken only when it pays well */
-        if (m->solve_stalled && !(trial_norm < (elastori__r)0.5 * rnorm)) return ELASTORI_STATUS_BUDGET_SPENT;
+        if (m->solve_stalled && !(trial_norm < (elastori__r)0.5 * rnorm)) {
+            m->newton_stuck = m->solver != ELASTORI_SOLVER_CG; /* CG: its iteration budget ran out */
+            return ELASTORI_STATUS_BUDGET_SPENT;
+        }
         memcpy(m->z, m->z_trial, (size_t)n * sizeof(elastori__r));
         memcpy(m->r, m->r_trial, (size_t)rows * sizeof(elastori__r));
         elastori__accept_angles(m);
@@ -3574,6 +3582,7 @@ ELASTORI_DEF elastori_result elastori_step(elastori_model *m, const elastori_set
     if (m->clock) m->deadline = m->clock(m->clock_user) + (double)s.time_budget;
     memcpy(m->z_backup, m->z, (size_t)n * sizeof(elastori__r));
     factors0 = m->factor_count;
+    m->newton_stuck = 0;
     info->status = ELASTORI_STATUS_CONVERGED;
     for (sub = 0; sub < s.sub_steps && info->status != ELASTORI_STATUS_NON_FINITE; ++sub) {
         /* a state far from equilibrium (an earlier frame spent its budget there) is corrected
@@ -3587,13 +3596,14 @@ ELASTORI_DEF elastori_result elastori_step(elastori_model *m, const elastori_set
         if (sub == 0) far_start = !drag;
         info->status = elastori__drag_and_correct(m, &s, drag, info);
     }
-    /* A frame that started near equilibrium and spent its Newton budget far from it (above
-       sqrt(tolerance)) is undone too: a drag it cannot follow leaves the last good state, not
-       a state running away (float, Miura 64x64: the first dragged frame ended at 6e4 and no
-       later frame recovered). Not when the frame ran out of time_budget: the next frame goes
+    /* A frame that started near equilibrium and got stuck far from it (above sqrt(tolerance):
+       no Newton step helped, or the sparse or dense solves were too inaccurate to take one) is
+       undone too: a drag it cannot follow leaves the last good state, not a state running away
+       (float, Miura 64x64: the first dragged frame ended at 6e4 and no later frame recovered).
+       Not when a budget ran out (max_newton, max_iterations, time_budget): the next frame goes
        on from there. */
     far_end = 0;
-    if (info->status == ELASTORI_STATUS_BUDGET_SPENT && !far_start && !elastori__out_of_time(m)) {
+    if (info->status == ELASTORI_STATUS_BUDGET_SPENT && m->newton_stuck && !far_start) {
         elastori_info end = *info;
         elastori__residual_at(m, m->z, m->r, m->d0);
         far_end = !elastori__all_finite(m->r, elastori__rows(m));

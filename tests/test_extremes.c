@@ -222,6 +222,39 @@ static void test_fine_ribbon(void) {
     scene_free(&s);
 }
 
+/* A frame cut short by its budget is kept, far from equilibrium as it may be, and the next
+   frames go on from there; only a frame that got stuck is undone (the slivers, the ribbon). */
+static void test_budget_goes_on(void) {
+    scene s;
+    elastori_scene_params p = scene_params(ELASTORI_SCENE_MIURA, 4, 4);
+    elastori_settings st = elastori_default_settings();
+    elastori_info info, now;
+    real x0[75], x1[75], t[3];
+    int sup[6], f, moved = 0, i;
+    scene_make(&s, &p, NULL, NULL);
+    grid_supports_even(s.m, 4, 4, 6, sup);
+    elastori_get_positions(s.m, x0);
+    for (i = 0; i < 3; ++i) t[i] = x0[3 * sup[0] + i];
+    t[2] += 4;
+    elastori_set_drag(s.m, sup[0], t);
+    st.max_newton = 1;
+    st.max_step = 2; /* one long step, which one Newton iteration cannot correct */
+    elastori_step(s.m, &st, &info);
+    elastori_evaluate(s.m, NULL, &now);
+    elastori_get_positions(s.m, x1);
+    for (i = 0; i < 75; ++i) moved |= x1[i] != x0[i];
+    printf("    one Newton iteration for a drag of 4: %s at %.1e, state kept (%d); ", elastori_status_string(info.status),
+           (double)now.equilibrium_residual, moved);
+    CHECK_EQ_INT(info.status, ELASTORI_STATUS_BUDGET_SPENT);
+    CHECK(now.equilibrium_residual > sqrt(TOL) || now.length_residual > sqrt(TOL)); /* far: a stuck frame would be undone */
+    CHECK(moved);
+    elastori_clear_drag(s.m, sup[0]);
+    for (f = 0; f < 5 && info.status != ELASTORI_STATUS_CONVERGED; ++f) elastori_step(s.m, NULL, &info);
+    printf("converged %d frames later\n", f);
+    CHECK_EQ_INT(info.status, ELASTORI_STATUS_CONVERGED);
+    scene_free(&s);
+}
+
 int main(void) {
     printf("elastori extremes (%s)\n", sizeof(real) == 4 ? "float" : "double");
     printf("    | case                                         | status       | equilibrium | lengths | Newton |\n");
@@ -232,5 +265,6 @@ int main(void) {
     RUN(test_far_drag);
     RUN(test_support_counts);
     RUN(test_fine_ribbon);
+    RUN(test_budget_goes_on);
     return HARNESS_REPORT();
 }
