@@ -3601,14 +3601,8 @@ ELASTORI_DEF elastori_result elastori_step(elastori_model *m, const elastori_set
        undone too: a drag it cannot follow leaves the last good state, not a state running away
        (float, Miura 64x64: the first dragged frame ended at 6e4 and no later frame recovered).
        Not when a budget ran out (max_newton, max_iterations, time_budget): the next frame goes
-       on from there. */
-    far_end = 0;
-    if (info->status == ELASTORI_STATUS_BUDGET_SPENT && m->newton_stuck && !far_start) {
-        elastori_info end = *info;
-        elastori__residual_at(m, m->z, m->r, m->d0);
-        far_end = !elastori__all_finite(m->r, elastori__rows(m));
-        if (!far_end) { elastori__measure(m, m->r, &end); far_end = elastori__stuck_far(&end, s.tolerance); }
-    }
+       on from there. The stuck exits leave info measured at the state they stop in. */
+    far_end = info->status == ELASTORI_STATUS_BUDGET_SPENT && m->newton_stuck && !far_start && elastori__stuck_far(info, s.tolerance);
     if (info->status == ELASTORI_STATUS_NON_FINITE || far_end) {
         /* undo the frame: the caller keeps the last good state */
         memcpy(m->z, m->z_backup, (size_t)n * sizeof(elastori__r));
