@@ -2563,35 +2563,73 @@ static int elastori__dense_factor_at(elastori_model *m, const elastori__r *z, el
 /* ---------------------------------------------------------------------------------------- */
 
 typedef struct elastori__nd_ctx {
-    const elastori__r *pos;   /* 3 per vertex */
+    const elastori__r *pos;          /* 3 per vertex */
     const int *adj_start, *adj;
-    signed char *side;        /* per vertex: -1 outside the current part, 0 left, 1 right */
+    int *rank;                       /* per vertex: its place along the axis in the current part, -1 outside */
+    int *cut_left, *cut_right;       /* per split position, see elastori__count_cuts */
+    int *scratch;
     int *out, nout;
 } elastori__nd_ctx;
 
-/* Partial sort of idx[0..cnt) so that idx[k] has the k-th smallest coordinate along axis. */
-static void elastori__select(int *idx, int cnt, int k, const elastori__r *pos, int axis) {
-    int lo = 0, hi = cnt - 1;
-    while (lo < hi) {
-        elastori__r pivot = pos[3 * idx[(lo + hi) / 2] + axis];
-        int i = lo, j = hi;
-        while (i <= j) {
-            while (pos[3 * idx[i] + axis] < pivot) ++i;
-            while (pos[3 * idx[j] + axis] > pivot) --j;
-            if (i <= j) { int t = idx[i]; idx[i] = idx[j]; idx[j] = t; ++i; --j; }
+static int elastori__before(const elastori__r *pos, int axis, int a, int b) {
+    elastori__r pa = pos[3 * a + axis], pb = pos[3 * b + axis];
+    return pa < pb || (pa == pb && a < b);
+}
+
+/* Heap sort of idx[0..cnt) by the coordinate along axis (ties by index: the order is the same
+   on every platform). In place and without recursion. */
+static void elastori__sort_along(int *idx, int cnt, const elastori__r *pos, int axis) {
+    int end, root, child, t, start;
+    for (start = cnt / 2 - 1; start >= 0; --start)
+        for (root = start; (child = 2 * root + 1) < cnt; root = child) {
+            if (child + 1 < cnt && elastori__before(pos, axis, idx[child], idx[child + 1])) ++child;
+            if (!elastori__before(pos, axis, idx[root], idx[child])) break;
+            t = idx[root]; idx[root] = idx[child]; idx[child] = t;
         }
-        if (k <= j) hi = j;
-        else if (k >= i) lo = i;
-        else break;
+    for (end = cnt - 1; end > 0; --end) {
+        t = idx[0]; idx[0] = idx[end]; idx[end] = t;
+        for (root = 0; (child = 2 * root + 1) < end; root = child) {
+            if (child + 1 < end && elastori__before(pos, axis, idx[child], idx[child + 1])) ++child;
+            if (!elastori__before(pos, axis, idx[root], idx[child])) break;
+            t = idx[root]; idx[root] = idx[child]; idx[child] = t;
+        }
     }
 }
 
-/* Orders the groups idx[0..cnt): left part, right part, then the separator (left groups with a
-   neighbour on the right). */
+/* idx sorted along an axis; a split at k puts idx[0..k) left. For every k, cut_left[k] counts
+   the left vertices with a neighbour on the right and cut_right[k] the right vertices with a
+   neighbour on the left: either set separates the two sides. A vertex at place r whose
+   neighbours span places lo..hi is in the first for r < k <= hi and in the second for
+   lo < k <= r, so one pass over the edges and a prefix sum give every k. */
+static void elastori__count_cuts(elastori__nd_ctx *c, const int *idx, int cnt) {
+    int r, p, *L = c->cut_left, *R = c->cut_right;
+    for (r = 0; r <= cnt + 1; ++r) L[r] = R[r] = 0;
+    for (r = 0; r < cnt; ++r) c->rank[idx[r]] = r;
+    for (r = 0; r < cnt; ++r) {
+        int g = idx[r], lo = r, hi = r;
+        for (p = c->adj_start[g]; p < c->adj_start[g + 1]; ++p) {
+            int q = c->rank[c->adj[p]];
+            if (q < 0) continue;
+            if (q < lo) lo = q;
+            if (q > hi) hi = q;
+        }
+        if (hi > r) { L[r + 1]++; L[hi + 1]--; }
+        if (lo < r) { R[lo + 1]++; R[r + 1]--; }
+    }
+    for (r = 1; r <= cnt; ++r) { L[r] += L[r - 1]; R[r] += R[r - 1]; }
+}
+
+/* Orders the vertices idx[0..cnt) for elimination: one part, the other part, then a separator
+   (nested dissection). The split is searched over the two longest axes of the part's bounding
+   box and over positions between 35% and 65% of the vertices, the separator taken from either
+   side; it minimizes the separator's size over the share of the part that the smaller side
+   gets, about the fill a separator causes per vertex it removes from the larger side. Against
+   a split at the median of the longest axis, fill of the factor (Miura 32x32 / 64x64):
+   943 k / 5.01 M -> 765 k / 3.95 M entries (METIS on the same vertex graph: 812 k / 4.19 M). */
 static void elastori__nested_dissection(elastori__nd_ctx *c, int *idx, int cnt) {
-    int i, axis = 0, k, nl, nsep, p;
-    elastori__r lo[3], hi[3], ext = 0;
-    if (cnt <= 4) { for (i = 0; i < cnt; ++i) c->out[c->nout++] = idx[i]; return; }
+    int i, k, a, axes[3] = {0, 1, 2}, best_axis = -1, best_k = 0, best_side = 0, na = 0, nb = 0, ns = 0, p;
+    elastori__r lo[3], hi[3], best = 0;
+    if (cnt <= 2) { for (i = 0; i < cnt; ++i) c->out[c->nout++] = idx[i]; return; }
     for (k = 0; k < 3; ++k) { lo[k] = hi[k] = c->pos[3 * idx[0] + k]; }
     for (i = 1; i < cnt; ++i)
         for (k = 0; k < 3; ++k) {
@@ -2599,24 +2637,55 @@ static void elastori__nested_dissection(elastori__nd_ctx *c, int *idx, int cnt) 
             if (v < lo[k]) lo[k] = v;
             if (v > hi[k]) hi[k] = v;
         }
-    for (k = 0; k < 3; ++k) if (hi[k] - lo[k] > ext) { ext = hi[k] - lo[k]; axis = k; }
-    if (!(ext > 0)) { for (i = 0; i < cnt; ++i) c->out[c->nout++] = idx[i]; return; }
-    k = cnt / 2;
-    elastori__select(idx, cnt, k, c->pos, axis);
-    for (i = 0; i < k; ++i) c->side[idx[i]] = 0;
-    for (i = k; i < cnt; ++i) c->side[idx[i]] = 1;
-    /* move the left groups touching the right part to the end of the left range */
-    nl = 0; nsep = 0;
-    for (i = 0; i < k - nsep;) {
-        int g = idx[i], touches = 0;
-        for (p = c->adj_start[g]; p < c->adj_start[g + 1]; ++p) if (c->side[c->adj[p]] == 1) { touches = 1; break; }
-        if (touches) { int t = idx[k - 1 - nsep]; idx[k - 1 - nsep] = g; idx[i] = t; nsep++; }
-        else { ++i; nl++; }
+    for (i = 0; i < 3; ++i)
+        for (k = i + 1; k < 3; ++k)
+            if (hi[axes[k]] - lo[axes[k]] > hi[axes[i]] - lo[axes[i]]) { int t = axes[i]; axes[i] = axes[k]; axes[k] = t; }
+    if (!(hi[axes[0]] - lo[axes[0]] > 0)) { for (i = 0; i < cnt; ++i) c->out[c->nout++] = idx[i]; return; }
+    for (a = 0; a < 2 && hi[axes[a]] - lo[axes[a]] > 0; ++a) {
+        int kmin = (int)(0.35 * cnt), kmax = (int)(0.65 * cnt), q;
+        if (kmin < 1) kmin = 1;
+        if (kmax < kmin) kmax = kmin;
+        elastori__sort_along(idx, cnt, c->pos, axes[a]);
+        elastori__count_cuts(c, idx, cnt);
+        for (q = 0; q < 9; ++q) {
+            int s;
+            k = kmin + (kmax - kmin) * q / 8;
+            for (s = 0; s < 2; ++s) {
+                int sep = s == 0 ? c->cut_left[k] : c->cut_right[k];
+                int left = k - (s == 0 ? sep : 0), right = cnt - k - (s == 1 ? sep : 0);
+                elastori__r score = (elastori__r)sep / (elastori__r)(cnt - (left > right ? left : right));
+                if (best_axis < 0 || score < best) { best = score; best_axis = a; best_k = k; best_side = s; }
+            }
+        }
+        for (i = 0; i < cnt; ++i) c->rank[idx[i]] = -1;
     }
-    for (i = 0; i < cnt; ++i) c->side[idx[i]] = -1;
-    elastori__nested_dissection(c, idx, nl);
-    elastori__nested_dissection(c, idx + k, cnt - k);
-    for (i = nl; i < k; ++i) c->out[c->nout++] = idx[i];
+    if (best_axis != a - 1) elastori__sort_along(idx, cnt, c->pos, axes[best_axis]);
+    for (i = 0; i < cnt; ++i) c->rank[idx[i]] = i;
+    /* left part to the front of scratch, right part after it, separator at the back */
+    for (i = 0; i < cnt; ++i) {
+        int g = idx[i], left = i < best_k, in_sep = 0;
+        if (left == (best_side == 0))
+            for (p = c->adj_start[g]; p < c->adj_start[g + 1]; ++p) {
+                int r = c->rank[c->adj[p]];
+                if (r >= 0 && (r < best_k) != left) { in_sep = 1; break; }
+            }
+        if (in_sep) c->scratch[cnt - 1 - ns++] = g;
+        else if (left) c->scratch[na++] = g;
+    }
+    for (i = best_k; i < cnt; ++i) {
+        int g = idx[i], in_sep = 0;
+        if (best_side == 1)
+            for (p = c->adj_start[g]; p < c->adj_start[g + 1]; ++p) {
+                int r = c->rank[c->adj[p]];
+                if (r >= 0 && r < best_k) { in_sep = 1; break; }
+            }
+        if (!in_sep) c->scratch[na + nb++] = g;
+    }
+    ELASTORI_ASSERT(na + nb + ns == cnt);
+    for (i = 0; i < cnt; ++i) { c->rank[idx[i]] = -1; idx[i] = c->scratch[i]; }
+    elastori__nested_dissection(c, idx, na);
+    elastori__nested_dissection(c, idx + na, nb);
+    for (i = cnt - 1; i >= na + nb; --i) c->out[c->nout++] = idx[i];
 }
 
 /* Index of an unknown or row in the unpermuted KKT numbering. */
@@ -2700,7 +2769,10 @@ static elastori_result elastori__sparse_analyse(elastori_model *m, elastori__are
     fill = (int *)elastori__take(a, (size_t)V + 1, sizeof(int));
     idx = (int *)elastori__take(a, (size_t)V, sizeof(int));
     pos = (elastori__r *)elastori__take(a, (size_t)3 * (size_t)V, sizeof(elastori__r));
-    nd.side = (signed char *)elastori__take(a, (size_t)V, 1);
+    nd.rank = (int *)elastori__take(a, (size_t)V, sizeof(int));
+    nd.cut_left = (int *)elastori__take(a, (size_t)V + 2, sizeof(int));
+    nd.cut_right = (int *)elastori__take(a, (size_t)V + 2, sizeof(int));
+    nd.scratch = (int *)elastori__take(a, (size_t)V, sizeof(int));
     nd.out = (int *)elastori__take(a, (size_t)V, sizeof(int));
     if (a->overflow) return ELASTORI_ERROR_BUFFER_TOO_SMALL;
     for (u = 0; u <= V; ++u) adj_start[u] = m->nb_start[u] - u; /* the lists without self */
@@ -2711,7 +2783,7 @@ static elastori_result elastori__sparse_analyse(elastori_model *m, elastori__are
         for (p = m->nb_start[u]; p < m->nb_start[u + 1]; ++p) if (m->nb[p] != u) adj[c++] = m->nb[p];
     }
     memcpy(pos, m->z, (size_t)3 * (size_t)V * sizeof(elastori__r));
-    for (u = 0; u < V; ++u) { idx[u] = u; nd.side[u] = -1; }
+    for (u = 0; u < V; ++u) { idx[u] = u; nd.rank[u] = -1; }
     nd.pos = pos; nd.adj_start = adj_start; nd.adj = adj; nd.nout = 0;
     elastori__nested_dissection(&nd, idx, V);
     ELASTORI_ASSERT(nd.nout == V);

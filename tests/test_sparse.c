@@ -199,22 +199,43 @@ static void test_large_miura(void) {
     scene_free(&s);
 }
 
+/* Two anchors farther apart than the sheet allows, over 27 variants (Miura 3x3 to 5x5, three
+   vertex pairs, 1.5 / 2 / 2.5 times their distance). Double: every one reported infeasible.
+   Float: the minimum-norm least-squares step of an inconsistent system is not certified by the
+   sparse back-end (its refinement's row part grows like 1/eps along the contradiction, and with
+   eps = 1e-5 that leaves about 1e-2 of rounding in the step), so a frame may end "budget spent"
+   instead; the dense and matrix-free back-ends report all 27 in float too (measured). What
+   both precisions must do: never claim convergence, and leave a finite state. */
 static void test_infeasible_anchors_sparse(void) {
-    scene s;
-    elastori_scene_params p = scene_params(ELASTORI_SCENE_MIURA, 3, 3);
-    real x[48], a[3];
-    elastori_info info;
-    int i;
-    scene_make(&s, &p, edit_sparse, NULL);
-    elastori_get_positions(s.m, x);
-    for (i = 0; i < 3; ++i) a[i] = x[i] + 2 * (x[3 + i] - x[i]);
-    elastori_set_anchor(s.m, 0, x);
-    elastori_set_anchor(s.m, 1, a);
-    elastori_step(s.m, NULL, &info);
-    CHECK_EQ_INT(info.status, ELASTORI_STATUS_INFEASIBLE);
-    elastori_get_positions(s.m, x);
-    for (i = 0; i < 48; ++i) CHECK(x[i] == x[i]);
-    scene_free(&s);
+    int sz, pair, fi, infeasible = 0, spent = 0, total = 0;
+    for (sz = 3; sz <= 5; ++sz)
+        for (pair = 0; pair < 3; ++pair)
+            for (fi = 0; fi < 3; ++fi) {
+                scene s;
+                elastori_scene_params p = scene_params(ELASTORI_SCENE_MIURA, sz, sz);
+                int v0 = pair == 0 ? 0 : pair == 1 ? 1 : sz + 1, v1 = v0 + 1, nv, i, finite = 1;
+                real x[3 * 36], a[3], f = (real)(1.5 + 0.5 * fi);
+                elastori_info info;
+                scene_make(&s, &p, edit_sparse, NULL);
+                nv = elastori_vertex_count(s.m);
+                elastori_get_positions(s.m, x);
+                for (i = 0; i < 3; ++i) a[i] = x[3 * v0 + i] + f * (x[3 * v1 + i] - x[3 * v0 + i]);
+                elastori_set_anchor(s.m, v0, x + 3 * v0);
+                elastori_set_anchor(s.m, v1, a);
+                elastori_step(s.m, NULL, &info);
+                elastori_get_positions(s.m, x);
+                for (i = 0; i < 3 * nv; ++i) finite &= x[i] == x[i] && fabs(x[i]) < 1e30;
+                CHECK(finite);
+                CHECK(info.status == ELASTORI_STATUS_INFEASIBLE || info.status == ELASTORI_STATUS_BUDGET_SPENT);
+                infeasible += info.status == ELASTORI_STATUS_INFEASIBLE;
+                spent += info.status == ELASTORI_STATUS_BUDGET_SPENT;
+                total++;
+                scene_free(&s);
+            }
+    printf("    anchors farther apart than the sheet allows: %d of %d reported infeasible, %d budget spent\n", infeasible, total, spent);
+#ifndef ELASTORI_FLOAT
+    CHECK_EQ_INT(infeasible, total);
+#endif
 }
 
 /* A free crease has no place in the sparse factor: asking for it is refused, clearly. */
@@ -273,13 +294,14 @@ static void test_matrix_free_agrees(void) {
    the column-by-column solve, 5 (four at 1.4e-12 to 2.6e-12, one at 1e-10) with four columns
    at a time through the index list, and 11 with the gathered, vectorized supernode kernels
    (ten at 6e-13 to 6.1e-12 after one or two Newton iterations, one at 9.2e-11): within a decade
-   of the default tolerance (1e-12) is this state's rounding floor, not a stall. The test holds
-   the sparse back-end to at most 10 frames spent beyond that floor and fewer than the bug's 50
-   in all, none above 1e-9, and converged at the end. Near such a state the back-ends' rounding is
+   of the default tolerance (1e-12) is this state's rounding floor, not a stall. The elimination
+   order changes the rounding too: the nested dissection that searches its splits (sixth
+   session) gives 1 frame (9.6e-12). The test holds the sparse back-end to at most 10 frames
+   spent, at most 10 beyond that floor, none above 1e-9, and converged at the end. Near such a state the back-ends' rounding is
    amplified along the manifold: the final shapes differ by ~3e-4 (relative), not 1e-9. In float
-   the ladder cannot go low enough (floor 1e-7): 39 to 44 frames (by the summation order) spend their
-   budget and the sheet wanders off (its coordinates reach 10 to 50 times the sheet's size,
-   depending on the last bits of the solves; a trust region of one edge length per Newton
+   the ladder cannot go low enough (floor 1e-7): 37 to 44 frames (by the summation and
+   elimination order) spend their budget and the sheet wanders off (its coordinates reach 3 to
+   50 times the sheet's size, depending on the last bits of the solves; a trust region of one edge length per Newton
    iteration did not stop it); only the dense reference, the honest status and the finiteness
    of the sparse shape are checked there. */
 static void test_near_singular_drag(void) {
@@ -326,8 +348,8 @@ static void test_near_singular_drag(void) {
     CHECK(finite[0]);
     CHECK(vmaxabs(x[1], 3 * 49) < 1e30); /* finite */
 #ifndef ELASTORI_FLOAT
+    CHECK_LE(spent[1], 10);
     CHECK_LE(spent_far[1], 10);
-    CHECK(spent[1] < 50);
     CHECK_LE(worst_spent[1], 1e-9);
     CHECK_EQ_INT(other[1], 0);
     CHECK(finite[1]);
