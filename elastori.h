@@ -753,11 +753,17 @@ struct elastori_model {
     double (*clock)(void *);             /* the frame's clock and deadline (settings.time_budget) */
     void *clock_user;
     double deadline;
-    int sp_N, sp_nnzL;
-    int sp_nsn, *sp_sn;                 /* supernodes: columns sp_sn[s] .. sp_sn[s+1]-1 share a row pattern */
-    int *sp_perm, *sp_pinv, *sp_Kp, *sp_Ki, *sp_map, *sp_parent, *sp_Lp, *sp_Li, *sp_flag, *sp_pattern, *sp_stack, *sp_Lnz;
+    int sp_N, sp_nnzL;                  /* nnzL: entries of L below the diagonal */
+    int *sp_perm, *sp_pinv, *sp_Kp, *sp_Ki, *sp_map, *sp_parent, *sp_Lnz;
+    int *sp_Ktp, *sp_Kti, *sp_Ktx;      /* the lower triangle by columns: row, and position in sp_Kx */
+    /* supernodes: columns sp_sn[s] .. sp_sn[s+1]-1 (w of them) share the rows below them,
+       sp_rows[sp_snr[s] .. sp_snr[s+1]) (ns, ascending); their block of L is dense, column-major,
+       w + ns rows (the w columns' own rows, then those), at sp_Lx + sp_snx[s] */
+    int sp_nsn, *sp_sn, *sp_snr, *sp_rows, *sp_sn_of;
+    size_t *sp_snx;
+    int *sp_relpos, *sp_head, *sp_next, *sp_pos; /* factorization: row -> block row; descendants to apply */
     elastori__r *sp_Kx, *sp_Lx, *sp_D, *sp_y, *sp_b, *sp_s, *sp_t, *sp_rhs, *sp_full;
-    elastori__r *sp_gather;             /* the solves' copy of t at a supernode's rows (longest column) */
+    elastori__r *sp_gather;             /* a supernode's rows: the solves' copy of t, the factor's update column */
     elastori__r *sp_save, *sp_g;        /* n each: the eps ladder's fallback step and its normal residual */
     elastori__r qr_inconsistency;
     size_t memory;
@@ -2572,12 +2578,14 @@ typedef struct elastori__nd_ctx {
 } elastori__nd_ctx;
 
 static int elastori__before(const elastori__r *pos, int axis, int a, int b) {
-    elastori__r pa = pos[3 * a + axis], pb = pos[3 * b + axis];
+    elastori__r pa, pb;
+    if (!pos) return a < b;
+    pa = pos[3 * a + axis]; pb = pos[3 * b + axis];
     return pa < pb || (pa == pb && a < b);
 }
 
 /* Heap sort of idx[0..cnt) by the coordinate along axis (ties by index: the order is the same
-   on every platform). In place and without recursion. */
+   on every platform), or by value when pos is NULL. In place and without recursion. */
 static void elastori__sort_along(int *idx, int cnt, const elastori__r *pos, int axis) {
     int end, root, child, t, start;
     for (start = cnt / 2 - 1; start >= 0; --start)
@@ -2750,6 +2758,38 @@ static int elastori__starts_supernode(const elastori_model *m, int k) {
     return k == 0 || !(m->sp_parent[k - 1] == k && m->sp_Lnz[k - 1] == m->sp_Lnz[k] + 1);
 }
 
+/* The rows below each supernode (symbolic factorization): those of its columns in K and of
+   its children's rows, below its last column. A child is a supernode whose first row lies in
+   this one. Sorted, so that a descendant's rows that fall in one supernode's columns are
+   contiguous. */
+static elastori_result elastori__supernode_rows(elastori_model *m) {
+    int s, j, p, c, *flag = m->sp_relpos, *child = m->sp_head, *sibling = m->sp_next;
+    for (j = 0; j < m->sp_N; ++j) flag[j] = -1;
+    for (s = 0; s < m->sp_nsn; ++s) child[s] = -1;
+    for (s = 0; s < m->sp_nsn; ++s) {
+        int j1 = m->sp_sn[s + 1], ns = m->sp_snr[s + 1] - m->sp_snr[s], cnt = 0;
+        int *S = m->sp_rows + m->sp_snr[s];
+        for (j = m->sp_sn[s]; j < j1; ++j)
+            for (p = m->sp_Ktp[j]; p < m->sp_Ktp[j + 1]; ++p) {
+                int r = m->sp_Kti[p];
+                if (r < j1 || flag[r] == s) continue;
+                if (cnt == ns) return ELASTORI_ERROR_INVALID_MESH; /* cannot happen: the counts bound it */
+                flag[r] = s; S[cnt++] = r;
+            }
+        for (c = child[s]; c >= 0; c = sibling[c])
+            for (p = m->sp_snr[c]; p < m->sp_snr[c + 1]; ++p) {
+                int r = m->sp_rows[p];
+                if (r < j1 || flag[r] == s) continue;
+                if (cnt == ns) return ELASTORI_ERROR_INVALID_MESH;
+                flag[r] = s; S[cnt++] = r;
+            }
+        if (cnt != ns) return ELASTORI_ERROR_INVALID_MESH;
+        elastori__sort_along(S, cnt, NULL, 0);
+        if (ns > 0) { int up = m->sp_sn_of[S[0]]; sibling[s] = child[up]; child[up] = s; }
+    }
+    return ELASTORI_OK;
+}
+
 /* Ordering, pattern of the permuted upper triangle, elimination tree and column counts, and
    the factor's storage. Everything is sized here, once. */
 static elastori_result elastori__sparse_analyse(elastori_model *m, elastori__arena *a) {
@@ -2823,44 +2863,79 @@ static elastori_result elastori__sparse_analyse(elastori_model *m, elastori__are
     }
     /* elimination tree and the number of entries in each column of L */
     m->sp_parent = (int *)elastori__take(a, (size_t)N, sizeof(int));
-    m->sp_Lp = (int *)elastori__take(a, (size_t)N + 1, sizeof(int));
-    m->sp_flag = (int *)elastori__take(a, (size_t)N, sizeof(int));
-    m->sp_pattern = (int *)elastori__take(a, (size_t)N, sizeof(int));
-    m->sp_stack = (int *)elastori__take(a, (size_t)N, sizeof(int));
     m->sp_Lnz = (int *)elastori__take(a, (size_t)N, sizeof(int));
+    m->sp_relpos = (int *)elastori__take(a, (size_t)N, sizeof(int));
+    m->sp_sn_of = (int *)elastori__take(a, (size_t)N, sizeof(int));
     if (a->overflow) return ELASTORI_ERROR_BUFFER_TOO_SMALL;
-    for (k = 0; k < N; ++k) {
-        m->sp_parent[k] = -1; m->sp_flag[k] = k; m->sp_Lnz[k] = 0;
-        for (p = m->sp_Kp[k] + 1; p < m->sp_Kp[k + 1]; ++p) {
-            int r = m->sp_Ki[p];
-            for (; m->sp_flag[r] != k; r = m->sp_parent[r]) {
-                if (m->sp_parent[r] == -1) m->sp_parent[r] = k;
-                m->sp_Lnz[r]++;
-                m->sp_flag[r] = k;
+    {
+        int *flag = m->sp_relpos;
+        long total = 0;
+        for (k = 0; k < N; ++k) {
+            m->sp_parent[k] = -1; flag[k] = k; m->sp_Lnz[k] = 0;
+            for (p = m->sp_Kp[k] + 1; p < m->sp_Kp[k + 1]; ++p) {
+                int r = m->sp_Ki[p];
+                for (; flag[r] != k; r = m->sp_parent[r]) {
+                    if (m->sp_parent[r] == -1) m->sp_parent[r] = k;
+                    m->sp_Lnz[r]++;
+                    flag[r] = k;
+                }
             }
         }
+        for (k = 0; k < N; ++k) {
+            total += m->sp_Lnz[k];
+            if (total > 0x7fffffffL) return ELASTORI_ERROR_BUFFER_TOO_SMALL;
+        }
+        m->sp_nnzL = (int)total;
     }
-    m->sp_Lp[0] = 0;
-    for (k = 0; k < N; ++k) {
-        if ((size_t)m->sp_Lp[k] + (size_t)m->sp_Lnz[k] > (size_t)0x7fffffff) return ELASTORI_ERROR_BUFFER_TOO_SMALL;
-        m->sp_Lp[k + 1] = m->sp_Lp[k] + m->sp_Lnz[k];
-    }
-    m->sp_nnzL = m->sp_Lp[N];
-    /* fundamental supernodes: column j+1 is j's parent and j's pattern is j+1 and j+1's (equal
-       counts imply equal patterns in an elimination tree); the solves treat each as a dense block */
+    /* the lower triangle by columns (the factorization reads K column by column) */
+    m->sp_Ktp = (int *)elastori__take(a, (size_t)N + 1, sizeof(int));
+    m->sp_Kti = (int *)elastori__take(a, (size_t)m->sp_Kp[N], sizeof(int));
+    m->sp_Ktx = (int *)elastori__take(a, (size_t)m->sp_Kp[N], sizeof(int));
+    if (a->overflow) return ELASTORI_ERROR_BUFFER_TOO_SMALL;
     {
-        int s;
-        m->sp_nsn = 0;
-        for (k = 0; k < N; ++k) m->sp_nsn += elastori__starts_supernode(m, k);
-        m->sp_sn = (int *)elastori__take(a, (size_t)m->sp_nsn + 1, sizeof(int));
+        int *next = m->sp_relpos;
+        for (k = 0; k <= N; ++k) m->sp_Ktp[k] = 0;
+        for (k = 0; k < N; ++k) for (p = m->sp_Kp[k] + 1; p < m->sp_Kp[k + 1]; ++p) m->sp_Ktp[m->sp_Ki[p] + 1]++;
+        for (k = 0; k < N; ++k) { m->sp_Ktp[k + 1] += m->sp_Ktp[k]; next[k] = m->sp_Ktp[k]; }
+        for (k = 0; k < N; ++k)
+            for (p = m->sp_Kp[k] + 1; p < m->sp_Kp[k + 1]; ++p) {
+                int q = next[m->sp_Ki[p]]++;
+                m->sp_Kti[q] = k;
+                m->sp_Ktx[q] = p;
+            }
+    }
+    /* fundamental supernodes: column j+1 is j's parent and j's pattern is j+1 and j+1's (equal
+       counts imply equal patterns in an elimination tree) */
+    {
+        int s, nsn = 0, most = 0;
+        size_t blocks = 0;
+        for (k = 0; k < N; ++k) nsn += elastori__starts_supernode(m, k);
+        m->sp_nsn = nsn;
+        m->sp_sn = (int *)elastori__take(a, (size_t)nsn + 1, sizeof(int));
+        m->sp_snr = (int *)elastori__take(a, (size_t)nsn + 1, sizeof(int));
+        m->sp_snx = (size_t *)elastori__take(a, (size_t)nsn + 1, sizeof(size_t));
+        m->sp_head = (int *)elastori__take(a, (size_t)nsn, sizeof(int));
+        m->sp_next = (int *)elastori__take(a, (size_t)nsn, sizeof(int));
+        m->sp_pos = (int *)elastori__take(a, (size_t)nsn, sizeof(int));
         if (a->overflow) return ELASTORI_ERROR_BUFFER_TOO_SMALL;
         for (k = 0, s = 0; k < N; ++k) if (elastori__starts_supernode(m, k)) m->sp_sn[s++] = k;
-        m->sp_sn[s] = N;
-        for (k = 0, s = 0; k < N; ++k) if (m->sp_Lnz[k] > s) s = m->sp_Lnz[k];
-        m->sp_gather = (elastori__r *)elastori__take(a, (size_t)s + 1, sizeof(elastori__r));
+        m->sp_sn[nsn] = N;
+        m->sp_snr[0] = 0;
+        m->sp_snx[0] = 0;
+        for (s = 0; s < nsn; ++s) {
+            int j0 = m->sp_sn[s], w = m->sp_sn[s + 1] - j0, ns = m->sp_Lnz[j0 + w - 1];
+            for (k = j0; k < j0 + w; ++k) m->sp_sn_of[k] = s;
+            m->sp_snr[s + 1] = m->sp_snr[s] + ns;
+            m->sp_snx[s + 1] = m->sp_snx[s] + (size_t)(w + ns) * (size_t)w;
+            if (ns > most) most = ns;
+        }
+        blocks = m->sp_snx[nsn];
+        m->sp_rows = (int *)elastori__take(a, (size_t)m->sp_snr[nsn] + 1, sizeof(int));
+        m->sp_gather = (elastori__r *)elastori__take(a, (size_t)most + 1, sizeof(elastori__r));
+        m->sp_Lx = (elastori__r *)elastori__take(a, blocks + 1, sizeof(elastori__r));
+        if (a->overflow) return ELASTORI_ERROR_BUFFER_TOO_SMALL;
+        if (elastori__supernode_rows(m) != ELASTORI_OK) return ELASTORI_ERROR_INVALID_MESH;
     }
-    m->sp_Li = (int *)elastori__take(a, (size_t)m->sp_nnzL + 1, sizeof(int));
-    m->sp_Lx = (elastori__r *)elastori__take(a, (size_t)m->sp_nnzL + 1, sizeof(elastori__r));
     m->sp_D = (elastori__r *)elastori__take(a, (size_t)N, sizeof(elastori__r));
     m->sp_y = (elastori__r *)elastori__take(a, (size_t)N, sizeof(elastori__r));
     m->sp_b = (elastori__r *)elastori__take(a, (size_t)N, sizeof(elastori__r));
@@ -2915,67 +2990,101 @@ static void elastori__sparse_values(elastori_model *m, elastori__r eps) {
     }
 }
 
-/* Up-looking LDL^T: row k of L by a sparse triangular solve along the elimination tree.
-   Returns 0 on a zero or non-finite pivot. */
+/* Adds to the block of supernode s (b, ld rows) the updates of descendant d whose rows
+   Sd[p0 .. p1) fall in s's columns: column Sd[c] - j0 of b loses, in the rows Sd[c ..],
+   sum_k L(Sd[c ..], k) D_k L(Sd[c], k) over d's columns k, summed in g with contiguous column
+   kernels and scattered once through relpos. */
+static void elastori__supernode_update(elastori_model *m, int d, int p0, int p1, int j0, elastori__r *b, int ld) {
+    const int wd = m->sp_sn[d + 1] - m->sp_sn[d], nsd = m->sp_snr[d + 1] - m->sp_snr[d], ldd = wd + nsd;
+    const int *Sd = m->sp_rows + m->sp_snr[d], *rel = m->sp_relpos;
+    const elastori__r *bd = m->sp_Lx + m->sp_snx[d] + wd, *Dd = m->sp_D + m->sp_sn[d];
+    elastori__r *g = m->sp_gather;
+    int c, k, r;
+    for (c = p0; c < p1; ++c) {
+        const int len = nsd - c;
+        elastori__r *col = b + (size_t)(Sd[c] - j0) * (size_t)ld;
+        for (r = 0; r < len; ++r) g[r] = 0;
+        for (k = 0; k < wd; ++k) {
+            const elastori__r *lk = bd + (size_t)k * (size_t)ldd, f = Dd[k] * lk[c];
+            if (f != 0) elastori__axpy_unrolled(len, f, lk + c, g);
+        }
+        for (r = 0; r < len; ++r) col[rel[Sd[c + r]]] -= g[r];
+    }
+}
+
+/* Supernodal left-looking LDL^T of P K_eps P^T: supernode by supernode, the block column is
+   assembled from K, updated by every descendant whose rows reach into it (each descendant
+   waits in the list of the next supernode its rows reach: sp_head / sp_next, from row sp_pos),
+   and factored as a dense block column. No pivoting: K_eps is quasi-definite. Returns 0 on a
+   zero or non-finite pivot. */
 static int elastori__ldl_factor(elastori_model *m) {
-    int N = m->sp_N, k, p, top, i;
-    const int *Kp = m->sp_Kp, *Ki = m->sp_Ki, *parent = m->sp_parent, *Lp = m->sp_Lp;
-    int *flag = m->sp_flag, *pattern = m->sp_pattern, *stack = m->sp_stack, *fillc = m->sp_Lnz, *Li = m->sp_Li;
+    const int nsn = m->sp_nsn, *Kp = m->sp_Kp, *Ktp = m->sp_Ktp, *Kti = m->sp_Kti, *Ktx = m->sp_Ktx;
     const elastori__r *Kx = m->sp_Kx;
-    elastori__r *Lx = m->sp_Lx, *D = m->sp_D, *y = m->sp_y;
-    for (k = 0; k < N; ++k) { y[k] = 0; flag[k] = -1; fillc[k] = 0; }
-    for (k = 0; k < N; ++k) {
-        flag[k] = k;
-        top = N;
-        D[k] = Kx[Kp[k]];
-        for (p = Kp[k] + 1; p < Kp[k + 1]; ++p) {
-            int r = Ki[p], len = 0;
-            y[r] += Kx[p];
-            for (; flag[r] != k; r = parent[r]) { stack[len++] = r; flag[r] = k; }
-            while (len > 0) pattern[--top] = stack[--len];
+    int *head = m->sp_head, *next = m->sp_next, *pos = m->sp_pos, *rel = m->sp_relpos;
+    int s, i, q, c, p, d, dn;
+    for (s = 0; s < nsn; ++s) head[s] = -1;
+    for (s = 0; s < nsn; ++s) {
+        const int j0 = m->sp_sn[s], w = m->sp_sn[s + 1] - j0, ns = m->sp_snr[s + 1] - m->sp_snr[s], ld = w + ns;
+        const int *S = m->sp_rows + m->sp_snr[s];
+        elastori__r *b = m->sp_Lx + m->sp_snx[s];
+        for (i = 0; i < w; ++i) rel[j0 + i] = i;
+        for (i = 0; i < ns; ++i) rel[S[i]] = w + i;
+        memset(b, 0, (size_t)ld * (size_t)w * sizeof(elastori__r));
+        for (q = 0; q < w; ++q) {
+            elastori__r *col = b + (size_t)q * (size_t)ld;
+            col[q] = Kx[Kp[j0 + q]];
+            for (p = Ktp[j0 + q]; p < Ktp[j0 + q + 1]; ++p) col[rel[Kti[p]]] = Kx[Ktx[p]];
         }
-        for (; top < N; ++top) {
-            elastori__r yi, lki;
-            i = pattern[top];
-            yi = y[i];
-            y[i] = 0;
-            for (p = Lp[i]; p < Lp[i] + fillc[i]; ++p) y[Li[p]] -= Lx[p] * yi;
-            lki = yi / D[i];
-            D[k] -= lki * yi;
-            Li[Lp[i] + fillc[i]] = k;
-            Lx[Lp[i] + fillc[i]] = lki;
-            fillc[i]++;
+        for (d = head[s]; d >= 0; d = dn) {
+            const int nsd = m->sp_snr[d + 1] - m->sp_snr[d], *Sd = m->sp_rows + m->sp_snr[d];
+            int p0 = pos[d], p1 = p0;
+            dn = next[d];
+            while (p1 < nsd && Sd[p1] < j0 + w) ++p1;
+            elastori__supernode_update(m, d, p0, p1, j0, b, ld);
+            pos[d] = p1;
+            if (p1 < nsd) { int t = m->sp_sn_of[Sd[p1]]; next[d] = head[t]; head[t] = d; }
         }
-        if (!(D[k] != 0) || !elastori__finite(D[k])) return 0;
+        for (q = 0; q < w; ++q) {
+            elastori__r *col = b + (size_t)q * (size_t)ld, dq = col[q];
+            if (!(dq != 0) || !elastori__finite(dq)) return 0;
+            m->sp_D[j0 + q] = dq;
+            for (i = q + 1; i < ld; ++i) col[i] /= dq;
+            for (c = q + 1; c < w; ++c) {
+                elastori__r f = dq * col[c];
+                if (f != 0) elastori__axpy_unrolled(ld - c, -f, col + c, b + (size_t)c * (size_t)ld + c);
+            }
+        }
+        pos[s] = 0;
+        if (ns > 0) { int t = m->sp_sn_of[S[0]]; next[s] = head[t]; head[t] = s; }
     }
     return 1;
 }
 
 /* x = (P K P^T)^-1 applied in the unpermuted numbering: t = P b, L D L^T t' = t, x = P^T t'.
-   Supernode by supernode: the columns j0 .. j0+w-1 of a supernode hold a dense lower triangle
-   and then the same rows S, so column j0+q is its w-1-q triangle entries followed by the ns
-   entries for S. A wider supernode gathers t at S into g once, updates or reads g with the
-   contiguous column kernels of the dense back-end (unrolled: they vectorize, the dot products
-   by summing in four partial sums) and scatters it back once. The two triangular solves are
-   most of a sparse frame: Miura 16x16 / 32x32 / 64x64, 0.18 / 0.95 / 10.4 ms a solve -> 0.11 /
-   0.56 / 7.6 ms against four columns at a time through the index list. */
+   Supernode by supernode: column q of a supernode's block is its w-1-q triangle entries
+   followed by the ns entries for the rows S below. A wider supernode gathers t at S into g
+   once, updates or reads g with the contiguous column kernels of the dense back-end (unrolled:
+   they vectorize, the dot products by summing in four partial sums) and scatters it back once.
+   The two triangular solves are most of a sparse frame: Miura 16x16 / 32x32 / 64x64, 0.18 /
+   0.95 / 10.4 ms a solve -> 0.11 / 0.56 / 7.6 ms against four columns at a time through an
+   index list. */
 static void elastori__ldl_solve(const elastori_model *m, const elastori__r *b, elastori__r *x) {
     int N = m->sp_N, j, sn, q, i;
-    const int *Lp = m->sp_Lp, *Li = m->sp_Li;
-    const elastori__r *Lx = m->sp_Lx, *D = m->sp_D;
+    const elastori__r *D = m->sp_D;
     elastori__r *t = m->sp_t, *g = m->sp_gather;
     for (j = 0; j < N; ++j) t[j] = b[m->sp_perm[j]];
     for (sn = 0; sn < m->sp_nsn; ++sn) {
-        const int j0 = m->sp_sn[sn], w = m->sp_sn[sn + 1] - j0, last = j0 + w - 1, ns = Lp[last + 1] - Lp[last];
-        const int *S = Li + Lp[last];
+        const int j0 = m->sp_sn[sn], w = m->sp_sn[sn + 1] - j0, ns = m->sp_snr[sn + 1] - m->sp_snr[sn], ld = w + ns;
+        const int *S = m->sp_rows + m->sp_snr[sn];
+        const elastori__r *blk = m->sp_Lx + m->sp_snx[sn];
         if (w == 1) {
-            const elastori__r *l = Lx + Lp[j0], tj = t[j0];
+            const elastori__r *l = blk + 1, tj = t[j0];
             if (tj != 0) for (i = 0; i < ns; ++i) t[S[i]] -= l[i] * tj;
             continue;
         }
         for (i = 0; i < ns; ++i) g[i] = t[S[i]];
         for (q = 0; q < w; ++q) {
-            const elastori__r *l = Lx + Lp[j0 + q], tq = t[j0 + q];
+            const elastori__r *l = blk + (size_t)q * (size_t)ld + q + 1, tq = t[j0 + q];
             if (tq == 0) continue;
             elastori__axpy_unrolled(w - 1 - q, -tq, l, t + j0 + q + 1);
             elastori__axpy_unrolled(ns, -tq, l + (w - 1 - q), g);
@@ -2984,10 +3093,11 @@ static void elastori__ldl_solve(const elastori_model *m, const elastori__r *b, e
     }
     for (j = 0; j < N; ++j) t[j] /= D[j];
     for (sn = m->sp_nsn - 1; sn >= 0; --sn) {
-        const int j0 = m->sp_sn[sn], w = m->sp_sn[sn + 1] - j0, last = j0 + w - 1, ns = Lp[last + 1] - Lp[last];
-        const int *S = Li + Lp[last];
+        const int j0 = m->sp_sn[sn], w = m->sp_sn[sn + 1] - j0, ns = m->sp_snr[sn + 1] - m->sp_snr[sn], ld = w + ns;
+        const int *S = m->sp_rows + m->sp_snr[sn];
+        const elastori__r *blk = m->sp_Lx + m->sp_snx[sn];
         if (w == 1) {
-            const elastori__r *l = Lx + Lp[j0];
+            const elastori__r *l = blk + 1;
             elastori__r s0 = 0;
             for (i = 0; i < ns; ++i) s0 += l[i] * t[S[i]];
             t[j0] -= s0;
@@ -2996,7 +3106,7 @@ static void elastori__ldl_solve(const elastori_model *m, const elastori__r *b, e
         for (i = 0; i < ns; ++i) g[i] = t[S[i]];
         /* from the last column down: the rows S are final, and so is the triangle below */
         for (q = w - 1; q >= 0; --q) {
-            const elastori__r *l = Lx + Lp[j0 + q];
+            const elastori__r *l = blk + (size_t)q * (size_t)ld + q + 1;
             t[j0 + q] -= elastori__dot_unrolled(w - 1 - q, l, t + j0 + q + 1) + elastori__dot_unrolled(ns, l + (w - 1 - q), g);
         }
     }
