@@ -222,6 +222,55 @@ static void test_fine_ribbon(void) {
     scene_free(&s);
 }
 
+/* the fan of Fig. 8 meshed a hundred times finer (120 rulings x 60 rings: 100 times the panels,
+   7261 vertices), with the sparse back-end, from the exact cone of half-angle 60 degrees, pinned
+   at the centre and at the arc's ends, the ends anchored: the start of Fig. 8. Measured: the
+   equilibrium is nearly singular at this resolution (the dense back-end on the 24 x 12 fan
+   stalls at 1.4e-5 too; the 12 x 6 fan converges to 2e-13), and the first frame ends with the
+   budget spent at about 1e-1, the state kept (it started far). Asserted: finite, not
+   mislabelled, no farther from equilibrium than it started. (Before the supernodal
+   factorization this one frame took 292 s; it is ~20 s now.) */
+static void test_fine_fan(void) {
+    enum { RULINGS = 120, RINGS = 60 };
+    const int nv = 1 + RINGS * (RULINGS + 1), outer0 = 1 + (RINGS - 1) * (RULINGS + 1), pins[3] = {0, outer0, outer0 + RULINGS};
+    const double alpha = 60 * 3.14159265358979323846 / 180, dtheta = 3.14159265358979323846 / RULINGS;
+    const double dphi = acos((cos(dtheta) - cos(alpha) * cos(alpha)) / (sin(alpha) * sin(alpha)));
+    scene s;
+    elastori_scene_params p = scene_params(ELASTORI_SCENE_FAN, RULINGS, RINGS);
+    elastori_info info, start, now;
+    real *x;
+    int r, k, finite = 1;
+    if (sizeof(real) == 4) SKIP("float: the sparse back-end is not used for this size in float");
+    scene_make(&s, &p, edit_sparse, NULL);
+    CHECK_EQ_INT(elastori_vertex_count(s.m), nv);
+    x = (real *)malloc(sizeof(real) * 3 * (size_t)nv);
+    x[0] = x[1] = x[2] = 0;
+    for (r = 1; r <= RINGS; ++r)
+        for (k = 0; k <= RULINGS; ++k) {
+            double rad = (double)r / RINGS, phi = (k - RULINGS / 2.0) * dphi;
+            real *q = x + 3 * (1 + (r - 1) * (RULINGS + 1) + k);
+            q[0] = (real)(rad * sin(alpha) * cos(phi)); q[1] = (real)(rad * sin(alpha) * sin(phi)); q[2] = (real)(-rad * cos(alpha));
+        }
+    CHECK_EQ_INT(elastori_set_positions(s.m, x), ELASTORI_OK);
+    for (k = 0; k < 3; ++k) elastori_set_support(s.m, pins[k], 1);
+    for (k = 1; k < 3; ++k) elastori_set_anchor(s.m, pins[k], x + 3 * pins[k]);
+    elastori_evaluate(s.m, NULL, &start);
+    elastori_step(s.m, NULL, &info);
+    elastori_evaluate(s.m, NULL, &now);
+    elastori_get_positions(s.m, x);
+    for (k = 0; k < 3 * nv; ++k) finite &= x[k] == x[k] && x[k] - x[k] == 0;
+    CHECK(finite);
+    CHECK(info.status == ELASTORI_STATUS_CONVERGED || info.status == ELASTORI_STATUS_BUDGET_SPENT);
+    if (info.status == ELASTORI_STATUS_CONVERGED) CHECK_LE(now.equilibrium_residual, TOL);
+    CHECK_LE(now.equilibrium_residual, start.equilibrium_residual);
+    printf("    | %-44s | %-12s | %8.1e | %8.1e | %3d |\n", "fan 120 x 60 from the cone (sparse, 1 frame)", elastori_status_string(info.status),
+           (double)now.equilibrium_residual, (double)now.length_residual, info.newton_iterations);
+    printf("      (it started at equilibrium %.1e, lengths %.1e; %d factorizations, %d refinement steps)\n", (double)start.equilibrium_residual,
+           (double)start.length_residual, info.factorizations, info.refinements);
+    free(x);
+    scene_free(&s);
+}
+
 /* A frame cut short by its budget is kept, far from equilibrium as it may be, and the next
    frames go on from there; only a frame that got stuck is undone (the slivers, the ribbon). */
 static void test_budget_goes_on(void) {
@@ -265,6 +314,7 @@ int main(void) {
     RUN(test_far_drag);
     RUN(test_support_counts);
     RUN(test_fine_ribbon);
+    RUN(test_fine_fan);
     RUN(test_budget_goes_on);
     return HARNESS_REPORT();
 }
