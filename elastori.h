@@ -746,6 +746,7 @@ struct elastori_model {
     elastori__r sp_last_ratio;
     elastori__r sp_eps;                 /* regularization of the kept factor (0: the default) */
     int solve_stalled;                  /* the last minimum-norm solve stopped short of its tolerance */
+    elastori__r sp_contradiction;       /* sparse: a proven lower bound of the last solve's |r + C dz| / |r| */
     int newton_stuck;                   /* the last correction ended with no step that helps (not a budget) */
     /* CG back-end: dual (warm start), Krylov vectors over the rows and the unknowns, row scaling */
     elastori__r *cg_y, *cg_r, *cg_z, *cg_p, *cg_q, *cg_diag, *cg_v, *cg_w, *cg_t;
@@ -1364,8 +1365,14 @@ static elastori_result elastori__build(const elastori_model_desc *d, elastori_mo
     m->scale = 1;
     m->nsupports = 0; m->nanchors = 0;
     m->error[0] = 0;
-    if (elastori__build_blocks(m, a) != ELASTORI_OK || (m->solver == ELASTORI_SOLVER_SPARSE && elastori__sparse_analyse(m, a) != ELASTORI_OK))
-        return elastori__fail(err, ELASTORI_ERROR_BUFFER_TOO_SMALL, "model: buffer of %lu bytes is too small", (unsigned long)a->size);
+    {
+        elastori_result res = elastori__build_blocks(m, a);
+        if (res == ELASTORI_OK && m->solver == ELASTORI_SOLVER_SPARSE) res = elastori__sparse_analyse(m, a);
+        if (res == ELASTORI_ERROR_BUFFER_TOO_SMALL)
+            return elastori__fail(err, res, "model: buffer of %lu bytes is too small", (unsigned long)a->size);
+        if (res != ELASTORI_OK)
+            return elastori__fail(err, res, "model: the sparse factor would exceed 2^31 entries (the matrix-free back-end needs no factor)");
+    }
     if (m->cg_y) memset(m->cg_y, 0, ((size_t)6 * (size_t)m->nv + (size_t)m->ne + (size_t)m->nrigid) * sizeof(elastori__r));
     m->cg_iterations_cap = 20000;
     return ELASTORI_OK;
@@ -2869,7 +2876,7 @@ static elastori_result elastori__sparse_analyse(elastori_model *m, elastori__are
     if (a->overflow) return ELASTORI_ERROR_BUFFER_TOO_SMALL;
     {
         int *flag = m->sp_relpos;
-        long total = 0;
+        int total = 0;
         for (k = 0; k < N; ++k) {
             m->sp_parent[k] = -1; flag[k] = k; m->sp_Lnz[k] = 0;
             for (p = m->sp_Kp[k] + 1; p < m->sp_Kp[k + 1]; ++p) {
@@ -2882,10 +2889,10 @@ static elastori_result elastori__sparse_analyse(elastori_model *m, elastori__are
             }
         }
         for (k = 0; k < N; ++k) {
+            if (m->sp_Lnz[k] > 0x7fffffff - total) return ELASTORI_ERROR_INVALID_MESH; /* beyond int indices */
             total += m->sp_Lnz[k];
-            if (total > 0x7fffffffL) return ELASTORI_ERROR_BUFFER_TOO_SMALL;
         }
-        m->sp_nnzL = (int)total;
+        m->sp_nnzL = total;
     }
     /* the lower triangle by columns (the factorization reads K column by column) */
     m->sp_Ktp = (int *)elastori__take(a, (size_t)N + 1, sizeof(int));
@@ -3416,6 +3423,30 @@ static void elastori__project(elastori_model *m, const elastori__r *d0, elastori
     memcpy(d, m->sp_s, (size_t)m->n * sizeof(elastori__r));
 }
 
+/* A proof that rows contradict each other which does not rest on the step's accuracy. On an
+   inconsistent right-hand side the refinement's row part grows along the null space of C^T
+   (its update tends to -r_u / eps, r_u the part of r no step can remove), so the last update's
+   active rows u satisfy C^T u ~ 0, and for every step z, |r + C z| >= (|u.r| - |C^T u| |z|) / |u|.
+   Returns that bound over |r| for steps up to 10 |dz| (0 if it proves nothing). It is what lets
+   float label a contradiction: there the step itself carries ~1e-2 of rounding (eps = 1e-5
+   makes K_eps's condition 1e5), while u is the large, accurate part of the solve. */
+static elastori__r elastori__sparse_contradiction_share(elastori_model *m, const elastori__r *full, const elastori__r *dz) {
+    int n = m->n, nv = m->nv, mr = elastori__full_rows(m), i;
+    elastori__r *u = m->sp_rhs, un, ur = 0, cu, zn = elastori__vnorm(dz, n), rn = elastori__vnorm(full, mr), lb;
+    for (i = 0; i < mr; ++i) {
+        int active = i < 3 * nv ? !m->support[i / 3]
+                   : i >= 3 * nv + m->ne && i < 6 * nv + m->ne ? m->anchor_of[(i - 3 * nv - m->ne) / 3] >= 0 : 1;
+        u[i] = active ? m->sp_y[n + i] : 0;
+        ur += u[i] * full[i];
+    }
+    un = elastori__vnorm(u, mr);
+    if (!(un > 0) || !(rn > 0)) return 0;
+    elastori__apply_CT(m, u, m->sp_g);
+    cu = elastori__vnorm(m->sp_g, n);
+    lb = (ELASTORI_FABS(ur) - cu * 10 * zn) / (un * rn);
+    return lb > 0 && elastori__finite(lb) ? lb : 0;
+}
+
 /* dz = -C+ rhs (rhs in the compact row order): the unknown part of K0 [dz; y] = [0; -rhs],
    to a relative accuracy tol (a Newton step's forcing term); ls_tol is the accuracy of the
    least-squares test on inconsistent rows (CG back-end). Returns |rhs + C dz| / |rhs|. */
@@ -3424,6 +3455,7 @@ static elastori__r elastori__min_norm(elastori_model *m, elastori__r *rhs, elast
     int n = m->n, mr = elastori__full_rows(m), i, it;
     elastori__r *full = m->sp_full, *Cdz = m->sp_t, rn, on;
     m->solve_stalled = 0;
+    m->sp_contradiction = 0;
     if (m->solver == ELASTORI_SOLVER_DENSE) return elastori__dense_min_norm(m, rhs, dz);
     if (m->solver == ELASTORI_SOLVER_CG) {
         elastori__r inc;
@@ -3488,6 +3520,7 @@ static elastori__r elastori__min_norm(elastori_model *m, elastori__r *rhs, elast
         g0 = elastori__vnorm(m->sp_g, n);
         m->solve_stalled = g > ELASTORI_SQRT(elastori__kkt_tol(tol)) * g0;
     }
+    m->sp_contradiction = m->solve_stalled ? elastori__sparse_contradiction_share(m, full, dz) : 0;
     return rn > 0 ? on / rn : 0;
 }
 
@@ -3622,8 +3655,9 @@ static int elastori__dense_contradiction_holds(elastori_model *m, elastori__r sh
    solve reached its own tolerance (an inaccurate solve proves nothing: BUDGET_SPENT then). */
 static int elastori__contradiction(elastori_model *m, elastori__r incons, elastori__r share, const elastori_info *info,
                                    const elastori_settings *s) {
-    return incons > share && elastori__stuck_far(info, s->tolerance) && !m->solve_stalled &&
-           (m->solver != ELASTORI_SOLVER_DENSE || elastori__dense_contradiction_holds(m, share));
+    if (!elastori__stuck_far(info, s->tolerance)) return 0;
+    if (m->solve_stalled) return m->sp_contradiction > share; /* sparse: proven without the step */
+    return incons > share && (m->solver != ELASTORI_SOLVER_DENSE || elastori__dense_contradiction_holds(m, share));
 }
 
 /* Inexact Newton: the step's linear solve need only be accurate enough that its error (about
@@ -3707,7 +3741,7 @@ static elastori_status elastori__correct(elastori_model *m, const elastori_setti
            step may carry a large null-space part, so it is taken only when it pays well */
         if (m->solve_stalled && !(trial_norm < (elastori__r)0.5 * rnorm)) {
             m->newton_stuck = m->solver != ELASTORI_SOLVER_CG; /* CG: its iteration budget ran out */
-            return ELASTORI_STATUS_BUDGET_SPENT;
+            return elastori__contradiction(m, incons, (elastori__r)0.5, info, s) ? ELASTORI_STATUS_INFEASIBLE : ELASTORI_STATUS_BUDGET_SPENT;
         }
         memcpy(m->z, m->z_trial, (size_t)n * sizeof(elastori__r));
         memcpy(m->r, m->r_trial, (size_t)rows * sizeof(elastori__r));

@@ -200,12 +200,12 @@ static void test_large_miura(void) {
 }
 
 /* Two anchors farther apart than the sheet allows, over 27 variants (Miura 3x3 to 5x5, three
-   vertex pairs, 1.5 / 2 / 2.5 times their distance). Double: every one reported infeasible.
-   Float: the minimum-norm least-squares step of an inconsistent system is not certified by the
-   sparse back-end (its refinement's row part grows like 1/eps along the contradiction, and with
-   eps = 1e-5 that leaves about 1e-2 of rounding in the step), so a frame may end "budget spent"
-   instead; the dense and matrix-free back-ends report all 27 in float too (measured). What
-   both precisions must do: never claim convergence, and leave a finite state. */
+   vertex pairs, 1.5 / 2 / 2.5 times their distance): every one reported infeasible, with a
+   finite state, in double and in float. Float is the hard case: there the sparse back-end's
+   least-squares step on an inconsistent system carries ~1e-2 of rounding (K_eps with eps 1e-5),
+   so the label rests on the refinement's row part instead (elastori__sparse_contradiction_share).
+   Measured before that proof: 7 of 27 in float with the old ordering, 1 of 27 with the
+   sixth session's; the others ended "budget spent". */
 static void test_infeasible_anchors_sparse(void) {
     int sz, pair, fi, infeasible = 0, spent = 0, total = 0;
     for (sz = 3; sz <= 5; ++sz)
@@ -233,9 +233,7 @@ static void test_infeasible_anchors_sparse(void) {
                 scene_free(&s);
             }
     printf("    anchors farther apart than the sheet allows: %d of %d reported infeasible, %d budget spent\n", infeasible, total, spent);
-#ifndef ELASTORI_FLOAT
     CHECK_EQ_INT(infeasible, total);
-#endif
 }
 
 /* A free crease has no place in the sparse factor: asking for it is refused, clearly. */
