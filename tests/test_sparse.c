@@ -173,6 +173,78 @@ static void test_same_linear_algebra(void) {
     compare_linear_algebra(0);
 }
 
+/* The supernodal factorization itself: L D L^T must reproduce the regularized KKT matrix it
+   factored. For scenes of different structure (wide separators, long thin strips, a fan's
+   dense centre, rigid panels), after a drag, x = (L D L^T)^-1 b for a pseudo-random b must give
+   K_eps x = b with a backward error |K_eps x - b| / (|b| + |K_eps| |x|) within 1e4 units of
+   rounding (|K_eps| estimated by the largest entry times the widest column). Measured: at most
+   3.9e-15 in double, 1.4e-6 in float (the ribbon). */
+static void test_factor_reproduces_kkt(void) {
+    static const struct { elastori_scene_kind kind; int m, n, rigid; } cases[] = {
+        {ELASTORI_SCENE_MIURA, 12, 12, 0}, {ELASTORI_SCENE_EGGBOX, 8, 8, 0}, {ELASTORI_SCENE_FAN, 12, 6, 0},
+        {ELASTORI_SCENE_RIBBON, 40, 0, 0}, {ELASTORI_SCENE_MIURA, 6, 6, 1}};
+    int c;
+    double worst = 0;
+    for (c = 0; c < (int)(sizeof cases / sizeof cases[0]); ++c) {
+        scene s;
+        elastori_scene_params p = scene_params(cases[c].kind, cases[c].m, cases[c].n);
+        int rigid_flag = 1, N, i, k, widest = 0;
+        elastori_info info;
+        real t[3], x0[3];
+        elastori__r *b, *x, *kx, eps, big = 0;
+        double rn = 0, bn = 0, xn = 0;
+        unsigned seed = 12345u;
+        scene_make(&s, &p, edit_sparse, cases[c].rigid ? &rigid_flag : NULL);
+        elastori_set_support(s.m, 0, 1);
+        elastori_set_support(s.m, 1, 1);
+        elastori_set_support(s.m, elastori_vertex_count(s.m) - 1, 1);
+        {
+            real *pos = (real *)malloc(sizeof(real) * 3 * (size_t)elastori_vertex_count(s.m));
+            elastori_get_positions(s.m, pos);
+            for (k = 0; k < 3; ++k) x0[k] = pos[3 * (elastori_vertex_count(s.m) / 2) + k];
+            free(pos);
+        }
+        t[0] = x0[0] + (real)0.1; t[1] = x0[1]; t[2] = x0[2] + (real)0.2;
+        elastori_set_drag(s.m, elastori_vertex_count(s.m) / 2, t);
+        elastori_step(s.m, NULL, &info);
+        elastori__jacobian_blocks(s.m, s.m->z);
+        CHECK(elastori__sparse_refactor(s.m));
+        N = s.m->sp_N;
+        eps = elastori__kkt_eps(s.m);
+        b = (elastori__r *)malloc(sizeof(elastori__r) * (size_t)N);
+        x = (elastori__r *)malloc(sizeof(elastori__r) * (size_t)N);
+        kx = (elastori__r *)malloc(sizeof(elastori__r) * (size_t)N);
+        for (i = 0; i < N; ++i) { seed = seed * 1103515245u + 12345u; b[i] = (elastori__r)((double)(seed >> 8) / 16777216.0 - 0.5); }
+        elastori__ldl_solve(s.m, b, x);
+        elastori__kkt_apply(s.m, x, kx);
+        /* K_eps = K0 - eps on the active rows (inactive rows hold -1 in both) */
+        for (i = 0; i < N; ++i) {
+            int r = i - s.m->n, active = 1;
+            if (r < 0) continue;
+            if (r < 3 * s.m->nv) active = !s.m->support[r / 3];
+            else if (r >= 3 * s.m->nv + s.m->ne && r < 6 * s.m->nv + s.m->ne) active = s.m->anchor_of[(r - 3 * s.m->nv - s.m->ne) / 3] >= 0;
+            if (active) kx[i] -= eps * x[i];
+        }
+        for (k = 0; k < N; ++k) {
+            int p0 = s.m->sp_Kp[k], p1 = s.m->sp_Kp[k + 1];
+            if (p1 - p0 > widest) widest = p1 - p0;
+            for (i = p0; i < p1; ++i) if (fabs((double)s.m->sp_Kx[i]) > big) big = (elastori__r)fabs((double)s.m->sp_Kx[i]);
+        }
+        for (i = 0; i < N; ++i) {
+            double d = (double)kx[i] - (double)b[i];
+            rn += d * d; bn += (double)b[i] * (double)b[i]; xn += (double)x[i] * (double)x[i];
+        }
+        rn = sqrt(rn) / (sqrt(bn) + 2.0 * widest * (double)big * sqrt(xn));
+        printf("    %s %dx%d%s: N %d, %d supernodes, factor %d entries: |K_eps x - b| / (|b| + |K||x|) = %.1e\n",
+               cases[c].kind == ELASTORI_SCENE_MIURA ? "Miura" : cases[c].kind == ELASTORI_SCENE_EGGBOX ? "eggbox" : cases[c].kind == ELASTORI_SCENE_FAN ? "fan" : "ribbon",
+               cases[c].m, cases[c].n, cases[c].rigid ? " rigid panels" : "", N, s.m->sp_nsn, s.m->sp_nnzL, rn);
+        if (rn > worst) worst = rn;
+        free(b); free(x); free(kx);
+        scene_free(&s);
+    }
+    CHECK_LE(worst, 1e4 * (double)ELASTORI__EPS);
+}
+
 /* Where the dense back-end cannot go: a 16x16 Miura-ori (1667 unknowns). */
 static void test_large_miura(void) {
     scene s;
@@ -361,6 +433,7 @@ int main(void) {
     printf("elastori sparse back-end tests (%s)\n", sizeof(real) == 4 ? "float" : "double");
     RUN(test_agreement_with_dense);
     RUN(test_same_linear_algebra);
+    RUN(test_factor_reproduces_kkt);
     RUN(test_large_miura);
     RUN(test_infeasible_anchors_sparse);
     RUN(test_pattern_is_fixed);
