@@ -29,7 +29,7 @@
      ELASTORI_FLOAT       real type is float (default double). Every public real is elastori_real.
      ELASTORI_STATIC      all functions static (private copy per translation unit).
      ELASTORI_USE_BLAS    the dense back-end's reflector kernels call CBLAS (?gemv, ?ger).
-     ELASTORI_SQRT, ELASTORI_FABS, ELASTORI_ATAN2, ELASTORI_SIN, ELASTORI_COS, ELASTORI_TAN
+     ELASTORI_SQRT, ELASTORI_FABS, ELASTORI_ATAN2, ELASTORI_SIN, ELASTORI_COS, ELASTORI_TAN, ELASTORI_LOG
                           replace the libm calls (e.g. with a host's own).
      ELASTORI_ASSERT(x)   checks of the library's own invariants (default: no-op).
      ELASTORI_NO_FOLD     leaves out FOLD and OBJ I/O.
@@ -535,6 +535,9 @@ ELASTORI_API elastori_result elastori_write_obj(const elastori_model *m, elastor
 #ifndef ELASTORI_TAN
 #define ELASTORI_TAN(x) tanf(x)
 #endif
+#ifndef ELASTORI_LOG
+#define ELASTORI_LOG(x) logf(x)
+#endif
 #else
 #define ELASTORI__EPS 2.220446049250313e-16
 #ifndef ELASTORI_SQRT
@@ -554,6 +557,9 @@ ELASTORI_API elastori_result elastori_write_obj(const elastori_model *m, elastor
 #endif
 #ifndef ELASTORI_TAN
 #define ELASTORI_TAN(x) tan(x)
+#endif
+#ifndef ELASTORI_LOG
+#define ELASTORI_LOG(x) log(x)
 #endif
 #endif
 
@@ -742,7 +748,9 @@ struct elastori_model {
     int solver;
     int factor_count;                  /* numeric factorizations so far (both back-ends) */
     int sp_valid, sp_fresh, sp_refresh; /* kept factor: exists / is of the current blocks / refresh next */
-    int sp_fresh_steps;                 /* refinement steps of the last solve with a fresh factor */
+    elastori__r sp_waste;               /* refinement steps beyond a fresh factor's since the last refresh */
+    elastori__r sp_fresh_rate;          /* log of a fresh factor's contraction per step (last fresh solve) */
+    elastori__r sp_refresh_cost;        /* a factorization's cost in refinement steps (estimated) */
     elastori__r sp_last_ratio;
     elastori__r sp_eps;                 /* regularization of the kept factor (0: the default) */
     int solve_stalled;                  /* the last minimum-norm solve stopped short of its tolerance */
@@ -2893,6 +2901,16 @@ static elastori_result elastori__sparse_analyse(elastori_model *m, elastori__are
             total += m->sp_Lnz[k];
         }
         m->sp_nnzL = total;
+        /* a factorization: sum over columns of Lnz^2 / 2 multiply-adds; a refinement step: about
+           2 nnz(L) + 2 nnz(K). The factorization's dense kernels run about twice as fast per
+           operation as the memory-bound solves (measured: Miura 16x16 / 32x32 / 64x64, 1.8 / 14 /
+           100 ms a factorization against 0.07 / 0.31 / 4.7 ms a solve). */
+        {
+            double fl = 0;
+            for (k = 0; k < N; ++k) fl += 0.5 * (double)m->sp_Lnz[k] * (double)m->sp_Lnz[k];
+            m->sp_refresh_cost = (elastori__r)(fl / (2.0 * ((double)total + (double)m->sp_Kp[N]) + 1.0) / 2.0);
+            if (m->sp_refresh_cost < 1) m->sp_refresh_cost = 1;
+        }
     }
     /* the lower triangle by columns (the factorization reads K column by column) */
     m->sp_Ktp = (int *)elastori__take(a, (size_t)N + 1, sizeof(int));
@@ -3326,10 +3344,18 @@ static elastori__r elastori__cg_lsqr(elastori_model *m, const elastori__r *rhs, 
 #endif
 
 /* Sparse factor policy: the LDL^T of an earlier state is kept as the refinement's
-   preconditioner while it still converges quickly; it is refreshed when a solve needs more
-   than ELASTORI__REFRESH_STEPS steps (for the next factorization request) or fails to converge
-   (at once), and whenever supports, anchors, stiffness or the force-density scale change. */
-#define ELASTORI__REFRESH_STEPS 8
+   preconditioner while it pays. The steps that solves with the stale factor take beyond a
+   fresh factor's add up (a fresh factor's steps for the same accuracy: from the contraction
+   per step of the last fresh solve); once they exceed what one factorization costs
+   (sp_refresh_cost, in steps), the next factorization request refreshes it: the rent-or-buy
+   rule, never more than twice the best choice made in hindsight. Refreshed at once when a
+   solve fails to converge, and whenever supports, anchors, stiffness or the force-density
+   scale change. Against refreshing when one solve needs 8 more steps than a fresh one (the
+   rule while a factorization cost ~100 solves), scripted drag at tolerance 1e-9 / linear 1e-6,
+   interleaved runs: Miura 32x32 19.0 -> 10.7 refinement steps and 0.03 -> 0.22 factorizations
+   a frame, mean frame 14.0-14.7 -> 11.1-11.7 ms, median 12.5-13.1 -> 8.8-9.4 ms; at the
+   default tolerances 23.9 -> 16.4 steps, mean 18.9-23.6 -> 16.8-18.2 ms; 64x64 unchanged (no
+   refresh pays within 24 frames). */
 #define ELASTORI__EASY_STEPS 3 /* a fresh solve this quick lets eps climb back a rung */
 
 static elastori__r elastori__kkt_eps(const elastori_model *m) { return m->sp_eps > 0 ? m->sp_eps : ELASTORI__KKT_EPS; }
@@ -3340,6 +3366,7 @@ static int elastori__sparse_refactor(elastori_model *m) {
     m->sp_valid = elastori__ldl_factor(m);
     m->sp_fresh = m->sp_valid;
     m->sp_refresh = 0;
+    m->sp_waste = 0;
     return m->sp_valid;
 }
 
@@ -3355,10 +3382,7 @@ static int elastori__factor(elastori_model *m, const elastori__r *z, elastori__r
     return -1;
 }
 
-/* One KKT solve with the kept factor; when it stops short of tol (by a factor of 100) with a
-   stale factor, the factor is refreshed and the solve repeated. A stale solve that needs
-   ELASTORI__REFRESH_STEPS more steps than a fresh one asks for a refresh at the next
-   factorization request. */
+/* A solve stopped short of tol (by a factor of 100). */
 static int elastori__kkt_stalled(const elastori_model *m, elastori__r tol) {
     return !(m->sp_last_ratio <= 100 * elastori__kkt_tol(tol));
 }
@@ -3376,21 +3400,23 @@ static int elastori__kkt_lower_eps(elastori_model *m, const elastori__r *b, elas
 
 /* One KKT solve with the kept factor; when it stops short of tol (by a factor of 100) with a
    stale factor, the factor is refreshed and the solve repeated; with lower_eps, a fresh factor
-   that still stalls has its eps lowered (a consistent system, where that only helps). A stale
-   solve that needs ELASTORI__REFRESH_STEPS more steps than a fresh one asks for a refresh at
-   the next factorization request. */
+   that still stalls has its eps lowered (a consistent system, where that only helps). The
+   steps a stale solve takes beyond a fresh one's count towards a refresh (see the policy). */
 static int elastori__kkt_solve_kept(elastori_model *m, const elastori__r *b, elastori__r *s, elastori__r tol, int lower_eps) {
     int it = elastori__kkt_solve(m, b, s, tol), total = it;
     if (!m->sp_fresh) {
         if (!elastori__kkt_stalled(m, tol)) {
-            if (it > m->sp_fresh_steps + ELASTORI__REFRESH_STEPS) m->sp_refresh = 1;
+            elastori__r fresh = 1 + (m->sp_fresh_rate < 0 ? ELASTORI_LOG(elastori__kkt_tol(tol)) / m->sp_fresh_rate : 0);
+            if (it > fresh) m->sp_waste += (elastori__r)it - fresh;
+            if (m->sp_waste > m->sp_refresh_cost) m->sp_refresh = 1;
             return total;
         }
         if (!elastori__sparse_refactor(m)) return total;
         total += (it = elastori__kkt_solve(m, b, s, tol));
     }
     if (lower_eps && elastori__kkt_stalled(m, tol)) total += (it = elastori__kkt_lower_eps(m, b, s, tol));
-    m->sp_fresh_steps = it;
+    if (it > 1 && m->sp_last_ratio > 0 && m->sp_last_ratio < 1)
+        m->sp_fresh_rate = ELASTORI_LOG(m->sp_last_ratio) / (elastori__r)(it - 1); /* the first step sets the scale */
     if (it <= ELASTORI__EASY_STEPS && m->sp_eps > 0 && m->sp_eps < ELASTORI__KKT_EPS) {
         m->sp_eps *= 100; /* for the next refresh */
         if (!(m->sp_eps < ELASTORI__KKT_EPS)) m->sp_eps = 0;

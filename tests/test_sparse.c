@@ -366,7 +366,8 @@ static void test_matrix_free_agrees(void) {
    (ten at 6e-13 to 6.1e-12 after one or two Newton iterations, one at 9.2e-11): within a decade
    of the default tolerance (1e-12) is this state's rounding floor, not a stall. The elimination
    order changes the rounding too: the nested dissection that searches its splits (sixth
-   session) gives 1 frame (9.6e-12). The test holds the sparse back-end to at most 10 frames
+   session) gives 1 frame (9.6e-12), the supernodal factorization 0, and refreshing the factor
+   by the rent-or-buy rule 3 (at most 1.9e-11). The test holds the sparse back-end to at most 10 frames
    spent, at most 10 beyond that floor, none above 1e-9, and converged at the end. Near such a state the back-ends' rounding is
    amplified along the manifold: the final shapes differ by ~3e-4 (relative), not 1e-9. In float
    the ladder cannot go low enough (floor 1e-7): 37 to 44 frames (by the summation and
