@@ -40,8 +40,8 @@
 
    BACK-ENDS (elastori_model_desc.solver)
      DENSE   complete orthogonal decomposition of C: small models, the reference, rank queries.
-     SPARSE  LDL^T of the quasi-definite KKT matrix in nested-dissection order, kept across
-             frames as the refinement's preconditioner: large models.
+     SPARSE  supernodal LDL^T of the quasi-definite KKT matrix in nested-dissection order,
+             kept across frames as the refinement's preconditioner: large models.
      CG      matrix-free Krylov solves with the Jacobian's local blocks: least memory.
 
    MEMORY
@@ -2575,7 +2575,8 @@ static int elastori__dense_factor_at(elastori_model *m, const elastori__r *z, el
 /*       [ C  -eI ]   (rows: e = eps on active rows; inactive rows get -1 and no C entries)   */
 /* Quasi-definite matrices have an LDL^T for every symmetric ordering (Vanderbei), so the     */
 /* ordering is chosen once for fill alone: geometric nested dissection of the vertex, edge   */
-/* and rigid-hinge groups by their rest positions. Iterative refinement against eps = 0      */
+/* and rigid-hinge groups by their rest positions. The numeric factorization is supernodal   */
+/* and left-looking (a dense block column per supernode). Iterative refinement against eps = 0 */
 /* removes the regularization's bias: the projection solves [I C^T; C 0][d; y] = [d0; 0], the */
 /* Newton step [I C^T; C 0][dz; y] = [0; -r]; on an inconsistent r, dz tends to the          */
 /* minimum-norm least-squares step (the regularized solution is (C^T C + eI)^-1 C^T r).      */
@@ -3407,7 +3408,7 @@ static int elastori__kkt_solve_kept(elastori_model *m, const elastori__r *b, ela
     if (!m->sp_fresh) {
         if (!elastori__kkt_stalled(m, tol)) {
             elastori__r fresh = 1 + (m->sp_fresh_rate < 0 ? ELASTORI_LOG(elastori__kkt_tol(tol)) / m->sp_fresh_rate : 0);
-            if (it > fresh) m->sp_waste += (elastori__r)it - fresh;
+            if ((elastori__r)it > fresh) m->sp_waste += (elastori__r)it - fresh;
             if (m->sp_waste > m->sp_refresh_cost) m->sp_refresh = 1;
             return total;
         }
