@@ -2649,7 +2649,7 @@ static void elastori__count_cuts(elastori__nd_ctx *c, const int *idx, int cnt) {
    side; it minimizes the separator's size over the share of the part that the smaller side
    gets, about the fill a separator causes per vertex it removes from the larger side. Against
    a split at the median of the longest axis, fill of the factor (Miura 32x32 / 64x64):
-   943 k / 5.01 M -> 765 k / 3.95 M entries (METIS on the same vertex graph: 812 k / 4.19 M). */
+   943 k / 5.01 M -> 768 k / 4.00 M entries (METIS on the same vertex graph: 812 k / 4.19 M). */
 static void elastori__nested_dissection(elastori__nd_ctx *c, int *idx, int cnt) {
     int i, k, a, axes[3] = {0, 1, 2}, best_axis = -1, best_k = 0, best_side = 0, na = 0, nb = 0, ns = 0, p;
     elastori__r lo[3], hi[3], best = 0;
