@@ -2810,7 +2810,7 @@ static elastori_result elastori__supernode_rows(elastori_model *m) {
    the factor's storage. Everything is sized here, once. */
 static elastori_result elastori__sparse_analyse(elastori_model *m, elastori__arena *a) {
     int V = m->nv, E = m->ne, R = m->nrigid, N, g, u, e, i, k, p, nent;
-    int *adj_start, *adj, *fill, *idx;
+    int *adj_start, *adj, *idx;
     elastori__r *pos;
     elastori__nd_ctx nd;
     elastori__pattern_ctx pc;
@@ -2822,7 +2822,6 @@ static elastori_result elastori__sparse_analyse(elastori_model *m, elastori__are
        geometric nested dissection of the vertex graph (two vertices are adjacent when they
        share an edge or a hinge in the pattern). */
     adj_start = (int *)elastori__take(a, (size_t)V + 1, sizeof(int));
-    fill = (int *)elastori__take(a, (size_t)V + 1, sizeof(int));
     idx = (int *)elastori__take(a, (size_t)V, sizeof(int));
     pos = (elastori__r *)elastori__take(a, (size_t)3 * (size_t)V, sizeof(elastori__r));
     nd.rank = (int *)elastori__take(a, (size_t)V, sizeof(int));
@@ -2865,8 +2864,7 @@ static elastori_result elastori__sparse_analyse(elastori_model *m, elastori__are
     m->sp_map = (int *)elastori__take(a, (size_t)nent, sizeof(int));
     if (a->overflow) return ELASTORI_ERROR_BUFFER_TOO_SMALL;
     {
-        int *count = fill; /* reuse: needs N + 1 ints, may exceed G + 1 */
-        count = (int *)elastori__take(a, (size_t)N + 1, sizeof(int));
+        int *count = (int *)elastori__take(a, (size_t)N + 1, sizeof(int));
         if (a->overflow) return ELASTORI_ERROR_BUFFER_TOO_SMALL;
         for (k = 0; k <= N; ++k) count[k] = 0;
         pc.pinv = m->sp_pinv; pc.count = count + 1; pc.Ki = m->sp_Ki; pc.map = m->sp_map;
@@ -2975,6 +2973,14 @@ static elastori_result elastori__sparse_analyse(elastori_model *m, elastori__are
     return ELASTORI_OK;
 }
 
+/* Row r of C (full numbering) is a constraint now: not a support's equilibrium row, not the
+   anchor row of a vertex without an anchor. Inactive rows hold -1 on K's diagonal. */
+static int elastori__row_active(const elastori_model *m, int r) {
+    if (r < 3 * m->nv) return !m->support[r / 3];
+    if (r >= 3 * m->nv + m->ne && r < 6 * m->nv + m->ne) return m->anchor_of[(r - 3 * m->nv - m->ne) / 3] >= 0;
+    return 1;
+}
+
 /* Fills the values of P K P^T from the current blocks, supports and anchors. */
 static void elastori__sparse_values(elastori_model *m, elastori__r eps) {
     int u, p, k, l, e, i, q, slot = 0, N = m->sp_N;
@@ -2983,13 +2989,7 @@ static void elastori__sparse_values(elastori_model *m, elastori__r eps) {
     for (k = 0; k < N; ++k) {
         int var = m->sp_perm[k];
         elastori__r d = 1;
-        if (var >= m->n) {
-            int r = var - m->n;
-            int active = 1;
-            if (r < 3 * m->nv) active = !m->support[r / 3];
-            else if (r >= 3 * m->nv + m->ne && r < 6 * m->nv + m->ne) active = m->anchor_of[(r - 3 * m->nv - m->ne) / 3] >= 0;
-            d = active ? -eps : -1;
-        }
+        if (var >= m->n) d = elastori__row_active(m, var - m->n) ? -eps : -1;
         Kx[m->sp_Kp[k]] = d;
     }
     for (u = 0; u < m->nv; ++u)
@@ -3458,12 +3458,10 @@ static void elastori__project(elastori_model *m, const elastori__r *d0, elastori
    float label a contradiction: there the step itself carries ~1e-2 of rounding (eps = 1e-5
    makes K_eps's condition 1e5), while u is the large, accurate part of the solve. */
 static elastori__r elastori__sparse_contradiction_share(elastori_model *m, const elastori__r *full, const elastori__r *dz) {
-    int n = m->n, nv = m->nv, mr = elastori__full_rows(m), i;
+    int n = m->n, mr = elastori__full_rows(m), i;
     elastori__r *u = m->sp_rhs, un, ur = 0, cu, zn = elastori__vnorm(dz, n), rn = elastori__vnorm(full, mr), lb;
     for (i = 0; i < mr; ++i) {
-        int active = i < 3 * nv ? !m->support[i / 3]
-                   : i >= 3 * nv + m->ne && i < 6 * nv + m->ne ? m->anchor_of[(i - 3 * nv - m->ne) / 3] >= 0 : 1;
-        u[i] = active ? m->sp_y[n + i] : 0;
+        u[i] = elastori__row_active(m, i) ? m->sp_y[n + i] : 0;
         ur += u[i] * full[i];
     }
     un = elastori__vnorm(u, mr);
@@ -3679,7 +3677,8 @@ static int elastori__dense_contradiction_holds(elastori_model *m, elastori__r sh
 
 /* The constraints contradict each other when the least-squares step leaves more than `share`
    of the residual unexplained, the residual stays far above the tolerance, and the linear
-   solve reached its own tolerance (an inaccurate solve proves nothing: BUDGET_SPENT then). */
+   solve reached its own tolerance (an inaccurate solve proves nothing, BUDGET_SPENT then,
+   unless the sparse back-end proved the contradiction from its row part: sp_contradiction). */
 static int elastori__contradiction(elastori_model *m, elastori__r incons, elastori__r share, const elastori_info *info,
                                    const elastori_settings *s) {
     if (!elastori__stuck_far(info, s->tolerance)) return 0;

@@ -218,13 +218,7 @@ static void test_factor_reproduces_kkt(void) {
         elastori__ldl_solve(s.m, b, x);
         elastori__kkt_apply(s.m, x, kx);
         /* K_eps = K0 - eps on the active rows (inactive rows hold -1 in both) */
-        for (i = 0; i < N; ++i) {
-            int r = i - s.m->n, active = 1;
-            if (r < 0) continue;
-            if (r < 3 * s.m->nv) active = !s.m->support[r / 3];
-            else if (r >= 3 * s.m->nv + s.m->ne && r < 6 * s.m->nv + s.m->ne) active = s.m->anchor_of[(r - 3 * s.m->nv - s.m->ne) / 3] >= 0;
-            if (active) kx[i] -= eps * x[i];
-        }
+        for (i = s.m->n; i < N; ++i) if (elastori__row_active(s.m, i - s.m->n)) kx[i] -= eps * x[i];
         for (k = 0; k < N; ++k) {
             int p0 = s.m->sp_Kp[k], p1 = s.m->sp_Kp[k + 1];
             if (p1 - p0 > widest) widest = p1 - p0;
