@@ -677,25 +677,48 @@ static int elastori__all_finite(const elastori__r *v, int n) {
 }
 
 /* ---------------------------------------------------------------------------------------- */
-/* Memory: a bump arena over one block, with overflow-checked sizes                          */
+/* Memory: a bump arena over one block, with overflow-checked sizes. The model's arrays grow
+   from the bottom; a build step's scratch is taken from the top and given back when the step
+   ends. The solvers' workspace is laid out last, after every scratch is given back, so the
+   scratch costs nothing beyond the model's own size.                                        */
 /* ---------------------------------------------------------------------------------------- */
 
 typedef struct elastori__arena {
     unsigned char *base; /* NULL: only count */
     size_t size, used, peak;
+    size_t top;          /* scratch bytes taken from the top (a multiple of 8) */
     int overflow;
 } elastori__arena;
 
+static size_t elastori__align8(size_t x) { return (x + 7u) & ~(size_t)7u; }
+
+static void elastori__note_peak(elastori__arena *a) {
+    size_t now = elastori__align8(a->used) + a->top;
+    if (now > a->peak) a->peak = now;
+}
+
 static void *elastori__take(elastori__arena *a, size_t count, size_t elem) {
-    size_t start = (a->used + 7u) & ~(size_t)7u, bytes;
+    size_t start = elastori__align8(a->used), bytes;
     void *p;
-    if (start < a->used || (elem && count > ((size_t)-1 - start) / elem)) { a->overflow = 1; return NULL; }
+    if (start < a->used || (elem && count > ((size_t)-1 - start - a->top - 8u) / elem)) { a->overflow = 1; return NULL; }
     bytes = count * elem;
-    if (a->base && start + bytes > a->size) { a->overflow = 1; return NULL; }
+    if (a->base && start + bytes + a->top > (a->size & ~(size_t)7u)) { a->overflow = 1; return NULL; }
     p = a->base ? (void *)(a->base + start) : NULL;
     a->used = start + bytes;
-    if (a->used > a->peak) a->peak = a->used;
+    elastori__note_peak(a);
     return p;
+}
+
+/* Scratch from the top: valid until a->top is set back to what it was before. */
+static void *elastori__take_scratch(elastori__arena *a, size_t count, size_t elem) {
+    size_t bytes, top;
+    if (elem && count > ((size_t)-1 - a->top - elastori__align8(a->used) - 8u) / elem) { a->overflow = 1; return NULL; }
+    bytes = elastori__align8(count * elem);
+    top = a->top + bytes;
+    if (a->base && elastori__align8(a->used) + top > (a->size & ~(size_t)7u)) { a->overflow = 1; return NULL; }
+    a->top = top;
+    elastori__note_peak(a);
+    return a->base ? (void *)(a->base + ((a->size & ~(size_t)7u) - top)) : NULL;
 }
 
 /* ---------------------------------------------------------------------------------------- */
@@ -1052,8 +1075,8 @@ static elastori_result elastori__check_desc(const elastori_model_desc *d, elasto
     return ELASTORI_OK;
 }
 
-/* Lays out every array of the model in the arena; with a NULL base it only counts. The same
-   function sizes and builds, so the two cannot disagree. */
+/* Lays out the model's arrays in the arena; with a NULL base it only counts. The same
+   functions size and build, so the two cannot disagree. */
 static void elastori__layout(elastori_model *m, elastori__arena *a, int nv, int ne, int nt, int nh, int nrigid, int max_anchors,
                              elastori_solver solver) {
     int n = 3 * nv + ne + nrigid;
@@ -1076,6 +1099,16 @@ static void elastori__layout(elastori_model *m, elastori__arena *a, int nv, int 
     m->dragged = (unsigned char *)elastori__take(a, (size_t)nv, 1);
     m->drag_p = (elastori__r *)elastori__take(a, (size_t)3 * (size_t)nv, sizeof(elastori__r));
     m->z = (elastori__r *)elastori__take(a, (size_t)n, sizeof(elastori__r));
+    m->nv = nv; m->ne = ne; m->nrigid = nrigid;
+    m->n = n;
+    m->m_max = m_max;
+    m->solver = (int)solver;
+}
+
+/* The solvers' workspace: vectors over the unknowns and the rows, and each back-end's storage
+   (the sparse factor is laid out by its analysis). Not touched while the model is built. */
+static void elastori__layout_workspace(elastori_model *m, elastori__arena *a) {
+    int n = m->n, m_max = m->m_max, nv = m->nv;
     m->z_backup = (elastori__r *)elastori__take(a, (size_t)n, sizeof(elastori__r));
     m->z_keep = (elastori__r *)elastori__take(a, (size_t)n, sizeof(elastori__r));
     m->z_trial = (elastori__r *)elastori__take(a, (size_t)n, sizeof(elastori__r));
@@ -1083,11 +1116,8 @@ static void elastori__layout(elastori_model *m, elastori__arena *a, int nv, int 
     m->d0 = (elastori__r *)elastori__take(a, (size_t)n, sizeof(elastori__r));
     m->r = (elastori__r *)elastori__take(a, (size_t)m_max, sizeof(elastori__r));
     m->r_trial = (elastori__r *)elastori__take(a, (size_t)m_max, sizeof(elastori__r));
-    m->n = n;
-    m->m_max = m_max;
-    m->solver = (int)solver;
-    if (solver == ELASTORI_SOLVER_CG) {
-        size_t rows = (size_t)6 * (size_t)nv + (size_t)ne + (size_t)nrigid;
+    if (m->solver == ELASTORI_SOLVER_CG) {
+        size_t rows = (size_t)6 * (size_t)nv + (size_t)m->ne + (size_t)m->nrigid;
         m->cg_y = (elastori__r *)elastori__take(a, rows, sizeof(elastori__r));
         m->cg_r = (elastori__r *)elastori__take(a, rows, sizeof(elastori__r));
         m->cg_z = (elastori__r *)elastori__take(a, rows, sizeof(elastori__r));
@@ -1099,7 +1129,7 @@ static void elastori__layout(elastori_model *m, elastori__arena *a, int nv, int 
         m->cg_t = (elastori__r *)elastori__take(a, (size_t)n, sizeof(elastori__r));
         return;
     }
-    if (solver != ELASTORI_SOLVER_DENSE) return;
+    if (m->solver != ELASTORI_SOLVER_DENSE) return;
     /* dense back-end */
     if (n > 0 && (size_t)m_max > ((size_t)-1) / sizeof(elastori__r) / (size_t)n) { a->overflow = 1; return; }
     m->CT = (elastori__r *)elastori__take(a, (size_t)n * (size_t)m_max, sizeof(elastori__r));
@@ -1134,6 +1164,7 @@ static elastori_result elastori__size_bound(const elastori_model_desc *desc, siz
     /* edges <= half-edges, interior edges <= half-edges / 2: an upper bound for any mesh */
     elastori__layout(&tmp, &a, desc->vertex_count, (int)c.nhalf, (int)c.nt, (int)(c.nhalf / 2),
                      (int)(c.nrigid_max < c.nhalf / 2 ? c.nrigid_max : c.nhalf / 2), elastori__max_anchors(desc), desc->solver);
+    elastori__layout_workspace(&tmp, &a);
     scratch = (size_t)(desc->vertex_count + 1) * sizeof(int) * 2 + (size_t)c.nhalf * (sizeof(elastori__half) + sizeof(int)) + 64;
     {
         /* Jacobian blocks: vertex pairs <= V + 2 E + 2 H (edges both ways, wing pairs of hinges) */
@@ -1193,13 +1224,13 @@ static elastori_result elastori__build(const elastori_model_desc *d, elastori_mo
     unsigned char *side;
     elastori__r ksum = 0, lsum = 0;
     int kcount = 0;
-    /* first pass: topology, in scratch taken from the arena */
-    bucket_start = (int *)elastori__take(a, (size_t)nv + 2, sizeof(int));
-    half = (elastori__half *)elastori__take(a, (size_t)nhalf, sizeof(elastori__half));
-    edge_of_half = (int *)elastori__take(a, (size_t)nhalf, sizeof(int));
-    side = (unsigned char *)elastori__take(a, (size_t)nhalf, 1);
+    /* first pass: topology, in scratch taken from the arena's top */
+    bucket_start = (int *)elastori__take_scratch(a, (size_t)nv + 2, sizeof(int));
+    half = (elastori__half *)elastori__take_scratch(a, (size_t)nhalf, sizeof(elastori__half));
+    edge_of_half = (int *)elastori__take_scratch(a, (size_t)nhalf, sizeof(int));
+    side = (unsigned char *)elastori__take_scratch(a, (size_t)nhalf, 1);
     {
-        int *tri_tmp = (int *)elastori__take(a, (size_t)3 * (size_t)nt, sizeof(int));
+        int *tri_tmp = (int *)elastori__take_scratch(a, (size_t)3 * (size_t)nt, sizeof(int));
         int *first_edge_half; /* per edge: one half-edge, to recover its triangles */
         if (a->overflow) return elastori__fail(err, ELASTORI_ERROR_BUFFER_TOO_SMALL, "model: buffer of %lu bytes is too small", (unsigned long)a->size);
         elastori__triangulate(d, tri_tmp, side);
@@ -1227,7 +1258,7 @@ static elastori_result elastori__build(const elastori_model_desc *d, elastori_mo
             }
         }
         /* count triangles per edge, check manifoldness and orientation */
-        first_edge_half = (int *)elastori__take(a, (size_t)ne * 2, sizeof(int));
+        first_edge_half = (int *)elastori__take_scratch(a, (size_t)ne * 2, sizeof(int));
         if (a->overflow) return elastori__fail(err, ELASTORI_ERROR_BUFFER_TOO_SMALL, "model: buffer of %lu bytes is too small", (unsigned long)a->size);
         for (e = 0; e < 2 * ne; ++e) first_edge_half[e] = -1;
         nh = 0;
@@ -1250,8 +1281,8 @@ static elastori_result elastori__build(const elastori_model_desc *d, elastori_mo
         /* the final layout needs counts: copy what we need out of the scratch first */
         {
             /* is an edge a polygon side? (any of its half-edges) and its kind */
-            unsigned char *is_side_edge = (unsigned char *)elastori__take(a, (size_t)ne, 1);
-            int *ov_kind = (int *)elastori__take(a, (size_t)ne, sizeof(int)); /* override index or -1 */
+            unsigned char *is_side_edge = (unsigned char *)elastori__take_scratch(a, (size_t)ne, 1);
+            int *ov_kind = (int *)elastori__take_scratch(a, (size_t)ne, sizeof(int)); /* override index or -1 */
             if (a->overflow) return elastori__fail(err, ELASTORI_ERROR_BUFFER_TOO_SMALL, "model: buffer of %lu bytes is too small", (unsigned long)a->size);
             memset(is_side_edge, 0, (size_t)ne);
             for (i = 0; i < nhalf; ++i) if (half[i].is_side) is_side_edge[edge_of_half[i]] = 1;
@@ -1264,7 +1295,7 @@ static elastori_result elastori__build(const elastori_model_desc *d, elastori_mo
             }
             /* final kinds decide the number of rigid hinges */
             {
-                elastori_edge_kind *kind_tmp = (elastori_edge_kind *)elastori__take(a, (size_t)ne, sizeof(elastori_edge_kind));
+                elastori_edge_kind *kind_tmp = (elastori_edge_kind *)elastori__take_scratch(a, (size_t)ne, sizeof(elastori_edge_kind));
                 if (a->overflow) return elastori__fail(err, ELASTORI_ERROR_BUFFER_TOO_SMALL, "model: buffer of %lu bytes is too small", (unsigned long)a->size);
                 for (e = 0; e < ne; ++e) {
                     elastori_edge_kind k;
@@ -1285,8 +1316,6 @@ static elastori_result elastori__build(const elastori_model_desc *d, elastori_mo
                     kind_tmp[e] = k;
                     if (k == ELASTORI_EDGE_RIGID) nrigid++;
                 }
-                /* The model's arrays go after the scratch, which stays allocated (the arena has
-                   no free): about 40 bytes per triangle, small next to either solver's storage. */
                 elastori__layout(m, a, nv, ne, nt, nh, nrigid, elastori__max_anchors(d), d->solver);
                 if (a->overflow) return elastori__fail(err, ELASTORI_ERROR_BUFFER_TOO_SMALL, "model: buffer of %lu bytes is too small", (unsigned long)a->size);
                 m->nv = nv; m->ne = ne; m->nt = nt; m->nh = nh; m->nrigid = nrigid; m->max_anchors = elastori__max_anchors(d);
@@ -1325,6 +1354,7 @@ static elastori_result elastori__build(const elastori_model_desc *d, elastori_mo
             }
         }
     }
+    a->top = 0; /* the topology's scratch is given back */
     /* rest geometry: lbar, origin, internal coordinates, zero-length and zero-area checks */
     {
         elastori__r *x = m->z, cen[3] = {0, 0, 0}, p[3];
@@ -1381,6 +1411,8 @@ static elastori_result elastori__build(const elastori_model_desc *d, elastori_mo
         if (res != ELASTORI_OK)
             return elastori__fail(err, res, "model: the sparse factor would exceed 2^31 entries (the matrix-free back-end needs no factor)");
     }
+    elastori__layout_workspace(m, a);
+    if (a->overflow) return elastori__fail(err, ELASTORI_ERROR_BUFFER_TOO_SMALL, "model: buffer of %lu bytes is too small", (unsigned long)a->size);
     if (m->cg_y) memset(m->cg_y, 0, ((size_t)6 * (size_t)m->nv + (size_t)m->ne + (size_t)m->nrigid) * sizeof(elastori__r));
     m->cg_iterations_cap = 20000;
     return ELASTORI_OK;
@@ -1811,15 +1843,16 @@ static int elastori__block_index(const elastori_model *m, int u, int v) {
 /* Neighbour lists (self included) and the block index tables of edges and hinges. Scratch:
    one mark per vertex. */
 static elastori_result elastori__build_blocks(elastori_model *m, elastori__arena *a) {
-    int *mark = (int *)elastori__take(a, (size_t)m->nv, sizeof(int));
+    size_t top = a->top;
+    int *mark = (int *)elastori__take_scratch(a, (size_t)m->nv, sizeof(int));
     int u, e, h, i, j, total = 0;
     if (a->overflow) return ELASTORI_ERROR_BUFFER_TOO_SMALL;
     /* neighbours of u: u, the ends of its edges, the four vertices of each hinge it is on. Two
        passes over vertex-incident lists built by counting. */
     {
-        int *inc_start = (int *)elastori__take(a, (size_t)m->nv + 1, sizeof(int));
-        int *inc = (int *)elastori__take(a, (size_t)4 * (size_t)m->nh + (size_t)2 * (size_t)m->ne + 1, sizeof(int));
-        int *fill = (int *)elastori__take(a, (size_t)m->nv + 1, sizeof(int));
+        int *inc_start = (int *)elastori__take_scratch(a, (size_t)m->nv + 1, sizeof(int));
+        int *inc = (int *)elastori__take_scratch(a, (size_t)4 * (size_t)m->nh + (size_t)2 * (size_t)m->ne + 1, sizeof(int));
+        int *fill = (int *)elastori__take_scratch(a, (size_t)m->nv + 1, sizeof(int));
         if (a->overflow) return ELASTORI_ERROR_BUFFER_TOO_SMALL;
         /* incidence: entries >= 0 are hinges, < 0 are edges (-1 - e) */
         memset(inc_start, 0, ((size_t)m->nv + 1) * sizeof(int));
@@ -1887,6 +1920,7 @@ static elastori_result elastori__build_blocks(elastori_model *m, elastori__arena
         for (i = 0; i < 4; ++i)
             for (j = 0; j < 4; ++j)
                 m->hinge_blk[16 * h + 4 * i + j] = elastori__hinge_in_pattern(m, h) ? elastori__block_index(m, m->hinge[h].v[i], m->hinge[h].v[j]) : -1;
+    a->top = top;
     return ELASTORI_OK;
 }
 
@@ -2814,6 +2848,7 @@ static elastori_result elastori__sparse_analyse(elastori_model *m, elastori__are
     elastori__r *pos;
     elastori__nd_ctx nd;
     elastori__pattern_ctx pc;
+    size_t top = a->top;
     N = m->n + 6 * V + E + R;
     m->sp_N = N;
     /* Order: every anchor row, edge group (w_e, L_e) and rigid group (mu, rigid row) first:
@@ -2821,17 +2856,17 @@ static elastori_result elastori__sparse_analyse(elastori_model *m, elastori__are
        adds no fill beyond the vertex graph. Then the vertex groups (x_u, equilibrium of u) in
        geometric nested dissection of the vertex graph (two vertices are adjacent when they
        share an edge or a hinge in the pattern). */
-    adj_start = (int *)elastori__take(a, (size_t)V + 1, sizeof(int));
-    idx = (int *)elastori__take(a, (size_t)V, sizeof(int));
-    pos = (elastori__r *)elastori__take(a, (size_t)3 * (size_t)V, sizeof(elastori__r));
-    nd.rank = (int *)elastori__take(a, (size_t)V, sizeof(int));
-    nd.cut_left = (int *)elastori__take(a, (size_t)V + 2, sizeof(int));
-    nd.cut_right = (int *)elastori__take(a, (size_t)V + 2, sizeof(int));
-    nd.scratch = (int *)elastori__take(a, (size_t)V, sizeof(int));
-    nd.out = (int *)elastori__take(a, (size_t)V, sizeof(int));
+    adj_start = (int *)elastori__take_scratch(a, (size_t)V + 1, sizeof(int));
+    idx = (int *)elastori__take_scratch(a, (size_t)V, sizeof(int));
+    pos = (elastori__r *)elastori__take_scratch(a, (size_t)3 * (size_t)V, sizeof(elastori__r));
+    nd.rank = (int *)elastori__take_scratch(a, (size_t)V, sizeof(int));
+    nd.cut_left = (int *)elastori__take_scratch(a, (size_t)V + 2, sizeof(int));
+    nd.cut_right = (int *)elastori__take_scratch(a, (size_t)V + 2, sizeof(int));
+    nd.scratch = (int *)elastori__take_scratch(a, (size_t)V, sizeof(int));
+    nd.out = (int *)elastori__take_scratch(a, (size_t)V, sizeof(int));
     if (a->overflow) return ELASTORI_ERROR_BUFFER_TOO_SMALL;
     for (u = 0; u <= V; ++u) adj_start[u] = m->nb_start[u] - u; /* the lists without self */
-    adj = (int *)elastori__take(a, (size_t)adj_start[V] + 1, sizeof(int));
+    adj = (int *)elastori__take_scratch(a, (size_t)adj_start[V] + 1, sizeof(int));
     if (a->overflow) return ELASTORI_ERROR_BUFFER_TOO_SMALL;
     for (u = 0; u < V; ++u) {
         int c = adj_start[u];
@@ -2864,7 +2899,7 @@ static elastori_result elastori__sparse_analyse(elastori_model *m, elastori__are
     m->sp_map = (int *)elastori__take(a, (size_t)nent, sizeof(int));
     if (a->overflow) return ELASTORI_ERROR_BUFFER_TOO_SMALL;
     {
-        int *count = (int *)elastori__take(a, (size_t)N + 1, sizeof(int));
+        int *count = (int *)elastori__take_scratch(a, (size_t)N + 1, sizeof(int));
         if (a->overflow) return ELASTORI_ERROR_BUFFER_TOO_SMALL;
         for (k = 0; k <= N; ++k) count[k] = 0;
         pc.pinv = m->sp_pinv; pc.count = count + 1; pc.Ki = m->sp_Ki; pc.map = m->sp_map;
@@ -2970,6 +3005,7 @@ static elastori_result elastori__sparse_analyse(elastori_model *m, elastori__are
     m->sp_save = (elastori__r *)elastori__take(a, (size_t)m->n, sizeof(elastori__r));
     m->sp_g = (elastori__r *)elastori__take(a, (size_t)m->n, sizeof(elastori__r));
     if (a->overflow) return ELASTORI_ERROR_BUFFER_TOO_SMALL;
+    a->top = top;
     return ELASTORI_OK;
 }
 
