@@ -758,8 +758,9 @@ struct elastori_model {
     elastori__r scale;       /* force-density scale s of the current state */
     /* Jacobian blocks (see the Jacobian section) */
     int *nb_start, *nb, nnb;
+    int *nb_blk, nblk;         /* per neighbour entry: its stored block, or -1 - the block stored transposed */
     int *vedge_start, *vedge;  /* edges at each vertex */
-    int *edge_blk, *hinge_blk;
+    int *edge_blk, *hinge_blk; /* stored blocks: (u,u), (v,v), (u,v) of each edge; the 10 pairs a <= b of each hinge */
     elastori__r *xblk, *wvec, *lvec, *gvec;
     /* workspace */
     elastori__r *z_backup, *z_keep, *z_trial, *r, *r_trial, *dz, *d0;
@@ -1170,8 +1171,8 @@ static elastori_result elastori__size_bound(const elastori_model_desc *desc, siz
         /* Jacobian blocks: vertex pairs <= V + 2 E + 2 H (edges both ways, wing pairs of hinges) */
         size_t V = (size_t)desc->vertex_count, E = (size_t)c.nhalf, H = (size_t)c.nhalf / 2, R = (size_t)c.nrigid_max;
         size_t nnb = V + 3 * E;
-        scratch += (4 * V + 4 * H + 4 * E + 8) * sizeof(int) + nnb * (sizeof(int) + 9 * sizeof(elastori__r)) +
-                   (4 * E + 16 * H) * sizeof(int) + (3 * E + 12 * R + 12) * sizeof(elastori__r) + 64;
+        scratch += (4 * V + 4 * H + 4 * E + 8) * sizeof(int) + nnb * (2 * sizeof(int) + 9 * sizeof(elastori__r)) +
+                   (3 * E + 10 * H) * sizeof(int) + (3 * E + 12 * R + 12) * sizeof(elastori__r) + 64;
     }
     if (a.overflow || a.used > ((size_t)-1) - scratch) return elastori__fail(err, ELASTORI_ERROR_INVALID_MESH, "model_size: size overflows");
     *bytes = a.used + scratch;
@@ -1641,7 +1642,7 @@ ELASTORI_DEF elastori_result elastori_set_stiffness(elastori_model *m, int e, el
     if (e < 0 || e >= m->ne) return elastori__model_fail(m, ELASTORI_ERROR_INVALID_ARGUMENT, "set_stiffness: edge %d out of range [0, %d)", e, m->ne);
     if (!elastori__finite(k) || k < 0) return elastori__model_fail(m, ELASTORI_ERROR_INVALID_ARGUMENT, "set_stiffness: edge %d: stiffness must be finite and >= 0", e);
     if (m->edge_kind[e] == ELASTORI_EDGE_BOUNDARY) return elastori__model_fail(m, ELASTORI_ERROR_INVALID_ARGUMENT, "set_stiffness: edge %d is a boundary edge", e);
-    if (k > 0 && m->hinge_blk[16 * m->edge_hinge[e]] < 0)
+    if (k > 0 && m->hinge_blk[10 * m->edge_hinge[e]] < 0)
         return elastori__model_fail(m, ELASTORI_ERROR_CAPACITY,
                                     "set_stiffness: edge %d was free when the sparse model was created, so its hinge has no place in the factor; create it with a positive stiffness", e);
     m->edge_k[e] = k;
@@ -1822,7 +1823,9 @@ static void elastori__residual_at(const elastori_model *m, const elastori__r *z,
 /* every back-end reads: a 3x3 block d(F_u)/d(x_v) for each pair of vertices that share an   */
 /* edge or a hinge, the edge vectors (x_v - x_u) (dF/dw, eq. 12; over l0 they are dL/dx,    */
 /* eq. 13, of the equilibrated length rows), and the angle gradients of the rigid hinges     */
-/* (dF/dmu and the rigid rows).                                                              */
+/* (dF/dmu and the rigid rows). d(F_v)/d(x_u) is the transpose of d(F_u)/d(x_v) (the        */
+/* bending forces are an energy's gradient, the axial ones w (x_v - x_u)): one block is       */
+/* stored per pair, for the lower-numbered vertex's rows.                                     */
 /* The pattern is fixed for the model's life: supports and anchors only switch rows on/off.  */
 /* ---------------------------------------------------------------------------------------- */
 
@@ -1838,6 +1841,18 @@ static int elastori__block_index(const elastori_model *m, int u, int v) {
     int p;
     for (p = m->nb_start[u]; p < m->nb_start[u + 1]; ++p) if (m->nb[p] == v) return p;
     return -1;
+}
+
+/* The stored block of the pair {u, v} (its rows are the lower-numbered vertex's). */
+static int elastori__stored_block(const elastori_model *m, int u, int v) {
+    int b = m->nb_blk[elastori__block_index(m, u, v)];
+    return b >= 0 ? b : -1 - b;
+}
+
+/* Entry (k, l) of d(F_u)/d(x_v), v = nb[p] the p-th neighbour entry of u. */
+static elastori__r elastori__block_entry(const elastori_model *m, int p, int k, int l) {
+    int b = m->nb_blk[p];
+    return b >= 0 ? m->xblk[9 * b + 3 * k + l] : m->xblk[9 * (-1 - b) + 3 * l + k];
 }
 
 /* Neighbour lists (self included) and the block index tables of edges and hinges. Scratch:
@@ -1904,22 +1919,33 @@ static elastori_result elastori__build_blocks(elastori_model *m, elastori__arena
     for (e = 0; e < m->ne; ++e) { m->vedge_start[m->edge_v[2 * e] + 1]++; m->vedge_start[m->edge_v[2 * e + 1] + 1]++; }
     for (u = 0; u < m->nv; ++u) { m->vedge_start[u + 1] += m->vedge_start[u]; mark[u] = m->vedge_start[u]; }
     for (e = 0; e < m->ne; ++e) { m->vedge[mark[m->edge_v[2 * e]]++] = e; m->vedge[mark[m->edge_v[2 * e + 1]]++] = e; }
-    m->edge_blk = (int *)elastori__take(a, (size_t)4 * (size_t)m->ne, sizeof(int));
-    m->hinge_blk = (int *)elastori__take(a, (size_t)16 * (size_t)m->nh, sizeof(int));
-    m->xblk = (elastori__r *)elastori__take(a, (size_t)9 * (size_t)total, sizeof(elastori__r));
+    /* one stored block per pair: u's own entry for v >= u, v's entry (transposed) for v < u */
+    m->nb_blk = (int *)elastori__take(a, (size_t)total, sizeof(int));
+    if (a->overflow) return ELASTORI_ERROR_BUFFER_TOO_SMALL;
+    m->nblk = 0;
+    for (u = 0; u < m->nv; ++u) {
+        int p;
+        for (p = m->nb_start[u]; p < m->nb_start[u + 1]; ++p)
+            m->nb_blk[p] = m->nb[p] >= u ? m->nblk++ : -1 - m->nb_blk[elastori__block_index(m, m->nb[p], u)];
+    }
+    m->edge_blk = (int *)elastori__take(a, (size_t)3 * (size_t)m->ne, sizeof(int));
+    m->hinge_blk = (int *)elastori__take(a, (size_t)10 * (size_t)m->nh, sizeof(int));
+    m->xblk = (elastori__r *)elastori__take(a, (size_t)9 * (size_t)m->nblk, sizeof(elastori__r));
     m->wvec = (elastori__r *)elastori__take(a, (size_t)3 * (size_t)m->ne, sizeof(elastori__r));
     m->lvec = (elastori__r *)elastori__take(a, (size_t)3 * (size_t)m->ne, sizeof(elastori__r));
     m->gvec = (elastori__r *)elastori__take(a, (size_t)12 * (size_t)(m->nrigid > 0 ? m->nrigid : 1), sizeof(elastori__r));
     if (a->overflow) return ELASTORI_ERROR_BUFFER_TOO_SMALL;
     for (e = 0; e < m->ne; ++e) {
         int p = m->edge_v[2 * e], q = m->edge_v[2 * e + 1];
-        m->edge_blk[4 * e] = elastori__block_index(m, p, p); m->edge_blk[4 * e + 1] = elastori__block_index(m, p, q);
-        m->edge_blk[4 * e + 2] = elastori__block_index(m, q, p); m->edge_blk[4 * e + 3] = elastori__block_index(m, q, q);
+        m->edge_blk[3 * e] = elastori__stored_block(m, p, p); m->edge_blk[3 * e + 1] = elastori__stored_block(m, q, q);
+        m->edge_blk[3 * e + 2] = elastori__stored_block(m, p, q);
     }
-    for (h = 0; h < m->nh; ++h)
+    for (h = 0; h < m->nh; ++h) {
+        int slot = 10 * h;
         for (i = 0; i < 4; ++i)
-            for (j = 0; j < 4; ++j)
-                m->hinge_blk[16 * h + 4 * i + j] = elastori__hinge_in_pattern(m, h) ? elastori__block_index(m, m->hinge[h].v[i], m->hinge[h].v[j]) : -1;
+            for (j = i; j < 4; ++j, ++slot)
+                m->hinge_blk[slot] = elastori__hinge_in_pattern(m, h) ? elastori__stored_block(m, m->hinge[h].v[i], m->hinge[h].v[j]) : -1;
+    }
     a->top = top;
     return ELASTORI_OK;
 }
@@ -1927,16 +1953,16 @@ static elastori_result elastori__build_blocks(elastori_model *m, elastori__arena
 /* Evaluates every block of C at state z. */
 static void elastori__jacobian_blocks(elastori_model *m, const elastori__r *z) {
     const elastori__r *x = z, *w = z + 3 * m->nv, *mu = z + 3 * m->nv + m->ne;
-    int e, i, k, a, b, p, q;
-    memset(m->xblk, 0, (size_t)9 * (size_t)m->nnb * sizeof(elastori__r));
+    int e, i, k, a, b, p, q, slot;
+    memset(m->xblk, 0, (size_t)9 * (size_t)m->nblk * sizeof(elastori__r));
     /* axial terms: F_u += w (x_v - x_u), F_v -= w (x_v - x_u) (eq. 16) */
     for (e = 0; e < m->ne; ++e) {
-        const int *bk = m->edge_blk + 4 * e;
+        const int *bk = m->edge_blk + 3 * e;
         elastori__sub(m->wvec + 3 * e, x + 3 * m->edge_v[2 * e + 1], x + 3 * m->edge_v[2 * e]);
         for (k = 0; k < 3; ++k) m->lvec[3 * e + k] = m->wvec[3 * e + k] / m->l0[e];
         for (k = 0; k < 3; ++k) {
-            m->xblk[9 * bk[0] + 4 * k] -= w[e]; m->xblk[9 * bk[1] + 4 * k] += w[e];
-            m->xblk[9 * bk[2] + 4 * k] += w[e]; m->xblk[9 * bk[3] + 4 * k] -= w[e];
+            m->xblk[9 * bk[0] + 4 * k] -= w[e]; m->xblk[9 * bk[1] + 4 * k] -= w[e];
+            m->xblk[9 * bk[2] + 4 * k] += w[e];
         }
     }
     /* hinges: F += M g, dF/dx = dM/dx g^T + M H; dM/dx = -s k c g for springs, dF/dmu = g */
@@ -1952,11 +1978,16 @@ static void elastori__jacobian_blocks(elastori_model *m, const elastori__r *z) {
             dM = 0; M = mu[i - m->nactive];
             memcpy(m->gvec + 12 * (i - m->nactive), g, sizeof g);
         }
-        for (a = 0; a < 4; ++a)
-            for (b = 0; b < 4; ++b) {
-                elastori__r *blk = m->xblk + 9 * m->hinge_blk[16 * h + 4 * a + b];
+        for (a = 0, slot = 10 * h; a < 4; ++a)
+            for (b = a; b < 4; ++b, ++slot) {
+                /* rows of the lower-numbered vertex; (b, a) too if a wing meets itself */
+                elastori__r *blk = m->xblk + 9 * m->hinge_blk[slot];
+                int r = hg->v[a] <= hg->v[b] ? a : b, c = r == a ? b : a, twice = a != b && hg->v[a] == hg->v[b];
                 for (p = 0; p < 3; ++p)
-                    for (q = 0; q < 3; ++q) blk[3 * p + q] += dM * g[3 * a + p] * g[3 * b + q] + M * H[(3 * a + p) * 12 + 3 * b + q];
+                    for (q = 0; q < 3; ++q) {
+                        blk[3 * p + q] += dM * g[3 * r + p] * g[3 * c + q] + M * H[(3 * r + p) * 12 + 3 * c + q];
+                        if (twice) blk[3 * p + q] += dM * g[3 * c + p] * g[3 * r + q] + M * H[(3 * c + p) * 12 + 3 * r + q];
+                    }
             }
     }
 }
@@ -1970,7 +2001,7 @@ static void elastori__dense_from_blocks(const elastori_model *m, elastori__r *CT
         if (m->support[u]) continue;
         for (p = m->nb_start[u]; p < m->nb_start[u + 1]; ++p)
             for (k = 0; k < 3; ++k)
-                for (i = 0; i < 3; ++i) CT[(size_t)(row + k) * ld + (size_t)(3 * m->nb[p] + i)] = m->xblk[9 * p + 3 * k + i];
+                for (i = 0; i < 3; ++i) CT[(size_t)(row + k) * ld + (size_t)(3 * m->nb[p] + i)] = elastori__block_entry(m, p, k, i);
         row += 3;
     }
     {
@@ -2016,8 +2047,15 @@ static void elastori__apply_C(const elastori_model *m, const elastori__r *v, ela
     for (u = 0; u < nv; ++u) {
         if (m->support[u]) continue;
         for (p = m->nb_start[u]; p < m->nb_start[u + 1]; ++p) {
-            const elastori__r *blk = m->xblk + 9 * p, *vx = v + 3 * m->nb[p];
-            for (k = 0; k < 3; ++k) yeq[3 * u + k] += blk[3 * k] * vx[0] + blk[3 * k + 1] * vx[1] + blk[3 * k + 2] * vx[2];
+            int bk = m->nb_blk[p];
+            const elastori__r *vx = v + 3 * m->nb[p];
+            if (bk >= 0) {
+                const elastori__r *blk = m->xblk + 9 * bk;
+                for (k = 0; k < 3; ++k) yeq[3 * u + k] += blk[3 * k] * vx[0] + blk[3 * k + 1] * vx[1] + blk[3 * k + 2] * vx[2];
+            } else {
+                const elastori__r *blk = m->xblk + 9 * (-1 - bk);
+                for (k = 0; k < 3; ++k) yeq[3 * u + k] += blk[k] * vx[0] + blk[3 + k] * vx[1] + blk[6 + k] * vx[2];
+            }
         }
     }
     for (e = 0; e < m->ne; ++e) {
@@ -2050,10 +2088,15 @@ static void elastori__apply_CT(const elastori_model *m, const elastori__r *y, el
     for (u = 0; u < nv; ++u) {
         if (m->support[u]) continue;
         for (p = m->nb_start[u]; p < m->nb_start[u + 1]; ++p) {
-            const elastori__r *blk = m->xblk + 9 * p;
+            int bk = m->nb_blk[p];
+            const elastori__r *yu = yeq + 3 * u;
             elastori__r *vx = v + 3 * m->nb[p];
-            for (k = 0; k < 3; ++k) {
-                vx[0] += blk[3 * k] * yeq[3 * u + k]; vx[1] += blk[3 * k + 1] * yeq[3 * u + k]; vx[2] += blk[3 * k + 2] * yeq[3 * u + k];
+            if (bk >= 0) {
+                const elastori__r *blk = m->xblk + 9 * bk;
+                for (k = 0; k < 3; ++k) vx[k] += blk[k] * yu[0] + blk[3 + k] * yu[1] + blk[6 + k] * yu[2];
+            } else {
+                const elastori__r *blk = m->xblk + 9 * (-1 - bk);
+                for (k = 0; k < 3; ++k) vx[k] += blk[3 * k] * yu[0] + blk[3 * k + 1] * yu[1] + blk[3 * k + 2] * yu[2];
             }
         }
     }
@@ -3031,7 +3074,7 @@ static void elastori__sparse_values(elastori_model *m, elastori__r eps) {
     for (u = 0; u < m->nv; ++u)
         for (p = m->nb_start[u]; p < m->nb_start[u + 1]; ++p)
             for (k = 0; k < 3; ++k)
-                for (l = 0; l < 3; ++l, ++slot) Kx[map[slot]] = m->support[u] ? 0 : m->xblk[9 * p + 3 * k + l];
+                for (l = 0; l < 3; ++l, ++slot) Kx[map[slot]] = m->support[u] ? 0 : elastori__block_entry(m, p, k, l);
     for (e = 0; e < m->ne; ++e) {
         int a = m->edge_v[2 * e], b = m->edge_v[2 * e + 1];
         const elastori__r *dv = m->wvec + 3 * e, *lv = m->lvec + 3 * e;
@@ -3247,7 +3290,7 @@ static void elastori__cg_row_norms(elastori_model *m) {
     for (u = 0; u < nv; ++u)
         for (p = m->nb_start[u]; p < m->nb_start[u + 1]; ++p)
             for (k = 0; k < 3; ++k)
-                for (l = 0; l < 3; ++l) d[3 * u + k] += m->xblk[9 * p + 3 * k + l] * m->xblk[9 * p + 3 * k + l];
+                for (l = 0; l < 3; ++l) { elastori__r c = elastori__block_entry(m, p, k, l); d[3 * u + k] += c * c; }
     for (e = 0; e < m->ne; ++e) {
         const elastori__r *dv = m->wvec + 3 * e;
         for (k = 0; k < 3; ++k) { d[3 * m->edge_v[2 * e] + k] += dv[k] * dv[k]; d[3 * m->edge_v[2 * e + 1] + k] += dv[k] * dv[k]; }
@@ -3711,14 +3754,20 @@ static int elastori__dense_contradiction_holds(elastori_model *m, elastori__r sh
     return elastori__dense_min_norm(m, m->r_trial, m->z_trial) > share; /* scratch: the step m->dz is kept */
 }
 
-/* The constraints contradict each other when the least-squares step leaves more than `share`
-   of the residual unexplained, the residual stays far above the tolerance, and the linear
-   solve reached its own tolerance (an inaccurate solve proves nothing, BUDGET_SPENT then,
-   unless the sparse back-end proved the contradiction from its row part: sp_contradiction). */
-static int elastori__contradiction(elastori_model *m, elastori__r incons, elastori__r share, const elastori_info *info,
+/* The constraints contradict each other when the residual stays far above the tolerance and
+   the least-squares step leaves unexplained more than half of it where the correction stopped
+   (at_exit), or all but a thousandth of it at any iteration. That share is measured when the
+   linear solve reached its own tolerance; an inaccurate solve proves nothing (BUDGET_SPENT
+   then) unless the sparse back-end proved a lower bound from its row part (sp_contradiction).
+   A proven bound underestimates the share: at an exit a tenth suffices (a tenth of a residual
+   above sqrt(tolerance) is no rounding; stuck feasible scenes prove 0, contradicting anchors
+   0.44-0.88 in float, measured). */
+#define ELASTORI__PROVEN_SHARE 0.1
+static int elastori__contradiction(elastori_model *m, elastori__r incons, int at_exit, const elastori_info *info,
                                    const elastori_settings *s) {
+    elastori__r share = at_exit ? (elastori__r)0.5 : (elastori__r)0.999;
     if (!elastori__stuck_far(info, s->tolerance)) return 0;
-    if (m->solve_stalled) return m->sp_contradiction > share; /* sparse: proven without the step */
+    if (m->solve_stalled) return m->sp_contradiction > (at_exit ? (elastori__r)ELASTORI__PROVEN_SHARE : share);
     return incons > share && (m->solver != ELASTORI_SOLVER_DENSE || elastori__dense_contradiction_holds(m, share));
 }
 
@@ -3775,7 +3824,7 @@ static elastori_status elastori__correct(elastori_model *m, const elastori_setti
         if (elastori__out_of_time(m)) return ELASTORI_STATUS_BUDGET_SPENT;
         /* contradicting constraints leave a residual far above the tolerance; a tiny one that
            will not go away is the rounding floor of a nearly singular C (a flat sheet) */
-        if (it >= s->max_newton) return elastori__contradiction(m, incons, (elastori__r)0.5, info, s) ? ELASTORI_STATUS_INFEASIBLE : ELASTORI_STATUS_BUDGET_SPENT;
+        if (it >= s->max_newton) return elastori__contradiction(m, incons, 1, info, s) ? ELASTORI_STATUS_INFEASIBLE : ELASTORI_STATUS_BUDGET_SPENT;
         rnorm = elastori__vnorm(m->r, rows);
         info->rank = elastori__factor(m, m->z, s->rank_tolerance);
         if (info->rank == -2) return ELASTORI_STATUS_NON_FINITE;
@@ -3787,7 +3836,7 @@ static elastori_status elastori__correct(elastori_model *m, const elastori_setti
         if (!elastori__all_finite(m->dz, n)) return ELASTORI_STATUS_NON_FINITE;
         /* the residual is (almost) orthogonal to the range of C: a least-squares stationary
            point, not a solution. The constraints contradict each other. */
-        if (elastori__contradiction(m, incons, (elastori__r)0.999, info, s)) return ELASTORI_STATUS_INFEASIBLE;
+        if (elastori__contradiction(m, incons, 0, info, s)) return ELASTORI_STATUS_INFEASIBLE;
         for (tries = 0; tries < 12; ++tries, t /= 2) {
             for (i = 0; i < n; ++i) m->z_trial[i] = m->z[i] + t * m->dz[i];
             elastori__residual_at(m, m->z_trial, m->r_trial, F);
@@ -3797,13 +3846,13 @@ static elastori_status elastori__correct(elastori_model *m, const elastori_setti
         if (!(trial_norm < rnorm)) {
             /* no decrease along the Newton direction: rounding floor or a contradiction */
             m->newton_stuck = 1;
-            return elastori__contradiction(m, incons, (elastori__r)0.5, info, s) ? ELASTORI_STATUS_INFEASIBLE : ELASTORI_STATUS_BUDGET_SPENT;
+            return elastori__contradiction(m, incons, 1, info, s) ? ELASTORI_STATUS_INFEASIBLE : ELASTORI_STATUS_BUDGET_SPENT;
         }
         /* an inaccurate solve (stalled refinement or Krylov budget) is not minimum-norm: its
            step may carry a large null-space part, so it is taken only when it pays well */
         if (m->solve_stalled && !(trial_norm < (elastori__r)0.5 * rnorm)) {
             m->newton_stuck = m->solver != ELASTORI_SOLVER_CG; /* CG: its iteration budget ran out */
-            return elastori__contradiction(m, incons, (elastori__r)0.5, info, s) ? ELASTORI_STATUS_INFEASIBLE : ELASTORI_STATUS_BUDGET_SPENT;
+            return elastori__contradiction(m, incons, 1, info, s) ? ELASTORI_STATUS_INFEASIBLE : ELASTORI_STATUS_BUDGET_SPENT;
         }
         memcpy(m->z, m->z_trial, (size_t)n * sizeof(elastori__r));
         memcpy(m->r, m->r_trial, (size_t)rows * sizeof(elastori__r));
@@ -4163,7 +4212,7 @@ ELASTORI_DEF int elastori_jacobian_triplets(elastori_model *m, const elastori_re
         if (m->support[u]) continue;
         for (p = m->nb_start[u]; p < m->nb_start[u + 1]; ++p)
             for (k = 0; k < 3; ++k)
-                for (l = 0; l < 3; ++l) elastori__emit(&t, row + k, 3 * m->nb[p] + l, m->xblk[9 * p + 3 * k + l]);
+                for (l = 0; l < 3; ++l) elastori__emit(&t, row + k, 3 * m->nb[p] + l, elastori__block_entry(m, p, k, l));
         for (p = m->vedge_start[u]; p < m->vedge_start[u + 1]; ++p) {
             e = m->vedge[p];
             for (k = 0; k < 3; ++k) elastori__emit(&t, row + k, 3 * m->nv + e, m->edge_v[2 * e] == u ? m->wvec[3 * e + k] : -m->wvec[3 * e + k]);

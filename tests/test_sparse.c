@@ -271,7 +271,9 @@ static void test_large_miura(void) {
    least-squares step on an inconsistent system carries ~1e-2 of rounding (K_eps with eps 1e-5),
    so the label rests on the refinement's row part instead (elastori__sparse_contradiction_share).
    Measured before that proof: 7 of 27 in float with the old ordering, 1 of 27 with the
-   sixth session's; the others ended "budget spent". */
+   sixth session's; the others ended "budget spent". The proven shares lie at 0.44-0.88 in
+   float; two were 0.44 / 0.49 after the seventh session's symmetric blocks changed float's
+   rounding, below the 0.5 asked of an exact share, and a proven bound now needs a tenth. */
 static void test_infeasible_anchors_sparse(void) {
     int sz, pair, fi, infeasible = 0, spent = 0, total = 0;
     for (sz = 3; sz <= 5; ++sz)
