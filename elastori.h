@@ -760,8 +760,9 @@ struct elastori_model {
     int *nb_start, *nb, nnb;
     int *nb_blk, nblk;         /* per neighbour entry: its stored block, or -1 - the block stored transposed */
     int *vedge_start, *vedge;  /* edges at each vertex */
-    int *edge_blk, *hinge_blk; /* stored blocks: (u,u), (v,v), (u,v) of each edge; the 10 pairs a <= b of each hinge */
-    elastori__r *xblk, *wvec, *lvec, *gvec;
+    int *edge_blk, *hinge_blk; /* stored blocks: (u,u), (v,v), (u,v) of each edge; the 10 pairs a <= b of each hinge
+                                  (NULL for the matrix-free back-end, which looks them up) */
+    elastori__r *xblk, *wvec, *gvec;
     /* workspace */
     elastori__r *z_backup, *z_keep, *z_trial, *r, *r_trial, *dz, *d0;
     elastori__r *CT;         /* dense: n x m_max, C transposed, column-major */
@@ -781,7 +782,7 @@ struct elastori_model {
     elastori__r sp_contradiction;       /* sparse: a proven lower bound of the last solve's |r + C dz| / |r| */
     int newton_stuck;                   /* the last correction ended with no step that helps (not a budget) */
     /* CG back-end: dual (warm start), Krylov vectors over the rows and the unknowns, row scaling */
-    elastori__r *cg_y, *cg_r, *cg_z, *cg_p, *cg_q, *cg_diag, *cg_v, *cg_w, *cg_t;
+    elastori__r *cg_y, *cg_r, *cg_p, *cg_q, *cg_scale, *cg_v, *cg_w, *cg_t; /* cg_scale: 1 / |row of C| */
     int cg_iterations_cap;
     double (*clock)(void *);             /* the frame's clock and deadline (settings.time_budget) */
     void *clock_user;
@@ -817,6 +818,7 @@ static elastori_result elastori__model_fail(elastori_model *m, elastori_result c
 static int elastori__rows(const elastori_model *m) {
     return 3 * (m->nv - m->nsupports) + m->ne + 3 * m->nanchors + m->nrigid;
 }
+static int elastori__full_rows(const elastori_model *m); /* the products' numbering (see there) */
 
 static elastori_settings elastori__settings(const elastori_settings *s) {
     elastori_settings o = elastori_default_settings();
@@ -1100,7 +1102,7 @@ static void elastori__layout(elastori_model *m, elastori__arena *a, int nv, int 
     m->dragged = (unsigned char *)elastori__take(a, (size_t)nv, 1);
     m->drag_p = (elastori__r *)elastori__take(a, (size_t)3 * (size_t)nv, sizeof(elastori__r));
     m->z = (elastori__r *)elastori__take(a, (size_t)n, sizeof(elastori__r));
-    m->nv = nv; m->ne = ne; m->nrigid = nrigid;
+    m->nv = nv; m->ne = ne; m->nrigid = nrigid; m->max_anchors = max_anchors;
     m->n = n;
     m->m_max = m_max;
     m->solver = (int)solver;
@@ -1109,7 +1111,7 @@ static void elastori__layout(elastori_model *m, elastori__arena *a, int nv, int 
 /* The solvers' workspace: vectors over the unknowns and the rows, and each back-end's storage
    (the sparse factor is laid out by its analysis). Not touched while the model is built. */
 static void elastori__layout_workspace(elastori_model *m, elastori__arena *a) {
-    int n = m->n, m_max = m->m_max, nv = m->nv;
+    int n = m->n, m_max = m->m_max;
     m->z_backup = (elastori__r *)elastori__take(a, (size_t)n, sizeof(elastori__r));
     m->z_keep = (elastori__r *)elastori__take(a, (size_t)n, sizeof(elastori__r));
     m->z_trial = (elastori__r *)elastori__take(a, (size_t)n, sizeof(elastori__r));
@@ -1118,13 +1120,12 @@ static void elastori__layout_workspace(elastori_model *m, elastori__arena *a) {
     m->r = (elastori__r *)elastori__take(a, (size_t)m_max, sizeof(elastori__r));
     m->r_trial = (elastori__r *)elastori__take(a, (size_t)m_max, sizeof(elastori__r));
     if (m->solver == ELASTORI_SOLVER_CG) {
-        size_t rows = (size_t)6 * (size_t)nv + (size_t)m->ne + (size_t)m->nrigid;
+        size_t rows = (size_t)elastori__full_rows(m);
         m->cg_y = (elastori__r *)elastori__take(a, rows, sizeof(elastori__r));
         m->cg_r = (elastori__r *)elastori__take(a, rows, sizeof(elastori__r));
-        m->cg_z = (elastori__r *)elastori__take(a, rows, sizeof(elastori__r));
         m->cg_p = (elastori__r *)elastori__take(a, rows, sizeof(elastori__r));
         m->cg_q = (elastori__r *)elastori__take(a, rows, sizeof(elastori__r));
-        m->cg_diag = (elastori__r *)elastori__take(a, rows, sizeof(elastori__r));
+        m->cg_scale = (elastori__r *)elastori__take(a, rows, sizeof(elastori__r));
         m->cg_v = (elastori__r *)elastori__take(a, (size_t)n, sizeof(elastori__r));
         m->cg_w = (elastori__r *)elastori__take(a, (size_t)n, sizeof(elastori__r));
         m->cg_t = (elastori__r *)elastori__take(a, (size_t)n, sizeof(elastori__r));
@@ -1214,6 +1215,7 @@ static void elastori__refresh_active(elastori_model *m) {
 
 static elastori__r elastori__fold_angle(const elastori__r *x, const int *v, elastori__r ref);
 static elastori_result elastori__build_blocks(elastori_model *m, elastori__arena *a);
+static int elastori__hinge_has_blocks(const elastori_model *m, int h);
 static elastori_result elastori__sparse_analyse(elastori_model *m, elastori__arena *a);
 
 /* Builds the model into the arena; on failure returns the error and the arena content is junk. */
@@ -1414,7 +1416,7 @@ static elastori_result elastori__build(const elastori_model_desc *d, elastori_mo
     }
     elastori__layout_workspace(m, a);
     if (a->overflow) return elastori__fail(err, ELASTORI_ERROR_BUFFER_TOO_SMALL, "model: buffer of %lu bytes is too small", (unsigned long)a->size);
-    if (m->cg_y) memset(m->cg_y, 0, ((size_t)6 * (size_t)m->nv + (size_t)m->ne + (size_t)m->nrigid) * sizeof(elastori__r));
+    if (m->cg_y) memset(m->cg_y, 0, (size_t)elastori__full_rows(m) * sizeof(elastori__r));
     m->cg_iterations_cap = 20000;
     return ELASTORI_OK;
 }
@@ -1642,7 +1644,7 @@ ELASTORI_DEF elastori_result elastori_set_stiffness(elastori_model *m, int e, el
     if (e < 0 || e >= m->ne) return elastori__model_fail(m, ELASTORI_ERROR_INVALID_ARGUMENT, "set_stiffness: edge %d out of range [0, %d)", e, m->ne);
     if (!elastori__finite(k) || k < 0) return elastori__model_fail(m, ELASTORI_ERROR_INVALID_ARGUMENT, "set_stiffness: edge %d: stiffness must be finite and >= 0", e);
     if (m->edge_kind[e] == ELASTORI_EDGE_BOUNDARY) return elastori__model_fail(m, ELASTORI_ERROR_INVALID_ARGUMENT, "set_stiffness: edge %d is a boundary edge", e);
-    if (k > 0 && m->hinge_blk[10 * m->edge_hinge[e]] < 0)
+    if (k > 0 && !elastori__hinge_has_blocks(m, m->edge_hinge[e]))
         return elastori__model_fail(m, ELASTORI_ERROR_CAPACITY,
                                     "set_stiffness: edge %d was free when the sparse model was created, so its hinge has no place in the factor; create it with a positive stiffness", e);
     m->edge_k[e] = k;
@@ -1849,6 +1851,24 @@ static int elastori__stored_block(const elastori_model *m, int u, int v) {
     return b >= 0 ? b : -1 - b;
 }
 
+/* The stored blocks (a,a), (b,b), (a,b) of edge a-b. */
+static void elastori__edge_blocks(const elastori_model *m, int e, int *bk) {
+    int p = m->edge_v[2 * e], q = m->edge_v[2 * e + 1];
+    bk[0] = elastori__stored_block(m, p, p); bk[1] = elastori__stored_block(m, q, q); bk[2] = elastori__stored_block(m, p, q);
+}
+
+/* Whether hinge h's vertex pairs all have blocks (the pattern was made with it in). */
+static int elastori__hinge_has_blocks(const elastori_model *m, int h) {
+    const int *v = m->hinge[h].v;
+    return m->hinge_blk ? m->hinge_blk[10 * h] >= 0 : elastori__block_index(m, v[2], v[3]) >= 0;
+}
+
+/* dL_e/dx_b = -dL_e/dx_a = (x_b - x_a) / l0 (eq. 13, the equilibrated length row of edge a-b) */
+static void elastori__length_gradient(const elastori_model *m, int e, elastori__r *lv) {
+    elastori__r il = 1 / m->l0[e];
+    lv[0] = m->wvec[3 * e] * il; lv[1] = m->wvec[3 * e + 1] * il; lv[2] = m->wvec[3 * e + 2] * il;
+}
+
 /* Entry (k, l) of d(F_u)/d(x_v), v = nb[p] the p-th neighbour entry of u. */
 static elastori__r elastori__block_entry(const elastori_model *m, int p, int k, int l) {
     int b = m->nb_blk[p];
@@ -1928,25 +1948,23 @@ static elastori_result elastori__build_blocks(elastori_model *m, elastori__arena
         for (p = m->nb_start[u]; p < m->nb_start[u + 1]; ++p)
             m->nb_blk[p] = m->nb[p] >= u ? m->nblk++ : -1 - m->nb_blk[elastori__block_index(m, m->nb[p], u)];
     }
-    m->edge_blk = (int *)elastori__take(a, (size_t)3 * (size_t)m->ne, sizeof(int));
-    m->hinge_blk = (int *)elastori__take(a, (size_t)10 * (size_t)m->nh, sizeof(int));
+    if (m->solver != ELASTORI_SOLVER_CG) {
+        m->edge_blk = (int *)elastori__take(a, (size_t)3 * (size_t)m->ne, sizeof(int));
+        m->hinge_blk = (int *)elastori__take(a, (size_t)10 * (size_t)m->nh, sizeof(int));
+    }
     m->xblk = (elastori__r *)elastori__take(a, (size_t)9 * (size_t)m->nblk, sizeof(elastori__r));
     m->wvec = (elastori__r *)elastori__take(a, (size_t)3 * (size_t)m->ne, sizeof(elastori__r));
-    m->lvec = (elastori__r *)elastori__take(a, (size_t)3 * (size_t)m->ne, sizeof(elastori__r));
     m->gvec = (elastori__r *)elastori__take(a, (size_t)12 * (size_t)(m->nrigid > 0 ? m->nrigid : 1), sizeof(elastori__r));
     if (a->overflow) return ELASTORI_ERROR_BUFFER_TOO_SMALL;
-    for (e = 0; e < m->ne; ++e) {
-        int p = m->edge_v[2 * e], q = m->edge_v[2 * e + 1];
-        m->edge_blk[3 * e] = elastori__stored_block(m, p, p); m->edge_blk[3 * e + 1] = elastori__stored_block(m, q, q);
-        m->edge_blk[3 * e + 2] = elastori__stored_block(m, p, q);
-    }
+    a->top = top;
+    if (!m->hinge_blk) return ELASTORI_OK;
+    for (e = 0; e < m->ne; ++e) elastori__edge_blocks(m, e, m->edge_blk + 3 * e);
     for (h = 0; h < m->nh; ++h) {
         int slot = 10 * h;
         for (i = 0; i < 4; ++i)
             for (j = i; j < 4; ++j, ++slot)
                 m->hinge_blk[slot] = elastori__hinge_in_pattern(m, h) ? elastori__stored_block(m, m->hinge[h].v[i], m->hinge[h].v[j]) : -1;
     }
-    a->top = top;
     return ELASTORI_OK;
 }
 
@@ -1957,9 +1975,10 @@ static void elastori__jacobian_blocks(elastori_model *m, const elastori__r *z) {
     memset(m->xblk, 0, (size_t)9 * (size_t)m->nblk * sizeof(elastori__r));
     /* axial terms: F_u += w (x_v - x_u), F_v -= w (x_v - x_u) (eq. 16) */
     for (e = 0; e < m->ne; ++e) {
-        const int *bk = m->edge_blk + 3 * e;
+        int look[3];
+        const int *bk = m->edge_blk ? m->edge_blk + 3 * e : look;
+        if (!m->edge_blk) elastori__edge_blocks(m, e, look);
         elastori__sub(m->wvec + 3 * e, x + 3 * m->edge_v[2 * e + 1], x + 3 * m->edge_v[2 * e]);
-        for (k = 0; k < 3; ++k) m->lvec[3 * e + k] = m->wvec[3 * e + k] / m->l0[e];
         for (k = 0; k < 3; ++k) {
             m->xblk[9 * bk[0] + 4 * k] -= w[e]; m->xblk[9 * bk[1] + 4 * k] -= w[e];
             m->xblk[9 * bk[2] + 4 * k] += w[e];
@@ -1981,7 +2000,7 @@ static void elastori__jacobian_blocks(elastori_model *m, const elastori__r *z) {
         for (a = 0, slot = 10 * h; a < 4; ++a)
             for (b = a; b < 4; ++b, ++slot) {
                 /* rows of the lower-numbered vertex; (b, a) too if a wing meets itself */
-                elastori__r *blk = m->xblk + 9 * m->hinge_blk[slot];
+                elastori__r *blk = m->xblk + 9 * (m->hinge_blk ? m->hinge_blk[slot] : elastori__stored_block(m, hg->v[a], hg->v[b]));
                 int r = hg->v[a] <= hg->v[b] ? a : b, c = r == a ? b : a, twice = a != b && hg->v[a] == hg->v[b];
                 for (p = 0; p < 3; ++p)
                     for (q = 0; q < 3; ++q) {
@@ -2010,7 +2029,9 @@ static void elastori__dense_from_blocks(const elastori_model *m, elastori__r *CT
         for (u = 0; u < m->nv; ++u) { row_of[u] = m->support[u] ? -1 : r; if (!m->support[u]) r += 3; }
         for (e = 0; e < m->ne; ++e) {
             int a = m->edge_v[2 * e], b = m->edge_v[2 * e + 1];
-            const elastori__r *dv = m->wvec + 3 * e, *lv = m->lvec + 3 * e;
+            const elastori__r *dv = m->wvec + 3 * e;
+            elastori__r lv[3];
+            elastori__length_gradient(m, e, lv);
             for (k = 0; k < 3; ++k) {
                 if (row_of[a] >= 0) CT[(size_t)(row_of[a] + k) * ld + (size_t)(3 * m->nv + e)] = dv[k];
                 if (row_of[b] >= 0) CT[(size_t)(row_of[b] + k) * ld + (size_t)(3 * m->nv + e)] = -dv[k];
@@ -2035,14 +2056,21 @@ static void elastori__dense_from_blocks(const elastori_model *m, elastori__r *CT
 }
 
 /* Matrix-free products in the full row numbering: rows are the equilibrium of every vertex
-   (3 nv), the lengths (ne), an anchor row triple for every vertex (3 nv) and the rigid hinges;
-   rows of supports and of unanchored vertices are inactive (zero). y = C v, v = C^T y. */
-static int elastori__full_rows(const elastori_model *m) { return 6 * m->nv + m->ne + m->nrigid; }
+   (3 nv), the lengths (ne), the anchor row triples and the rigid hinges; rows of supports and
+   of unused anchor triples are inactive (zero). y = C v, v = C^T y. The sparse back-end keeps a
+   triple for every vertex (its pattern cannot change when an anchor is set); the matrix-free
+   one a triple per anchor slot (max_anchors). */
+static int elastori__anchor_triples(const elastori_model *m) { return m->solver == ELASTORI_SOLVER_CG ? m->max_anchors : m->nv; }
+static int elastori__anchor_row(const elastori_model *m, int u) {
+    return 3 * m->nv + m->ne + 3 * (m->solver == ELASTORI_SOLVER_CG ? m->anchor_of[u] : u);
+}
+static int elastori__rigid_row0(const elastori_model *m) { return 3 * m->nv + m->ne + 3 * elastori__anchor_triples(m); }
+static int elastori__full_rows(const elastori_model *m) { return elastori__rigid_row0(m) + m->nrigid; }
 
 static void elastori__apply_C(const elastori_model *m, const elastori__r *v, elastori__r *y) {
     int nv = m->nv, u, e, i, k, p, q;
     const elastori__r *vw = v + 3 * nv, *vmu = v + 3 * nv + m->ne;
-    elastori__r *yeq = y, *ylen = y + 3 * nv, *yanc = y + 3 * nv + m->ne, *yrig = y + 6 * nv + m->ne;
+    elastori__r *yeq = y, *ylen = y + 3 * nv, *yrig = y + elastori__rigid_row0(m);
     memset(y, 0, (size_t)elastori__full_rows(m) * sizeof(elastori__r));
     for (u = 0; u < nv; ++u) {
         if (m->support[u]) continue;
@@ -2060,7 +2088,9 @@ static void elastori__apply_C(const elastori_model *m, const elastori__r *v, ela
     }
     for (e = 0; e < m->ne; ++e) {
         int a = m->edge_v[2 * e], b = m->edge_v[2 * e + 1];
-        const elastori__r *dv = m->wvec + 3 * e, *lv = m->lvec + 3 * e;
+        const elastori__r *dv = m->wvec + 3 * e;
+        elastori__r lv[3];
+        elastori__length_gradient(m, e, lv);
         for (k = 0; k < 3; ++k) {
             if (!m->support[a]) yeq[3 * a + k] += dv[k] * vw[e];
             if (!m->support[b]) yeq[3 * b + k] -= dv[k] * vw[e];
@@ -2068,7 +2098,7 @@ static void elastori__apply_C(const elastori_model *m, const elastori__r *v, ela
         }
     }
     for (u = 0; u < nv; ++u)
-        if (m->anchor_of[u] >= 0) for (k = 0; k < 3; ++k) yanc[3 * u + k] = v[3 * u + k];
+        if (m->anchor_of[u] >= 0) for (k = 0; k < 3; ++k) y[elastori__anchor_row(m, u) + k] = v[3 * u + k];
     for (i = 0; i < m->nrigid; ++i) {
         const elastori__hinge *hg = &m->hinge[m->rigid[i]];
         const elastori__r *g = m->gvec + 12 * i;
@@ -2082,7 +2112,7 @@ static void elastori__apply_C(const elastori_model *m, const elastori__r *v, ela
 
 static void elastori__apply_CT(const elastori_model *m, const elastori__r *y, elastori__r *v) {
     int nv = m->nv, u, e, i, k, p, q;
-    const elastori__r *yeq = y, *ylen = y + 3 * nv, *yanc = y + 3 * nv + m->ne, *yrig = y + 6 * nv + m->ne;
+    const elastori__r *yeq = y, *ylen = y + 3 * nv, *yrig = y + elastori__rigid_row0(m);
     elastori__r *vw = v + 3 * nv, *vmu = v + 3 * nv + m->ne;
     memset(v, 0, (size_t)m->n * sizeof(elastori__r));
     for (u = 0; u < nv; ++u) {
@@ -2102,7 +2132,9 @@ static void elastori__apply_CT(const elastori_model *m, const elastori__r *y, el
     }
     for (e = 0; e < m->ne; ++e) {
         int a = m->edge_v[2 * e], b = m->edge_v[2 * e + 1];
-        const elastori__r *dv = m->wvec + 3 * e, *lv = m->lvec + 3 * e;
+        const elastori__r *dv = m->wvec + 3 * e;
+        elastori__r lv[3];
+        elastori__length_gradient(m, e, lv);
         for (k = 0; k < 3; ++k) {
             if (!m->support[a]) vw[e] += dv[k] * yeq[3 * a + k];
             if (!m->support[b]) vw[e] -= dv[k] * yeq[3 * b + k];
@@ -2111,7 +2143,7 @@ static void elastori__apply_CT(const elastori_model *m, const elastori__r *y, el
         }
     }
     for (u = 0; u < nv; ++u)
-        if (m->anchor_of[u] >= 0) for (k = 0; k < 3; ++k) v[3 * u + k] += yanc[3 * u + k];
+        if (m->anchor_of[u] >= 0) for (k = 0; k < 3; ++k) v[3 * u + k] += y[elastori__anchor_row(m, u) + k];
     for (i = 0; i < m->nrigid; ++i) {
         const elastori__hinge *hg = &m->hinge[m->rigid[i]];
         const elastori__r *g = m->gvec + 12 * i;
@@ -2129,8 +2161,8 @@ static void elastori__rows_to_full(const elastori_model *m, const elastori__r *r
     memset(y, 0, (size_t)elastori__full_rows(m) * sizeof(elastori__r));
     for (u = 0; u < nv; ++u) if (!m->support[u]) { for (k = 0; k < 3; ++k) y[3 * u + k] = r[row + k]; row += 3; }
     for (i = 0; i < m->ne; ++i) y[3 * nv + i] = r[row++];
-    for (i = 0; i < m->nanchors; ++i) for (k = 0; k < 3; ++k) y[3 * nv + m->ne + 3 * m->anchor_vertex[i] + k] = r[row++];
-    for (i = 0; i < m->nrigid; ++i) y[6 * nv + m->ne + i] = r[row++];
+    for (i = 0; i < m->nanchors; ++i) for (k = 0; k < 3; ++k) y[elastori__anchor_row(m, m->anchor_vertex[i]) + k] = r[row++];
+    for (i = 0; i < m->nrigid; ++i) y[elastori__rigid_row0(m) + i] = r[row++];
 }
 
 /* ---------------------------------------------------------------------------------------- */
@@ -3056,7 +3088,10 @@ static elastori_result elastori__sparse_analyse(elastori_model *m, elastori__are
    anchor row of a vertex without an anchor. Inactive rows hold -1 on K's diagonal. */
 static int elastori__row_active(const elastori_model *m, int r) {
     if (r < 3 * m->nv) return !m->support[r / 3];
-    if (r >= 3 * m->nv + m->ne && r < 6 * m->nv + m->ne) return m->anchor_of[(r - 3 * m->nv - m->ne) / 3] >= 0;
+    if (r >= 3 * m->nv + m->ne && r < elastori__rigid_row0(m)) {
+        int t = (r - 3 * m->nv - m->ne) / 3; /* the triple: a slot (matrix-free) or a vertex */
+        return m->solver == ELASTORI_SOLVER_CG ? t < m->nanchors : m->anchor_of[t] >= 0;
+    }
     return 1;
 }
 
@@ -3077,7 +3112,9 @@ static void elastori__sparse_values(elastori_model *m, elastori__r eps) {
                 for (l = 0; l < 3; ++l, ++slot) Kx[map[slot]] = m->support[u] ? 0 : elastori__block_entry(m, p, k, l);
     for (e = 0; e < m->ne; ++e) {
         int a = m->edge_v[2 * e], b = m->edge_v[2 * e + 1];
-        const elastori__r *dv = m->wvec + 3 * e, *lv = m->lvec + 3 * e;
+        const elastori__r *dv = m->wvec + 3 * e;
+        elastori__r lv[3];
+        elastori__length_gradient(m, e, lv);
         for (k = 0; k < 3; ++k, ++slot) Kx[map[slot]] = m->support[a] ? 0 : dv[k];
         for (k = 0; k < 3; ++k, ++slot) Kx[map[slot]] = m->support[b] ? 0 : -dv[k];
         for (k = 0; k < 3; ++k, ++slot) Kx[map[slot]] = -lv[k];
@@ -3282,10 +3319,11 @@ static int elastori__kkt_solve(elastori_model *m, const elastori__r *b, elastori
 /* settings.time_budget: the frame's deadline passed (only inside elastori_step) */
 static int elastori__out_of_time(const elastori_model *m) { return m->clock && !(m->clock(m->clock_user) < m->deadline); }
 
-/* diag(C C^T): the squared norm of every row (1 for inactive rows, which stay zero). */
-static void elastori__cg_row_norms(elastori_model *m) {
+/* The row scaling s = diag(C C^T)^-1/2: one over the norm of every row (1 for inactive rows,
+   which stay zero). Jacobi preconditioning of C C^T is s^2; LSQR solves with diag(s) C. */
+static void elastori__cg_row_scaling(elastori_model *m) {
     int nv = m->nv, u, p, k, l, e, i, q, R = elastori__full_rows(m);
-    elastori__r *d = m->cg_diag;
+    elastori__r *d = m->cg_scale;
     memset(d, 0, (size_t)R * sizeof(elastori__r));
     for (u = 0; u < nv; ++u)
         for (p = m->nb_start[u]; p < m->nb_start[u + 1]; ++p)
@@ -3294,16 +3332,16 @@ static void elastori__cg_row_norms(elastori_model *m) {
     for (e = 0; e < m->ne; ++e) {
         const elastori__r *dv = m->wvec + 3 * e;
         for (k = 0; k < 3; ++k) { d[3 * m->edge_v[2 * e] + k] += dv[k] * dv[k]; d[3 * m->edge_v[2 * e + 1] + k] += dv[k] * dv[k]; }
-        d[3 * nv + e] = 2 * elastori__dot(m->lvec + 3 * e, m->lvec + 3 * e);
+        d[3 * nv + e] = 2 * elastori__dot(dv, dv) / (m->l0[e] * m->l0[e]);
     }
-    for (u = 0; u < nv; ++u) for (k = 0; k < 3; ++k) d[3 * nv + m->ne + 3 * u + k] = 1;
+    for (i = 3 * nv + m->ne; i < elastori__rigid_row0(m); ++i) d[i] = 1;
     for (i = 0; i < m->nrigid; ++i) {
         const int *hv = m->hinge[m->rigid[i]].v;
         const elastori__r *g = m->gvec + 12 * i;
         for (q = 0; q < 4; ++q)
-            for (k = 0; k < 3; ++k) { d[3 * hv[q] + k] += g[3 * q + k] * g[3 * q + k]; d[6 * nv + m->ne + i] += g[3 * q + k] * g[3 * q + k]; }
+            for (k = 0; k < 3; ++k) { d[3 * hv[q] + k] += g[3 * q + k] * g[3 * q + k]; d[elastori__rigid_row0(m) + i] += g[3 * q + k] * g[3 * q + k]; }
     }
-    for (i = 0; i < R; ++i) if (!(d[i] > 0)) d[i] = 1;
+    for (i = 0; i < R; ++i) d[i] = d[i] > 0 ? 1 / ELASTORI_SQRT(d[i]) : 1;
 }
 
 static elastori__r elastori__dotn(const elastori__r *a, const elastori__r *b, int n) {
@@ -3318,15 +3356,16 @@ static elastori__r elastori__dotn(const elastori__r *a, const elastori__r *b, in
 static int elastori__cg_project(elastori_model *m, const elastori__r *d0, elastori__r *d, elastori__r tol, int maxit) {
     int R = elastori__full_rows(m), n = m->n, it, i;
     if (tol < 64 * ELASTORI__EPS) tol = 64 * ELASTORI__EPS;
-    elastori__r *y = m->cg_y, *r = m->cg_r, *z = m->cg_z, *p = m->cg_p, *q = m->cg_q, *t = m->cg_t, rz, bnorm;
+    elastori__r *y = m->cg_y, *r = m->cg_r, *p = m->cg_p, *q = m->cg_q, *t = m->cg_t, *s = m->cg_scale, rz, bnorm;
     elastori__apply_C(m, d0, r);                       /* r = C d0 - C C^T y */
     bnorm = elastori__vnorm(r, R);
     for (i = 0; i < R; ++i) if (!elastori__finite(y[i])) y[i] = 0;
     elastori__apply_CT(m, y, t);
     elastori__apply_C(m, t, q);
     for (i = 0; i < R; ++i) r[i] -= q[i];
-    for (i = 0; i < R; ++i) { z[i] = r[i] / m->cg_diag[i]; p[i] = z[i]; }
-    rz = elastori__dotn(r, z, R);
+    /* Jacobi: the preconditioned residual is s^2 r, formed where it is used */
+    rz = 0;
+    for (i = 0; i < R; ++i) { p[i] = s[i] * s[i] * r[i]; rz += r[i] * p[i]; }
     for (it = 0; it < maxit; ++it) {
         elastori__r alpha, pq, rz1;
         /* |C d| = |r|: the projection's own residual */
@@ -3338,9 +3377,9 @@ static int elastori__cg_project(elastori_model *m, const elastori__r *d0, elasto
         alpha = rz / pq;
         for (i = 0; i < R; ++i) y[i] += alpha * p[i];
         elastori__apply_C(m, t, q);
-        for (i = 0; i < R; ++i) { r[i] -= alpha * q[i]; z[i] = r[i] / m->cg_diag[i]; }
-        rz1 = elastori__dotn(r, z, R);
-        for (i = 0; i < R; ++i) p[i] = z[i] + (rz1 / rz) * p[i];
+        rz1 = 0;
+        for (i = 0; i < R; ++i) { r[i] -= alpha * q[i]; rz1 += s[i] * s[i] * r[i] * r[i]; }
+        for (i = 0; i < R; ++i) p[i] = s[i] * s[i] * r[i] + (rz1 / rz) * p[i];
         rz = rz1;
     }
     elastori__apply_CT(m, y, t);
@@ -3355,12 +3394,12 @@ static int elastori__cg_project(elastori_model *m, const elastori__r *d0, elasto
 static elastori__r elastori__cg_lsqr(elastori_model *m, const elastori__r *rhs, elastori__r *dz, elastori__r tol, elastori__r ls_tol,
                                      int maxit, int *iters) {
     int R = elastori__full_rows(m), n = m->n, it, i;
-    elastori__r *u = m->cg_r, *s = m->cg_z, *v = m->cg_v, *w = m->cg_w, *t = m->cg_t, *Cx = m->cg_q;
+    elastori__r *u = m->cg_r, *s = m->cg_scale, *v = m->cg_v, *w = m->cg_w, *t = m->cg_t, *Cx = m->cg_q;
     elastori__r alpha, beta, phibar, rhobar, bnorm, anorm = 0, rn;
     if (tol < 64 * ELASTORI__EPS) tol = 64 * ELASTORI__EPS;
     if (ls_tol < 64 * ELASTORI__EPS) ls_tol = 64 * ELASTORI__EPS;
     /* scaled right-hand side b = -D^-1/2 rhs */
-    for (i = 0; i < R; ++i) { s[i] = 1 / ELASTORI_SQRT(m->cg_diag[i]); u[i] = -rhs[i] * s[i]; }
+    for (i = 0; i < R; ++i) u[i] = -rhs[i] * s[i];
     memset(dz, 0, (size_t)n * sizeof(elastori__r));
     beta = elastori__vnorm(u, R);
     bnorm = beta;
@@ -3456,7 +3495,7 @@ static int elastori__sparse_refactor(elastori_model *m) {
 static int elastori__factor(elastori_model *m, const elastori__r *z, elastori__r rank_tol) {
     if (m->solver == ELASTORI_SOLVER_DENSE) { m->factor_count++; return elastori__dense_factor_at(m, z, rank_tol); }
     elastori__jacobian_blocks(m, z);
-    if (m->solver == ELASTORI_SOLVER_CG) { elastori__cg_row_norms(m); return -1; }
+    if (m->solver == ELASTORI_SOLVER_CG) { elastori__cg_row_scaling(m); return -1; }
     m->sp_fresh = 0;
     if (!m->sp_valid || m->sp_refresh) return elastori__sparse_refactor(m) ? -1 : -2;
     return -1;
@@ -4224,11 +4263,14 @@ ELASTORI_DEF int elastori_jacobian_triplets(elastori_model *m, const elastori_re
         }
         row += 3;
     }
-    for (e = 0; e < m->ne; ++e, ++row)
+    for (e = 0; e < m->ne; ++e, ++row) {
+        elastori__r lv[3];
+        elastori__length_gradient(m, e, lv);
         for (k = 0; k < 3; ++k) {
-            elastori__emit(&t, row, 3 * m->edge_v[2 * e + 1] + k, m->lvec[3 * e + k]);
-            elastori__emit(&t, row, 3 * m->edge_v[2 * e] + k, -m->lvec[3 * e + k]);
+            elastori__emit(&t, row, 3 * m->edge_v[2 * e + 1] + k, lv[k]);
+            elastori__emit(&t, row, 3 * m->edge_v[2 * e] + k, -lv[k]);
         }
+    }
     for (i = 0; i < m->nanchors; ++i)
         for (k = 0; k < 3; ++k, ++row) elastori__emit(&t, row, 3 * m->anchor_vertex[i] + k, 1);
     for (i = 0; i < m->nrigid; ++i, ++row) {
