@@ -2177,19 +2177,60 @@ static void elastori__rows_to_full(const elastori_model *m, const elastori__r *r
 /*   which decides the rank otherwise. Kernels first, then the two QRs, then their use.       */
 /* ---------------------------------------------------------------------------------------- */
 
-/* x . y and y += alpha x over len entries, unrolled by four so that compilers vectorize them
-   at -O2 too (the two arrays never overlap: columns of one matrix). */
+/* x . y and y += alpha x over len entries, unrolled so that compilers vectorize them at -O2
+   too (the two arrays never overlap: columns of one matrix). The dot product keeps sixteen
+   partial sums in separate variables, so that the vector registers they become do not wait
+   on each other's additions (four partial sums fill one register and run at the adder's
+   latency: 1.3x slower with SSE2, 1.6x with AVX-512, measured at lengths 400-1700). */
 static elastori__r elastori__dot_unrolled(int len, const elastori__r *ELASTORI__RESTRICT x, const elastori__r *ELASTORI__RESTRICT y) {
-    elastori__r s0 = 0, s1 = 0, s2 = 0, s3 = 0;
+    elastori__r s0 = 0, s1 = 0, s2 = 0, s3 = 0, s4 = 0, s5 = 0, s6 = 0, s7 = 0;
+    elastori__r t0 = 0, t1 = 0, t2 = 0, t3 = 0, t4 = 0, t5 = 0, t6 = 0, t7 = 0;
     int i = 0;
+    for (; i + 16 <= len; i += 16) {
+        s0 += x[i] * y[i]; s1 += x[i + 1] * y[i + 1]; s2 += x[i + 2] * y[i + 2]; s3 += x[i + 3] * y[i + 3];
+        s4 += x[i + 4] * y[i + 4]; s5 += x[i + 5] * y[i + 5]; s6 += x[i + 6] * y[i + 6]; s7 += x[i + 7] * y[i + 7];
+        t0 += x[i + 8] * y[i + 8]; t1 += x[i + 9] * y[i + 9]; t2 += x[i + 10] * y[i + 10]; t3 += x[i + 11] * y[i + 11];
+        t4 += x[i + 12] * y[i + 12]; t5 += x[i + 13] * y[i + 13]; t6 += x[i + 14] * y[i + 14]; t7 += x[i + 15] * y[i + 15];
+    }
     for (; i + 4 <= len; i += 4) { s0 += x[i] * y[i]; s1 += x[i + 1] * y[i + 1]; s2 += x[i + 2] * y[i + 2]; s3 += x[i + 3] * y[i + 3]; }
     for (; i < len; ++i) s0 += x[i] * y[i];
-    return (s0 + s1) + (s2 + s3);
+    return (((s0 + t0) + (s4 + t4)) + ((s1 + t1) + (s5 + t5))) + (((s2 + t2) + (s6 + t6)) + ((s3 + t3) + (s7 + t7)));
 }
 static void elastori__axpy_unrolled(int len, elastori__r alpha, const elastori__r *ELASTORI__RESTRICT x, elastori__r *ELASTORI__RESTRICT y) {
     int i = 0;
     for (; i + 4 <= len; i += 4) { y[i] += alpha * x[i]; y[i + 1] += alpha * x[i + 1]; y[i + 2] += alpha * x[i + 2]; y[i + 3] += alpha * x[i + 3]; }
     for (; i < len; ++i) y[i] += alpha * x[i];
+}
+
+/* y += a[0] x[0] + .. + a[3] x[3]: four axpys in one pass, y loaded and stored once (1.3x the
+   speed of four passes with AVX-512, 1.9x with SSE2, measured at length 1700). */
+static void elastori__axpy4_unrolled(int len, const elastori__r *a, const elastori__r *const *x, elastori__r *ELASTORI__RESTRICT y) {
+    const elastori__r *ELASTORI__RESTRICT x0 = x[0], *ELASTORI__RESTRICT x1 = x[1], *ELASTORI__RESTRICT x2 = x[2], *ELASTORI__RESTRICT x3 = x[3];
+    elastori__r a0 = a[0], a1 = a[1], a2 = a[2], a3 = a[3];
+    int i = 0;
+    for (; i + 2 <= len; i += 2) {
+        y[i] += (a0 * x0[i] + a1 * x1[i]) + (a2 * x2[i] + a3 * x3[i]);
+        y[i + 1] += (a0 * x0[i + 1] + a1 * x1[i + 1]) + (a2 * x2[i + 1] + a3 * x3[i + 1]);
+    }
+    for (; i < len; ++i) y[i] += (a0 * x0[i] + a1 * x1[i]) + (a2 * x2[i] + a3 * x3[i]);
+}
+
+/* y += sum a_k x_k over a stream of (a, x) of one length: batched four at a time. */
+typedef struct elastori__axpy_batch {
+    const elastori__r *x[4];
+    elastori__r a[4];
+    int n;
+} elastori__axpy_batch;
+
+static void elastori__batch_add(elastori__axpy_batch *bt, int len, elastori__r a, const elastori__r *x, elastori__r *y) {
+    bt->x[bt->n] = x; bt->a[bt->n] = a;
+    if (++bt->n == 4) { elastori__axpy4_unrolled(len, bt->a, bt->x, y); bt->n = 0; }
+}
+
+static void elastori__batch_flush(elastori__axpy_batch *bt, int len, elastori__r *y) {
+    int k;
+    for (k = 0; k < bt->n; ++k) elastori__axpy_unrolled(len, bt->a[k], bt->x[k], y);
+    bt->n = 0;
 }
 
 /* Householder reflector for x[0..len): returns beta, stores v (v[0] = 1 implied) over x[1..],
@@ -2296,12 +2337,19 @@ static void elastori__gemm_nt_sub(int rows, int cols, int k, const elastori__r *
     cblas_dgemm(CblasColMajor, CblasNoTrans, CblasTrans, rows, cols, k, -1.0, V, (int)ldv, F, (int)ldf, 1.0, C, (int)ldc);
 #endif
 #else
-    int j, l;
-    for (j = 0; j < cols; ++j)
-        for (l = 0; l < k; ++l) {
+    int j, l, q;
+    for (j = 0; j < cols; ++j) {
+        for (l = 0; l + 4 <= k; l += 4) {
+            const elastori__r *v[4];
+            elastori__r nf[4];
+            for (q = 0; q < 4; ++q) { v[q] = V + (size_t)(l + q) * ldv; nf[q] = -F[(size_t)(l + q) * ldf + (size_t)j]; }
+            elastori__axpy4_unrolled(rows, nf, v, C + (size_t)j * ldc);
+        }
+        for (; l < k; ++l) {
             elastori__r f = F[(size_t)l * ldf + (size_t)j];
             if (f != 0) elastori__axpy_unrolled(rows, -f, V + (size_t)l * ldv, C + (size_t)j * ldc);
         }
+    }
 #endif
 }
 
@@ -2457,7 +2505,22 @@ static void elastori__qr_update_trailing(elastori__r *A, size_t ld, int n, int k
             for (l = 0; l <= i; ++l) s += T[(size_t)i * ELASTORI__QR_NB + (size_t)l] * w[l];
             w[i] = s;
         }
-        for (i = 0; i < kb; ++i) {
+        /* a -= V w, four reflectors at a time: first the rows of their unit diagonals (the
+           triangle, reflector p is zero above its diagonal), then one pass below them */
+        for (i = 0; i + 4 <= kb; i += 4) {
+            const elastori__r *v[4];
+            elastori__r nw[4];
+            int top = k0 + i, q, p;
+            for (q = 0; q < 4; ++q) {
+                elastori__r s = w[i + q];
+                v[q] = A + (size_t)(top + q) * ld + top + 4;
+                for (p = 0; p < q; ++p) s += w[i + p] * A[(size_t)(top + p) * ld + (size_t)(top + q)];
+                a[top + q] -= s;
+                nw[q] = -w[i + q];
+            }
+            elastori__axpy4_unrolled(n - top - 4, nw, v, a + top + 4);
+        }
+        for (; i < kb; ++i) {
             r = k0 + i + 1;
             a[k0 + i] -= w[i];
             elastori__axpy_unrolled(n - r, -w[i], A + (size_t)(k0 + i) * ld + r, a + r);
@@ -3145,11 +3208,14 @@ static void elastori__supernode_update(elastori_model *m, int d, int p0, int p1,
     for (c = p0; c < p1; ++c) {
         const int len = nsd - c;
         elastori__r *col = b + (size_t)(Sd[c] - j0) * (size_t)ld;
+        elastori__axpy_batch bt;
+        bt.n = 0;
         for (r = 0; r < len; ++r) g[r] = 0;
-        for (k = 0; k < wd; ++k) {
+        for (k = 0; k < wd; ++k) { /* (a flat sheet leaves many of these factors zero) */
             const elastori__r *lk = bd + (size_t)k * (size_t)ldd, f = Dd[k] * lk[c];
-            if (f != 0) elastori__axpy_unrolled(len, f, lk + c, g);
+            if (f != 0) elastori__batch_add(&bt, len, f, lk + c, g);
         }
+        elastori__batch_flush(&bt, len, g);
         for (r = 0; r < len; ++r) col[rel[Sd[c + r]]] -= g[r];
     }
 }
@@ -3186,15 +3252,20 @@ static int elastori__ldl_factor(elastori_model *m) {
             pos[d] = p1;
             if (p1 < nsd) { int t = m->sp_sn_of[Sd[p1]]; next[d] = head[t]; head[t] = d; }
         }
+        /* the block column itself, left-looking: column q gets its earlier columns' updates */
         for (q = 0; q < w; ++q) {
-            elastori__r *col = b + (size_t)q * (size_t)ld, dq = col[q];
+            elastori__r *col = b + (size_t)q * (size_t)ld, dq;
+            elastori__axpy_batch bt;
+            bt.n = 0;
+            for (c = 0; c < q; ++c) {
+                const elastori__r *lc = b + (size_t)c * (size_t)ld, f = m->sp_D[j0 + c] * lc[q];
+                if (f != 0) elastori__batch_add(&bt, ld - q, -f, lc + q, col + q);
+            }
+            elastori__batch_flush(&bt, ld - q, col + q);
+            dq = col[q];
             if (!(dq != 0) || !elastori__finite(dq)) return 0;
             m->sp_D[j0 + q] = dq;
             for (i = q + 1; i < ld; ++i) col[i] /= dq;
-            for (c = q + 1; c < w; ++c) {
-                elastori__r f = dq * col[c];
-                if (f != 0) elastori__axpy_unrolled(ld - c, -f, col + c, b + (size_t)c * (size_t)ld + c);
-            }
         }
         pos[s] = 0;
         if (ns > 0) { int t = m->sp_sn_of[S[0]]; next[s] = head[t]; head[t] = s; }
