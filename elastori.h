@@ -1875,8 +1875,9 @@ static elastori__r elastori__block_entry(const elastori_model *m, int p, int k, 
     return b >= 0 ? m->xblk[9 * b + 3 * k + l] : m->xblk[9 * (-1 - b) + 3 * l + k];
 }
 
-/* Neighbour lists (self included) and the block index tables of edges and hinges. Scratch:
-   one mark per vertex. */
+/* Neighbour lists (self included), each entry's stored block, and (dense and sparse) the block
+   tables of edges and hinges. Scratch, from the arena's top: vertex incidences, one mark per
+   vertex. */
 static elastori_result elastori__build_blocks(elastori_model *m, elastori__arena *a) {
     size_t top = a->top;
     int *mark = (int *)elastori__take_scratch(a, (size_t)m->nv, sizeof(int));
@@ -2449,9 +2450,8 @@ static void elastori__qr_form_t(const elastori__r *A, size_t ld, int n, int k0, 
         elastori__r *ti = T + (size_t)i * ELASTORI__QR_NB;
         for (l = 0; l < i; ++l) { /* t_l = -tau_i V(:, l)^T v_i */
             const elastori__r *vl = A + (size_t)(k0 + l) * ld;
-            elastori__r s = vl[k0 + i];
-            for (r = k0 + i + 1; r < n; ++r) s += vl[r] * vi[r];
-            ti[l] = -tau[k0 + i] * s;
+            r = k0 + i + 1;
+            ti[l] = -tau[k0 + i] * (vl[k0 + i] + elastori__dot_unrolled(n - r, vl + r, vi + r));
         }
         for (l = 0; l < i; ++l) { /* T(0:i, i) = T(0:i, 0:i) t */
             elastori__r s = 0;
@@ -2495,16 +2495,13 @@ static void elastori__qr_update_trailing(elastori__r *A, size_t ld, int n, int k
     /* column by column: w = T^T V^T a, a -= V w; V (n x kb) stays in cache across columns */
     for (j = j0; j < mr; ++j) {
         elastori__r *a = A + (size_t)j * ld, *w = W;
-        int l, r;
+        int r;
         for (i = 0; i < kb; ++i) {
             r = k0 + i + 1;
             w[i] = a[k0 + i] + elastori__dot_unrolled(n - r, A + (size_t)(k0 + i) * ld + r, a + r);
         }
-        for (i = kb - 1; i >= 0; --i) { /* w = T^T w, T upper: from the last row up */
-            elastori__r s = 0;
-            for (l = 0; l <= i; ++l) s += T[(size_t)i * ELASTORI__QR_NB + (size_t)l] * w[l];
-            w[i] = s;
-        }
+        for (i = kb - 1; i >= 0; --i) /* w = T^T w, T upper: from the last row up */
+            w[i] = elastori__dot_unrolled(i + 1, T + (size_t)i * ELASTORI__QR_NB, w);
         /* a -= V w, four reflectors at a time: first the rows of their unit diagonals (the
            triangle, reflector p is zero above its diagonal), then one pass below them */
         for (i = 0; i + 4 <= kb; i += 4) {
