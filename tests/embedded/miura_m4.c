@@ -13,7 +13,7 @@
 #define N 3
 #define NV ((M + 1) * (N + 1))
 
-static unsigned long long arena[40000 / 8]; /* the scene's whole memory: see model_size below */
+static unsigned long long arena[26624 / 8]; /* the scene's whole memory: model_size (below) asks 25,360 bytes */
 static elastori_real coords[3 * NV], x[3 * NV];
 static int sizes[M * N], fv[4 * M * N];
 volatile float elastori_m4_checksum; /* read by a debugger or semihosting */
