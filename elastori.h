@@ -2195,6 +2195,7 @@ static elastori__r elastori__dot_unrolled(int len, const elastori__r *ELASTORI__
     }
     for (; i + 4 <= len; i += 4) { s0 += x[i] * y[i]; s1 += x[i + 1] * y[i + 1]; s2 += x[i + 2] * y[i + 2]; s3 += x[i + 3] * y[i + 3]; }
     for (; i < len; ++i) s0 += x[i] * y[i];
+    if (len < 16) return (s0 + s1) + (s2 + s3); /* the same sum: the others are zero */
     return (((s0 + t0) + (s4 + t4)) + ((s1 + t1) + (s5 + t5))) + (((s2 + t2) + (s6 + t6)) + ((s3 + t3) + (s7 + t7)));
 }
 static void elastori__axpy_unrolled(int len, elastori__r alpha, const elastori__r *ELASTORI__RESTRICT x, elastori__r *ELASTORI__RESTRICT y) {
