@@ -2339,18 +2339,15 @@ static void elastori__gemm_nt_sub(int rows, int cols, int k, const elastori__r *
     cblas_dgemm(CblasColMajor, CblasNoTrans, CblasTrans, rows, cols, k, -1.0, V, (int)ldv, F, (int)ldf, 1.0, C, (int)ldc);
 #endif
 #else
-    int j, l, q;
+    int j, l;
     for (j = 0; j < cols; ++j) {
-        for (l = 0; l + 4 <= k; l += 4) {
-            const elastori__r *v[4];
-            elastori__r nf[4];
-            for (q = 0; q < 4; ++q) { v[q] = V + (size_t)(l + q) * ldv; nf[q] = -F[(size_t)(l + q) * ldf + (size_t)j]; }
-            elastori__axpy4_unrolled(rows, nf, v, C + (size_t)j * ldc);
-        }
-        for (; l < k; ++l) {
+        elastori__axpy_batch bt;
+        bt.n = 0;
+        for (l = 0; l < k; ++l) {
             elastori__r f = F[(size_t)l * ldf + (size_t)j];
-            if (f != 0) elastori__axpy_unrolled(rows, -f, V + (size_t)l * ldv, C + (size_t)j * ldc);
+            if (f != 0) elastori__batch_add(&bt, rows, -f, V + (size_t)l * ldv, C + (size_t)j * ldc);
         }
+        elastori__batch_flush(&bt, rows, C + (size_t)j * ldc);
     }
 #endif
 }
