@@ -588,6 +588,12 @@ typedef elastori_real elastori__r;
 #define ELASTORI__QR_NB 32 /* panel width of the dense back-end's blocked QR */
 #define ELASTORI__QR_BLOCK_MIN (2 * ELASTORI__QR_NB) /* fewer rows: the pivoted QR alone */
 #define ELASTORI__QR_BLOCK_SKIP 8 /* factorizations left to the pivoted QR after it had to decide */
+/* The dense QR's level-3 updates run in 8 x 4 register tiles where vectors are wider than
+   x86's baseline SSE2; there (two lanes, no fused multiply-add) the tile is 4-12% slower than
+   the four-axpy pass, which already runs at the adder's throughput (measured). */
+#if !defined(ELASTORI__NO_TILE) && (defined(__AVX__) || !(defined(__x86_64__) || defined(__i386__) || defined(_M_X64) || defined(_M_IX86)))
+#define ELASTORI__TILE 1
+#endif
 
 /* ---------------------------------------------------------------------------------------- */
 /* Small helpers: errors, finiteness, 3-vectors                                              */
@@ -1140,8 +1146,8 @@ static void elastori__layout_workspace(elastori_model *m, elastori__arena *a) {
     m->qr_norm0 = (elastori__r *)elastori__take(a, (size_t)m_max, sizeof(elastori__r));
     m->qr_work = (elastori__r *)elastori__take(a, (size_t)n + (size_t)m_max, sizeof(elastori__r)); /* BLAS: v and w */
     m->qr_perm = (int *)elastori__take(a, (size_t)m_max, sizeof(int));
-    if (m_max >= ELASTORI__QR_BLOCK_MIN) /* the blocked QR's T and W */
-        m->qr_blk = (elastori__r *)elastori__take(a, (size_t)ELASTORI__QR_NB * ((size_t)ELASTORI__QR_NB + (size_t)m_max), sizeof(elastori__r));
+    if (m_max >= ELASTORI__QR_BLOCK_MIN) /* the blocked QR's T, W and packed panel */
+        m->qr_blk = (elastori__r *)elastori__take(a, (size_t)ELASTORI__QR_NB * ((size_t)ELASTORI__QR_NB + (size_t)m_max + (size_t)n), sizeof(elastori__r));
 }
 
 /* Scratch used only while the edges are found: one bucket entry per half-edge. */
@@ -2328,6 +2334,54 @@ static void elastori__gemv_n(int rows, int cols, elastori__r alpha, const elasto
 #endif
 }
 
+/* C(0:8, 0:4) += alpha sum_l X(0:8, l) Y(l, 0:4): the register tile of the dense QR's
+   level-3 updates. X(i, l) = X[i + l ldx] (eight contiguous rows per l), Y(l, j) = Y[l yl + j yj],
+   C(i, j) = C[i ci + j cj]. The 32 sums are separate variables, which compilers keep in four to
+   eight vector registers (a column's eight rows make one or two), so that each l loads eight
+   entries of X and four of Y for 32 multiply-adds (the four-axpy pass: five loads and a store
+   for four). Measured at 1600 x 1600 x 32 with AVX-512: 2.3x the four-axpy pass; with clang
+   as fast as OpenBLAS's dgemm. */
+static void elastori__tile_8x4(int k, elastori__r alpha, const elastori__r *ELASTORI__RESTRICT X, size_t ldx, const elastori__r *ELASTORI__RESTRICT Y,
+                               size_t yl, size_t yj, elastori__r *ELASTORI__RESTRICT C, size_t ci, size_t cj) {
+    elastori__r t[32];
+    elastori__r a0 = 0, a1 = 0, a2 = 0, a3 = 0, a4 = 0, a5 = 0, a6 = 0, a7 = 0;
+    elastori__r b0 = 0, b1 = 0, b2 = 0, b3 = 0, b4 = 0, b5 = 0, b6 = 0, b7 = 0;
+    elastori__r c0 = 0, c1 = 0, c2 = 0, c3 = 0, c4 = 0, c5 = 0, c6 = 0, c7 = 0;
+    elastori__r d0 = 0, d1 = 0, d2 = 0, d3 = 0, d4 = 0, d5 = 0, d6 = 0, d7 = 0;
+    int l, j;
+    for (l = 0; l < k; ++l) {
+        const elastori__r *x = X + (size_t)l * ldx, *y = Y + (size_t)l * yl;
+        elastori__r y0 = y[0], y1 = y[yj], y2 = y[2 * yj], y3 = y[3 * yj];
+        a0 += x[0] * y0; a1 += x[1] * y0; a2 += x[2] * y0; a3 += x[3] * y0; a4 += x[4] * y0; a5 += x[5] * y0; a6 += x[6] * y0; a7 += x[7] * y0;
+        b0 += x[0] * y1; b1 += x[1] * y1; b2 += x[2] * y1; b3 += x[3] * y1; b4 += x[4] * y1; b5 += x[5] * y1; b6 += x[6] * y1; b7 += x[7] * y1;
+        c0 += x[0] * y2; c1 += x[1] * y2; c2 += x[2] * y2; c3 += x[3] * y2; c4 += x[4] * y2; c5 += x[5] * y2; c6 += x[6] * y2; c7 += x[7] * y2;
+        d0 += x[0] * y3; d1 += x[1] * y3; d2 += x[2] * y3; d3 += x[3] * y3; d4 += x[4] * y3; d5 += x[5] * y3; d6 += x[6] * y3; d7 += x[7] * y3;
+    }
+    /* through a contiguous copy: compilers vectorize from contiguous stores */
+    t[0] = a0; t[1] = a1; t[2] = a2; t[3] = a3; t[4] = a4; t[5] = a5; t[6] = a6; t[7] = a7;
+    t[8] = b0; t[9] = b1; t[10] = b2; t[11] = b3; t[12] = b4; t[13] = b5; t[14] = b6; t[15] = b7;
+    t[16] = c0; t[17] = c1; t[18] = c2; t[19] = c3; t[20] = c4; t[21] = c5; t[22] = c6; t[23] = c7;
+    t[24] = d0; t[25] = d1; t[26] = d2; t[27] = d3; t[28] = d4; t[29] = d5; t[30] = d6; t[31] = d7;
+    for (j = 0; j < 4; ++j)
+        for (l = 0; l < 8; ++l) C[(size_t)l * ci + (size_t)j * cj] += alpha * t[8 * j + l];
+}
+
+/* C += alpha X Y (C: rows x cols, sum over k) with the layouts of elastori__tile_8x4: tiles,
+   and plain sums for the last rows % 8 and cols % 4. */
+static void elastori__gemm_tiled(int rows, int cols, int k, elastori__r alpha, const elastori__r *X, size_t ldx, const elastori__r *Y, size_t yl,
+                                 size_t yj, elastori__r *C, size_t ci, size_t cj) {
+    int i, j, l, full_cols = cols - cols % 4, full_rows = rows - rows % 8;
+    for (j = 0; j < full_cols; j += 4)
+        for (i = 0; i < full_rows; i += 8)
+            elastori__tile_8x4(k, alpha, X + i, ldx, Y + (size_t)j * yj, yl, yj, C + (size_t)i * ci + (size_t)j * cj, ci, cj);
+    for (j = 0; j < cols; ++j)
+        for (i = j < full_cols ? full_rows : 0; i < rows; ++i) {
+            elastori__r sum = 0;
+            for (l = 0; l < k; ++l) sum += X[(size_t)i + (size_t)l * ldx] * Y[(size_t)l * yl + (size_t)j * yj];
+            C[(size_t)i * ci + (size_t)j * cj] += alpha * sum;
+        }
+}
+
 /* C -= V F^T (C: rows x cols, V: rows x k, F: cols x k). */
 static void elastori__gemm_nt_sub(int rows, int cols, int k, const elastori__r *V, size_t ldv, const elastori__r *F, size_t ldf, elastori__r *C,
                                   size_t ldc) {
@@ -2338,6 +2392,8 @@ static void elastori__gemm_nt_sub(int rows, int cols, int k, const elastori__r *
 #else
     cblas_dgemm(CblasColMajor, CblasNoTrans, CblasTrans, rows, cols, k, -1.0, V, (int)ldv, F, (int)ldf, 1.0, C, (int)ldc);
 #endif
+#elif defined(ELASTORI__TILE)
+    elastori__gemm_tiled(rows, cols, k, -1, V, ldv, F, ldf, 1, C, 1, ldc);
 #else
     int j, l;
     for (j = 0; j < cols; ++j) {
@@ -2349,6 +2405,33 @@ static void elastori__gemm_nt_sub(int rows, int cols, int k, const elastori__r *
         }
         elastori__batch_flush(&bt, rows, C + (size_t)j * ldc);
     }
+#endif
+}
+
+/* W += A^T V (W: cols x k, A: rows x cols, V: rows x k). The tiled builds first pack V by rows
+   into P (rows x k), so that a tile's eight entries of one row are contiguous. */
+static void elastori__gemm_tn_add(int rows, int cols, int k, const elastori__r *A, size_t lda, const elastori__r *V, size_t ldv, elastori__r *W,
+                                  size_t ldw, elastori__r *P) {
+    if (rows <= 0 || cols <= 0 || k <= 0) return;
+#ifdef ELASTORI_USE_BLAS
+    (void)P;
+#ifdef ELASTORI_FLOAT
+    cblas_sgemm(CblasColMajor, CblasTrans, CblasNoTrans, cols, k, rows, 1.0f, A, (int)lda, V, (int)ldv, 1.0f, W, (int)ldw);
+#else
+    cblas_dgemm(CblasColMajor, CblasTrans, CblasNoTrans, cols, k, rows, 1.0, A, (int)lda, V, (int)ldv, 1.0, W, (int)ldw);
+#endif
+#elif defined(ELASTORI__TILE)
+    {
+        int r, i;
+        for (r = 0; r < rows; ++r)
+            for (i = 0; i < k; ++i) P[(size_t)r * (size_t)k + (size_t)i] = V[(size_t)i * ldv + (size_t)r];
+        elastori__gemm_tiled(k, cols, rows, 1, P, (size_t)k, A, 1, lda, W, ldw, 1);
+    }
+#else
+    int i, j;
+    (void)P;
+    for (i = 0; i < k; ++i)
+        for (j = 0; j < cols; ++j) W[(size_t)i * ldw + (size_t)j] += elastori__dot_unrolled(rows, V + (size_t)i * ldv, A + (size_t)j * lda);
 #endif
 }
 
@@ -2460,68 +2543,36 @@ static void elastori__qr_form_t(const elastori__r *A, size_t ld, int n, int k0, 
     }
 }
 
-/* Columns j0..mr-1 of A (rows k0..n-1) times (I - V T V^T)^T, the panel's Q^T. W: mr x kb. */
+/* Columns j0..mr-1 of A (rows k0..n-1) times (I - V T V^T)^T, the panel's Q^T, with the
+   panel's rows split into its unit lower triangle V1 (kb x kb) and the dense rest V2 below it,
+   and the trailing columns' rows likewise into A2a (kb) and A2b:
+   W = A2a^T V1 + A2b^T V2, W = W T, A2b -= V2 W^T, A2a -= (W V1^T)^T.
+   W: m2 x kb (m2 = mr - j0 trailing columns); P: the packed V2 of elastori__gemm_tn_add. */
 static void elastori__qr_update_trailing(elastori__r *A, size_t ld, int n, int k0, int kb, int j0, int mr, const elastori__r *T,
-                                         elastori__r *W) {
-    int m2 = mr - j0, i, j;
+                                         elastori__r *W, elastori__r *P) {
+    const elastori__r *V1 = A + (size_t)k0 * ld + k0, *V2 = V1 + kb;
+    elastori__r *A2a = A + (size_t)j0 * ld + k0, *A2b = A2a + kb;
+    int m2 = mr - j0, below = n - k0 - kb, i, j, p;
+    size_t w = (size_t)m2;
     if (m2 <= 0) return;
-#ifdef ELASTORI_USE_BLAS
-    {
-        const elastori__r *V1 = A + (size_t)k0 * ld + k0, *V2 = V1 + kb;
-        elastori__r *A2a = A + (size_t)j0 * ld + k0, *A2b = A2a + kb;
-        int below = n - k0 - kb;
-        for (i = 0; i < kb; ++i)
-            for (j = 0; j < m2; ++j) W[(size_t)i * (size_t)m2 + (size_t)j] = A2a[(size_t)j * ld + (size_t)i];
-#ifdef ELASTORI_FLOAT
-#define ELASTORI__TRMM cblas_strmm
-#define ELASTORI__GEMM cblas_sgemm
-#else
-#define ELASTORI__TRMM cblas_dtrmm
-#define ELASTORI__GEMM cblas_dgemm
-#endif
-        ELASTORI__TRMM(CblasColMajor, CblasRight, CblasLower, CblasNoTrans, CblasUnit, m2, kb, 1, V1, (int)ld, W, m2);
-        if (below > 0) ELASTORI__GEMM(CblasColMajor, CblasTrans, CblasNoTrans, m2, kb, below, 1, A2b, (int)ld, V2, (int)ld, 1, W, m2);
-        ELASTORI__TRMM(CblasColMajor, CblasRight, CblasUpper, CblasNoTrans, CblasNonUnit, m2, kb, 1, T, ELASTORI__QR_NB, W, m2);
-        if (below > 0) ELASTORI__GEMM(CblasColMajor, CblasNoTrans, CblasTrans, below, m2, kb, -1, V2, (int)ld, W, m2, 1, A2b, (int)ld);
-        ELASTORI__TRMM(CblasColMajor, CblasRight, CblasLower, CblasTrans, CblasUnit, m2, kb, 1, V1, (int)ld, W, m2);
-#undef ELASTORI__TRMM
-#undef ELASTORI__GEMM
-        for (i = 0; i < kb; ++i)
-            for (j = 0; j < m2; ++j) A2a[(size_t)j * ld + (size_t)i] -= W[(size_t)i * (size_t)m2 + (size_t)j];
+    for (i = 0; i < kb; ++i)
+        for (j = 0; j < m2; ++j) W[(size_t)i * w + (size_t)j] = A2a[(size_t)j * ld + (size_t)i];
+    /* W = W V1: column i gains columns p > i times V1(p, i) (the first first: those are unchanged) */
+    for (i = 0; i < kb; ++i)
+        for (p = i + 1; p < kb; ++p) elastori__axpy_unrolled(m2, V1[(size_t)i * ld + (size_t)p], W + (size_t)p * w, W + (size_t)i * w);
+    elastori__gemm_tn_add(below, m2, kb, A2b, ld, V2, ld, W, w, P);
+    /* W = W T, T upper: column i from columns p <= i (the last first) */
+    for (i = kb - 1; i >= 0; --i) {
+        elastori__r *wi = W + (size_t)i * w, tii = T[(size_t)i * ELASTORI__QR_NB + (size_t)i];
+        for (j = 0; j < m2; ++j) wi[j] *= tii;
+        for (p = 0; p < i; ++p) elastori__axpy_unrolled(m2, T[(size_t)i * ELASTORI__QR_NB + (size_t)p], W + (size_t)p * w, wi);
     }
-#else
-    /* column by column: w = T^T V^T a, a -= V w; V (n x kb) stays in cache across columns */
-    for (j = j0; j < mr; ++j) {
-        elastori__r *a = A + (size_t)j * ld, *w = W;
-        int r;
-        for (i = 0; i < kb; ++i) {
-            r = k0 + i + 1;
-            w[i] = a[k0 + i] + elastori__dot_unrolled(n - r, A + (size_t)(k0 + i) * ld + r, a + r);
-        }
-        for (i = kb - 1; i >= 0; --i) /* w = T^T w, T upper: from the last row up */
-            w[i] = elastori__dot_unrolled(i + 1, T + (size_t)i * ELASTORI__QR_NB, w);
-        /* a -= V w, four reflectors at a time: first the rows of their unit diagonals (the
-           triangle, reflector p is zero above its diagonal), then one pass below them */
-        for (i = 0; i + 4 <= kb; i += 4) {
-            const elastori__r *v[4];
-            elastori__r nw[4];
-            int top = k0 + i, q, p;
-            for (q = 0; q < 4; ++q) {
-                elastori__r s = w[i + q];
-                v[q] = A + (size_t)(top + q) * ld + top + 4;
-                for (p = 0; p < q; ++p) s += w[i + p] * A[(size_t)(top + p) * ld + (size_t)(top + q)];
-                a[top + q] -= s;
-                nw[q] = -w[i + q];
-            }
-            elastori__axpy4_unrolled(n - top - 4, nw, v, a + top + 4);
-        }
-        for (; i < kb; ++i) {
-            r = k0 + i + 1;
-            a[k0 + i] -= w[i];
-            elastori__axpy_unrolled(n - r, -w[i], A + (size_t)(k0 + i) * ld + r, a + r);
-        }
-    }
-#endif
+    elastori__gemm_nt_sub(below, m2, kb, V2, ld, W, w, A2b, ld);
+    /* W = W V1^T: column i gains columns p < i times V1(i, p) (the last first) */
+    for (i = kb - 1; i >= 0; --i)
+        for (p = 0; p < i; ++p) elastori__axpy_unrolled(m2, V1[(size_t)p * ld + (size_t)i], W + (size_t)p * w, W + (size_t)i * w);
+    for (i = 0; i < kb; ++i)
+        for (j = 0; j < m2; ++j) A2a[(size_t)j * ld + (size_t)i] -= W[(size_t)i * w + (size_t)j];
 }
 
 /* R y = x (transpose = 0) or R^T y = x, in place; R = the first mr columns' upper triangle. */
@@ -2597,7 +2648,7 @@ static int elastori__qr_accept_full_rank(const elastori__r *A, size_t ld, int mr
 /* Unpivoted blocked QR of CT (n x mr, mr <= n). Returns the rank mr when it is accepted,
    -1 when the pivoted QR must decide (CT is overwritten: the caller refills it). */
 static int elastori__qr_factor_blocked(elastori_model *m, int mr, elastori__r rank_tol) {
-    elastori__r *A = m->CT, *T = m->qr_blk, *W = m->qr_blk + ELASTORI__QR_NB * ELASTORI__QR_NB;
+    elastori__r *A = m->CT, *T = m->qr_blk, *W = T + ELASTORI__QR_NB * ELASTORI__QR_NB, *P = W + (size_t)ELASTORI__QR_NB * (size_t)m->m_max;
     size_t ld = (size_t)m->n;
     int n = m->n, k0, k, j;
     for (k0 = 0; k0 < mr; k0 += ELASTORI__QR_NB) {
@@ -2611,7 +2662,7 @@ static int elastori__qr_factor_blocked(elastori_model *m, int mr, elastori__r ra
         }
         if (k0 + kb < mr) {
             elastori__qr_form_t(A, ld, n, k0, kb, m->qr_tau, T);
-            elastori__qr_update_trailing(A, ld, n, k0, kb, k0 + kb, mr, T, W);
+            elastori__qr_update_trailing(A, ld, n, k0, kb, k0 + kb, mr, T, W, P);
         }
     }
     if (!elastori__qr_accept_full_rank(A, ld, mr, rank_tol, m->qr_work)) return -1;
