@@ -591,7 +591,7 @@ typedef elastori_real elastori__r;
 /* The dense QR's level-3 updates run in 8 x 4 register tiles where vectors are wider than
    x86's baseline SSE2; there (two lanes, no fused multiply-add) the tile is 4-12% slower than
    the four-axpy pass, which already runs at the adder's throughput (measured). */
-#if !defined(ELASTORI__NO_TILE) && (defined(__AVX__) || !(defined(__x86_64__) || defined(__i386__) || defined(_M_X64) || defined(_M_IX86)))
+#if !defined(ELASTORI_USE_BLAS) && !defined(ELASTORI__NO_TILE) && (defined(__AVX__) || !(defined(__x86_64__) || defined(__i386__) || defined(_M_X64) || defined(_M_IX86)))
 #define ELASTORI__TILE 1
 #endif
 
@@ -2334,6 +2334,7 @@ static void elastori__gemv_n(int rows, int cols, elastori__r alpha, const elasto
 #endif
 }
 
+#ifdef ELASTORI__TILE
 /* C(0:8, 0:4) += alpha sum_l X(0:8, l) Y(l, 0:4): the register tile of the dense QR's
    level-3 updates. X(i, l) = X[i + l ldx] (eight contiguous rows per l), Y(l, j) = Y[l yl + j yj],
    C(i, j) = C[i ci + j cj]. The 32 sums are separate variables, which compilers keep in four to
@@ -2381,6 +2382,8 @@ static void elastori__gemm_tiled(int rows, int cols, int k, elastori__r alpha, c
             C[(size_t)i * ci + (size_t)j * cj] += alpha * sum;
         }
 }
+
+#endif
 
 /* C -= V F^T (C: rows x cols, V: rows x k, F: cols x k). */
 static void elastori__gemm_nt_sub(int rows, int cols, int k, const elastori__r *V, size_t ldv, const elastori__r *F, size_t ldf, elastori__r *C,
@@ -2645,32 +2648,68 @@ static int elastori__qr_accept_full_rank(const elastori__r *A, size_t ld, int mr
     return elastori__finite(cond) && 10 * cond * rank_tol < 1;
 }
 
-/* Unpivoted blocked QR of CT (n x mr, mr <= n). Returns the rank mr when it is accepted,
-   -1 when the pivoted QR must decide (CT is overwritten: the caller refills it). */
+/* Applies this panel's reflectors k0..k1-1 (k1 - 1 first when undo) to column j of CT. */
+static void elastori__qr_panel_to_column(elastori_model *m, int k0, int k1, int j, int undo) {
+    size_t ld = (size_t)m->n;
+    int s, k;
+    for (s = k0; s < k1; ++s) {
+        k = undo ? k1 - 1 - (s - k0) : s;
+        elastori__apply_left(m->CT, ld, k, m->n - k, m->qr_tau[k], m->CT + (size_t)k * ld + k, j, j + 1, m->qr_work);
+    }
+}
+
+/* Unpivoted blocked QR of CT (n x mr, mr <= n). A column whose part on and below the diagonal
+   has fallen to rank_tol times the largest column norm (the pivoted QR's |R_00|) once the
+   earlier reflectors are applied depends on the columns before it: it is moved behind the
+   others (deferred: its reflectors of this panel undone, the last undeferred column brought
+   in its place) and the factorization goes on without it, so a structurally rank-deficient C
+   (herringbone_large: 222 dependent rows of 1649) keeps level-3 speed. The deferred columns
+   are trailing columns from then on, and end as R12 over a remainder below rank_tol |R_00|.
+   Returns the rank (the undeferred columns) when cond(R11) accepts it, -1 when the pivoted
+   QR must decide (CT is overwritten: the caller refills it). */
 static int elastori__qr_factor_blocked(elastori_model *m, int mr, elastori__r rank_tol) {
     elastori__r *A = m->CT, *T = m->qr_blk, *W = T + ELASTORI__QR_NB * ELASTORI__QR_NB, *P = W + (size_t)ELASTORI__QR_NB * (size_t)m->m_max;
+    elastori__r scale = 0;
     size_t ld = (size_t)m->n;
-    int n = m->n, k0, k, j;
-    for (k0 = 0; k0 < mr; k0 += ELASTORI__QR_NB) {
-        int kb = mr - k0 < ELASTORI__QR_NB ? mr - k0 : ELASTORI__QR_NB;
-        for (k = k0; k < k0 + kb; ++k) {
-            elastori__r *ck = A + (size_t)k * ld + k, beta = elastori__householder(ck, n - k, 1, &m->qr_tau[k]);
-            if (!(ELASTORI_FABS(beta) > 0)) return -1;
-            ck[0] = 1; /* v with its unit head, for the rest of the panel */
+    int n = m->n, end = mr, k0, kb, k, j, i;
+    for (j = 0; j < mr; ++j) {
+        elastori__r nrm = elastori__vnorm(A + (size_t)j * ld, n);
+        if (nrm > scale) scale = nrm;
+        m->qr_perm[j] = j;
+    }
+    if (!(scale > 0) || !elastori__finite(scale)) return -1;
+    for (k0 = 0; k0 < end; k0 += kb) {
+        kb = end - k0 < ELASTORI__QR_NB ? end - k0 : ELASTORI__QR_NB;
+        for (k = k0; k < k0 + kb;) {
+            elastori__r *ck = A + (size_t)k * ld + k, beta;
+            if (!(elastori__vnorm(ck, n - k) > rank_tol * scale)) {
+                elastori__qr_panel_to_column(m, k0, k, k, 1);
+                if (k < --end) {
+                    elastori__r *ce = A + (size_t)end * ld, *cc = A + (size_t)k * ld, t;
+                    int ti = m->qr_perm[k];
+                    for (i = 0; i < n; ++i) { t = ce[i]; ce[i] = cc[i]; cc[i] = t; }
+                    m->qr_perm[k] = m->qr_perm[end]; m->qr_perm[end] = ti;
+                    if (end >= k0 + kb) elastori__qr_panel_to_column(m, k0, k, k, 0); /* a panel column has them */
+                }
+                if (k0 + kb > end) kb = end - k0;
+                continue;
+            }
+            beta = elastori__householder(ck, n - k, 1, &m->qr_tau[k]);
             elastori__apply_left(A, ld, k, n - k, m->qr_tau[k], ck, k + 1, k0 + kb, m->qr_work);
             ck[0] = beta;
+            ++k;
         }
-        if (k0 + kb < mr) {
+        if (kb > 0 && k0 + kb < mr) {
             elastori__qr_form_t(A, ld, n, k0, kb, m->qr_tau, T);
             elastori__qr_update_trailing(A, ld, n, k0, kb, k0 + kb, mr, T, W, P);
         }
     }
-    if (!elastori__qr_accept_full_rank(A, ld, mr, rank_tol, m->qr_work)) return -1;
-    for (j = 0; j < mr; ++j) m->qr_perm[j] = j;
-    m->qr_rank = mr;
+    if (end == 0 || !elastori__qr_accept_full_rank(A, ld, end, rank_tol, m->qr_work)) return -1;
+    for (k = end; k < mr; ++k) m->qr_tau[k] = 0;
+    m->qr_rank = end;
     m->qr_m = mr;
     m->qr_cod = 0;
-    return mr;
+    return end;
 }
 
 /* t = Q^T t (apply H_0 .. H_{r-1}) or t = Q t (reverse order). */

@@ -585,14 +585,14 @@ static void test_dense_projection_and_min_norm(void) {
 }
 
 /* The blocked, unpivoted QR (kept when cond(C) is well below 1 / rank_tolerance) and the
-   pivoted QR give the same minimum-norm step and projection; a dependent row or an
-   ill-conditioned one is left to the pivoted QR, which decides the rank (white box: the
-   factorizations are called directly). */
+   pivoted QR give the same minimum-norm step and projection; a dependent row is deferred by
+   the blocked QR to the same rank, an ill-conditioned one is left to the pivoted QR, which
+   decides the rank (white box: the factorizations are called directly). */
 static void test_dense_blocked_qr(void) {
     scene s;
     elastori_model *m;
-    int n, rows, i, k, rank[2];
-    elastori__r *rhs, *x[2], *d0, *d[2], *b;
+    int n, rows, i, k, dep, rank[3];
+    elastori__r *rhs, *x[3], *d0, *d[2], *b;
     /* tol: a rank tolerance at which this C is well-conditioned in both precisions; the
        dependent row is judged at the precision's default rank tolerance */
     const elastori__r tol = (elastori__r)1e-10, tol_rank = (elastori__r)(sizeof(real) == 4 ? 1e-5 : 1e-10);
@@ -604,6 +604,7 @@ static void test_dense_blocked_qr(void) {
     rhs = (elastori__r *)malloc(sizeof *rhs * (size_t)rows); b = (elastori__r *)malloc(sizeof *b * (size_t)rows);
     d0 = (elastori__r *)malloc(sizeof *d0 * (size_t)n);
     for (k = 0; k < 2; ++k) { x[k] = (elastori__r *)malloc(sizeof *x[k] * (size_t)n); d[k] = (elastori__r *)malloc(sizeof *d[k] * (size_t)n); }
+    x[2] = (elastori__r *)malloc(sizeof *x[2] * (size_t)n);
     for (i = 0; i < rows; ++i) rhs[i] = (elastori__r)rnd();
     for (i = 0; i < n; ++i) d0[i] = (elastori__r)rnd();
     elastori__jacobian_blocks(m, m->z);
@@ -624,36 +625,57 @@ static void test_dense_blocked_qr(void) {
         CHECK_LE(ex, agree);
         CHECK_LE(ed, agree);
     }
-    /* row 5 of C made a copy of row 0: rejected, and the pivoted QR finds rank rows - 1, with
-       panels and column by column (no panel workspace), to the same least-squares step */
-    elastori__dense_from_blocks(m, m->CT);
-    memcpy(m->CT + (size_t)5 * (size_t)n, m->CT, sizeof(elastori__r) * (size_t)n);
-    CHECK_EQ_INT(elastori__qr_factor_blocked(m, rows, tol_rank), -1);
-    for (k = 0; k < 2; ++k) {
-        elastori__r *panels = m->qr_blk;
-        if (k) m->qr_blk = NULL;
-        elastori__dense_from_blocks(m, m->CT);
-        memcpy(m->CT + (size_t)5 * (size_t)n, m->CT, sizeof(elastori__r) * (size_t)n);
-        rank[k] = elastori__qr_factor(m, rows, tol_rank);
-        memcpy(b, rhs, sizeof *b * (size_t)rows);
-        elastori__dense_min_norm(m, b, x[k]);
-        m->qr_blk = panels;
+    /* row 5 of C made a copy of row 0, then row rows - 3 (in the last, partial panel): the
+       blocked QR defers it and finds rank rows - 1 at level-3 speed; the pivoted QR, with
+       panels and column by column (no panel workspace), finds the same rank and step */
+    for (dep = 5; dep < rows; dep = dep == 5 ? rows - 3 : rows) {
+        for (k = 0; k < 3; ++k) {
+            elastori__r *panels = m->qr_blk;
+            if (k == 2) m->qr_blk = NULL;
+            elastori__dense_from_blocks(m, m->CT);
+            memcpy(m->CT + (size_t)dep * (size_t)n, m->CT, sizeof(elastori__r) * (size_t)n);
+            rank[k] = k ? elastori__qr_factor(m, rows, tol_rank) : elastori__qr_factor_blocked(m, rows, tol_rank);
+            memcpy(b, rhs, sizeof *b * (size_t)rows);
+            elastori__dense_min_norm(m, b, x[k]);
+            m->qr_blk = panels;
+        }
+        /* in float the rank tolerance 1e-5 is within ten of 1 / cond(C) (~1e4-1e5): no gap, so
+           the blocked QR leaves the decision to the pivoted one */
+        CHECK_EQ_INT(rank[0], sizeof(real) == 4 ? -1 : rows - 1);
+        CHECK_EQ_INT(rank[1], rows - 1);
+        CHECK_EQ_INT(rank[2], rows - 1);
+        if (rank[0] > 0) {
+            double e[2] = {0, 0};
+            for (i = 0; i < n; ++i) { e[0] += (double)(x[0][i] - x[1][i]) * (x[0][i] - x[1][i]); e[1] += (double)(x[2][i] - x[1][i]) * (x[2][i] - x[1][i]); }
+            e[0] = sqrt(e[0]) / vnorm(x[1], n); e[1] = sqrt(e[1]) / vnorm(x[1], n);
+            printf("    dependent row %d (rank %d of %d): blocked with deferral against pivoted QR, step %.1e; column by column %.1e\n", dep, rank[1], rows, e[0], e[1]);
+            CHECK_LE(e[0], agree);
+            CHECK_LE(e[1], agree);
+        }
     }
-    CHECK_EQ_INT(rank[0], rows - 1);
-    CHECK_EQ_INT(rank[1], rows - 1);
+    /* row 5 scaled so that its distance to the others' span is 3 rank_tolerance |C|_max: full
+       rank at that tolerance, but cond(C) >= 1 / (3 rank_tolerance), too near to skip pivoting.
+       The distance is the last |R_kk| with row 5 moved last. */
     {
-        double ex = 0;
-        for (i = 0; i < n; ++i) ex += (double)(x[0][i] - x[1][i]) * (x[0][i] - x[1][i]);
-        ex = sqrt(ex) / vnorm(x[1], n);
-        printf("    pivoted QR with panels of %d against column by column (rank %d of %d): step %.1e\n", ELASTORI__QR_NB, rank[0], rows, ex);
-        CHECK_LE(ex, agree);
+        elastori__r *last = m->CT + (size_t)(rows - 1) * (size_t)n, dist, cmax = 0, sc;
+        elastori__dense_from_blocks(m, m->CT);
+        for (i = 0; i < n; ++i) { elastori__r t = last[i]; last[i] = m->CT[(size_t)5 * (size_t)n + (size_t)i]; m->CT[(size_t)5 * (size_t)n + (size_t)i] = t; }
+        CHECK_EQ_INT(elastori__qr_factor(m, rows, 0), rows);
+        dist = (elastori__r)fabs((double)last[rows - 1]);
+        elastori__dense_from_blocks(m, m->CT);
+        for (k = 0; k < rows; ++k) { elastori__r c = (elastori__r)vnorm(m->CT + (size_t)k * (size_t)n, n); if (c > cmax) cmax = c; }
+        sc = 3 * tol * cmax / dist;
+        for (i = 0; i < n; ++i) m->CT[(size_t)5 * (size_t)n + (size_t)i] *= sc;
+        rank[0] = elastori__qr_factor_blocked(m, rows, tol);
+        printf("    row 5 scaled by %.1e (distance to the others %.1e |C|_max): blocked QR %d\n", (double)sc, (double)(dist / cmax), rank[0]);
+        CHECK_EQ_INT(rank[0], -1);
+        elastori__dense_from_blocks(m, m->CT);
+        for (i = 0; i < n; ++i) m->CT[(size_t)5 * (size_t)n + (size_t)i] *= sc;
+        CHECK_EQ_INT(elastori__qr_factor(m, rows, tol), rows);
     }
-    /* row 5 scaled by 1e-9: full rank, but cond(C) too near 1 / rank_tolerance to skip pivoting */
-    elastori__dense_from_blocks(m, m->CT);
-    for (i = 0; i < n; ++i) m->CT[(size_t)5 * (size_t)n + (size_t)i] *= (elastori__r)1e-9;
-    CHECK_EQ_INT(elastori__qr_factor_blocked(m, rows, tol), -1);
     free(rhs); free(b); free(d0);
     for (k = 0; k < 2; ++k) { free(x[k]); free(d[k]); }
+    free(x[2]);
     scene_free(&s);
 }
 
