@@ -96,6 +96,8 @@ check-builds: check-embedded | $(B)
 	@echo "check-builds: the header is clean under -Wconversion -Wshadow (gcc, clang; double, float)"
 	$(MAKE) --no-print-directory B=$(B)/gcc-san CC=gcc CFLAGS="-O1 -g $(SAN)" test
 	$(MAKE) --no-print-directory B=$(B)/clang CC=clang CXX=clang++ CFLAGS="-O2 -g" test
+	@# this machine's vector width: the dense QR's register tiles (AVX) instead of x86-64's baseline
+	$(MAKE) --no-print-directory B=$(B)/native CFLAGS="-O2 -g -march=native" test
 
 # the microcontroller build: float, no heap, no stdio, no FOLD; Cortex-M4F with newlib's libm
 ARMCC = arm-none-eabi-gcc
