@@ -2444,17 +2444,19 @@ static void elastori__gemm_tn_add(int rows, int cols, int k, const elastori__r *
    matrix is updated once per panel, A -= V F^T, with F = A^T V T accumulated column by column.
    A panel ends early when a norm lost too many digits to downdating (it is recomputed after the
    update). nb = 1 (no panel workspace: small models) is the textbook column-by-column QR.
-   The rank ends at the first |R_kk| <= rank_tol |R_00|. Returns the rank. */
-static int elastori__qr_factor(elastori_model *m, int mr, elastori__r rank_tol) {
-    elastori__r *A = m->CT, *vn1 = m->qr_norm, *vn2 = m->qr_norm0, r00 = 0;
+   The rank ends at the first |R_kk| <= rank_tol |R_00|. It starts at column k_start, the
+   columns before it factored already (their reflectors applied to the rest; qr_perm set), with
+   r00 = |R_00| given; k_start = 0 factors all of CT. Returns the rank. */
+static int elastori__qr_factor_from(elastori_model *m, int k_start, int mr, elastori__r rank_tol, elastori__r r00) {
+    elastori__r *A = m->CT, *vn1 = m->qr_norm, *vn2 = m->qr_norm0;
     const int nb = m->qr_blk ? ELASTORI__QR_NB : 1;
     elastori__r *F = m->qr_blk ? m->qr_blk + ELASTORI__QR_NB * ELASTORI__QR_NB : m->qr_work; /* mr x nb */
     elastori__r *aux = m->qr_blk ? m->qr_blk : m->qr_work + mr;                                /* nb + 1 */
     size_t ld = (size_t)m->n, ldf = (size_t)mr;
-    int n = m->n, kmax = n < mr ? n : mr, j, k = 0, rank = 0, done = 0;
-    for (j = 0; j < mr; ++j) {
-        m->qr_perm[j] = j;
-        vn1[j] = vn2[j] = elastori__vnorm(A + (size_t)j * ld, n);
+    int n = m->n, kmax = n < mr ? n : mr, j, k = k_start, rank = k_start, done = 0;
+    for (j = k_start; j < mr; ++j) {
+        if (k_start == 0) m->qr_perm[j] = j;
+        vn1[j] = vn2[j] = elastori__vnorm(A + (size_t)j * ld + k_start, n - k_start);
     }
     while (k < kmax && !done) {
         int k0 = k, jb = 0, stale = 0, c;
@@ -2516,6 +2518,8 @@ static int elastori__qr_factor(elastori_model *m, int mr, elastori__r rank_tol) 
     m->qr_cod = 0;
     return rank;
 }
+
+static int elastori__qr_factor(elastori_model *m, int mr, elastori__r rank_tol) { return elastori__qr_factor_from(m, 0, mr, rank_tol, 0); }
 
 /* Blocked Householder QR without pivoting, for the usual case of a well-conditioned C of full
    row rank: the same factors (P = I, rank mr) at level-3 speed. A panel of ELASTORI__QR_NB
@@ -2658,18 +2662,21 @@ static void elastori__qr_panel_to_column(elastori_model *m, int k0, int k1, int 
     }
 }
 
-/* Unpivoted blocked QR of CT (n x mr, mr <= n). A column whose part on and below the diagonal
-   has fallen to rank_tol times the largest column norm (the pivoted QR's |R_00|) once the
-   earlier reflectors are applied depends on the columns before it: it is moved behind the
-   others (deferred: its reflectors of this panel undone, the last undeferred column brought
-   in its place) and the factorization goes on without it, so a structurally rank-deficient C
-   (herringbone_large: 222 dependent rows of 1649) keeps level-3 speed. The deferred columns
-   are trailing columns from then on, and end as R12 over a remainder below rank_tol |R_00|.
-   Returns the rank (the undeferred columns) when cond(R11) accepts it, -1 when the pivoted
-   QR must decide (CT is overwritten: the caller refills it). */
+/* Unpivoted blocked QR of CT (n x mr, mr <= n) with restricted pivoting. A column whose part
+   on and below the diagonal has fallen to sqrt(rank_tol) times the largest column norm (the
+   pivoted QR's |R_00|) once the earlier reflectors are applied is nearly dependent on the
+   columns before it: it is moved behind the others (deferred: its reflectors of this panel
+   undone, the last undeferred column brought in its place) and the factorization goes on
+   without it, at level-3 speed. The deferred columns are trailing columns from then on; the
+   pivoted QR then factors what is left of them (rows from the first deferred one), with the
+   same rank rule |R_kk| <= rank_tol |R_00|. Near-dependent columns thus meet the pivoted QR's
+   decision at the pivoted QR's cost for only them (herringbone_large: 225 of 1649 columns, its
+   smallest kept |R_kk| 1.3e-3 |R_00|, the deferred ones below 1e-7). Returns the rank when
+   cond(R11), the undeferred columns' triangle, accepts it; -1 when the pivoted QR must decide
+   alone (CT is overwritten: the caller refills it). */
 static int elastori__qr_factor_blocked(elastori_model *m, int mr, elastori__r rank_tol) {
     elastori__r *A = m->CT, *T = m->qr_blk, *W = T + ELASTORI__QR_NB * ELASTORI__QR_NB, *P = W + (size_t)ELASTORI__QR_NB * (size_t)m->m_max;
-    elastori__r scale = 0;
+    elastori__r scale = 0, defer_tol = ELASTORI_SQRT(rank_tol);
     size_t ld = (size_t)m->n;
     int n = m->n, end = mr, k0, kb, k, j, i;
     for (j = 0; j < mr; ++j) {
@@ -2682,7 +2689,7 @@ static int elastori__qr_factor_blocked(elastori_model *m, int mr, elastori__r ra
         kb = end - k0 < ELASTORI__QR_NB ? end - k0 : ELASTORI__QR_NB;
         for (k = k0; k < k0 + kb;) {
             elastori__r *ck = A + (size_t)k * ld + k, beta;
-            if (!(elastori__vnorm(ck, n - k) > rank_tol * scale)) {
+            if (!(elastori__vnorm(ck, n - k) > defer_tol * scale)) {
                 elastori__qr_panel_to_column(m, k0, k, k, 1);
                 if (k < --end) {
                     elastori__r *ce = A + (size_t)end * ld, *cc = A + (size_t)k * ld, t;
@@ -2705,11 +2712,7 @@ static int elastori__qr_factor_blocked(elastori_model *m, int mr, elastori__r ra
         }
     }
     if (end == 0 || !elastori__qr_accept_full_rank(A, ld, end, rank_tol, m->qr_work)) return -1;
-    for (k = end; k < mr; ++k) m->qr_tau[k] = 0;
-    m->qr_rank = end;
-    m->qr_m = mr;
-    m->qr_cod = 0;
-    return end;
+    return elastori__qr_factor_from(m, end, mr, rank_tol, scale);
 }
 
 /* t = Q^T t (apply H_0 .. H_{r-1}) or t = Q t (reverse order). */

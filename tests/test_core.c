@@ -654,10 +654,12 @@ static void test_dense_blocked_qr(void) {
         }
     }
     /* row 5 scaled so that its distance to the others' span is 3 rank_tolerance |C|_max: full
-       rank at that tolerance, but cond(C) >= 1 / (3 rank_tolerance), too near to skip pivoting.
-       The distance is the last |R_kk| with row 5 moved last. */
+       rank at that tolerance, but only just. The blocked QR defers it (within sqrt(tol) of
+       dependence) and the pivoted QR of the deferred rest keeps it: the rank and the step of
+       the pivoted QR alone. The distance is the last |R_kk| with row 5 moved last. */
     {
-        elastori__r *last = m->CT + (size_t)(rows - 1) * (size_t)n, dist, cmax = 0, sc;
+        elastori__r *last = m->CT + (size_t)(rows - 1) * (size_t)n, dist, cmax = 0, sc = 1;
+        double ex = 0;
         elastori__dense_from_blocks(m, m->CT);
         for (i = 0; i < n; ++i) { elastori__r t = last[i]; last[i] = m->CT[(size_t)5 * (size_t)n + (size_t)i]; m->CT[(size_t)5 * (size_t)n + (size_t)i] = t; }
         CHECK_EQ_INT(elastori__qr_factor(m, rows, 0), rows);
@@ -665,13 +667,19 @@ static void test_dense_blocked_qr(void) {
         elastori__dense_from_blocks(m, m->CT);
         for (k = 0; k < rows; ++k) { elastori__r c = (elastori__r)vnorm(m->CT + (size_t)k * (size_t)n, n); if (c > cmax) cmax = c; }
         sc = 3 * tol * cmax / dist;
-        for (i = 0; i < n; ++i) m->CT[(size_t)5 * (size_t)n + (size_t)i] *= sc;
-        rank[0] = elastori__qr_factor_blocked(m, rows, tol);
-        printf("    row 5 scaled by %.1e (distance to the others %.1e |C|_max): blocked QR %d\n", (double)sc, (double)(dist / cmax), rank[0]);
-        CHECK_EQ_INT(rank[0], -1);
-        elastori__dense_from_blocks(m, m->CT);
-        for (i = 0; i < n; ++i) m->CT[(size_t)5 * (size_t)n + (size_t)i] *= sc;
-        CHECK_EQ_INT(elastori__qr_factor(m, rows, tol), rows);
+        for (k = 0; k < 2; ++k) {
+            elastori__dense_from_blocks(m, m->CT);
+            for (i = 0; i < n; ++i) m->CT[(size_t)5 * (size_t)n + (size_t)i] *= sc;
+            rank[k] = k ? elastori__qr_factor(m, rows, tol) : elastori__qr_factor_blocked(m, rows, tol);
+            memcpy(b, rhs, sizeof *b * (size_t)rows);
+            elastori__dense_min_norm(m, b, x[k]);
+        }
+        for (i = 0; i < n; ++i) ex += (double)(x[0][i] - x[1][i]) * (x[0][i] - x[1][i]);
+        ex = sqrt(ex) / vnorm(x[1], n);
+        printf("    row 5 scaled by %.1e (distance to the others 3e-10 |C|_max): rank %d / %d, blocked against pivoted step %.1e\n", (double)sc, rank[0], rank[1], ex);
+        CHECK_EQ_INT(rank[0], rows);
+        CHECK_EQ_INT(rank[1], rows);
+        CHECK_LE(ex, agree);
     }
     free(rhs); free(b); free(d0);
     for (k = 0; k < 2; ++k) { free(x[k]); free(d[k]); }
