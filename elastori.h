@@ -2550,6 +2550,41 @@ static void elastori__qr_form_t(const elastori__r *A, size_t ld, int n, int k0, 
     }
 }
 
+/* W (m2 x kb) = W L, W T or W L^T in place, for the panel's unit lower triangle L(p, i) =
+   U[i ldu + p] (p > i; the diagonal and above are not read) or its upper T(p, i) = U[i ldu + p]
+   (p <= i). Columns are replaced in the order in which the ones they read are still unchanged. */
+enum { ELASTORI__UNIT_LOWER, ELASTORI__UPPER, ELASTORI__UNIT_LOWER_T };
+static void elastori__w_times_triangle(int m2, int kb, const elastori__r *U, size_t ldu, int kind, elastori__r *W, size_t w) {
+#ifdef ELASTORI_USE_BLAS
+    enum CBLAS_UPLO uplo = kind == ELASTORI__UPPER ? CblasUpper : CblasLower;
+    enum CBLAS_TRANSPOSE tr = kind == ELASTORI__UNIT_LOWER_T ? CblasTrans : CblasNoTrans;
+    enum CBLAS_DIAG diag = kind == ELASTORI__UPPER ? CblasNonUnit : CblasUnit;
+#ifdef ELASTORI_FLOAT
+    cblas_strmm(CblasColMajor, CblasRight, uplo, tr, diag, m2, kb, 1.0f, U, (int)ldu, W, (int)w);
+#else
+    cblas_dtrmm(CblasColMajor, CblasRight, uplo, tr, diag, m2, kb, 1.0, U, (int)ldu, W, (int)w);
+#endif
+#else
+    elastori__axpy_batch bt;
+    int s, i, p, j;
+    for (s = 0; s < kb; ++s) {
+        elastori__r *wi;
+        i = kind == ELASTORI__UNIT_LOWER ? s : kb - 1 - s;
+        wi = W + (size_t)i * w;
+        bt.n = 0;
+        if (kind == ELASTORI__UNIT_LOWER) /* column i gains columns p > i times L(p, i) */
+            for (p = i + 1; p < kb; ++p) elastori__batch_add(&bt, m2, U[(size_t)i * ldu + (size_t)p], W + (size_t)p * w, wi);
+        else if (kind == ELASTORI__UPPER) { /* column i from columns p <= i */
+            elastori__r tii = U[(size_t)i * ldu + (size_t)i];
+            for (j = 0; j < m2; ++j) wi[j] *= tii;
+            for (p = 0; p < i; ++p) elastori__batch_add(&bt, m2, U[(size_t)i * ldu + (size_t)p], W + (size_t)p * w, wi);
+        } else /* column i gains columns p < i times L(i, p) */
+            for (p = 0; p < i; ++p) elastori__batch_add(&bt, m2, U[(size_t)p * ldu + (size_t)i], W + (size_t)p * w, wi);
+        elastori__batch_flush(&bt, m2, wi);
+    }
+#endif
+}
+
 /* Columns j0..mr-1 of A (rows k0..n-1) times (I - V T V^T)^T, the panel's Q^T, with the
    panel's rows split into its unit lower triangle V1 (kb x kb) and the dense rest V2 below it,
    and the trailing columns' rows likewise into A2a (kb) and A2b:
@@ -2559,25 +2594,16 @@ static void elastori__qr_update_trailing(elastori__r *A, size_t ld, int n, int k
                                          elastori__r *W, elastori__r *P) {
     const elastori__r *V1 = A + (size_t)k0 * ld + k0, *V2 = V1 + kb;
     elastori__r *A2a = A + (size_t)j0 * ld + k0, *A2b = A2a + kb;
-    int m2 = mr - j0, below = n - k0 - kb, i, j, p;
+    int m2 = mr - j0, below = n - k0 - kb, i, j;
     size_t w = (size_t)m2;
     if (m2 <= 0) return;
     for (i = 0; i < kb; ++i)
         for (j = 0; j < m2; ++j) W[(size_t)i * w + (size_t)j] = A2a[(size_t)j * ld + (size_t)i];
-    /* W = W V1: column i gains columns p > i times V1(p, i) (the first first: those are unchanged) */
-    for (i = 0; i < kb; ++i)
-        for (p = i + 1; p < kb; ++p) elastori__axpy_unrolled(m2, V1[(size_t)i * ld + (size_t)p], W + (size_t)p * w, W + (size_t)i * w);
+    elastori__w_times_triangle(m2, kb, V1, ld, ELASTORI__UNIT_LOWER, W, w);
     elastori__gemm_tn_add(below, m2, kb, A2b, ld, V2, ld, W, w, P);
-    /* W = W T, T upper: column i from columns p <= i (the last first) */
-    for (i = kb - 1; i >= 0; --i) {
-        elastori__r *wi = W + (size_t)i * w, tii = T[(size_t)i * ELASTORI__QR_NB + (size_t)i];
-        for (j = 0; j < m2; ++j) wi[j] *= tii;
-        for (p = 0; p < i; ++p) elastori__axpy_unrolled(m2, T[(size_t)i * ELASTORI__QR_NB + (size_t)p], W + (size_t)p * w, wi);
-    }
+    elastori__w_times_triangle(m2, kb, T, ELASTORI__QR_NB, ELASTORI__UPPER, W, w);
     elastori__gemm_nt_sub(below, m2, kb, V2, ld, W, w, A2b, ld);
-    /* W = W V1^T: column i gains columns p < i times V1(i, p) (the last first) */
-    for (i = kb - 1; i >= 0; --i)
-        for (p = 0; p < i; ++p) elastori__axpy_unrolled(m2, V1[(size_t)p * ld + (size_t)i], W + (size_t)p * w, W + (size_t)i * w);
+    elastori__w_times_triangle(m2, kb, V1, ld, ELASTORI__UNIT_LOWER_T, W, w);
     for (i = 0; i < kb; ++i)
         for (j = 0; j < m2; ++j) A2a[(size_t)j * ld + (size_t)i] -= W[(size_t)i * w + (size_t)j];
 }
@@ -2688,8 +2714,10 @@ static int elastori__qr_factor_blocked(elastori_model *m, int mr, elastori__r ra
     for (k0 = 0; k0 < end; k0 += kb) {
         kb = end - k0 < ELASTORI__QR_NB ? end - k0 : ELASTORI__QR_NB;
         for (k = k0; k < k0 + kb;) {
-            elastori__r *ck = A + (size_t)k * ld + k, beta;
-            if (!(elastori__vnorm(ck, n - k) > defer_tol * scale)) {
+            elastori__r *ck = A + (size_t)k * ld + k;
+            elastori__r rest = ELASTORI_SQRT(elastori__dot_unrolled(n - k, ck, ck)), beta;
+            if (!elastori__finite(rest) || rest == 0) rest = elastori__vnorm(ck, n - k); /* over- or underflow */
+            if (!(rest > defer_tol * scale)) {
                 elastori__qr_panel_to_column(m, k0, k, k, 1);
                 if (k < --end) {
                     elastori__r *ce = A + (size_t)end * ld, *cc = A + (size_t)k * ld, t;
