@@ -588,6 +588,7 @@ typedef elastori_real elastori__r;
 #define ELASTORI__QR_NB 32 /* panel width of the dense back-end's blocked QR */
 #define ELASTORI__QR_BLOCK_MIN (2 * ELASTORI__QR_NB) /* fewer rows: the pivoted QR alone */
 #define ELASTORI__QR_BLOCK_SKIP 8 /* factorizations left to the pivoted QR after it had to decide */
+#define ELASTORI__SN_CHUNK 16 /* target columns of one tiled supernodal update */
 /* The dense QR's level-3 updates run in 8 x 4 register tiles where vectors are wider than
    x86's baseline SSE2; there (two lanes, no fused multiply-add) the tile is 4-12% slower than
    the four-axpy pass, which already runs at the adder's throughput (measured). */
@@ -802,6 +803,7 @@ struct elastori_model {
     int sp_nsn, *sp_sn, *sp_snr, *sp_rows, *sp_sn_of;
     size_t *sp_snx;
     int *sp_relpos, *sp_head, *sp_next, *sp_pos; /* factorization: row -> block row; descendants to apply */
+    int *sp_relrow;                     /* factorization: a descendant's rows -> block rows */
     elastori__r *sp_Kx, *sp_Lx, *sp_D, *sp_y, *sp_b, *sp_s, *sp_t, *sp_rhs, *sp_full;
     elastori__r *sp_gather;             /* a supernode's rows: the solves' copy of t, the factor's update column */
     elastori__r *sp_save, *sp_g;        /* n each: the eps ladder's fallback step and its normal residual */
@@ -2368,14 +2370,21 @@ static void elastori__tile_8x4(int k, elastori__r alpha, const elastori__r *ELAS
 }
 
 /* C += alpha X Y (C: rows x cols, sum over k) with the layouts of elastori__tile_8x4: tiles,
-   and plain sums for the last rows % 8 and cols % 4. */
+   and for the last rows % 8 and cols % 4 axpys down C's columns (contiguous ones) or sums. */
 static void elastori__gemm_tiled(int rows, int cols, int k, elastori__r alpha, const elastori__r *X, size_t ldx, const elastori__r *Y, size_t yl,
                                  size_t yj, elastori__r *C, size_t ci, size_t cj) {
     int i, j, l, full_cols = cols - cols % 4, full_rows = rows - rows % 8;
     for (j = 0; j < full_cols; j += 4)
         for (i = 0; i < full_rows; i += 8)
             elastori__tile_8x4(k, alpha, X + i, ldx, Y + (size_t)j * yj, yl, yj, C + (size_t)i * ci + (size_t)j * cj, ci, cj);
-    for (j = 0; j < cols; ++j)
+    if (ci == 1)
+        for (j = full_cols; j < cols; ++j) {
+            elastori__axpy_batch bt;
+            bt.n = 0;
+            for (l = 0; l < k; ++l) elastori__batch_add(&bt, rows, alpha * Y[(size_t)l * yl + (size_t)j * yj], X + (size_t)l * ldx, C + (size_t)j * cj);
+            elastori__batch_flush(&bt, rows, C + (size_t)j * cj);
+        }
+    for (j = 0; j < (ci == 1 ? full_cols : cols); ++j)
         for (i = j < full_cols ? full_rows : 0; i < rows; ++i) {
             elastori__r sum = 0;
             for (l = 0; l < k; ++l) sum += X[(size_t)i + (size_t)l * ldx] * Y[(size_t)l * yl + (size_t)j * yj];
@@ -3220,7 +3229,7 @@ static elastori_result elastori__sparse_analyse(elastori_model *m, elastori__are
     /* fundamental supernodes: column j+1 is j's parent and j's pattern is j+1 and j+1's (equal
        counts imply equal patterns in an elimination tree) */
     {
-        int s, nsn = 0, most = 0;
+        int s, nsn = 0, most = 0, widest = 0;
         size_t blocks = 0;
         for (k = 0; k < N; ++k) nsn += elastori__starts_supernode(m, k);
         m->sp_nsn = nsn;
@@ -3241,10 +3250,17 @@ static elastori_result elastori__sparse_analyse(elastori_model *m, elastori__are
             m->sp_snr[s + 1] = m->sp_snr[s] + ns;
             m->sp_snx[s + 1] = m->sp_snx[s] + (size_t)(w + ns) * (size_t)w;
             if (ns > most) most = ns;
+            if (w > widest) widest = w;
         }
         blocks = m->sp_snx[nsn];
         m->sp_rows = (int *)elastori__take(a, (size_t)m->sp_snr[nsn] + 1, sizeof(int));
+#ifdef ELASTORI__TILE /* the tiled descendant updates: a block of ELASTORI__SN_CHUNK columns and its factors */
+        m->sp_gather = (elastori__r *)elastori__take(a, ((size_t)most + (size_t)widest) * ELASTORI__SN_CHUNK + 1, sizeof(elastori__r));
+#else
+        (void)widest;
         m->sp_gather = (elastori__r *)elastori__take(a, (size_t)most + 1, sizeof(elastori__r));
+#endif
+        m->sp_relrow = (int *)elastori__take(a, (size_t)most + 1, sizeof(int));
         m->sp_Lx = (elastori__r *)elastori__take(a, blocks + 1, sizeof(elastori__r));
         if (a->overflow) return ELASTORI_ERROR_BUFFER_TOO_SMALL;
         if (elastori__supernode_rows(m) != ELASTORI_OK) return ELASTORI_ERROR_INVALID_MESH;
@@ -3313,14 +3329,42 @@ static void elastori__sparse_values(elastori_model *m, elastori__r eps) {
 
 /* Adds to the block of supernode s (b, ld rows) the updates of descendant d whose rows
    Sd[p0 .. p1) fall in s's columns: column Sd[c] - j0 of b loses, in the rows Sd[c ..],
-   sum_k L(Sd[c ..], k) D_k L(Sd[c], k) over d's columns k, summed in g with contiguous column
-   kernels and scattered once through relpos. */
+   sum_k L(Sd[c ..], k) D_k L(Sd[c], k) over d's columns k, summed in g and scattered once
+   through relpos. Tiled builds sum ELASTORI__SN_CHUNK target columns at a time as one product
+   G = L(Sd[c0 ..], :) F, F(k, j) = D_k L(Sd[c0 + j], k), in register tiles (the chunk's
+   triangle above its diagonal is summed and not used); the others, and descendants too narrow
+   for a tile, one column at a time with the axpy batcher. */
 static void elastori__supernode_update(elastori_model *m, int d, int p0, int p1, int j0, elastori__r *b, int ld) {
     const int wd = m->sp_sn[d + 1] - m->sp_sn[d], nsd = m->sp_snr[d + 1] - m->sp_snr[d], ldd = wd + nsd;
     const int *Sd = m->sp_rows + m->sp_snr[d], *rel = m->sp_relpos;
     const elastori__r *bd = m->sp_Lx + m->sp_snx[d] + wd, *Dd = m->sp_D + m->sp_sn[d];
     elastori__r *g = m->sp_gather;
-    int c, k, r;
+    int c, k, r, *at = m->sp_relrow;
+    for (r = p0; r < nsd; ++r) at[r] = rel[Sd[r]];
+#ifdef ELASTORI__TILE
+    if (wd >= 4 && nsd - p0 >= 8) {
+        int c0, j, used;
+        for (c0 = p0; c0 < p1; c0 += ELASTORI__SN_CHUNK) {
+            const int nc = p1 - c0 < ELASTORI__SN_CHUNK ? p1 - c0 : ELASTORI__SN_CHUNK, len = nsd - c0;
+            elastori__r *F = g + (size_t)len * (size_t)nc;
+            for (k = 0, used = 0; k < wd; ++k) {
+                int any = 0;
+                for (j = 0; j < nc; ++j) any |= (F[(size_t)k * (size_t)nc + (size_t)j] = Dd[k] * bd[(size_t)k * (size_t)ldd + (size_t)(c0 + j)]) != 0;
+                used += any;
+            }
+            if (nc < 4 || 4 * used < 3 * wd) break; /* too few for a tile, or sparse factors (a flat sheet's): the column-wise updates skip the zeros */
+            memset(g, 0, (size_t)len * (size_t)nc * sizeof(elastori__r));
+            elastori__gemm_tiled(len, nc, wd, 1, bd + c0, (size_t)ldd, F, (size_t)nc, 1, g, 1, (size_t)len);
+            for (j = 0; j < nc; ++j) {
+                elastori__r *col = b + (size_t)(Sd[c0 + j] - j0) * (size_t)ld;
+                const elastori__r *gj = g + (size_t)j * (size_t)len;
+                const int *atc = at + c0;
+                for (r = j; r < len; ++r) col[atc[r]] -= gj[r];
+            }
+        }
+        p0 = c0;
+    }
+#endif
     for (c = p0; c < p1; ++c) {
         const int len = nsd - c;
         elastori__r *col = b + (size_t)(Sd[c] - j0) * (size_t)ld;
@@ -3332,7 +3376,7 @@ static void elastori__supernode_update(elastori_model *m, int d, int p0, int p1,
             if (f != 0) elastori__batch_add(&bt, len, f, lk + c, g);
         }
         elastori__batch_flush(&bt, len, g);
-        for (r = 0; r < len; ++r) col[rel[Sd[c + r]]] -= g[r];
+        for (r = 0; r < len; ++r) col[at[c + r]] -= g[r];
     }
 }
 
