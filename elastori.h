@@ -805,7 +805,7 @@ struct elastori_model {
     int *sp_relpos, *sp_head, *sp_next, *sp_pos; /* factorization: row -> block row; descendants to apply */
     int *sp_relrow;                     /* factorization: a descendant's rows -> block rows */
     elastori__r *sp_Kx, *sp_Lx, *sp_D, *sp_y, *sp_b, *sp_s, *sp_t, *sp_rhs, *sp_full;
-    elastori__r *sp_gather;             /* a supernode's rows: the solves' copy of t, the factor's update column */
+    elastori__r *sp_gather;             /* the solves' copy of a supernode's t (its own rows, then S); the factor's update columns */
     elastori__r *sp_save, *sp_g;        /* n each: the eps ladder's fallback step and its normal residual */
     elastori__r qr_inconsistency;
     size_t memory;
@@ -3257,8 +3257,7 @@ static elastori_result elastori__sparse_analyse(elastori_model *m, elastori__are
 #ifdef ELASTORI__TILE /* the tiled descendant updates: a block of ELASTORI__SN_CHUNK columns and its factors */
         m->sp_gather = (elastori__r *)elastori__take(a, ((size_t)most + (size_t)widest) * ELASTORI__SN_CHUNK + 1, sizeof(elastori__r));
 #else
-        (void)widest;
-        m->sp_gather = (elastori__r *)elastori__take(a, (size_t)most + 1, sizeof(elastori__r));
+        m->sp_gather = (elastori__r *)elastori__take(a, (size_t)most + (size_t)widest + 1, sizeof(elastori__r));
 #endif
         m->sp_relrow = (int *)elastori__take(a, (size_t)most + 1, sizeof(int));
         m->sp_Lx = (elastori__r *)elastori__take(a, blocks + 1, sizeof(elastori__r));
@@ -3435,9 +3434,10 @@ static int elastori__ldl_factor(elastori_model *m) {
 
 /* x = (P K P^T)^-1 applied in the unpermuted numbering: t = P b, L D L^T t' = t, x = P^T t'.
    Supernode by supernode: column q of a supernode's block is its w-1-q triangle entries
-   followed by the ns entries for the rows S below. A wider supernode gathers t at S into g
-   once, updates or reads g with the contiguous column kernels of the dense back-end (unrolled:
-   they vectorize, the dot products by summing in four partial sums) and scatters it back once.
+   followed by the ns entries for the rows S below. A wider supernode gathers its own t and t
+   at S into g once (in that order, as its columns hold them), updates or reads g with one
+   contiguous column kernel of the dense back-end per column and scatters it back once (one
+   kernel call instead of two: Miura 64x64, 5.6-6.0 -> 5.1-5.2 ms a solve, best of 20).
    The two triangular solves are most of a sparse frame: Miura 16x16 / 32x32 / 64x64, 0.18 /
    0.95 / 10.4 ms a solve -> 0.11 / 0.56 / 7.6 ms against four columns at a time through an
    index list. */
@@ -3455,14 +3455,14 @@ static void elastori__ldl_solve(const elastori_model *m, const elastori__r *b, e
             if (tj != 0) for (i = 0; i < ns; ++i) t[S[i]] -= l[i] * tj;
             continue;
         }
-        for (i = 0; i < ns; ++i) g[i] = t[S[i]];
+        memcpy(g, t + j0, (size_t)w * sizeof(elastori__r));
+        for (i = 0; i < ns; ++i) g[w + i] = t[S[i]];
         for (q = 0; q < w; ++q) {
-            const elastori__r *l = blk + (size_t)q * (size_t)ld + q + 1, tq = t[j0 + q];
-            if (tq == 0) continue;
-            elastori__axpy_unrolled(w - 1 - q, -tq, l, t + j0 + q + 1);
-            elastori__axpy_unrolled(ns, -tq, l + (w - 1 - q), g);
+            const elastori__r *l = blk + (size_t)q * (size_t)ld + q + 1, tq = g[q];
+            if (tq != 0) elastori__axpy_unrolled(ld - 1 - q, -tq, l, g + q + 1);
         }
-        for (i = 0; i < ns; ++i) t[S[i]] = g[i];
+        memcpy(t + j0, g, (size_t)w * sizeof(elastori__r));
+        for (i = 0; i < ns; ++i) t[S[i]] = g[w + i];
     }
     for (j = 0; j < N; ++j) t[j] /= D[j];
     for (sn = m->sp_nsn - 1; sn >= 0; --sn) {
@@ -3476,12 +3476,11 @@ static void elastori__ldl_solve(const elastori_model *m, const elastori__r *b, e
             t[j0] -= s0;
             continue;
         }
-        for (i = 0; i < ns; ++i) g[i] = t[S[i]];
+        memcpy(g, t + j0, (size_t)w * sizeof(elastori__r));
+        for (i = 0; i < ns; ++i) g[w + i] = t[S[i]];
         /* from the last column down: the rows S are final, and so is the triangle below */
-        for (q = w - 1; q >= 0; --q) {
-            const elastori__r *l = blk + (size_t)q * (size_t)ld + q + 1;
-            t[j0 + q] -= elastori__dot_unrolled(w - 1 - q, l, t + j0 + q + 1) + elastori__dot_unrolled(ns, l + (w - 1 - q), g);
-        }
+        for (q = w - 1; q >= 0; --q) g[q] -= elastori__dot_unrolled(ld - 1 - q, blk + (size_t)q * (size_t)ld + q + 1, g + q + 1);
+        memcpy(t + j0, g, (size_t)w * sizeof(elastori__r));
     }
     for (j = 0; j < N; ++j) x[m->sp_perm[j]] = t[j];
 }
