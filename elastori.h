@@ -2394,26 +2394,30 @@ static void elastori__gemm_tiled(int rows, int cols, int k, elastori__r alpha, c
 
 #endif
 
-/* C -= V F^T (C: rows x cols, V: rows x k, F: cols x k). */
-static void elastori__gemm_nt_sub(int rows, int cols, int k, const elastori__r *V, size_t ldv, const elastori__r *F, size_t ldf, elastori__r *C,
-                                  size_t ldc) {
+/* C += alpha X Y (C: rows x cols, leading dimension ldc; X: rows x k, leading dimension ldx;
+   Y(l, j) = Y[l yl + j yj], one of yl and yj 1). */
+static void elastori__gemm_add(int rows, int cols, int k, elastori__r alpha, const elastori__r *X, size_t ldx, const elastori__r *Y, size_t yl,
+                               size_t yj, elastori__r *C, size_t ldc) {
     if (rows <= 0 || cols <= 0 || k <= 0) return;
 #ifdef ELASTORI_USE_BLAS
 #ifdef ELASTORI_FLOAT
-    cblas_sgemm(CblasColMajor, CblasNoTrans, CblasTrans, rows, cols, k, -1.0f, V, (int)ldv, F, (int)ldf, 1.0f, C, (int)ldc);
+#define ELASTORI__GEMM cblas_sgemm
 #else
-    cblas_dgemm(CblasColMajor, CblasNoTrans, CblasTrans, rows, cols, k, -1.0, V, (int)ldv, F, (int)ldf, 1.0, C, (int)ldc);
+#define ELASTORI__GEMM cblas_dgemm
 #endif
+    if (yj == 1) ELASTORI__GEMM(CblasColMajor, CblasNoTrans, CblasTrans, rows, cols, k, alpha, X, (int)ldx, Y, (int)yl, 1, C, (int)ldc);
+    else ELASTORI__GEMM(CblasColMajor, CblasNoTrans, CblasNoTrans, rows, cols, k, alpha, X, (int)ldx, Y, (int)yj, 1, C, (int)ldc);
+#undef ELASTORI__GEMM
 #elif defined(ELASTORI__TILE)
-    elastori__gemm_tiled(rows, cols, k, -1, V, ldv, F, ldf, 1, C, 1, ldc);
+    elastori__gemm_tiled(rows, cols, k, alpha, X, ldx, Y, yl, yj, C, 1, ldc);
 #else
     int j, l;
     for (j = 0; j < cols; ++j) {
         elastori__axpy_batch bt;
         bt.n = 0;
         for (l = 0; l < k; ++l) {
-            elastori__r f = F[(size_t)l * ldf + (size_t)j];
-            if (f != 0) elastori__batch_add(&bt, rows, -f, V + (size_t)l * ldv, C + (size_t)j * ldc);
+            elastori__r f = Y[(size_t)l * yl + (size_t)j * yj];
+            if (f != 0) elastori__batch_add(&bt, rows, alpha * f, X + (size_t)l * ldx, C + (size_t)j * ldc);
         }
         elastori__batch_flush(&bt, rows, C + (size_t)j * ldc);
     }
@@ -2517,7 +2521,7 @@ static int elastori__qr_factor_from(elastori_model *m, int k_start, int mr, elas
         k = k0 + jb;
         if (done) break;
         /* the rest of the matrix: rows and columns from k, A -= V F^T */
-        elastori__gemm_nt_sub(n - k, mr - k, jb, A + (size_t)k0 * ld + k, ld, F + k, ldf, A + (size_t)k * ld + k, ld);
+        elastori__gemm_add(n - k, mr - k, jb, -1, A + (size_t)k0 * ld + k, ld, F + k, ldf, 1, A + (size_t)k * ld + k, ld);
         if (stale)
             for (c = k; c < mr; ++c)
                 if (vn2[c] < 0) vn1[c] = vn2[c] = elastori__vnorm(A + (size_t)c * ld + k, n - k);
@@ -2559,15 +2563,16 @@ static void elastori__qr_form_t(const elastori__r *A, size_t ld, int n, int k0, 
     }
 }
 
-/* W (m2 x kb) = W L, W T or W L^T in place, for the panel's unit lower triangle L(p, i) =
-   U[i ldu + p] (p > i; the diagonal and above are not read) or its upper T(p, i) = U[i ldu + p]
-   (p <= i). Columns are replaced in the order in which the ones they read are still unchanged. */
-enum { ELASTORI__UNIT_LOWER, ELASTORI__UPPER, ELASTORI__UNIT_LOWER_T };
+/* W (m2 x kb) = W L, W T or W L^T in place, for a unit lower triangle L(p, i) = U[i ldu + p]
+   (p > i; the diagonal and above are not read), a lower or an upper triangle T(p, i) =
+   U[i ldu + p] (p >= i, p <= i). Columns are replaced in the order in which the ones they read
+   are still unchanged. */
+enum { ELASTORI__UNIT_LOWER, ELASTORI__LOWER, ELASTORI__UPPER, ELASTORI__UNIT_LOWER_T };
 static void elastori__w_times_triangle(int m2, int kb, const elastori__r *U, size_t ldu, int kind, elastori__r *W, size_t w) {
 #ifdef ELASTORI_USE_BLAS
     enum CBLAS_UPLO uplo = kind == ELASTORI__UPPER ? CblasUpper : CblasLower;
     enum CBLAS_TRANSPOSE tr = kind == ELASTORI__UNIT_LOWER_T ? CblasTrans : CblasNoTrans;
-    enum CBLAS_DIAG diag = kind == ELASTORI__UPPER ? CblasNonUnit : CblasUnit;
+    enum CBLAS_DIAG diag = kind == ELASTORI__UPPER || kind == ELASTORI__LOWER ? CblasNonUnit : CblasUnit;
 #ifdef ELASTORI_FLOAT
     cblas_strmm(CblasColMajor, CblasRight, uplo, tr, diag, m2, kb, 1.0f, U, (int)ldu, W, (int)w);
 #else
@@ -2578,12 +2583,16 @@ static void elastori__w_times_triangle(int m2, int kb, const elastori__r *U, siz
     int s, i, p, j;
     for (s = 0; s < kb; ++s) {
         elastori__r *wi;
-        i = kind == ELASTORI__UNIT_LOWER ? s : kb - 1 - s;
+        i = kind == ELASTORI__UNIT_LOWER || kind == ELASTORI__LOWER ? s : kb - 1 - s;
         wi = W + (size_t)i * w;
         bt.n = 0;
-        if (kind == ELASTORI__UNIT_LOWER) /* column i gains columns p > i times L(p, i) */
+        if (kind == ELASTORI__UNIT_LOWER || kind == ELASTORI__LOWER) { /* column i gains columns p > i times L(p, i) */
+            if (kind == ELASTORI__LOWER) {
+                elastori__r tii = U[(size_t)i * ldu + (size_t)i];
+                for (j = 0; j < m2; ++j) wi[j] *= tii;
+            }
             for (p = i + 1; p < kb; ++p) elastori__batch_add(&bt, m2, U[(size_t)i * ldu + (size_t)p], W + (size_t)p * w, wi);
-        else if (kind == ELASTORI__UPPER) { /* column i from columns p <= i */
+        } else if (kind == ELASTORI__UPPER) { /* column i from columns p <= i */
             elastori__r tii = U[(size_t)i * ldu + (size_t)i];
             for (j = 0; j < m2; ++j) wi[j] *= tii;
             for (p = 0; p < i; ++p) elastori__batch_add(&bt, m2, U[(size_t)i * ldu + (size_t)p], W + (size_t)p * w, wi);
@@ -2611,7 +2620,7 @@ static void elastori__qr_update_trailing(elastori__r *A, size_t ld, int n, int k
     elastori__w_times_triangle(m2, kb, V1, ld, ELASTORI__UNIT_LOWER, W, w);
     elastori__gemm_tn_add(below, m2, kb, A2b, ld, V2, ld, W, w, P);
     elastori__w_times_triangle(m2, kb, T, ELASTORI__QR_NB, ELASTORI__UPPER, W, w);
-    elastori__gemm_nt_sub(below, m2, kb, V2, ld, W, w, A2b, ld);
+    elastori__gemm_add(below, m2, kb, -1, V2, ld, W, w, 1, A2b, ld);
     elastori__w_times_triangle(m2, kb, V1, ld, ELASTORI__UNIT_LOWER_T, W, w);
     for (i = 0; i < kb; ++i)
         for (j = 0; j < m2; ++j) A2a[(size_t)j * ld + (size_t)i] -= W[(size_t)i * w + (size_t)j];
@@ -2769,40 +2778,85 @@ static void elastori__apply_q(const elastori_model *m, elastori__r *t, int trans
     }
 }
 
+/* Rows 0..k1-1 of the trapezoid times the block's H_{k1+kb-1} .. H_{k1} (see
+   elastori__rz_factor): S = A(0:k1, K) + A(0:k1, r:m) V^T, S = S T, A(0:k1, K) -= S,
+   A(0:k1, r:m) -= S V, where V (kb x (m - r)) is the block's rows of columns r..m-1. */
+static void elastori__rz_block_above(elastori_model *m, int k1, int kb) {
+    elastori__r *A = m->CT, *T = m->qr_blk, *S = T + ELASTORI__QR_NB * ELASTORI__QR_NB;
+    const elastori__r *AR = A + (size_t)m->qr_rank * (size_t)m->n, *V = AR + k1;
+    size_t ld = (size_t)m->n, w = (size_t)k1;
+    int nr = m->qr_m - m->qr_rank, i, j, p, l;
+    /* T backwards, lower: T(i, i) = tau_i, T(i+1:, i) = -tau_i T(i+1:, i+1:) (V(i+1:, :) v_i) */
+    for (i = kb - 1; i >= 0; --i) {
+        elastori__r *ti = T + (size_t)i * ELASTORI__QR_NB, tau = m->qr_norm0[k1 + i];
+        for (p = i + 1; p < kb; ++p) {
+            elastori__r d = 0;
+            for (l = 0; l < nr; ++l) d += V[(size_t)l * ld + (size_t)p] * V[(size_t)l * ld + (size_t)i];
+            ti[p] = -tau * d;
+        }
+        for (p = kb - 1; p > i; --p) { /* ti(i+1:) = T(i+1:, i+1:) ti(i+1:), T lower: from the last row up */
+            elastori__r sum = 0;
+            for (j = i + 1; j <= p; ++j) sum += T[(size_t)j * ELASTORI__QR_NB + (size_t)p] * ti[j];
+            ti[p] = sum;
+        }
+        ti[i] = tau;
+    }
+    for (j = 0; j < kb; ++j) memcpy(S + (size_t)j * w, A + (size_t)(k1 + j) * ld, w * sizeof(elastori__r));
+    elastori__gemm_add(k1, kb, nr, 1, AR, ld, V, ld, 1, S, w);
+    elastori__w_times_triangle(k1, kb, T, ELASTORI__QR_NB, ELASTORI__LOWER, S, w);
+    for (j = 0; j < kb; ++j) {
+        elastori__r *aj = A + (size_t)(k1 + j) * ld;
+        const elastori__r *sj = S + (size_t)j * w;
+        for (i = 0; i < k1; ++i) aj[i] -= sj[i];
+    }
+    elastori__gemm_add(k1, nr, kb, -1, S, w, V, 1, ld, A + (size_t)m->qr_rank * ld, ld);
+}
+
 /* RZ step on the r x m upper trapezoid: row k's reflector touches columns k and r..m-1. Its
-   vector lives in row k of columns r..m-1; its tau in qr_norm0[k] (no longer needed). Applied
-   to rows 0..k-1 column-wise (s = A(0:k, k) + A(0:k, r:m) v, then a rank-one update), so that
-   every access runs down a column. */
+   vector lives in row k of columns r..m-1; its tau in qr_norm0[k] (no longer needed). With
+   the panel workspace the reflectors go in blocks of ELASTORI__QR_NB rows, from the last: each
+   is applied at once to the rows of its block above it (column-wise: s = A(lo:k, k) +
+   A(lo:k, r:m) v, then a rank-one update), and the block to all rows above it together, as
+   LAPACK's dlarzb: A(0:k1, :) = A(0:k1, :) (I - U T U^T), U's columns u = e_k + v, T lower
+   (the product H_k2 .. H_k1 backwards), in two products over the k1 x (m - r) block instead of
+   two passes over it per reflector (herringbone_large, 222 dependent rows: 78 ms -> ?). */
 static void elastori__rz_factor(elastori_model *m) {
     elastori__r *A = m->CT, *s = m->qr_work, *v = m->qr_work + m->qr_rank;
     size_t ld = (size_t)m->n;
-    int r = m->qr_rank, mr = m->qr_m, k, i, j;
+    const int nb = m->qr_blk ? ELASTORI__QR_NB : 1;
+    int r = m->qr_rank, mr = m->qr_m, k, k1, k2, i, j;
     if (r < mr) {
-        for (k = r - 1; k >= 0; --k) {
-            /* x = (A[k][k], A[k][r..mr)) */
-            elastori__r alpha = A[(size_t)k * ld + (size_t)(k)], xnorm = 0, beta, tau, scale = 0, ssq = 1;
-            elastori__r *ak = A + (size_t)k * ld;
-            for (j = r; j < mr; ++j) {
-                elastori__r aa = ELASTORI_FABS(A[(size_t)j * ld + (size_t)(k)]);
-                if (aa == 0) continue;
-                if (aa > scale) { ssq = 1 + ssq * (scale / aa) * (scale / aa); scale = aa; }
-                else ssq += (aa / scale) * (aa / scale);
+        for (k2 = r - 1; k2 >= 0; k2 = k1 - 1) {
+            int lo = 0;
+            k1 = k2 - nb + 1 < 0 ? 0 : k2 - nb + 1;
+            if (nb > 1) lo = k1;
+            for (k = k2; k >= k1; --k) {
+                /* x = (A[k][k], A[k][r..mr)) */
+                elastori__r alpha = A[(size_t)k * ld + (size_t)(k)], xnorm = 0, beta, tau, scale = 0, ssq = 1;
+                elastori__r *ak = A + (size_t)k * ld;
+                for (j = r; j < mr; ++j) {
+                    elastori__r aa = ELASTORI_FABS(A[(size_t)j * ld + (size_t)(k)]);
+                    if (aa == 0) continue;
+                    if (aa > scale) { ssq = 1 + ssq * (scale / aa) * (scale / aa); scale = aa; }
+                    else ssq += (aa / scale) * (aa / scale);
+                }
+                xnorm = scale * ELASTORI_SQRT(ssq);
+                if (xnorm == 0) { m->qr_norm0[k] = 0; continue; }
+                beta = ELASTORI_SQRT(alpha * alpha + xnorm * xnorm);
+                if (alpha > 0) beta = -beta;
+                tau = (beta - alpha) / beta;
+                for (j = r; j < mr; ++j) v[j - r] = A[(size_t)j * ld + (size_t)(k)] /= (alpha - beta);
+                ak[k] = beta;
+                m->qr_norm0[k] = tau;
+                if (k == lo) continue;
+                /* rows lo..k-1 from the right: row_i -= tau (row_i . (1, v)) (1, v)^T */
+                memcpy(s, ak + lo, (size_t)(k - lo) * sizeof(elastori__r));
+                elastori__gemv_n(k - lo, mr - r, 1, A + (size_t)r * ld + lo, ld, v, 1, s, 1);
+                for (i = 0; i < k - lo; ++i) ak[lo + i] -= tau * s[i];
+                for (j = r; j < mr; ++j)
+                    if (v[j - r] != 0) elastori__axpy_unrolled(k - lo, -tau * v[j - r], s, A + (size_t)j * ld + lo);
             }
-            xnorm = scale * ELASTORI_SQRT(ssq);
-            if (xnorm == 0) { m->qr_norm0[k] = 0; continue; }
-            beta = ELASTORI_SQRT(alpha * alpha + xnorm * xnorm);
-            if (alpha > 0) beta = -beta;
-            tau = (beta - alpha) / beta;
-            for (j = r; j < mr; ++j) v[j - r] = A[(size_t)j * ld + (size_t)(k)] /= (alpha - beta);
-            ak[k] = beta;
-            m->qr_norm0[k] = tau;
-            if (k == 0) continue;
-            /* rows 0..k-1 from the right: row_i -= tau (row_i . (1, v)) (1, v)^T */
-            memcpy(s, ak, (size_t)k * sizeof(elastori__r));
-            elastori__gemv_n(k, mr - r, 1, A + (size_t)r * ld, ld, v, 1, s, 1);
-            for (i = 0; i < k; ++i) ak[i] -= tau * s[i];
-            for (j = r; j < mr; ++j)
-                if (v[j - r] != 0) elastori__axpy_unrolled(k, -tau * v[j - r], s, A + (size_t)j * ld);
+            if (k1 > 0 && nb > 1) elastori__rz_block_above(m, k1, k2 - k1 + 1);
         }
     } else
         for (k = 0; k < r; ++k) m->qr_norm0[k] = 0;
@@ -3800,24 +3854,39 @@ static void elastori__project(elastori_model *m, const elastori__r *d0, elastori
 
 /* A proof that rows contradict each other which does not rest on the step's accuracy. On an
    inconsistent right-hand side the refinement's row part grows along the null space of C^T
-   (its update tends to -r_u / eps, r_u the part of r no step can remove), so the last update's
-   active rows u satisfy C^T u ~ 0, and for every step z, |r + C z| >= (|u.r| - |C^T u| |z|) / |u|.
-   Returns that bound over |r| for steps up to 10 |dz| (0 if it proves nothing). It is what lets
-   float label a contradiction: there the step itself carries ~1e-2 of rounding (eps = 1e-5
-   makes K_eps's condition 1e5), while u is the large, accurate part of the solve. */
-static elastori__r elastori__sparse_contradiction_share(elastori_model *m, const elastori__r *full, const elastori__r *dz) {
-    int n = m->n, mr = elastori__full_rows(m), i;
-    elastori__r *u = m->sp_rhs, un, ur = 0, cu, zn = elastori__vnorm(dz, n), rn = elastori__vnorm(full, mr), lb;
+   (its update tends to -r_u / eps, r_u the part of r no step can remove), so its active rows u
+   satisfy C^T u ~ 0, and for every step z, |r + C z| >= (|u.r| - |C^T u| |z|) / |u|. Returns
+   that bound over |r| for steps up to 10 |dz| (0 if it proves nothing), the better of two
+   certificates: the refinement's last update (sp_y) and the row part of the last solve with
+   the factor (sp_s: the refinement's, or after polishing the Tikhonov step's, q = (C C^T +
+   eps I)^-1 (r + C dz), as dominated by the null-space part). Either can be the cleaner: on
+   the 27 contradicting-anchor variants in float the second proved 0.68 where the first proved
+   nothing (after a change of rounding order in the solves). It is what lets float label a
+   contradiction: there the step
+   itself carries ~1e-2 of rounding (eps = 1e-5 makes K_eps's condition 1e5), while u is the
+   large, accurate part of the solve. */
+static elastori__r elastori__certificate_bound(elastori_model *m, const elastori__r *rows, const elastori__r *full, elastori__r zn, elastori__r rn) {
+    int mr = elastori__full_rows(m), i;
+    elastori__r *u = m->sp_rhs, un, ur = 0, cu, lb;
     for (i = 0; i < mr; ++i) {
-        u[i] = elastori__row_active(m, i) ? m->sp_y[n + i] : 0;
+        u[i] = elastori__row_active(m, i) ? rows[i] : 0;
         ur += u[i] * full[i];
     }
     un = elastori__vnorm(u, mr);
-    if (!(un > 0) || !(rn > 0)) return 0;
+    if (!(un > 0)) return 0;
     elastori__apply_CT(m, u, m->sp_g);
-    cu = elastori__vnorm(m->sp_g, n);
+    cu = elastori__vnorm(m->sp_g, m->n);
     lb = (ELASTORI_FABS(ur) - cu * 10 * zn) / (un * rn);
     return lb > 0 && elastori__finite(lb) ? lb : 0;
+}
+
+static elastori__r elastori__sparse_contradiction_share(elastori_model *m, const elastori__r *full, const elastori__r *dz) {
+    int n = m->n;
+    elastori__r zn = elastori__vnorm(dz, n), rn = elastori__vnorm(full, elastori__full_rows(m)), a, b;
+    if (!(rn > 0)) return 0;
+    a = elastori__certificate_bound(m, m->sp_y + n, full, zn, rn);
+    b = elastori__certificate_bound(m, m->sp_s + n, full, zn, rn);
+    return a > b ? a : b;
 }
 
 /* dz = -C+ rhs (rhs in the compact row order): the unknown part of K0 [dz; y] = [0; -rhs],
