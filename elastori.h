@@ -3121,9 +3121,26 @@ static void elastori__place_entry(void *ctx, int r, int c, int slot) {
 }
 
 /* Column k begins a new supernode unless column k - 1 is its child with one more entry. */
-static int elastori__starts_supernode(const elastori_model *m, int k) {
-    return k == 0 || !(m->sp_parent[k - 1] == k && m->sp_Lnz[k - 1] == m->sp_Lnz[k] + 1);
+/* Relaxed supernodes: column k joins the supernode of column k - 1 when it is k - 1's parent in
+   the elimination tree (then k - 1's rows below k are among k's) and the zeros the merged block
+   stores (k - 1's missing rows) stay a small share of it: up to 80% for blocks of at most 4
+   columns, 10% up to 16, 5% beyond (shares as CHOLMOD's relaxed amalgamation uses). Zeros stay
+   exact zeros in the factorization. Marks the first column of each supernode in start[]. */
+static void elastori__mark_supernodes(const elastori_model *m, int *start) {
+    double actual = 0;
+    int k, j0 = 0;
+    for (k = 0; k < m->sp_N; ++k) {
+        int join = 0;
+        if (k > 0 && m->sp_parent[k - 1] == k) {
+            double w = (double)(k - j0 + 1), stored = w * (w + 1) / 2 + w * (double)m->sp_Lnz[k], zeros = stored - (actual + m->sp_Lnz[k] + 1);
+            join = zeros <= (w <= 4 ? 0.8 : w <= 16 ? 0.1 : 0.05) * stored;
+        }
+        if (!join) { j0 = k; actual = 0; }
+        start[k] = !join;
+        actual += (double)m->sp_Lnz[k] + 1;
+    }
 }
+
 
 /* The rows below each supernode (symbolic factorization): those of its columns in K and of
    its children's rows, below its last column. A child is a supernode whose first row lies in
@@ -3285,7 +3302,8 @@ static elastori_result elastori__sparse_analyse(elastori_model *m, elastori__are
     {
         int s, nsn = 0, most = 0, widest = 0;
         size_t blocks = 0;
-        for (k = 0; k < N; ++k) nsn += elastori__starts_supernode(m, k);
+        elastori__mark_supernodes(m, m->sp_sn_of);
+        for (k = 0; k < N; ++k) nsn += m->sp_sn_of[k];
         m->sp_nsn = nsn;
         m->sp_sn = (int *)elastori__take(a, (size_t)nsn + 1, sizeof(int));
         m->sp_snr = (int *)elastori__take(a, (size_t)nsn + 1, sizeof(int));
@@ -3294,7 +3312,7 @@ static elastori_result elastori__sparse_analyse(elastori_model *m, elastori__are
         m->sp_next = (int *)elastori__take(a, (size_t)nsn, sizeof(int));
         m->sp_pos = (int *)elastori__take(a, (size_t)nsn, sizeof(int));
         if (a->overflow) return ELASTORI_ERROR_BUFFER_TOO_SMALL;
-        for (k = 0, s = 0; k < N; ++k) if (elastori__starts_supernode(m, k)) m->sp_sn[s++] = k;
+        for (k = 0, s = 0; k < N; ++k) if (m->sp_sn_of[k]) m->sp_sn[s++] = k;
         m->sp_sn[nsn] = N;
         m->sp_snr[0] = 0;
         m->sp_snx[0] = 0;
