@@ -589,9 +589,10 @@ typedef elastori_real elastori__r;
 #define ELASTORI__QR_BLOCK_MIN (2 * ELASTORI__QR_NB) /* fewer rows: the pivoted QR alone */
 #define ELASTORI__QR_BLOCK_SKIP 8 /* factorizations left to the pivoted QR after it had to decide */
 #define ELASTORI__SN_CHUNK 16 /* target columns of one tiled supernodal update */
-/* The dense QR's level-3 updates run in 8 x 4 register tiles where vectors are wider than
-   x86's baseline SSE2; there (two lanes, no fused multiply-add) the tile is 4-12% slower than
-   the four-axpy pass, which already runs at the adder's throughput (measured). */
+/* The dense QR's and the sparse LDL^T's level-3 updates run in 8 x 4 register tiles where
+   vectors are wider than x86's baseline SSE2; there (two lanes, no fused multiply-add) the tile
+   is 4-12% slower than the four-axpy pass, which already runs at the adder's throughput
+   (measured). */
 #if !defined(ELASTORI_USE_BLAS) && !defined(ELASTORI__NO_TILE) && (defined(__AVX__) || !(defined(__x86_64__) || defined(__i386__) || defined(_M_X64) || defined(_M_IX86)))
 #define ELASTORI__TILE 1
 #endif
@@ -2337,8 +2338,7 @@ static void elastori__gemv_n(int rows, int cols, elastori__r alpha, const elasto
 }
 
 #ifdef ELASTORI__TILE
-/* C(0:8, 0:4) += alpha sum_l X(0:8, l) Y(l, 0:4): the register tile of the dense QR's
-   level-3 updates. X(i, l) = X[i + l ldx] (eight contiguous rows per l), Y(l, j) = Y[l yl + j yj],
+/* C(0:8, 0:4) += alpha sum_l X(0:8, l) Y(l, 0:4): the register tile of the level-3 updates. X(i, l) = X[i + l ldx] (eight contiguous rows per l), Y(l, j) = Y[l yl + j yj],
    C(i, j) = C[i ci + j cj]. The 32 sums are separate variables, which compilers keep in four to
    eight vector registers (a column's eight rows make one or two), so that each l loads eight
    entries of X and four of Y for 32 multiply-adds (the four-axpy pass: five loads and a store
