@@ -1149,8 +1149,13 @@ static void elastori__layout_workspace(elastori_model *m, elastori__arena *a) {
     m->qr_norm0 = (elastori__r *)elastori__take(a, (size_t)m_max, sizeof(elastori__r));
     m->qr_work = (elastori__r *)elastori__take(a, (size_t)n + (size_t)m_max, sizeof(elastori__r)); /* BLAS: v and w */
     m->qr_perm = (int *)elastori__take(a, (size_t)m_max, sizeof(int));
-    if (m_max >= ELASTORI__QR_BLOCK_MIN) /* the blocked QR's T, W and packed panel */
-        m->qr_blk = (elastori__r *)elastori__take(a, (size_t)ELASTORI__QR_NB * ((size_t)ELASTORI__QR_NB + (size_t)m_max + (size_t)n), sizeof(elastori__r));
+    if (m_max >= ELASTORI__QR_BLOCK_MIN) { /* the blocked QR's T, W and (tiled builds) packed panel */
+        size_t packed = 0;
+#ifdef ELASTORI__TILE
+        packed = (size_t)n;
+#endif
+        m->qr_blk = (elastori__r *)elastori__take(a, (size_t)ELASTORI__QR_NB * ((size_t)ELASTORI__QR_NB + (size_t)m_max + packed), sizeof(elastori__r));
+    }
 }
 
 /* Scratch used only while the edges are found: one bucket entry per half-edge. */
