@@ -589,11 +589,12 @@ typedef elastori_real elastori__r;
 #define ELASTORI__QR_BLOCK_MIN (2 * ELASTORI__QR_NB) /* fewer rows: the pivoted QR alone */
 #define ELASTORI__QR_BLOCK_SKIP 8 /* factorizations left to the pivoted QR after it had to decide */
 #define ELASTORI__SN_CHUNK 16 /* target columns of one tiled supernodal update */
-/* The dense QR's and the sparse LDL^T's level-3 updates run in 8 x 4 register tiles where
-   vectors are wider than x86's baseline SSE2; there (two lanes, no fused multiply-add) the tile
-   is 4-12% slower than the four-axpy pass, which already runs at the adder's throughput
-   (measured). */
-#if !defined(ELASTORI_USE_BLAS) && !defined(ELASTORI__NO_TILE) && (defined(__AVX__) || !(defined(__x86_64__) || defined(__i386__) || defined(_M_X64) || defined(_M_IX86)))
+/* The dense QR's and the sparse LDL^T's level-3 updates run in 8 x 4 register tiles on x86
+   with AVX (measured: 2.3x the four-axpy pass with AVX-512). With x86-64's baseline SSE2 (two
+   lanes, no fused multiply-add) the tile is 4-12% slower than the four-axpy pass, which there
+   already runs at the adder's throughput; other targets (ARM, wasm) keep the four-axpy pass
+   until the tile is measured on them. */
+#if !defined(ELASTORI_USE_BLAS) && !defined(ELASTORI__NO_TILE) && defined(__AVX__)
 #define ELASTORI__TILE 1
 #endif
 
