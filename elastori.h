@@ -3126,7 +3126,6 @@ static void elastori__place_entry(void *ctx, int r, int c, int slot) {
     p->map[slot] = pos;
 }
 
-/* Column k begins a new supernode unless column k - 1 is its child with one more entry. */
 /* Relaxed supernodes: column k joins the supernode of column k - 1 when it is k - 1's parent in
    the elimination tree (then k - 1's rows below k are among k's) and the zeros the merged block
    stores (k - 1's missing rows) stay a small share of it: up to 80% for blocks of at most 4
@@ -3146,7 +3145,6 @@ static void elastori__mark_supernodes(const elastori_model *m, int *start) {
         actual += (double)m->sp_Lnz[k] + 1;
     }
 }
-
 
 /* The rows below each supernode (symbolic factorization): those of its columns in K and of
    its children's rows, below its last column. A child is a supernode whose first row lies in
@@ -3303,8 +3301,8 @@ static elastori_result elastori__sparse_analyse(elastori_model *m, elastori__are
                 m->sp_Ktx[q] = p;
             }
     }
-    /* fundamental supernodes: column j+1 is j's parent and j's pattern is j+1 and j+1's (equal
-       counts imply equal patterns in an elimination tree) */
+    /* supernodes: chains of the elimination tree, relaxed (elastori__mark_supernodes), and
+       their block storage */
     {
         int s, nsn = 0, most = 0, widest = 0;
         size_t blocks = 0;
@@ -3886,9 +3884,8 @@ static void elastori__project(elastori_model *m, const elastori__r *d0, elastori
    eps I)^-1 (r + C dz), as dominated by the null-space part). Either can be the cleaner: on
    the 27 contradicting-anchor variants in float the second proved 0.68 where the first proved
    nothing (after a change of rounding order in the solves). It is what lets float label a
-   contradiction: there the step
-   itself carries ~1e-2 of rounding (eps = 1e-5 makes K_eps's condition 1e5), while u is the
-   large, accurate part of the solve. */
+   contradiction: there the step itself carries ~1e-2 of rounding (eps = 1e-5 makes K_eps's
+   condition 1e5), while u is the large, accurate part of the solve. */
 static elastori__r elastori__certificate_bound(elastori_model *m, const elastori__r *rows, const elastori__r *full, elastori__r zn, elastori__r rn) {
     int mr = elastori__full_rows(m), i;
     elastori__r *u = m->sp_rhs, un, ur = 0, cu, lb;
