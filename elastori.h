@@ -1133,12 +1133,16 @@ static void elastori__layout_workspace(elastori_model *m, elastori__arena *a) {
         size_t rows = (size_t)elastori__full_rows(m);
         m->cg_y = (elastori__r *)elastori__take(a, rows, sizeof(elastori__r));
         m->cg_r = (elastori__r *)elastori__take(a, rows, sizeof(elastori__r));
-        m->cg_p = (elastori__r *)elastori__take(a, rows, sizeof(elastori__r));
         m->cg_q = (elastori__r *)elastori__take(a, rows, sizeof(elastori__r));
         m->cg_scale = (elastori__r *)elastori__take(a, rows, sizeof(elastori__r));
         m->cg_v = (elastori__r *)elastori__take(a, (size_t)n, sizeof(elastori__r));
-        m->cg_w = (elastori__r *)elastori__take(a, (size_t)n, sizeof(elastori__r));
-        m->cg_t = (elastori__r *)elastori__take(a, (size_t)n, sizeof(elastori__r));
+        /* three of the stepping loop's vectors are dead while a Krylov method runs: the line
+           search's trial state and residual (written only after the solve returns) and the
+           drag vector (an input of the projection, whose CG does not use cg_w; the correction's
+           force scratch between solves). rows == m_max here: every anchor slot has its rows. */
+        m->cg_p = m->r_trial;
+        m->cg_t = m->z_trial;
+        m->cg_w = m->d0;
         return;
     }
     if (m->solver != ELASTORI_SOLVER_DENSE) return;
@@ -3694,7 +3698,7 @@ static int elastori__cg_project(elastori_model *m, const elastori__r *d0, elasto
 }
 
 /* dz = -C+ rhs by LSQR on the row-scaled system (Paige and Saunders' recurrences). rhs is in
-   the full row numbering. Stops at a relative residual of tol (consistent rows) or when the
+   the compact row numbering (elastori__rows). Stops at a relative residual of tol (consistent rows) or when the
    normal equations hold to ls_tol (a least-squares solution): a loose tol must not loosen the
    second test, which an ill-conditioned C passes early. Returns |rhs + C dz| / |rhs|. */
 static elastori__r elastori__cg_lsqr(elastori_model *m, const elastori__r *rhs, elastori__r *dz, elastori__r tol, elastori__r ls_tol,
@@ -3705,7 +3709,8 @@ static elastori__r elastori__cg_lsqr(elastori_model *m, const elastori__r *rhs, 
     if (tol < 64 * ELASTORI__EPS) tol = 64 * ELASTORI__EPS;
     if (ls_tol < 64 * ELASTORI__EPS) ls_tol = 64 * ELASTORI__EPS;
     /* scaled right-hand side b = -D^-1/2 rhs */
-    for (i = 0; i < R; ++i) u[i] = -rhs[i] * s[i];
+    elastori__rows_to_full(m, rhs, u);
+    for (i = 0; i < R; ++i) u[i] = -u[i] * s[i];
     memset(dz, 0, (size_t)n * sizeof(elastori__r));
     beta = elastori__vnorm(u, R);
     bnorm = beta;
@@ -3744,8 +3749,9 @@ static elastori__r elastori__cg_lsqr(elastori_model *m, const elastori__r *rhs, 
     }
     *iters = it;
     elastori__apply_C(m, dz, Cx);
-    for (i = 0; i < R; ++i) Cx[i] += rhs[i];
-    rn = elastori__vnorm(rhs, R);
+    elastori__rows_to_full(m, rhs, u);
+    for (i = 0; i < R; ++i) Cx[i] += u[i];
+    rn = elastori__vnorm(u, R);
     return rn > 0 ? elastori__vnorm(Cx, R) / rn : 0;
 }
 
@@ -3922,8 +3928,7 @@ static elastori__r elastori__min_norm(elastori_model *m, elastori__r *rhs, elast
     if (m->solver == ELASTORI_SOLVER_DENSE) return elastori__dense_min_norm(m, rhs, dz);
     if (m->solver == ELASTORI_SOLVER_CG) {
         elastori__r inc;
-        elastori__rows_to_full(m, rhs, m->cg_p);
-        inc = elastori__cg_lsqr(m, m->cg_p, dz, tol, ls_tol, m->cg_iterations_cap, &it);
+        inc = elastori__cg_lsqr(m, rhs, dz, tol, ls_tol, m->cg_iterations_cap, &it);
         if (info) info->refinements += it;
         m->solve_stalled = it >= m->cg_iterations_cap || elastori__out_of_time(m);
         return inc;
