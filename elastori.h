@@ -1133,14 +1133,17 @@ static void elastori__layout_workspace(elastori_model *m, elastori__arena *a) {
         size_t rows = (size_t)elastori__full_rows(m);
         m->cg_y = (elastori__r *)elastori__take(a, rows, sizeof(elastori__r));
         m->cg_r = (elastori__r *)elastori__take(a, rows, sizeof(elastori__r));
-        m->cg_q = (elastori__r *)elastori__take(a, rows, sizeof(elastori__r));
         m->cg_scale = (elastori__r *)elastori__take(a, rows, sizeof(elastori__r));
         m->cg_v = (elastori__r *)elastori__take(a, (size_t)n, sizeof(elastori__r));
-        /* three of the stepping loop's vectors are dead while a Krylov method runs: the line
-           search's trial state and residual (written only after the solve returns) and the
-           drag vector (an input of the projection, whose CG does not use cg_w; the correction's
-           force scratch between solves). rows == m_max here: every anchor slot has its rows. */
+        /* four of the stepping loop's vectors are dead while a Krylov method runs: the line
+           search's trial state and residual (written only after the solve returns), the
+           residual (recomputed before every projection; copied into the solve's right-hand
+           side before a Newton solve, and replaced by the trial residual when a step is
+           taken) and the drag vector (an input of the projection, whose CG does not use cg_w;
+           the correction's force scratch between solves). rows == m_max here: every anchor
+           slot has its rows. */
         m->cg_p = m->r_trial;
+        m->cg_q = m->r;
         m->cg_t = m->z_trial;
         m->cg_w = m->d0;
         return;
