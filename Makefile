@@ -13,7 +13,7 @@ FOLD_DIR ?= $(abspath ../shared/fold)
 HAVE_CXX := $(shell command -v $(CXX) >/dev/null 2>&1 && echo yes)
 HAVE_BLAS := $(shell $(CC) tests/probe_blas.c -o /dev/null -lopenblas 2>/dev/null && echo yes)
 
-.PHONY: all demo examples pictures test check-builds check-embedded bench bench-quick bench-peers fuzz web test-web test-interop clean
+.PHONY: all demo examples pictures test check-builds check-embedded bench bench-quick bench-peers bench-precond fuzz web test-web test-interop clean
 
 all: $(B)/elastori examples
 
@@ -201,11 +201,7 @@ bench-peers: | $(B)
 	    OPENBLAS_NUM_THREADS=1 ./$(B)/lapack_peer; echo; echo "With CBLAS kernels (dgelsy again, in the same process):"; echo; OPENBLAS_NUM_THREADS=1 ./$(B)/lapack_peer_blas | grep -E "elastori|dgelsy"; echo; } >> $(B)/PEERS.md; \
 	else echo "bench-peers: LAPACKE or OpenBLAS missing (apt-get install liblapacke-dev libopenblas-dev): dense peers skipped" | tee -a $(B)/PEERS.md; fi
 	@if [ "$(HAVE_SPQR)" = yes ]; then \
-	  mkdir -p $(B)/peers && \
-	  $(CXX) -O2 -I/usr/include/suitesparse -c bench/peers/spqr_shim.cpp -o $(B)/spqr_shim.o && \
-	  $(CC) -std=c99 $(BENCHFLAGS) -Wno-unused-function -DFOLD_DIR='"$(FOLD_DIR)"' -I/usr/include/suitesparse $(if $(filter yes,$(HAVE_LAPACKE)),-DPEER_SVD) \
-	      bench/peers/sparse_peer.c $(B)/spqr_shim.o -o $(B)/sparse_peer \
-	      -lspqr -lcholmod -lsuitesparseconfig -lstdc++ $(if $(filter yes,$(HAVE_LAPACKE)),-llapacke -lopenblas) $(LDLIBS) && \
+	  mkdir -p $(B)/peers && $(MAKE) --no-print-directory $(B)/sparse_peer && \
 	  { echo "## Sparse: SuiteSparseQR min2norm against the sparse and matrix-free back-ends"; echo; \
 	    echo "glibc malloc tunables for this part: $(PEER_MALLOC) (SPQR allocates per call)."; echo; \
 	    $(PEER_MALLOC) OPENBLAS_NUM_THREADS=1 ./$(B)/sparse_peer $(B)/peers; echo; } >> $(B)/PEERS.md; \
@@ -215,6 +211,26 @@ bench-peers: | $(B)
 	  else echo "bench-peers: scipy missing (apt-get install python3-scipy): lsqr and lsmr skipped" | tee -a $(B)/PEERS.md; fi; \
 	else echo "bench-peers: SuiteSparseQR missing (apt-get install libsuitesparse-dev): sparse peers skipped" | tee -a $(B)/PEERS.md; fi
 	@cp $(B)/PEERS.md bench/PEERS.md && cat bench/PEERS.md
+
+# bench/peers/sparse_peer.c: SPQR against the sparse and matrix-free back-ends; also writes the
+# problems the preconditioner study reads
+$(B)/sparse_peer: bench/peers/sparse_peer.c bench/peers/peer_util.h bench/peers/spqr_shim.cpp elastori.h | $(B)
+	$(CXX) -O2 -I/usr/include/suitesparse -c bench/peers/spqr_shim.cpp -o $(B)/spqr_shim.o
+	$(CC) -std=c99 $(BENCHFLAGS) -Wno-unused-function -DFOLD_DIR='"$(FOLD_DIR)"' -I/usr/include/suitesparse $(if $(filter yes,$(HAVE_LAPACKE)),-DPEER_SVD) \
+	    bench/peers/sparse_peer.c $(B)/spqr_shim.o -o $@ \
+	    -lspqr -lcholmod -lsuitesparseconfig -lstdc++ $(if $(filter yes,$(HAVE_LAPACKE)),-llapacke -lopenblas) $(LDLIBS)
+
+# The matrix-free issue's alternatives to the kept factor (incomplete factorizations, algebraic
+# multigrid) on the peers' projection problems: bench/PRECOND.md. See bench/peers/precond_study.py.
+PRECOND_SECONDS ?= 60
+bench-precond: | $(B)
+	@if [ "$(HAVE_SPQR)" = yes ] && [ "$(HAVE_SCIPY)" = yes ]; then \
+	  $(MAKE) --no-print-directory $(B)/sparse_peer && mkdir -p $(B)/precond && ./$(B)/sparse_peer --problems $(B)/precond > /dev/null && \
+	  { echo "# Preconditioners for the projection: the kept factor's alternatives"; echo; \
+	    echo "Made by \`make bench-precond\` on $$(date -u '+%Y-%m-%d %H:%M UTC'), one thread, $$(grep -m1 'model name' /proc/cpuinfo | sed 's/.*: //'); the methods are described in bench/peers/precond_study.py."; echo; \
+	    OPENBLAS_NUM_THREADS=1 /usr/bin/python3 bench/peers/precond_study.py $(B)/precond $(PRECOND_SECONDS); } > $(B)/PRECOND.md && \
+	  cp $(B)/PRECOND.md bench/PRECOND.md && cat bench/PRECOND.md; \
+	else echo "bench-precond: needs SuiteSparse (apt-get install libsuitesparse-dev: sparse_peer writes the problems) and scipy (apt-get install python3-scipy)"; fi
 
 bench-quick: $(B)/bench
 	./$(B)/bench --quick

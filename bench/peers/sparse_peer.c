@@ -9,7 +9,7 @@
        with the factor kept from the previous state (its per-frame use);
      - elastori's matrix-free back-end (Jacobi-preconditioned CG / LSQR, linear tolerance 1e-10,
        the same stopping level as the scipy peers' btol);
-   (up to 1100 vertices: one run each past 81)
+   (not on the Miura-ori 64x64; one run each past 81 vertices)
    and writes each problem as Matrix Market files (C, the right-hand side, the reference) for
    bench/peers/scipy_peer.py, which runs scipy's lsqr and lsmr on them.
    Problems, in elastori's internal units (Euclidean metric in x / lbar, w lbar^2 / kref):
@@ -18,7 +18,8 @@
    The difference column is against SPQR (|d - d_spqr| / |d_spqr|, |dz - dz_spqr| / |dz_spqr|);
    built with PEER_SVD (LAPACKE present), up to 300 vertices every solver is also compared with the
    minimum-norm solution from an SVD (LAPACK dgelsd on C stored densely, rcond -1).
-   usage: sparse_peer [--quick] OUT_DIR   (prints a Markdown table) */
+   usage: sparse_peer [--quick | --problems] OUT_DIR   (prints a Markdown table; --problems only
+   writes the projection problems, for bench/peers/precond_study.py) */
 #define _POSIX_C_SOURCE 200809L
 #define ELASTORI_IMPLEMENTATION
 #include "../../elastori.h"
@@ -192,8 +193,8 @@ static double rel_diff(const double *a, const double *b, int n) {
 
 /* One scene: the generic state (sparse back-end, copied to the matrix-free model), the two
    problems written for scipy and solved by SPQR and by elastori. The matrix-free back-end runs
-   up to 1100 vertices (minutes per solve beyond); the SVD reference up to 300. */
-static void peer_run_scene(peer_scene *sc, const char *dir, FILE *tsv, cholmod_common *cc) {
+   on every scene but the Miura-ori 64x64 (minutes per solve); the SVD reference up to 300. */
+static void peer_run_scene(peer_scene *sc, const char *dir, FILE *tsv, cholmod_common *cc, int problems_only) {
     int nv, n, rows, i, k, sup[6], solver;
     elastori_model *m[2];
     elastori_error err;
@@ -201,6 +202,7 @@ static void peer_run_scene(peer_scene *sc, const char *dir, FILE *tsv, cholmod_c
     double *d0, *rhs, *ref, *out, *dproj, *svd, *svd_full, unit;
     triplets C, C1;
     char name[96];
+    memset(&C1, 0, sizeof C1); /* --problems: never filled */
     for (solver = 0; solver < 2; ++solver) {
         sc->desc.solver = solver ? ELASTORI_SOLVER_CG : ELASTORI_SOLVER_SPARSE;
         if (elastori_model_create(&sc->desc, NULL, &m[solver], &err)) { printf("(%s refused: %s)\n", sc->label, err.message); exit(1); }
@@ -244,6 +246,11 @@ static void peer_run_scene(peer_scene *sc, const char *dir, FILE *tsv, cholmod_c
         write_mtx(dir, name, A);
         snprintf(name, sizeof name, "%s_%s_b.mtx", sc->name, pkey);
         write_vec(dir, name, rhs, rows);
+        if (problems_only) {
+            snprintf(name, sizeof name, "%s_projection_d0.mtx", sc->name);
+            write_vec(dir, name, d0, n);
+            break;
+        }
         t_spqr = spqr_solve(A, rhs, ref, cc);
         if (k == 0) for (i = 0; i < n; ++i) dproj[i] = d0[i] + ref[i];
         snprintf(name, sizeof name, "%s_%s_ref.mtx", sc->name, pkey);
@@ -259,7 +266,7 @@ static void peer_run_scene(peer_scene *sc, const char *dir, FILE *tsv, cholmod_c
         fprintf(tsv, "%s\t%s\tspqr\t%.6g\t%.3g\n", sc->name, pkey, t_spqr, tri_acc(A, ref, rhs));
         for (mode = FRESH; mode <= KEPT + 1; ++mode) {
             int cg = mode > KEPT, fz, st;
-            if (cg && nv > 1100) continue; /* matrix-free past 32 x 32: minutes per solve */
+            if (cg && nv > 1100 && sc->kind == ELASTORI_SCENE_MIURA) continue; /* Miura past 32 x 32: minutes per solve */
             t = elastori_time(m[cg], k, cg ? FRESH : mode, k ? z : zprev, k ? z1 : z, k ? rhs : d0, out, cg && nv > 81 ? 1 : REPS, &fz, &st);
             if (k == 0) for (i = 0; i < n; ++i) out[i] -= d0[i]; /* dx = d - d0 */
             acc = tri_acc(A, out, rhs);
@@ -288,12 +295,12 @@ static void peer_run_scene(peer_scene *sc, const char *dir, FILE *tsv, cholmod_c
 int main(int argc, char **argv) {
     const int sizes[5] = {4, 8, 16, 32, 64};
     const char *files[3] = {"ethsim_herringbone_large", "ethsim_hugehuffman", "origamisim_BoxPleatPyramid"};
-    int quick = argc > 2 && !strcmp(argv[1], "--quick"), k;
+    int quick = argc > 2 && !strcmp(argv[1], "--quick"), problems = argc > 2 && !strcmp(argv[1], "--problems"), k;
     const char *dir = argv[argc - 1];
     cholmod_common cc;
     FILE *tsv;
     char tsvpath[1024];
-    if (argc < 2) { fprintf(stderr, "usage: sparse_peer [--quick] OUT_DIR\n"); return 2; }
+    if (argc < 2) { fprintf(stderr, "usage: sparse_peer [--quick | --problems] OUT_DIR\n"); return 2; }
     snprintf(tsvpath, sizeof tsvpath, "%s/elastori_times.tsv", dir);
     if (!(tsv = fopen(tsvpath, "w"))) { fprintf(stderr, "sparse_peer: cannot write %s\n", tsvpath); return 1; }
     cholmod_l_start(&cc);
@@ -304,7 +311,7 @@ int main(int argc, char **argv) {
         int ok = k < 5 ? peer_scene_generated(&sc, ELASTORI_SCENE_MIURA, sizes[k])
                  : k == 5 ? peer_scene_generated(&sc, ELASTORI_SCENE_EGGBOX, 8) : peer_scene_fold(&sc, FOLD_DIR, files[k - 6]);
         fprintf(stderr, "sparse_peer: %s...\n", sc.label);
-        if (ok) peer_run_scene(&sc, dir, tsv, &cc);
+        if (ok) peer_run_scene(&sc, dir, tsv, &cc, problems);
         else if (sc.why[0]) printf("\n(%s)\n\n", sc.why);
         peer_scene_free(&sc);
     }
