@@ -2095,30 +2095,38 @@ static void elastori__apply_C(const elastori_model *m, const elastori__r *v, ela
     const elastori__r *vw = v + 3 * nv, *vmu = v + 3 * nv + m->ne;
     elastori__r *yeq = y, *ylen = y + 3 * nv, *yrig = y + elastori__rigid_row0(m);
     memset(y, 0, (size_t)elastori__full_rows(m) * sizeof(elastori__r));
+    /* sums in local variables: y may alias nothing, but the compiler cannot know that, and
+       would store and reload every partial sum */
     for (u = 0; u < nv; ++u) {
+        elastori__r s0 = 0, s1 = 0, s2 = 0;
         if (m->support[u]) continue;
         for (p = m->nb_start[u]; p < m->nb_start[u + 1]; ++p) {
             int bk = m->nb_blk[p];
-            const elastori__r *vx = v + 3 * m->nb[p];
+            const elastori__r *vx = v + 3 * m->nb[p], x0 = vx[0], x1 = vx[1], x2 = vx[2];
             if (bk >= 0) {
                 const elastori__r *blk = m->xblk + 9 * bk;
-                for (k = 0; k < 3; ++k) yeq[3 * u + k] += blk[3 * k] * vx[0] + blk[3 * k + 1] * vx[1] + blk[3 * k + 2] * vx[2];
+                s0 += blk[0] * x0 + blk[1] * x1 + blk[2] * x2;
+                s1 += blk[3] * x0 + blk[4] * x1 + blk[5] * x2;
+                s2 += blk[6] * x0 + blk[7] * x1 + blk[8] * x2;
             } else {
                 const elastori__r *blk = m->xblk + 9 * (-1 - bk);
-                for (k = 0; k < 3; ++k) yeq[3 * u + k] += blk[k] * vx[0] + blk[3 + k] * vx[1] + blk[6 + k] * vx[2];
+                s0 += blk[0] * x0 + blk[3] * x1 + blk[6] * x2;
+                s1 += blk[1] * x0 + blk[4] * x1 + blk[7] * x2;
+                s2 += blk[2] * x0 + blk[5] * x1 + blk[8] * x2;
             }
         }
+        yeq[3 * u] = s0; yeq[3 * u + 1] = s1; yeq[3 * u + 2] = s2;
     }
     for (e = 0; e < m->ne; ++e) {
         int a = m->edge_v[2 * e], b = m->edge_v[2 * e + 1];
-        const elastori__r *dv = m->wvec + 3 * e;
-        elastori__r lv[3];
-        elastori__length_gradient(m, e, lv);
+        const elastori__r *dv = m->wvec + 3 * e, we = vw[e];
+        elastori__r sl = 0;
         for (k = 0; k < 3; ++k) {
-            if (!m->support[a]) yeq[3 * a + k] += dv[k] * vw[e];
-            if (!m->support[b]) yeq[3 * b + k] -= dv[k] * vw[e];
-            ylen[e] += lv[k] * (v[3 * b + k] - v[3 * a + k]);
+            if (!m->support[a]) yeq[3 * a + k] += dv[k] * we;
+            if (!m->support[b]) yeq[3 * b + k] -= dv[k] * we;
+            sl += dv[k] * (v[3 * b + k] - v[3 * a + k]);
         }
+        ylen[e] = sl / m->l0[e]; /* the length row's gradient is dv / l0 (elastori__length_gradient) */
     }
     for (u = 0; u < nv; ++u)
         if (m->anchor_of[u] >= 0) for (k = 0; k < 3; ++k) y[elastori__anchor_row(m, u) + k] = v[3 * u + k];
@@ -2139,31 +2147,36 @@ static void elastori__apply_CT(const elastori_model *m, const elastori__r *y, el
     elastori__r *vw = v + 3 * nv, *vmu = v + 3 * nv + m->ne;
     memset(v, 0, (size_t)m->n * sizeof(elastori__r));
     for (u = 0; u < nv; ++u) {
+        elastori__r y0, y1, y2;
         if (m->support[u]) continue;
+        y0 = yeq[3 * u]; y1 = yeq[3 * u + 1]; y2 = yeq[3 * u + 2];
         for (p = m->nb_start[u]; p < m->nb_start[u + 1]; ++p) {
             int bk = m->nb_blk[p];
-            const elastori__r *yu = yeq + 3 * u;
             elastori__r *vx = v + 3 * m->nb[p];
             if (bk >= 0) {
                 const elastori__r *blk = m->xblk + 9 * bk;
-                for (k = 0; k < 3; ++k) vx[k] += blk[k] * yu[0] + blk[3 + k] * yu[1] + blk[6 + k] * yu[2];
+                vx[0] += blk[0] * y0 + blk[3] * y1 + blk[6] * y2;
+                vx[1] += blk[1] * y0 + blk[4] * y1 + blk[7] * y2;
+                vx[2] += blk[2] * y0 + blk[5] * y1 + blk[8] * y2;
             } else {
                 const elastori__r *blk = m->xblk + 9 * (-1 - bk);
-                for (k = 0; k < 3; ++k) vx[k] += blk[3 * k] * yu[0] + blk[3 * k + 1] * yu[1] + blk[3 * k + 2] * yu[2];
+                vx[0] += blk[0] * y0 + blk[1] * y1 + blk[2] * y2;
+                vx[1] += blk[3] * y0 + blk[4] * y1 + blk[5] * y2;
+                vx[2] += blk[6] * y0 + blk[7] * y1 + blk[8] * y2;
             }
         }
     }
     for (e = 0; e < m->ne; ++e) {
         int a = m->edge_v[2 * e], b = m->edge_v[2 * e + 1];
-        const elastori__r *dv = m->wvec + 3 * e;
-        elastori__r lv[3];
-        elastori__length_gradient(m, e, lv);
+        const elastori__r *dv = m->wvec + 3 * e, yl = ylen[e] / m->l0[e]; /* dv / l0: the length row */
+        elastori__r sw = 0;
         for (k = 0; k < 3; ++k) {
-            if (!m->support[a]) vw[e] += dv[k] * yeq[3 * a + k];
-            if (!m->support[b]) vw[e] -= dv[k] * yeq[3 * b + k];
-            v[3 * b + k] += lv[k] * ylen[e];
-            v[3 * a + k] -= lv[k] * ylen[e];
+            if (!m->support[a]) sw += dv[k] * yeq[3 * a + k];
+            if (!m->support[b]) sw -= dv[k] * yeq[3 * b + k];
+            v[3 * b + k] += dv[k] * yl;
+            v[3 * a + k] -= dv[k] * yl;
         }
+        vw[e] = sw;
     }
     for (u = 0; u < nv; ++u)
         if (m->anchor_of[u] >= 0) for (k = 0; k < 3; ++k) v[3 * u + k] += y[elastori__anchor_row(m, u) + k];
