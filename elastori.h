@@ -2095,8 +2095,8 @@ static void elastori__apply_C(const elastori_model *m, const elastori__r *v, ela
     const elastori__r *vw = v + 3 * nv, *vmu = v + 3 * nv + m->ne;
     elastori__r *yeq = y, *ylen = y + 3 * nv, *yrig = y + elastori__rigid_row0(m);
     memset(y, 0, (size_t)elastori__full_rows(m) * sizeof(elastori__r));
-    /* sums in local variables: y may alias nothing, but the compiler cannot know that, and
-       would store and reload every partial sum */
+    /* a vertex's sums in local variables: y aliases none of the inputs, but the compiler cannot
+       assume that and would store and reload every partial sum */
     for (u = 0; u < nv; ++u) {
         elastori__r s0 = 0, s1 = 0, s2 = 0;
         if (m->support[u]) continue;
@@ -3714,9 +3714,10 @@ static int elastori__cg_project(elastori_model *m, const elastori__r *d0, elasto
 }
 
 /* dz = -C+ rhs by LSQR on the row-scaled system (Paige and Saunders' recurrences). rhs is in
-   the compact row numbering (elastori__rows). Stops at a relative residual of tol (consistent rows) or when the
-   normal equations hold to ls_tol (a least-squares solution): a loose tol must not loosen the
-   second test, which an ill-conditioned C passes early. Returns |rhs + C dz| / |rhs|. */
+   the compact row numbering (elastori__rows). Stops at a relative residual of tol (consistent
+   rows) or when the normal equations hold to ls_tol (a least-squares solution): a loose tol
+   must not loosen the second test, which an ill-conditioned C passes early. Returns
+   |rhs + C dz| / |rhs|. */
 static elastori__r elastori__cg_lsqr(elastori_model *m, const elastori__r *rhs, elastori__r *dz, elastori__r tol, elastori__r ls_tol,
                                      int maxit, int *iters) {
     int R = elastori__full_rows(m), n = m->n, it, i;
