@@ -420,7 +420,8 @@ ELASTORI_API elastori_result elastori_residual(elastori_model *m, const elastori
 ELASTORI_API elastori_result elastori_jacobian_dense(elastori_model *m, const elastori_real *z, elastori_real *C);
 /* The non-zeros of C at state z (NULL: the current one), any back-end: rows in the order of
    elastori_residual, columns in the order of z. Writes at most cap entries and returns how
-   many there are (call with cap 0 to count). */
+   many there are (call with cap 0 to count); 0 for a NULL model, -1 for a negative cap or NULL
+   arrays with cap > 0. */
 ELASTORI_API int elastori_jacobian_triplets(elastori_model *m, const elastori_real *z, int *rows, int *cols, elastori_real *vals, int cap);
 /* The drag vector d0 the next frame would project (internal units, clamped to max_step). */
 ELASTORI_API elastori_result elastori_drag_vector(elastori_model *m, const elastori_settings *s, elastori_real *d0);
@@ -1468,7 +1469,12 @@ static elastori_result elastori__init_in(const elastori_model_desc *desc, void *
 
 ELASTORI_DEF elastori_result elastori_model_init(const elastori_model_desc *desc, void *buffer, size_t bytes, elastori_model **out,
                                                  elastori_error *err) {
-    return elastori__init_in(desc, buffer, bytes, out, err);
+    size_t need = 0;
+    elastori_result res = elastori__init_in(desc, buffer, bytes, out, err);
+    if (res == ELASTORI_ERROR_BUFFER_TOO_SMALL && elastori_model_size(desc, &need, NULL) == ELASTORI_OK)
+        return elastori__fail(err, res, "model_init: buffer of %lu bytes is too small: elastori_model_size asks for %lu", (unsigned long)bytes,
+                              (unsigned long)need);
+    return res;
 }
 
 #ifndef ELASTORI_NO_MALLOC
@@ -1555,14 +1561,14 @@ ELASTORI_DEF void elastori_model_destroy(elastori_model *m) {
 
 ELASTORI_DEF size_t elastori_model_memory(const elastori_model *m) { return m ? m->memory : 0; }
 ELASTORI_DEF const char *elastori_model_error(const elastori_model *m) { return m ? m->error : "model is NULL"; }
-ELASTORI_DEF int elastori_vertex_count(const elastori_model *m) { return m->nv; }
-ELASTORI_DEF int elastori_edge_count(const elastori_model *m) { return m->ne; }
-ELASTORI_DEF int elastori_triangle_count(const elastori_model *m) { return m->nt; }
-ELASTORI_DEF int elastori_hinge_count(const elastori_model *m) { return m->nh; }
-ELASTORI_DEF int elastori_active_hinge_count(const elastori_model *m) { return m->nactive + m->nrigid; }
-ELASTORI_DEF int elastori_unknown_count(const elastori_model *m) { return m->n; }
-ELASTORI_DEF int elastori_equation_count(const elastori_model *m) { return elastori__rows(m); }
-ELASTORI_DEF const int *elastori_triangles(const elastori_model *m) { return m->tri; }
+ELASTORI_DEF int elastori_vertex_count(const elastori_model *m) { return m ? m->nv : 0; }
+ELASTORI_DEF int elastori_edge_count(const elastori_model *m) { return m ? m->ne : 0; }
+ELASTORI_DEF int elastori_triangle_count(const elastori_model *m) { return m ? m->nt : 0; }
+ELASTORI_DEF int elastori_hinge_count(const elastori_model *m) { return m ? m->nh : 0; }
+ELASTORI_DEF int elastori_active_hinge_count(const elastori_model *m) { return m ? m->nactive + m->nrigid : 0; }
+ELASTORI_DEF int elastori_unknown_count(const elastori_model *m) { return m ? m->n : 0; }
+ELASTORI_DEF int elastori_equation_count(const elastori_model *m) { return m ? elastori__rows(m) : 0; }
+ELASTORI_DEF const int *elastori_triangles(const elastori_model *m) { return m ? m->tri : NULL; }
 
 ELASTORI_DEF elastori_result elastori_edge_info(const elastori_model *m, int e, int *u, int *v, elastori_edge_kind *kind,
                                                 elastori_real *k, elastori_real *rest) {
@@ -1610,7 +1616,8 @@ ELASTORI_DEF elastori_result elastori_set_anchor(elastori_model *m, int v, const
     int slot;
     if (!m) return ELASTORI_ERROR_INVALID_ARGUMENT;
     if (v < 0 || v >= m->nv) return elastori__model_fail(m, ELASTORI_ERROR_INVALID_ARGUMENT, "set_anchor: vertex %d out of range [0, %d)", v, m->nv);
-    if (!elastori__check_point(p)) return elastori__model_fail(m, ELASTORI_ERROR_NON_FINITE, "set_anchor: position of vertex %d is NULL or not finite", v);
+    if (!p) return elastori__model_fail(m, ELASTORI_ERROR_INVALID_ARGUMENT, "set_anchor: position of vertex %d is NULL", v);
+    if (!elastori__check_point(p)) return elastori__model_fail(m, ELASTORI_ERROR_NON_FINITE, "set_anchor: position of vertex %d is not finite", v);
     slot = m->anchor_of[v];
     if (slot < 0) {
         /* anchors are kept sorted by vertex so that the rows have a fixed order */
@@ -1648,7 +1655,8 @@ ELASTORI_DEF elastori_result elastori_clear_anchor(elastori_model *m, int v) {
 ELASTORI_DEF elastori_result elastori_set_drag(elastori_model *m, int v, const elastori_real target[3]) {
     if (!m) return ELASTORI_ERROR_INVALID_ARGUMENT;
     if (v < 0 || v >= m->nv) return elastori__model_fail(m, ELASTORI_ERROR_INVALID_ARGUMENT, "set_drag: vertex %d out of range [0, %d)", v, m->nv);
-    if (!elastori__check_point(target)) return elastori__model_fail(m, ELASTORI_ERROR_NON_FINITE, "set_drag: target of vertex %d is NULL or not finite", v);
+    if (!target) return elastori__model_fail(m, ELASTORI_ERROR_INVALID_ARGUMENT, "set_drag: target of vertex %d is NULL", v);
+    if (!elastori__check_point(target)) return elastori__model_fail(m, ELASTORI_ERROR_NON_FINITE, "set_drag: target of vertex %d is not finite", v);
     elastori__to_internal(m, target, m->drag_p + 3 * v);
     m->dragged[v] = 1;
     return ELASTORI_OK;
@@ -4241,12 +4249,29 @@ static elastori_status elastori__correct(elastori_model *m, const elastori_setti
     }
 }
 
+/* Each bad field is named with its value and the range it must lie in (0 means the default). */
 static elastori_result elastori__check_settings(elastori_model *m, const elastori_settings *s) {
+    struct { const char *name; elastori__r v, hi; } reals[6];
+    struct { const char *name; int v, hi; } ints[3];
+    int i;
     if (!s) return ELASTORI_OK;
-    if (!elastori__finite(s->tolerance) || s->tolerance < 0 || !elastori__finite(s->max_step) || s->max_step < 0 ||
-        !elastori__finite(s->force_density_scale) || s->force_density_scale < 0 || !elastori__finite(s->rank_tolerance) ||
-        s->rank_tolerance < 0 || s->rank_tolerance >= 1 || !elastori__finite(s->linear_tolerance) || s->linear_tolerance < 0 || !elastori__finite(s->time_budget) || s->time_budget < 0 || s->max_newton < 0 || s->max_iterations < 0 || s->sub_steps < 0 || s->sub_steps > 100000)
-        return elastori__model_fail(m, ELASTORI_ERROR_INVALID_ARGUMENT, "settings: every field must be finite and >= 0 (rank_tolerance < 1)");
+    reals[0].name = "tolerance"; reals[0].v = s->tolerance; reals[0].hi = 1;
+    reals[1].name = "max_step"; reals[1].v = s->max_step; reals[1].hi = 1e30f;
+    reals[2].name = "force_density_scale"; reals[2].v = s->force_density_scale; reals[2].hi = 1e30f;
+    reals[3].name = "rank_tolerance"; reals[3].v = s->rank_tolerance; reals[3].hi = 1;
+    reals[4].name = "linear_tolerance"; reals[4].v = s->linear_tolerance; reals[4].hi = 1;
+    reals[5].name = "time_budget"; reals[5].v = s->time_budget; reals[5].hi = 1e30f;
+    ints[0].name = "max_newton"; ints[0].v = s->max_newton; ints[0].hi = 0x7fffffff;
+    ints[1].name = "max_iterations"; ints[1].v = s->max_iterations; ints[1].hi = 0x7fffffff;
+    ints[2].name = "sub_steps"; ints[2].v = s->sub_steps; ints[2].hi = 100000;
+    for (i = 0; i < 6; ++i)
+        if (!elastori__finite(reals[i].v) || reals[i].v < 0 || !(reals[i].v < reals[i].hi))
+            return elastori__model_fail(m, ELASTORI_ERROR_INVALID_ARGUMENT, "settings.%s = %g: must be finite, >= 0 and < %g (0: the default)",
+                                        reals[i].name, (double)reals[i].v, (double)reals[i].hi);
+    for (i = 0; i < 3; ++i)
+        if (ints[i].v < 0 || ints[i].v > ints[i].hi)
+            return elastori__model_fail(m, ELASTORI_ERROR_INVALID_ARGUMENT, "settings.%s = %d: must be in [0, %d] (0: the default)",
+                                        ints[i].name, ints[i].v, ints[i].hi);
     return ELASTORI_OK;
 }
 
@@ -4481,17 +4506,20 @@ ELASTORI_DEF elastori_result elastori_check_target_closure(const elastori_model 
 
 ELASTORI_DEF void elastori_get_positions(const elastori_model *m, elastori_real *xyz) {
     int i;
+    if (!m || !xyz) return;
     for (i = 0; i < 3 * m->nv; ++i) xyz[i] = m->z[i] * m->lbar + m->origin[i % 3];
 }
 
 /* w = w_internal kref / (s lbar^2) */
 ELASTORI_DEF void elastori_get_force_densities(const elastori_model *m, elastori_real *w) {
     int e;
+    if (!m || !w) return;
     for (e = 0; e < m->ne; ++e) w[e] = m->z[3 * m->nv + e] * m->kref / (m->scale * m->lbar * m->lbar);
 }
 
 ELASTORI_DEF void elastori_get_axial_forces(const elastori_model *m, elastori_real *f) {
     int e;
+    if (!m || !f) return;
     elastori_get_force_densities(m, f);
     for (e = 0; e < m->ne; ++e) {
         elastori__r dv[3];
@@ -4503,7 +4531,9 @@ ELASTORI_DEF void elastori_get_axial_forces(const elastori_model *m, elastori_re
 /* R_u = -F_u at supports; F = F_internal kref / (s lbar) */
 ELASTORI_DEF void elastori_get_reactions(const elastori_model *m, elastori_real *r) {
     int v, k;
-    elastori__r *F = m->d0; /* workspace, not part of the state */
+    elastori__r *F;
+    if (!m || !r) return;
+    F = m->d0; /* workspace, not part of the state */
     elastori__forces(m, m->z, m->scale, F, NULL);
     for (v = 0; v < m->nv; ++v)
         for (k = 0; k < 3; ++k) r[3 * v + k] = m->support[v] ? -F[3 * v + k] * m->kref / (m->scale * m->lbar) : 0;
@@ -4511,6 +4541,7 @@ ELASTORI_DEF void elastori_get_reactions(const elastori_model *m, elastori_real 
 
 ELASTORI_DEF void elastori_get_fold_angles(const elastori_model *m, elastori_real *deg) {
     int e;
+    if (!m || !deg) return;
     for (e = 0; e < m->ne; ++e) {
         int h = m->edge_hinge[e];
         deg[e] = h < 0 ? 0 : elastori__fold_angle(m->z, m->hinge[h].v, m->rho[h]) * ELASTORI__DEG;
@@ -4520,6 +4551,7 @@ ELASTORI_DEF void elastori_get_fold_angles(const elastori_model *m, elastori_rea
 ELASTORI_DEF elastori_real elastori_bending_energy(const elastori_model *m) {
     elastori__r E = 0;
     int i;
+    if (!m) return 0;
     for (i = 0; i < m->nactive; ++i) {
         const elastori__hinge *h = &m->hinge[m->active[i]];
         elastori__r d = elastori__fold_angle(m->z, h->v, m->rho[m->active[i]]) - m->edge_rest[h->edge];
@@ -4530,7 +4562,8 @@ ELASTORI_DEF elastori_real elastori_bending_energy(const elastori_model *m) {
 
 ELASTORI_DEF elastori_result elastori_set_positions(elastori_model *m, const elastori_real *xyz) {
     int i;
-    if (!m || !xyz) return ELASTORI_ERROR_INVALID_ARGUMENT;
+    if (!m) return ELASTORI_ERROR_INVALID_ARGUMENT;
+    if (!xyz) return elastori__model_fail(m, ELASTORI_ERROR_INVALID_ARGUMENT, "set_positions: xyz is NULL");
     for (i = 0; i < 3 * m->nv; ++i)
         if (!elastori__finite(xyz[i])) return elastori__model_fail(m, ELASTORI_ERROR_NON_FINITE, "set_positions: vertex %d is not finite", i / 3);
     for (i = 0; i < 3 * m->nv; ++i) m->z[i] = (xyz[i] - m->origin[i % 3]) / m->lbar;
@@ -4542,7 +4575,7 @@ ELASTORI_DEF elastori_result elastori_set_positions(elastori_model *m, const ela
 /* Internal-unit access                                                                      */
 /* ---------------------------------------------------------------------------------------- */
 
-ELASTORI_DEF void elastori_get_z(const elastori_model *m, elastori_real *z) { memcpy(z, m->z, (size_t)m->n * sizeof(elastori__r)); }
+ELASTORI_DEF void elastori_get_z(const elastori_model *m, elastori_real *z) { if (m && z) memcpy(z, m->z, (size_t)m->n * sizeof(elastori__r)); }
 
 ELASTORI_DEF elastori_result elastori_set_z(elastori_model *m, const elastori_real *z) {
     if (!m || !z) return ELASTORI_ERROR_INVALID_ARGUMENT;
@@ -4586,7 +4619,8 @@ static void elastori__emit(elastori__triplets *t, int r, int c, elastori__r v) {
 ELASTORI_DEF int elastori_jacobian_triplets(elastori_model *m, const elastori_real *z, int *rows, int *cols, elastori_real *vals, int cap) {
     elastori__triplets t;
     int u, p, k, l, e, i, q, row = 0;
-    if (!m || cap < 0 || (cap > 0 && (!rows || !cols || !vals))) return -1;
+    if (!m) return 0;
+    if (cap < 0 || (cap > 0 && (!rows || !cols || !vals))) return -1;
     t.rows = rows; t.cols = cols; t.vals = vals; t.n = 0; t.cap = cap;
     elastori__jacobian_blocks(m, z ? z : m->z);
     for (u = 0; u < m->nv; ++u) {
@@ -4702,13 +4736,19 @@ static void elastori__put(elastori__out *o, const char *fmt, ...) {
 }
 
 static void elastori__put_real(elastori__out *o, const char *sep, elastori__r v) {
-    /* shortest round-trip precision of the real type; -0 written as 0 */
+    /* shortest round-trip precision of the real type; -0 written as 0. The host's LC_NUMERIC
+       may make printf write a decimal comma (GUI toolkits set it): JSON has only '.', so
+       whatever printf put between the digits is written as '.' */
+    char num[40], *c;
     if (v == 0) v = 0;
 #ifdef ELASTORI_FLOAT
-    elastori__put(o, "%s%.9g", sep, (double)v);
+    snprintf(num, sizeof num, "%.9g", (double)v);
 #else
-    elastori__put(o, "%s%.17g", sep, v);
+    snprintf(num, sizeof num, "%.17g", v);
 #endif
+    for (c = num; *c; ++c)
+        if (!((*c >= '0' && *c <= '9') || *c == '-' || *c == '+' || *c == 'e' || *c == 'E')) *c = '.';
+    elastori__put(o, "%s%s", sep, num);
 }
 
 static void elastori__put_xyz(elastori__out *o, const char *sep, const elastori__r *p) {

@@ -3,7 +3,9 @@
    elastori solve SCENE [OPTIONS]   run the frames, write the final state
    elastori info  SCENE [OPTIONS]   print one JSON object: vertices, edges, hinges, unknowns,
                                     equations, rank, nullity
-   Bad arguments: a one-line error naming the argument, exit status 2. */
+   With --json, stdout holds exactly one JSON document and everything for people goes to stderr.
+   Exit status (see usage()): 0 converged, 1 internal error, 2 bad arguments or input, 3 stopped
+   short or a budget spent, 4 infeasible, 5 non-finite. */
 #define ELASTORI_IMPLEMENTATION
 #include "../elastori.h"
 #include <stdio.h>
@@ -23,6 +25,19 @@ static double monotonic_seconds(void *user) {
 
 #define MAX_LIST 4096
 
+/* exit statuses, as usage() lists them */
+enum {
+    EXIT_CONVERGED = 0,
+    EXIT_INTERNAL = 1,   /* out of memory, a write that failed */
+    EXIT_BAD_INPUT = 2,  /* arguments, files, meshes */
+    EXIT_STOPPED = 3,    /* a fold stopped short of the asked percent, or the last frame spent a budget */
+    EXIT_INFEASIBLE = 4, /* the constraints contradict each other */
+    EXIT_NON_FINITE = 5
+};
+
+/* info's rank needs the dense back-end; above this many vertices it is left out (null) */
+#define DENSE_RANK_MAX_VERTICES 400
+
 typedef struct drag {
     int v;
     double p[3];
@@ -40,6 +55,7 @@ typedef struct options {
     int json;
     int rigid_panels;
     elastori_solver solver;
+    int solver_set;            /* --solver given; else sparse, or dense for info's rank */
     int preconditioner;        /* < 0: none asked; else the back-end it names */
     const char *fold_path;
     int frame;
@@ -59,22 +75,37 @@ static void usage(FILE *f) {
           "         | --fold FILE [--frame K]   add --flat for the flat (bifurcation) state\n"
           "OPTIONS: --support I,J,...  --anchor I,J,... (pinned where they are)\n"
           "         --drag I:X,Y,Z (repeatable; a target position)  --frames N (default 10)\n"
-          "         --solver dense|sparse|cg  --out FILE.fold  --obj FILE.obj  --json (final info as one JSON object)\n"
+          "         --solver dense|sparse|cg (default: sparse; info: dense up to 400 vertices, for the rank)\n"
+          "         --out FILE.fold  --obj FILE.obj  --json (stdout: exactly one JSON object; messages on stderr)\n"
           "         --preconditioner jacobi|factor (with --solver cg: jacobi, the matrix-free back-end (default);\n"
           "           factor, the kept LDL^T factor, which is the sparse back-end)\n"
           "         --tolerance T  --max-newton N  --sub-steps N  --max-step S (mean edge lengths)\n"
           "         --linear-tolerance T (sparse, cg)  --max-iterations N (cg: Krylov iterations per solve)\n"
           "         --force-density-scale S  --plain-projection  --rigid-panels\n"
           "         --time-budget MS (per frame, on the monotonic clock; a frame out of time ends BUDGET_SPENT)\n"
-          "         --fold-percent P (fold to P%% of the targets: edges_foldAngle, or the Miura's rigid\n"
+          "         --fold-percent P (fold to P% of the targets: edges_foldAngle, or the Miura's rigid\n"
           "           angles from flat)  --crease-stiffness K (default 0, or 1 with --fold-percent)\n"
-          "           --panel-stiffness K (default 1)\n",
+          "           --panel-stiffness K (default 1)\n"
+          "exit status: 0 converged (or folded to the asked percent), 1 internal error, 2 bad arguments\n"
+          "         or input, 3 stopped short (a fold) or a budget spent (the last frame), 4 infeasible\n"
+          "         (contradicting constraints), 5 non-finite\n",
           f);
 }
 
 static void die(const char *arg, const char *why) {
     fprintf(stderr, "elastori: %s: %s\n", arg, why);
-    exit(2);
+    exit(EXIT_BAD_INPUT);
+}
+
+/* a file that cannot be opened, read or written: the path and the system's reason */
+static void die_file(const char *arg, const char *path, const char *what) {
+    fprintf(stderr, "elastori: %s: cannot %s '%s': %s\n", arg, what, path, errno ? strerror(errno) : "unknown error");
+    exit(EXIT_BAD_INPUT);
+}
+
+static void die_internal(const char *what) {
+    fprintf(stderr, "elastori: %s\n", what);
+    exit(EXIT_INTERNAL);
 }
 
 static double parse_double(const char *s, const char *arg) {
@@ -204,7 +235,9 @@ static void parse(int argc, char **argv, options *o) {
             const char *v = need(argc, argv, &i);
             if (!strcmp(v, "cg")) o->solver = ELASTORI_SOLVER_CG;
             else if (!strcmp(v, "sparse")) o->solver = ELASTORI_SOLVER_SPARSE;
-            else if (strcmp(v, "dense")) die(a, "expected dense, sparse or cg");
+            else if (!strcmp(v, "dense")) o->solver = ELASTORI_SOLVER_DENSE;
+            else die(a, "expected dense, sparse or cg");
+            o->solver_set = 1;
         } else if (!strcmp(a, "--preconditioner")) {
             /* the iterative back-ends by their preconditioner: jacobi is the matrix-free back-end
                (no stored factor), factor the kept LDL^T of the sparse back-end (refinement
@@ -219,7 +252,11 @@ static void parse(int argc, char **argv, options *o) {
         else if (!strcmp(a, "--tolerance")) {
             o->settings.tolerance = (elastori_real)parse_double(need(argc, argv, &i), a);
             if (!(o->settings.tolerance > 0)) die(a, "must be > 0");
-        } else if (!strcmp(a, "--max-newton")) o->settings.max_newton = parse_int(need(argc, argv, &i), a, 1, 100000);
+        } else if (!strcmp(a, "--linear-tolerance")) {
+            o->settings.linear_tolerance = (elastori_real)parse_double(need(argc, argv, &i), a);
+            if (!(o->settings.linear_tolerance > 0 && o->settings.linear_tolerance < 1)) die(a, "must be in (0, 1)");
+        } else if (!strcmp(a, "--max-iterations")) o->settings.max_iterations = parse_int(need(argc, argv, &i), a, 1, 100000000);
+        else if (!strcmp(a, "--max-newton")) o->settings.max_newton = parse_int(need(argc, argv, &i), a, 1, 100000);
         else if (!strcmp(a, "--sub-steps")) o->settings.sub_steps = parse_int(need(argc, argv, &i), a, 1, 100000);
         else if (!strcmp(a, "--max-step")) {
             o->settings.max_step = (elastori_real)parse_double(need(argc, argv, &i), a);
@@ -238,7 +275,7 @@ static void parse(int argc, char **argv, options *o) {
     if (!o->have_scene) die(o->command, "missing SCENE (--miura MxN, --eggbox MxN or --fold FILE)");
     if (o->frame && !o->fold_path) die("--frame", "needs --fold FILE");
     if (o->preconditioner >= 0) {
-        if (o->solver == ELASTORI_SOLVER_DENSE) die("--preconditioner", "needs --solver cg (the dense back-end is direct)");
+        if (o->solver != ELASTORI_SOLVER_CG) die("--preconditioner", "needs --solver cg (the dense and sparse back-ends are direct)");
         o->solver = (elastori_solver)o->preconditioner;
     }
 }
@@ -248,7 +285,7 @@ static int write_file(void *user, const char *bytes, size_t len) {
 }
 
 /* C as coordinate real general, d0 and r as array real general: what other solvers read */
-static void write_jacobian(elastori_model *m, const elastori_settings *s, const char *path) {
+static void write_jacobian(elastori_model *m, const elastori_settings *s, const char *path, FILE *human) {
     int n = elastori_unknown_count(m), rows = elastori_equation_count(m), cnt = elastori_jacobian_triplets(m, NULL, NULL, NULL, NULL, 0), i;
     int *ri = (int *)malloc(sizeof(int) * (size_t)(cnt + 1)), *ci = (int *)malloc(sizeof(int) * (size_t)(cnt + 1));
     elastori_real *v = (elastori_real *)malloc(sizeof(elastori_real) * (size_t)(cnt + 1));
@@ -256,38 +293,44 @@ static void write_jacobian(elastori_model *m, const elastori_settings *s, const 
     char stem[1024], name[1100];
     FILE *fp;
     size_t len = strlen(path);
-    if (!ri || !ci || !v || !d0 || !r) die("jacobian", "out of memory");
+    if (!ri || !ci || !v || !d0 || !r) die_internal("jacobian: out of memory");
     if (len >= sizeof stem) die("--out", "path too long");
     strcpy(stem, path);
     if (len > 4 && !strcmp(stem + len - 4, ".mtx")) stem[len - 4] = 0;
     elastori_jacobian_triplets(m, NULL, ri, ci, v, cnt);
     elastori_drag_vector(m, s, d0);
     elastori_residual(m, NULL, r);
-    if (!(fp = fopen(path, "w"))) die("--out", "cannot open the file for writing");
+    errno = 0;
+    if (!(fp = fopen(path, "w"))) die_file("--out", path, "open for writing");
     fprintf(fp, "%%%%MatrixMarket matrix coordinate real general\n%% elastori: C = dr/dz at the final state\n%d %d %d\n", rows, n, cnt);
     for (i = 0; i < cnt; ++i) fprintf(fp, "%d %d %.17g\n", ri[i] + 1, ci[i] + 1, (double)v[i]);
-    if (fclose(fp)) die("--out", "write failed");
+    if (fclose(fp)) die_file("--out", path, "write");
     snprintf(name, sizeof name, "%s_d0.mtx", stem);
-    if (!(fp = fopen(name, "w"))) die("--out", "cannot write the drag vector");
+    if (!(fp = fopen(name, "w"))) die_file("--out", name, "open for writing");
     fprintf(fp, "%%%%MatrixMarket matrix array real general\n%% elastori: drag vector d0 (unknowns)\n%d 1\n", n);
     for (i = 0; i < n; ++i) fprintf(fp, "%.17g\n", (double)d0[i]);
-    if (fclose(fp)) die("--out", "write failed");
+    if (fclose(fp)) die_file("--out", path, "write");
     snprintf(name, sizeof name, "%s_r.mtx", stem);
-    if (!(fp = fopen(name, "w"))) die("--out", "cannot write the residual");
+    if (!(fp = fopen(name, "w"))) die_file("--out", name, "open for writing");
     fprintf(fp, "%%%%MatrixMarket matrix array real general\n%% elastori: residual r (equations)\n%d 1\n", rows);
     for (i = 0; i < rows; ++i) fprintf(fp, "%.17g\n", (double)r[i]);
-    if (fclose(fp)) die("--out", "write failed");
-    printf("wrote %s (%d x %d, %d non-zeros) and %s_d0.mtx, %s_r.mtx\n", path, rows, n, cnt, stem, stem);
+    if (fclose(fp)) die_file("--out", path, "write");
+    fprintf(human, "wrote %s (%d x %d, %d non-zeros) and %s_d0.mtx, %s_r.mtx\n", path, rows, n, cnt, stem, stem);
     free(ri); free(ci); free(v); free(d0); free(r);
 }
 
 static void print_info_json(const elastori_info *info, int frames, int iterations) {
     printf("{\"status\": \"%s\", \"frames\": %d, \"newton_iterations\": %d, \"factorizations\": %d, \"refinements\": %d, \"rank\": %d, \"nullity\": %d, "
            "\"equilibrium_residual\": %.3e, \"length_residual\": %.3e, \"anchor_residual\": %.3e, "
-           "\"rigid_residual\": %.3e}\n",
+           "\"rigid_residual\": %.3e, \"drag_applied\": %.3e, \"drag_projected\": %.3e}\n",
            elastori_status_string(info->status), frames, iterations, info->factorizations, info->refinements, info->rank, info->nullity,
            (double)info->equilibrium_residual, (double)info->length_residual, (double)info->anchor_residual,
-           (double)info->rigid_residual);
+           (double)info->rigid_residual, (double)info->drag_applied, (double)info->drag_projected);
+}
+
+/* a drag the constraints take (almost) all of: the dragged vertices cannot move */
+static int drag_blocked(const elastori_info *info) {
+    return info->drag_applied > 0 && !(info->drag_projected > 1e-6 * info->drag_applied);
 }
 
 int main(int argc, char **argv) {
@@ -297,7 +340,8 @@ int main(int argc, char **argv) {
     const elastori_real *targets = NULL;
     const unsigned char *has_target = NULL;
     unsigned char *own_has = NULL;
-    int have_fold_targets = 0;
+    int have_fold_targets = 0, fold_short = 0;
+    FILE *human = stdout; /* what people read: stderr under --json */
     elastori_real *coords = NULL;
     int *sizes = NULL, *fv = NULL;
     elastori_fold fold;
@@ -308,19 +352,19 @@ int main(int argc, char **argv) {
     parse(argc, argv, &o);
     memset(&fold, 0, sizeof fold);
     if (o.fold_path) {
-        FILE *fp = fopen(o.fold_path, "rb");
+        FILE *fp;
         long len = 0;
         char *text;
-        if (!fp) die("--fold", "cannot open the file");
-        if (fseek(fp, 0, SEEK_END) != 0 || (len = ftell(fp)) < 0 || fseek(fp, 0, SEEK_SET) != 0) die("--fold", "cannot read the file");
-        text = (char *)malloc((size_t)len + 1);
-        if (!text || fread(text, 1, (size_t)len, fp) != (size_t)len) die("--fold", "cannot read the file");
+        errno = 0;
+        if (!(fp = fopen(o.fold_path, "rb"))) die_file("--fold", o.fold_path, "open");
+        if (fseek(fp, 0, SEEK_END) != 0 || (len = ftell(fp)) < 0 || fseek(fp, 0, SEEK_SET) != 0) die_file("--fold", o.fold_path, "read");
+        if (!(text = (char *)malloc((size_t)len + 1))) die_internal("out of memory reading the FOLD file");
+        if (fread(text, 1, (size_t)len, fp) != (size_t)len) die_file("--fold", o.fold_path, "read");
         fclose(fp);
         if (elastori_fold_read(text, (size_t)len, o.frame, NULL, &fold, &err) != ELASTORI_OK) die("--fold", err.message);
         free(text);
         elastori_fold_desc(&fold, o.crease_k >= 0 ? o.crease_k : (o.fold_percent >= 0 ? 1 : 0), o.panel_k > 0 ? o.panel_k : 1, &desc);
         nv = fold.vertex_count;
-
         have_fold_targets = 1;
     } else {
         if (o.fold_percent >= 0 && o.scene.kind == ELASTORI_SCENE_MIURA) o.scene.flat = 0; /* targets from the folded form */
@@ -328,15 +372,18 @@ int main(int argc, char **argv) {
         coords = (elastori_real *)malloc(sizeof *coords * 3 * (size_t)nv);
         sizes = (int *)malloc(sizeof *sizes * (size_t)nf);
         fv = (int *)malloc(sizeof *fv * (size_t)ni);
-        if (!coords || !sizes || !fv) { fprintf(stderr, "elastori: out of memory\n"); return 1; }
+        if (!coords || !sizes || !fv) die_internal("out of memory");
         if (elastori_scene_generate(&o.scene, coords, sizes, fv, &desc, &err) != ELASTORI_OK) die("SCENE", err.message);
         if (o.crease_k >= 0 || o.fold_percent >= 0) desc.crease_stiffness = (elastori_real)(o.crease_k >= 0 ? o.crease_k : 1);
         if (o.panel_k > 0) desc.bending_stiffness = (elastori_real)o.panel_k;
     }
     x = (elastori_real *)malloc(sizeof *x * 3 * (size_t)nv);
     R = (elastori_real *)malloc(sizeof *R * 3 * (size_t)nv);
-    if (!x || !R) { fprintf(stderr, "elastori: out of memory\n"); return 1; }
+    if (!x || !R) die_internal("out of memory");
     if (o.rigid_panels) desc.diagonal_kind = ELASTORI_EDGE_RIGID;
+    /* the back-end by size: sparse is the fastest at every size measured (bench/RESULTS.md);
+       info's rank is revealed by the dense one, affordable on small models only */
+    if (!o.solver_set) o.solver = !strcmp(o.command, "info") && nv <= DENSE_RANK_MAX_VERTICES ? ELASTORI_SOLVER_DENSE : ELASTORI_SOLVER_SPARSE;
     desc.solver = o.solver;
     desc.max_anchors = o.nanchors > 16 ? o.nanchors : 0;
     if (!o.fold_path && o.fold_percent >= 0 && o.scene.kind == ELASTORI_SCENE_MIURA) {
@@ -345,7 +392,7 @@ int main(int argc, char **argv) {
         elastori_scene_params flat = o.scene;
         if (elastori_model_create(&desc, NULL, &folded, &err) != ELASTORI_OK) die("SCENE", err.message);
         own_targets = (elastori_real *)malloc(sizeof *own_targets * (size_t)elastori_edge_count(folded));
-        if (!own_targets) { fprintf(stderr, "elastori: out of memory\n"); return 1; }
+        if (!own_targets) die_internal("out of memory");
         elastori_get_fold_angles(folded, own_targets);
         elastori_model_destroy(folded);
         flat.flat = 1;
@@ -361,7 +408,7 @@ int main(int argc, char **argv) {
     if (have_fold_targets) { /* the file's targets in the model's edge numbering */
         own_targets = (elastori_real *)malloc(sizeof *own_targets * (size_t)elastori_edge_count(m));
         own_has = (unsigned char *)malloc((size_t)elastori_edge_count(m));
-        if (!own_targets || !own_has) { fprintf(stderr, "elastori: out of memory\n"); return 1; }
+        if (!own_targets || !own_has) die_internal("out of memory");
         elastori_fold_targets(m, &fold, own_targets, own_has);
         targets = own_targets; has_target = own_has;
     }
@@ -379,18 +426,28 @@ int main(int argc, char **argv) {
     }
     if (!strcmp(o.command, "info")) {
         int rank, nullity;
-        if (elastori_rank(m, &o.settings, &rank, &nullity) != ELASTORI_OK) rank = nullity = -1; /* sparse: not revealed */
+        char rs[32] = "null", ns[32] = "null";
+        if (elastori_rank(m, &o.settings, &rank, &nullity) == ELASTORI_OK) {
+            snprintf(rs, sizeof rs, "%d", rank);
+            snprintf(ns, sizeof ns, "%d", nullity);
+        } else {
+            fprintf(stderr, "elastori: info: rank and nullity left out (null): the %s back-end does not reveal them%s\n",
+                    o.solver == ELASTORI_SOLVER_CG ? "matrix-free" : "sparse",
+                    o.solver_set ? " (--solver dense does)" : " and the dense one is used up to 400 vertices only");
+        }
         printf("{\"vertices\": %d, \"edges\": %d, \"triangles\": %d, \"hinges\": %d, \"active_hinges\": %d, "
-               "\"supports\": %d, \"anchors\": %d, \"unknowns\": %d, \"equations\": %d, \"rank\": %d, \"nullity\": %d, "
-               "\"memory_bytes\": %lu}\n",
+               "\"supports\": %d, \"anchors\": %d, \"unknowns\": %d, \"equations\": %d, \"rank\": %s, \"nullity\": %s, "
+               "\"solver\": \"%s\", \"memory_bytes\": %lu}\n",
                elastori_vertex_count(m), elastori_edge_count(m), elastori_triangle_count(m), elastori_hinge_count(m),
                elastori_active_hinge_count(m), o.nsupports, o.nanchors, elastori_unknown_count(m), elastori_equation_count(m),
-               rank, nullity, (unsigned long)elastori_model_memory(m));
+               rs, ns, o.solver == ELASTORI_SOLVER_DENSE ? "dense" : o.solver == ELASTORI_SOLVER_SPARSE ? "sparse" : "cg",
+               (unsigned long)elastori_model_memory(m));
         info.status = ELASTORI_STATUS_CONVERGED;
         goto done;
     }
     memset(&info, 0, sizeof info);
     if (elastori_evaluate(m, &o.settings, &info) != ELASTORI_OK) die("settings", elastori_model_error(m));
+    human = o.json ? stderr : stdout;
     if (o.fold_percent >= 0) {
         elastori_real reached = 0, *ang;
         elastori_closure closure;
@@ -399,7 +456,7 @@ int main(int argc, char **argv) {
         const char *stopped = NULL;
         if (!targets) die("--fold-percent", "the scene has no target angles (edges_foldAngle)");
         ang = (elastori_real *)malloc(sizeof *ang * (size_t)elastori_edge_count(m));
-        if (!ang) die("--fold-percent", "out of memory");
+        if (!ang) die_internal("out of memory");
         elastori_get_fold_angles(m, ang);
         for (e = 0; e < elastori_edge_count(m); ++e) if (fabs(ang[e]) > 1e-6) flat_start = 0;
         if (elastori_actuate(m, targets, has_target, 0, (elastori_real)o.fold_percent, 0, &o.settings, &reached, &info) != ELASTORI_OK)
@@ -415,31 +472,31 @@ int main(int argc, char **argv) {
             if (fabs(ang[e] - targets[e] * reached / 100) > worst) worst = fabs(ang[e] - targets[e] * reached / 100);
         }
         if (!driven) die("--fold-percent", "no crease has a target angle (the file has no edges_foldAngle, or --crease-stiffness is 0)");
-        fprintf(o.json ? stderr : stdout, "folded to %.4g%% of the targets (asked %.4g%%): %d creases, worst |angle - target| %.3g degrees\n",
+        fprintf(human, "folded to %.4g%% of the targets (asked %.4g%%): %d creases, worst |angle - target| %.3g degrees\n",
                 (double)reached, o.fold_percent, driven, worst);
         /* are the asked angles a rigid state at all? (if not, only an elastic compromise exists) */
         elastori_check_target_closure(m, targets, has_target, (elastori_real)o.fold_percent, 0, &closure);
         if (closure.checked == 0)
-            fprintf(o.json ? stderr : stdout, "rigid loop closure of the targets at %.4g%%: no interior vertex has an angle on every edge\n", o.fold_percent);
+            fprintf(human, "rigid loop closure of the targets at %.4g%%: no interior vertex has an angle on every edge\n", o.fold_percent);
         else
-            fprintf(o.json ? stderr : stdout, "rigid loop closure of the targets at %.4g%%: %d of %d interior vertices do not close (worst %.2g at vertex %d)%s\n",
+            fprintf(human, "rigid loop closure of the targets at %.4g%%: %d of %d interior vertices do not close (worst %.2g at vertex %d)%s\n",
                     o.fold_percent, closure.open, closure.checked, (double)closure.worst_error, closure.worst_vertex,
                     closure.open ? ": no state with flat panels has these angles" : "");
         if (reached < o.fold_percent) {
             /* where the pattern cannot go on: no continuation step converged from here */
             stopped = reached == 0 && flat_start ? "flat start" : "on the way";
-            fprintf(o.json ? stderr : stdout, "stopped at %.4g%%: %s\n", (double)reached,
+            fprintf(human, "stopped at %.4g%%: %s\n", (double)reached,
                     reached == 0 && flat_start ? "no step off the flat sheet converged (the flat sheet is a bifurcation point)"
                                                : "no continuation step converged from there (a lock or a bifurcation)");
         }
         free(ang);
+        fold_short = reached < o.fold_percent;
         if (o.json)
             printf("{\"fold_percent_reached\": %.6g, \"fold_percent_asked\": %.6g, \"creases\": %d, \"worst_angle_error_deg\": %.4g, \"status\": \"%s\", "
                    "\"closure_checked\": %d, \"closure_open\": %d, \"closure_worst\": %.4g, \"stopped\": %s%s%s}\n",
                    (double)reached, o.fold_percent, driven, worst, elastori_status_string(info.status), closure.checked, closure.open,
                    (double)closure.worst_error, stopped ? "\"" : "", stopped ? stopped : "null", stopped ? "\"" : "");
         o.frames = 0;
-        o.json = 0;
     }
     for (f = 0; f < o.frames; ++f) {
         if (elastori_step(m, &o.settings, &info) != ELASTORI_OK) die("settings", elastori_model_error(m));
@@ -448,23 +505,31 @@ int main(int argc, char **argv) {
     }
     if (!strcmp(o.command, "jacobian")) {
         if (!o.out) die("jacobian", "needs --out FILE.mtx");
-        write_jacobian(m, &o.settings, o.out);
+        write_jacobian(m, &o.settings, o.out, human);
     } else if (o.out) {
-        FILE *fp = fopen(o.out, "wb");
-        if (!fp) die("--out", "cannot open the file for writing");
-        if (elastori_write_fold(m, write_file, fp, "elastori 0.1.0") != ELASTORI_OK || fclose(fp) != 0) die("--out", "write failed");
+        FILE *fp;
+        errno = 0;
+        if (!(fp = fopen(o.out, "wb"))) die_file("--out", o.out, "open for writing");
+        if (elastori_write_fold(m, write_file, fp, "elastori 0.1.0") != ELASTORI_OK || fclose(fp) != 0) die_file("--out", o.out, "write");
     }
     if (o.obj) {
-        FILE *fp = fopen(o.obj, "wb");
-        if (!fp) die("--obj", "cannot open the file for writing");
-        if (elastori_write_obj(m, write_file, fp) != ELASTORI_OK || fclose(fp) != 0) die("--obj", "write failed");
+        FILE *fp;
+        errno = 0;
+        if (!(fp = fopen(o.obj, "wb"))) die_file("--obj", o.obj, "open for writing");
+        if (elastori_write_obj(m, write_file, fp) != ELASTORI_OK || fclose(fp) != 0) die_file("--obj", o.obj, "write");
     }
-    if (o.json) print_info_json(&info, o.frames, iterations);
+    if (o.fold_percent >= 0) {
+        /* the fold's JSON document is written above */
+    } else if (o.json) print_info_json(&info, o.frames, iterations);
     else {
         elastori_get_reactions(m, R);
         printf("status %s after %d frames (%d Newton iterations); equilibrium %.2e, lengths %.2e\n",
                elastori_status_string(info.status), o.frames, iterations, (double)info.equilibrium_residual,
                (double)info.length_residual);
+        if (drag_blocked(&info))
+            printf("the drag moved nothing (projected %.2g of %.2g): the supports and anchors leave the dragged vertices no freedom"
+                   " (nullity %d; supports add 3 freedoms each, anchors take 3 away)\n",
+                   (double)info.drag_projected, (double)info.drag_applied, info.nullity);
         for (i = 0; i < nv; ++i)
             if (elastori_is_support(m, i))
                 printf("  support %4d  reaction (% .6e, % .6e, % .6e)\n", i, (double)R[3 * i], (double)R[3 * i + 1], (double)R[3 * i + 2]);
@@ -473,5 +538,10 @@ done:
     elastori_model_destroy(m);
     elastori_fold_free(&fold);
     free(coords); free(x); free(R); free(sizes); free(fv); free(own_targets); free(own_has);
-    return info.status == ELASTORI_STATUS_NON_FINITE ? 1 : 0;
+    switch (info.status) {
+    case ELASTORI_STATUS_CONVERGED: return fold_short ? EXIT_STOPPED : EXIT_CONVERGED;
+    case ELASTORI_STATUS_INFEASIBLE: return EXIT_INFEASIBLE;
+    case ELASTORI_STATUS_NON_FINITE: return EXIT_NON_FINITE;
+    default: return EXIT_STOPPED;
+    }
 }

@@ -131,8 +131,18 @@ static void test_bad_calls_leave_model_intact(void) {
     memset(&s, 0, sizeof s);
     s.tolerance = -1;
     CHECK_EQ_INT(elastori_step(m, &s, &info), ELASTORI_ERROR_INVALID_ARGUMENT);
+    CHECK(strstr(elastori_model_error(m), "settings.tolerance = -1") != NULL);
     s.tolerance = (real)NAN;
     CHECK_EQ_INT(elastori_step(m, &s, &info), ELASTORI_ERROR_INVALID_ARGUMENT);
+    s.tolerance = 0;
+    s.max_newton = -3;
+    CHECK_EQ_INT(elastori_step(m, &s, &info), ELASTORI_ERROR_INVALID_ARGUMENT);
+    CHECK(strstr(elastori_model_error(m), "settings.max_newton = -3") != NULL);
+    s.max_newton = 0;
+    s.rank_tolerance = 1;
+    CHECK_EQ_INT(elastori_step(m, &s, &info), ELASTORI_ERROR_INVALID_ARGUMENT);
+    CHECK(strstr(elastori_model_error(m), "settings.rank_tolerance") != NULL);
+    s.rank_tolerance = 0;
     elastori_get_positions(m, after);
     for (i = 0; i < 12; ++i) CHECK(before[i] == after[i]);
     CHECK_EQ_INT(elastori_step(m, NULL, &info), ELASTORI_OK);
@@ -245,6 +255,11 @@ static void test_caller_buffer(void) {
     buf = malloc(bytes);
     CHECK_EQ_INT(elastori_model_init(&s.desc, buf, 100, &m, &err), ELASTORI_ERROR_BUFFER_TOO_SMALL);
     CHECK(strstr(err.message, "too small") != NULL);
+    {
+        char need[64];
+        sprintf(need, "asks for %lu", (unsigned long)bytes);
+        CHECK(strstr(err.message, need) != NULL); /* the bytes needed, not only the bytes given */
+    }
     CHECK_EQ_INT(elastori_model_init(&s.desc, (char *)buf + 1, bytes - 8, &m, &err), ELASTORI_ERROR_INVALID_ARGUMENT);
     CHECK_EQ_INT(elastori_model_init(&s.desc, buf, elastori_model_memory(s.m) - 8, &m, &err), ELASTORI_ERROR_BUFFER_TOO_SMALL);
     CHECK_EQ_INT(elastori_model_init(&s.desc, buf, elastori_model_memory(s.m), &m, &err), ELASTORI_OK);
@@ -340,6 +355,105 @@ static void test_two_models_two_threads(void) {
     for (i = 0; i < 75; ++i) { CHECK(a.out[i] == ref.out[i]); CHECK(b.out[i] == ref.out[i]); }
 }
 
+/* every public function on NULL pointers: a code, or 0 for counts, never a crash */
+static void test_null_everywhere(void) {
+    elastori_model_desc d = quad_desc();
+    elastori_model *m = NULL;
+    elastori_error err;
+    elastori_info info;
+    elastori_closure cl;
+    elastori_scene_params sp;
+    size_t bytes = 0;
+    int a, b, nv = 0, nf = 0, ni = 0;
+    real p[3] = {0, 0, 0}, buf[64];
+    memset(&sp, 0, sizeof sp);
+    /* counts and getters on a NULL model */
+    CHECK_EQ_INT(elastori_vertex_count(NULL), 0);
+    CHECK_EQ_INT(elastori_edge_count(NULL), 0);
+    CHECK_EQ_INT(elastori_triangle_count(NULL), 0);
+    CHECK_EQ_INT(elastori_hinge_count(NULL), 0);
+    CHECK_EQ_INT(elastori_active_hinge_count(NULL), 0);
+    CHECK_EQ_INT(elastori_unknown_count(NULL), 0);
+    CHECK_EQ_INT(elastori_equation_count(NULL), 0);
+    CHECK(elastori_triangles(NULL) == NULL);
+    CHECK_EQ_INT(elastori_find_edge(NULL, 0, 1), -1);
+    CHECK_EQ_INT(elastori_model_memory(NULL), 0);
+    CHECK(elastori_model_error(NULL) != NULL);
+    CHECK_EQ_INT(elastori_is_support(NULL, 0), 0);
+    CHECK_EQ_INT(elastori_is_anchor(NULL, 0), 0);
+    CHECK(elastori_bending_energy(NULL) == 0);
+    elastori_get_positions(NULL, buf); elastori_get_force_densities(NULL, buf); elastori_get_axial_forces(NULL, buf);
+    elastori_get_reactions(NULL, buf); elastori_get_fold_angles(NULL, buf); elastori_get_z(NULL, buf);
+    elastori_clear_drags(NULL); elastori_model_destroy(NULL);
+    CHECK_EQ_INT(elastori_edge_info(NULL, 0, &a, &b, NULL, NULL, NULL), ELASTORI_ERROR_INVALID_ARGUMENT);
+    CHECK_EQ_INT(elastori_set_support(NULL, 0, 1), ELASTORI_ERROR_INVALID_ARGUMENT);
+    CHECK_EQ_INT(elastori_set_anchor(NULL, 0, p), ELASTORI_ERROR_INVALID_ARGUMENT);
+    CHECK_EQ_INT(elastori_clear_anchor(NULL, 0), ELASTORI_ERROR_INVALID_ARGUMENT);
+    CHECK_EQ_INT(elastori_set_drag(NULL, 0, p), ELASTORI_ERROR_INVALID_ARGUMENT);
+    CHECK_EQ_INT(elastori_clear_drag(NULL, 0), ELASTORI_ERROR_INVALID_ARGUMENT);
+    CHECK_EQ_INT(elastori_set_stiffness(NULL, 0, 1), ELASTORI_ERROR_INVALID_ARGUMENT);
+    CHECK_EQ_INT(elastori_set_rest_angle(NULL, 0, 1), ELASTORI_ERROR_INVALID_ARGUMENT);
+    CHECK_EQ_INT(elastori_step(NULL, NULL, &info), ELASTORI_ERROR_INVALID_ARGUMENT);
+    CHECK_EQ_INT(elastori_evaluate(NULL, NULL, &info), ELASTORI_ERROR_INVALID_ARGUMENT);
+    CHECK_EQ_INT(elastori_rank(NULL, NULL, &a, &b), ELASTORI_ERROR_INVALID_ARGUMENT);
+    CHECK_EQ_INT(elastori_set_positions(NULL, buf), ELASTORI_ERROR_INVALID_ARGUMENT);
+    CHECK_EQ_INT(elastori_set_z(NULL, buf), ELASTORI_ERROR_INVALID_ARGUMENT);
+    CHECK_EQ_INT(elastori_residual(NULL, NULL, buf), ELASTORI_ERROR_INVALID_ARGUMENT);
+    CHECK_EQ_INT(elastori_jacobian_dense(NULL, NULL, buf), ELASTORI_ERROR_INVALID_ARGUMENT);
+    CHECK_EQ_INT(elastori_jacobian_triplets(NULL, NULL, NULL, NULL, NULL, 0), 0);
+    CHECK_EQ_INT(elastori_drag_vector(NULL, NULL, buf), ELASTORI_ERROR_INVALID_ARGUMENT);
+    CHECK_EQ_INT(elastori_project(NULL, NULL, buf, buf), ELASTORI_ERROR_INVALID_ARGUMENT);
+    CHECK_EQ_INT(elastori_solve_min_norm(NULL, NULL, buf, buf), ELASTORI_ERROR_INVALID_ARGUMENT);
+    CHECK_EQ_INT(elastori_newton_step(NULL, NULL, buf), ELASTORI_ERROR_INVALID_ARGUMENT);
+    CHECK_EQ_INT(elastori_actuate(NULL, buf, NULL, 0, 50, 0, NULL, NULL, NULL), ELASTORI_ERROR_INVALID_ARGUMENT);
+    CHECK_EQ_INT(elastori_check_target_closure(NULL, buf, NULL, 50, 0, &cl), ELASTORI_ERROR_INVALID_ARGUMENT);
+    CHECK_EQ_INT(elastori_scene_counts(NULL, &nv, &nf, &ni, &err), ELASTORI_ERROR_INVALID_ARGUMENT);
+    CHECK_EQ_INT(elastori_scene_generate(NULL, buf, &a, &b, &d, &err), ELASTORI_ERROR_INVALID_ARGUMENT);
+    CHECK_EQ_INT(elastori_scene_boundary(NULL, &a, 1), -1);
+    CHECK_EQ_INT(elastori_model_size(NULL, &bytes, &err), ELASTORI_ERROR_INVALID_ARGUMENT);
+    CHECK_EQ_INT(elastori_model_size(&d, NULL, &err), ELASTORI_ERROR_INVALID_ARGUMENT);
+    CHECK_EQ_INT(elastori_model_create(NULL, NULL, &m, &err), ELASTORI_ERROR_INVALID_ARGUMENT);
+    CHECK_EQ_INT(elastori_model_create(&d, NULL, NULL, &err), ELASTORI_ERROR_INVALID_ARGUMENT);
+    CHECK_EQ_INT(elastori_model_init(&d, NULL, 0, &m, &err), ELASTORI_ERROR_INVALID_ARGUMENT);
+#ifndef ELASTORI_NO_FOLD
+    {
+        elastori_fold fold;
+        CHECK_EQ_INT(elastori_fold_read(NULL, 10, 0, NULL, &fold, &err), ELASTORI_ERROR_INVALID_ARGUMENT);
+        CHECK_EQ_INT(elastori_fold_read("{}", 2, 0, NULL, NULL, &err), ELASTORI_ERROR_INVALID_ARGUMENT);
+        elastori_fold_free(NULL);
+        CHECK_EQ_INT(elastori_fold_desc(NULL, 0, 1, &d), ELASTORI_ERROR_INVALID_ARGUMENT);
+        CHECK_EQ_INT(elastori_fold_apply(NULL, NULL), ELASTORI_ERROR_INVALID_ARGUMENT);
+        CHECK_EQ_INT(elastori_fold_targets(NULL, NULL, buf, NULL), ELASTORI_ERROR_INVALID_ARGUMENT);
+        CHECK_EQ_INT(elastori_write_fold(NULL, NULL, NULL, NULL), ELASTORI_ERROR_INVALID_ARGUMENT);
+        CHECK_EQ_INT(elastori_write_obj(NULL, NULL, NULL), ELASTORI_ERROR_INVALID_ARGUMENT);
+    }
+#endif
+    /* a real model with NULL arrays: a code and a message that names the argument */
+    d = quad_desc();
+    CHECK_EQ_INT(elastori_model_create(&d, NULL, &m, &err), ELASTORI_OK);
+    CHECK_EQ_INT(elastori_set_positions(m, NULL), ELASTORI_ERROR_INVALID_ARGUMENT);
+    CHECK(strstr(elastori_model_error(m), "set_positions") != NULL);
+    CHECK_EQ_INT(elastori_set_z(m, NULL), ELASTORI_ERROR_INVALID_ARGUMENT);
+    CHECK_EQ_INT(elastori_set_anchor(m, 0, NULL), ELASTORI_ERROR_INVALID_ARGUMENT);
+    CHECK_EQ_INT(elastori_set_drag(m, 0, NULL), ELASTORI_ERROR_INVALID_ARGUMENT);
+    CHECK_EQ_INT(elastori_residual(m, NULL, NULL), ELASTORI_ERROR_INVALID_ARGUMENT);
+    CHECK_EQ_INT(elastori_project(m, NULL, NULL, buf), ELASTORI_ERROR_INVALID_ARGUMENT);
+    CHECK_EQ_INT(elastori_solve_min_norm(m, NULL, buf, NULL), ELASTORI_ERROR_INVALID_ARGUMENT);
+    CHECK_EQ_INT(elastori_newton_step(m, NULL, NULL), ELASTORI_ERROR_INVALID_ARGUMENT);
+    CHECK_EQ_INT(elastori_drag_vector(m, NULL, NULL), ELASTORI_ERROR_INVALID_ARGUMENT);
+    CHECK_EQ_INT(elastori_actuate(m, NULL, NULL, 0, 50, 0, NULL, NULL, NULL), ELASTORI_ERROR_INVALID_ARGUMENT);
+    CHECK_EQ_INT(elastori_check_target_closure(m, NULL, NULL, 50, 0, &cl), ELASTORI_ERROR_INVALID_ARGUMENT);
+    CHECK_EQ_INT(elastori_check_target_closure(m, buf, NULL, 50, 0, NULL), ELASTORI_ERROR_INVALID_ARGUMENT);
+    CHECK_EQ_INT(elastori_rank(m, NULL, NULL, NULL), ELASTORI_OK);
+    elastori_get_positions(m, NULL); elastori_get_reactions(m, NULL); elastori_get_fold_angles(m, NULL);
+    elastori_get_force_densities(m, NULL); elastori_get_axial_forces(m, NULL); elastori_get_z(m, NULL);
+#ifndef ELASTORI_NO_FOLD
+    CHECK_EQ_INT(elastori_write_fold(m, NULL, NULL, NULL), ELASTORI_ERROR_INVALID_ARGUMENT);
+    CHECK_EQ_INT(elastori_write_obj(m, NULL, NULL), ELASTORI_ERROR_INVALID_ARGUMENT);
+#endif
+    elastori_model_destroy(m);
+}
+
 static void test_strings(void) {
     int r;
     for (r = ELASTORI_OK; r <= ELASTORI_ERROR_CAPACITY; ++r) CHECK(strcmp(elastori_result_string((elastori_result)r), "unknown result") != 0);
@@ -358,5 +472,6 @@ int main(void) {
     RUN(test_step_allocates_nothing);
     RUN(test_two_models_two_threads);
     RUN(test_strings);
+    RUN(test_null_everywhere);
     return HARNESS_REPORT();
 }

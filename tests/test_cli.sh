@@ -21,12 +21,13 @@ expect "flat miura nullity" "$out" '"nullity": 32'
 
 # a per-frame time budget far too small for the matrix-free solves: the frame says so, and a
 # frame without a budget goes on from there
-out=$($bin solve --miura 8x8 --solver cg --support 0,8,80 --drag 40:4,4,1 --frames 1 --time-budget 0.001 --json)
+out=$($bin solve --miura 8x8 --solver cg --support 0,8,80 --drag 40:4,4,1 --frames 1 --time-budget 0.001 --json); code=$?
 expect "time budget spent" "$out" '"status": "budget spent"'
+[ $code -eq 3 ] && ok || no "a frame that spent its budget exits 3, got $code"
 out=$($bin solve --miura 8x8 --solver cg --support 0,8,80 --drag 40:4,4,1 --frames 1 --json)
 expect "no time budget: converged" "$out" '"status": "converged"'
 
-out=$($bin solve --miura 4x4 --support 0,2,4,20,22,24 --drag 0:0,0,1 --frames 6 --json --out "$tmp/o.fold")
+out=$($bin solve --miura 4x4 --support 0,2,4,20,22,24 --drag 0:0,0,1 --frames 6 --json --solver dense --out "$tmp/o.fold")
 expect "solve converges" "$out" '"status": "converged"'
 expect "solve nullity" "$out" '"nullity": 18'
 f=$(cat "$tmp/o.fold")
@@ -71,6 +72,40 @@ for args in "solve --miura 4y4" "solve --miura 4x4 --frames -1" "solve --miura 4
     expect "'$args' message" "$err" '^elastori: '
 done
 err=$($bin solve --miura 4x4 --support 99 2>&1); expect "support message names vertex" "$err" 'vertex 99'
+
+# --json: stdout is exactly one JSON document, whatever the command
+has_json=$(command -v python3 >/dev/null 2>&1 && echo yes)
+for args in "solve --miura 4x4 --fold-percent 50" "solve --miura 3x3 --support 0,3,12 --drag 5:1,1,1 --frames 2" \
+            "info --miura 3x3" "solve --miura 4x4 --fold-percent 100 --solver dense"; do
+    $bin $args --json >"$tmp/j.out" 2>"$tmp/j.err"
+    if [ "$has_json" = yes ]; then
+        python3 -c 'import json,sys; json.load(open(sys.argv[1]))' "$tmp/j.out" 2>/dev/null && ok || no "'$args --json': stdout is not one JSON document: $(cat "$tmp/j.out")"
+    else
+        [ "$(grep -c . "$tmp/j.out")" -eq 1 ] && ok || no "'$args --json': expected one line on stdout"
+    fi
+done
+# exit statuses: 0 converged, 3 stopped short
+$bin solve --miura 4x4 --fold-percent 100 >/dev/null 2>&1; code=$?
+[ $code -eq 0 ] && ok || no "a fold that reaches its percent exits 0, got $code"
+$bin solve --miura 3x3 --support 0,3,12 --drag 5:1,1,1 --frames 1 --max-newton 1 --tolerance 1e-300 >/dev/null 2>&1; code=$?
+[ $code -eq 3 ] && ok || no "a frame out of Newton iterations exits 3, got $code"
+# every option the usage text lists is accepted (a value is given to each; errors about the
+# value, or a flag's stray '1', are fine; the option itself refused is not)
+for opt in $($bin --help | grep -o -- '--[a-z][a-z-]*' | sort -u); do
+    err=$($bin solve --miura 2x2 $opt 1 --frames 0 2>&1 >/dev/null)
+    case "$err" in *"elastori: $opt: unknown option"*) no "usage lists $opt, but the CLI refuses it: $err";; *) ok;; esac
+done
+$bin --help | grep -q '%%' && no "usage prints a doubled %" || ok
+# file errors name the path and the reason
+err=$($bin solve --fold "$tmp/no such file.fold" 2>&1); code=$?
+expect "missing file: the path" "$err" "no such file.fold"
+expect "missing file: the reason" "$err" "No such file or directory"
+[ $code -eq 2 ] && ok || no "missing file exits 2, got $code"
+err=$($bin solve --miura 2x2 --frames 0 --out "$tmp/no/dir/o.fold" 2>&1)
+expect "unwritable output: path and reason" "$err" "no/dir/o.fold': No such file"
+# a drag that the anchors block: said so
+out=$($bin solve --miura 3x3 --support 0,3,12,15 --anchor 0,3,12,15 --drag 5:1,1,1 --frames 1 --solver dense)
+expect "a blocked drag is reported" "$out" "the drag moved nothing"
 err=$($bin solve --miura 4x4 --bogus 2>&1); expect "unknown option named" "$err" '--bogus'
 rm -rf "$tmp"
 echo "$pass passed, $fail failed, 0 skipped"

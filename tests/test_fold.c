@@ -4,6 +4,7 @@
 #include "test_util.h"
 #include "harness.h"
 #include <dirent.h>
+#include <locale.h>
 
 HARNESS_STATE
 
@@ -155,6 +156,55 @@ static void test_round_trip(void) {
     free(t);
     t = slurp(FOLD_DIR "/edemaine_box.fold", &len);
     if (t) { round_trip(t, len, "edemaine_box"); free(t); }
+}
+
+/* The host's LC_NUMERIC (GUI toolkits set it) must not leak into the file: written under a
+   decimal-comma locale, read back under "C" and under that locale, the state is the same. */
+static void test_decimal_comma_locale(void) {
+    static const char *names[] = {"de_DE.UTF-8", "de_DE.utf8", "de_DE", "fr_FR.UTF-8", "fr_FR.utf8", "nl_NL.UTF-8", "C.UTF-8"};
+    elastori_fold f1, f2;
+    elastori_error err;
+    elastori_model *m1, *m2;
+    membuf out = {NULL, 0, 0};
+    const char *got = NULL;
+    real *x1, *x2;
+    double worst = 0;
+    int i, nv;
+    for (i = 0; i < (int)(sizeof names / sizeof names[0]) && !got; ++i)
+        if (setlocale(LC_NUMERIC, names[i]) && strcmp(localeconv()->decimal_point, ",") == 0) got = names[i];
+    if (!got) { setlocale(LC_NUMERIC, "C"); SKIP("no decimal-comma locale installed (.ci/run generates de_DE.UTF-8)"); }
+    /* the square base at a quarter of its size: coordinates 0.625 and 1.25 */
+    static const char *quarter =
+        "{\"file_spec\": 1.2, \"vertices_coords\": [[0,0],[0,1.25],[1.25,1.25],[1.25,0],[0.625,0.625],[0,0.625],[1.25,0.625],[0.625,0],[0.625,1.25]],\n"
+        " \"edges_vertices\": [[0,5],[1,8],[2,6],[3,7],[0,4],[1,4],[4,3],[4,2],[5,1],[6,3],[5,4],[4,6],[7,0],[8,2],[7,4],[4,8]],\n"
+        " \"edges_assignment\": [\"B\",\"B\",\"B\",\"B\",\"M\",\"M\",\"M\",\"M\",\"B\",\"B\",\"V\",\"V\",\"B\",\"B\",\"V\",\"V\"]}\n";
+    m1 = model_from_text(quarter, strlen(quarter), 0, ELASTORI_SOLVER_DENSE, &f1, &err);
+    CHECK(m1 != NULL);
+    if (!m1) { setlocale(LC_NUMERIC, "C"); return; }
+    CHECK_EQ_INT(elastori_write_fold(m1, mem_write, &out, "elastori test"), ELASTORI_OK);
+    mem_write(&out, "", 1);
+    CHECK(strstr(out.p, "0,625") == NULL && strstr(out.p, "0.625") != NULL);
+    setlocale(LC_NUMERIC, "C");
+    m2 = model_from_text(out.p, out.n - 1, 0, ELASTORI_SOLVER_DENSE, &f2, &err);
+    if (!m2) printf("    written under %s, read under C: %s\n", got, err.message);
+    CHECK(m2 != NULL);
+    if (m2) {
+        nv = elastori_vertex_count(m1);
+        CHECK_EQ_INT(elastori_vertex_count(m2), nv);
+        x1 = (real *)malloc(sizeof(real) * 3 * (size_t)nv);
+        x2 = (real *)malloc(sizeof(real) * 3 * (size_t)nv);
+        elastori_get_positions(m1, x1);
+        elastori_get_positions(m2, x2);
+        for (i = 0; i < 3 * nv; ++i) if (fabs(x1[i] - x2[i]) > worst) worst = fabs(x1[i] - x2[i]);
+        CHECK_LE(worst, 1e-6);
+        printf("    written under %s, read under C: %d vertices, largest position difference %.2g\n", got, nv, worst);
+        free(x1); free(x2);
+        elastori_model_destroy(m2); elastori_fold_free(&f2);
+    }
+    setlocale(LC_NUMERIC, got);
+    round_trip(quarter, strlen(quarter), "square base under a decimal-comma locale");
+    setlocale(LC_NUMERIC, "C");
+    elastori_model_destroy(m1); elastori_fold_free(&f1); free(out.p);
 }
 
 /* faces_vertices missing: the faces of the planar edge graph */
@@ -453,6 +503,7 @@ int main(void) {
     printf("elastori FOLD tests\n");
     RUN(test_shared_files_load_or_are_refused);
     RUN(test_round_trip);
+    RUN(test_decimal_comma_locale);
     RUN(test_faces_rebuilt);
     RUN(test_frames);
     RUN(test_bad_input);
