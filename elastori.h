@@ -512,6 +512,10 @@ ELASTORI_API elastori_result elastori_write_obj(const elastori_model *m, elastor
 #include <stdlib.h> /* malloc/free for the default allocator; strtod for the FOLD reader */
 #endif
 
+#ifndef ELASTORI__TRACE
+#define ELASTORI__TRACE(args) /* development: define as printf args to follow the solvers */
+#endif
+
 #ifndef ELASTORI_NO_FOLD
 #include <locale.h> /* the reader maps JSON's '.' to the locale's decimal point for strtod */
 #endif
@@ -758,6 +762,7 @@ struct elastori_model {
     int *active;             /* hinge indices with k > 0, not rigid */
     int *rigid;              /* hinge indices of rigid hinges */
     unsigned char *support;  /* nv */
+    unsigned char *freed;    /* nv: supports released during a fold's soft stages (elastori__descend) */
     int *anchor_of;          /* nv: anchor slot or -1 */
     int *anchor_vertex;      /* max_anchors */
     elastori__r *anchor_p;   /* 3 max_anchors, internal units */
@@ -791,6 +796,9 @@ struct elastori_model {
     int solve_stalled;                  /* the last minimum-norm solve stopped short of its tolerance */
     elastori__r sp_contradiction;       /* sparse: a proven lower bound of the last solve's |r + C dz| / |r| */
     int newton_stuck;                   /* the last correction ended with no step that helps (not a budget) */
+    elastori__r prox;                   /* descent: delta added to the Hessian's diagonal in C (0: the true C) */
+    elastori__r prox_next;              /* descent: the delta of its next step */
+    elastori__r soft;                   /* descent: 1 / kappa of soft bars, length rows g/l0 - soft w (0: exact) */
     /* CG back-end: dual (warm start), Krylov vectors over the rows and the unknowns, row scaling */
     elastori__r *cg_y, *cg_r, *cg_p, *cg_q, *cg_scale, *cg_v, *cg_w, *cg_t; /* cg_scale: 1 / |row of C| */
     int cg_iterations_cap;
@@ -1107,6 +1115,7 @@ static void elastori__layout(elastori_model *m, elastori__arena *a, int nv, int 
     m->active = (int *)elastori__take(a, (size_t)nh, sizeof(int));
     m->rigid = (int *)elastori__take(a, (size_t)(nrigid > 0 ? nrigid : 1), sizeof(int));
     m->support = (unsigned char *)elastori__take(a, (size_t)nv, 1);
+    m->freed = (unsigned char *)elastori__take(a, (size_t)nv, 1);
     m->anchor_of = (int *)elastori__take(a, (size_t)nv, sizeof(int));
     m->anchor_vertex = (int *)elastori__take(a, (size_t)max_anchors + 1, sizeof(int));
     m->anchor_p = (elastori__r *)elastori__take(a, (size_t)3 * ((size_t)max_anchors + 1), sizeof(elastori__r));
@@ -1835,7 +1844,7 @@ static void elastori__residual_at(const elastori_model *m, const elastori__r *z,
            the regularization (it changes neither the constraint set nor the projection). */
         {
             elastori__r len = elastori__norm3(dv);
-            r[row++] = (len - m->l0[e]) * (len + m->l0[e]) / (2 * m->l0[e]);
+            r[row++] = (len - m->l0[e]) * (len + m->l0[e]) / (2 * m->l0[e]) - m->soft * z[3 * m->nv + e];
         }
     }
     for (i = 0; i < m->nanchors; ++i) {
@@ -1999,6 +2008,8 @@ static elastori_result elastori__build_blocks(elastori_model *m, elastori__arena
     return ELASTORI_OK;
 }
 
+static void elastori__shift_hessian(elastori_model *m);
+
 /* Evaluates every block of C at state z. */
 static void elastori__jacobian_blocks(elastori_model *m, const elastori__r *z) {
     const elastori__r *x = z, *w = z + 3 * m->nv, *mu = z + 3 * m->nv + m->ne;
@@ -2040,6 +2051,20 @@ static void elastori__jacobian_blocks(elastori_model *m, const elastori__r *z) {
                     }
             }
     }
+    if (m->prox != 0) elastori__shift_hessian(m);
+}
+
+/* Energy descent (elastori__descend): C with the Hessian block -dF/dx shifted by prox I on the
+   vertices whose equilibrium is imposed, so that the Newton step solves the KKT system of
+   min E + prox/2 |x - x_k|^2 under the constraints (a proximal, or Levenberg-Marquardt, step). */
+static void elastori__shift_hessian(elastori_model *m) {
+    int u, k;
+    for (u = 0; u < m->nv; ++u) {
+        elastori__r *blk;
+        if (m->support[u]) continue;
+        blk = m->xblk + 9 * m->nb_blk[m->nb_start[u]]; /* u's own block comes first and is stored */
+        for (k = 0; k < 3; ++k) blk[4 * k] -= m->prox;
+    }
 }
 
 /* Dense C^T (column j = row j of C, leading dimension n) from the blocks. */
@@ -2069,6 +2094,7 @@ static void elastori__dense_from_blocks(const elastori_model *m, elastori__r *CT
                 CT[(size_t)(row + e) * ld + (size_t)(3 * b + k)] = lv[k];  /* dL/dx_v = (x_v - x_u)^T / l0 */
                 CT[(size_t)(row + e) * ld + (size_t)(3 * a + k)] = -lv[k];
             }
+            CT[(size_t)(row + e) * ld + (size_t)(3 * m->nv + e)] = -m->soft;
         }
         row += m->ne;
         for (i = 0; i < m->nanchors; ++i)
@@ -2134,7 +2160,7 @@ static void elastori__apply_C(const elastori_model *m, const elastori__r *v, ela
             if (!m->support[b]) yeq[3 * b + k] -= dv[k] * we;
             sl += dv[k] * (v[3 * b + k] - v[3 * a + k]);
         }
-        ylen[e] = sl / m->l0[e]; /* the length row's gradient is dv / l0 (elastori__length_gradient) */
+        ylen[e] = sl / m->l0[e] - m->soft * we; /* the length row's gradient is dv / l0 (elastori__length_gradient) */
     }
     for (u = 0; u < nv; ++u)
         if (m->anchor_of[u] >= 0) for (k = 0; k < 3; ++k) y[elastori__anchor_row(m, u) + k] = v[3 * u + k];
@@ -2184,7 +2210,7 @@ static void elastori__apply_CT(const elastori_model *m, const elastori__r *y, el
             v[3 * b + k] += dv[k] * yl;
             v[3 * a + k] -= dv[k] * yl;
         }
-        vw[e] = sw;
+        vw[e] = sw - m->soft * ylen[e];
     }
     for (u = 0; u < nv; ++u)
         if (m->anchor_of[u] >= 0) for (k = 0; k < 3; ++k) v[3 * u + k] += y[elastori__anchor_row(m, u) + k];
@@ -3121,6 +3147,7 @@ static void elastori__for_each_entry(const elastori_model *m, elastori__entry_fn
         for (k = 0; k < 3; ++k) f(ctx, ELASTORI__VEQ(m, b, k), ELASTORI__VW(m, e), slot++);
         for (k = 0; k < 3; ++k) f(ctx, ELASTORI__VLEN(m, e), ELASTORI__VX(m, a, k), slot++);
         for (k = 0; k < 3; ++k) f(ctx, ELASTORI__VLEN(m, e), ELASTORI__VX(m, b, k), slot++);
+        f(ctx, ELASTORI__VLEN(m, e), ELASTORI__VW(m, e), slot++); /* the soft bars' -1/kappa (elastori__descend) */
     }
     for (u = 0; u < m->nv; ++u)
         for (k = 0; k < 3; ++k) f(ctx, ELASTORI__VANC(m, u, k), ELASTORI__VX(m, u, k), slot++);
@@ -3133,7 +3160,7 @@ static void elastori__for_each_entry(const elastori_model *m, elastori__entry_fn
     }
 }
 
-static int elastori__entry_count(const elastori_model *m) { return 9 * m->nnb + 12 * m->ne + 3 * m->nv + 24 * m->nrigid; }
+static int elastori__entry_count(const elastori_model *m) { return 9 * m->nnb + 13 * m->ne + 3 * m->nv + 24 * m->nrigid; }
 
 typedef struct elastori__pattern_ctx {
     const int *pinv;
@@ -3417,6 +3444,7 @@ static void elastori__sparse_values(elastori_model *m, elastori__r eps) {
         for (k = 0; k < 3; ++k, ++slot) Kx[map[slot]] = m->support[b] ? 0 : -dv[k];
         for (k = 0; k < 3; ++k, ++slot) Kx[map[slot]] = -lv[k];
         for (k = 0; k < 3; ++k, ++slot) Kx[map[slot]] = lv[k];
+        Kx[map[slot++]] = -m->soft;
     }
     for (u = 0; u < m->nv; ++u)
         for (k = 0; k < 3; ++k, ++slot) Kx[map[slot]] = m->anchor_of[u] >= 0 ? 1 : 0;
@@ -3666,7 +3694,7 @@ static void elastori__cg_row_scaling(elastori_model *m) {
     for (e = 0; e < m->ne; ++e) {
         const elastori__r *dv = m->wvec + 3 * e;
         for (k = 0; k < 3; ++k) { d[3 * m->edge_v[2 * e] + k] += dv[k] * dv[k]; d[3 * m->edge_v[2 * e + 1] + k] += dv[k] * dv[k]; }
-        d[3 * nv + e] = 2 * elastori__dot(dv, dv) / (m->l0[e] * m->l0[e]);
+        d[3 * nv + e] = 2 * elastori__dot(dv, dv) / (m->l0[e] * m->l0[e]) + m->soft * m->soft;
     }
     for (i = 3 * nv + m->ne; i < elastori__rigid_row0(m); ++i) d[i] = 1;
     for (i = 0; i < m->nrigid; ++i) {
@@ -4215,6 +4243,7 @@ static elastori_status elastori__correct(elastori_model *m, const elastori_setti
            will not go away is the rounding floor of a nearly singular C (a flat sheet) */
         if (it >= s->max_newton) return elastori__contradiction(m, incons, 1, info, s) ? ELASTORI_STATUS_INFEASIBLE : ELASTORI_STATUS_BUDGET_SPENT;
         rnorm = elastori__vnorm(m->r, rows);
+        ELASTORI__TRACE(("  correct it %d rnorm %.3e eq %.2e len %.2e\n", it, (double)rnorm, (double)info->equilibrium_residual, (double)info->length_residual));
         info->rank = elastori__factor(m, m->z, s->rank_tolerance);
         if (info->rank == -2) return ELASTORI_STATUS_NON_FINITE;
         info->nullity = info->rank >= 0 ? n - info->rank : -1;
@@ -4390,14 +4419,168 @@ static void elastori__set_rest_fraction(elastori_model *m, const elastori__r *ta
         if ((!has || has[e]) && m->edge_kind[e] != ELASTORI_EDGE_BOUNDARY) m->edge_rest[e] = target_deg[e] * pct / 100 / ELASTORI__DEG;
 }
 
+/* Folding is energy descent, not Newton on the equations. The equilibrium equations are the
+   stationarity conditions of the bending energy E under the length constraints g_e = (|d|^2 -
+   l0^2) / 2 = 0, the force densities their multipliers. At a flat sheet C is rank deficient and
+   the out-of-plane motion is constrained at second order only: Newton on |r| stalls there (no
+   step decreases it), while E still has a direction of descent.
+   So a fold first solves the bar-and-hinge model of stiff bars: the length rows become g / l0 -
+   w / kappa = 0 (the force density of a bar of stiffness kappa l0), whose equations are the
+   stationarity of Phi = E + sum kappa g^2 / (2 l0); C of that model is C with -1/kappa on the
+   (length row, force density) entries, and its Newton step is the penalty method's. Phi is a
+   merit the step must lower; the Hessian block is shifted by delta I (the proximal step of
+   min Phi + delta/2 |x - x_k|^2), delta growing tenfold on a rejected step (towards a gradient
+   step, which always descends) and shrinking fourfold on a full one, down to 0 (Newton's step,
+   quadratic). kappa then grows a hundredfold a stage, each stage starting from the last one's
+   equilibrium, and the last stage is the exact model (1/kappa = 0), solved by the minimum-norm
+   Newton iteration of the frames from a state O(1/kappa) away from its solution. */
+
+/* Phi = E + sum kappa g^2 / (2 l0) + kappa/2 |anchor and rigid rows|^2 at z, r its residual with
+   soft = 1/kappa (internal units; the length rows of r are g / l0 - soft w). */
+static elastori__r elastori__soft_energy(const elastori_model *m, const elastori__r *z, const elastori__r *r) {
+    int i, row = 3 * (m->nv - m->nsupports), rows = elastori__rows(m);
+    elastori__r E = 0, bars = 0, rest = 0;
+    for (i = 0; i < m->nactive; ++i) {
+        const elastori__hinge *hg = &m->hinge[m->active[i]];
+        elastori__r d = elastori__fold_angle(z, hg->v, m->rho[m->active[i]]) - m->edge_rest[hg->edge];
+        E += m->scale * (m->edge_k[hg->edge] / m->kref) * hg->c * d * d / 2;
+    }
+    for (i = 0; i < m->ne; ++i) {
+        elastori__r gl = r[row + i] + m->soft * z[3 * m->nv + i]; /* g / l0 */
+        bars += gl * gl * m->l0[i];
+    }
+    for (i = row + m->ne; i < rows; ++i) rest += r[i] * r[i];
+    return E + (bars + rest) / (2 * m->soft);
+}
+
+/* the largest equilibrium and length rows of r, in the units of elastori_info */
+static elastori__r elastori__soft_residual(const elastori_model *m, const elastori__r *r) {
+    int i, rows = elastori__rows(m), nf = 3 * (m->nv - m->nsupports);
+    elastori__r big = 0;
+    for (i = 0; i < rows; ++i) {
+        elastori__r v = ELASTORI_FABS(r[i]) / (i < nf ? m->scale : 1);
+        if (!(v <= big)) big = v;
+    }
+    return big;
+}
+
+#define ELASTORI__DESCENT_STEPS 60 /* descent steps per stage before the continuation step is halved */
+#define ELASTORI__PROX_START 1e-2f /* delta of a descent's first step, in units of the force-density scale */
+#define ELASTORI__PROX_FLOOR 1e-8f /* below this (same units) delta is 0: Newton's step */
+#define ELASTORI__KAPPA_FIRST 1e2f /* the first stage's bar stiffness, in units of the force-density scale */
+#define ELASTORI__KAPPA_LAST 1e8f  /* the last soft stage's */
+#define ELASTORI__KAPPA_EXACT 1e4f /* from this stage on, each is followed by an attempt at the exact model */
+
+/* Minimizes Phi at the current soft (> 0) from the current state to a stationary point (the
+   largest residual row at most tol), in at most budget steps. m->prox_next carries delta from one
+   call to the next. */
+static elastori_status elastori__descend_soft(elastori_model *m, const elastori_settings *s, elastori__r tol, int budget,
+                                              elastori_info *info) {
+    elastori__r *F = m->d0;
+    int it, rows = elastori__rows(m), n = m->n, i;
+    elastori__residual_at(m, m->z, m->r, F);
+    for (it = 0;; ++it) {
+        elastori__r phi0, trial = 0, t = 1, res = elastori__soft_residual(m, m->r);
+        int tries, accepted = 0;
+        if (!elastori__all_finite(m->r, rows)) return ELASTORI_STATUS_NON_FINITE;
+        if (res <= tol) return ELASTORI_STATUS_CONVERGED;
+        if (it >= budget) return ELASTORI_STATUS_BUDGET_SPENT;
+        m->prox = m->prox_next;
+        info->rank = elastori__factor(m, m->z, ELASTORI__RANK_TOL_FLOOR);
+        if (info->rank != -2) {
+            memcpy(m->r_trial, m->r, (size_t)rows * sizeof(elastori__r));
+            elastori__min_norm(m, m->r_trial, m->dz, elastori__newton_forcing(info, s), s->linear_tolerance, info);
+        }
+        m->prox = 0;
+        m->sp_valid = 0; /* the kept sparse factor is of the shifted C */
+        info->newton_iterations++;
+        if (info->rank == -2 || !elastori__all_finite(m->dz, n)) return ELASTORI_STATUS_NON_FINITE;
+        phi0 = elastori__soft_energy(m, m->z, m->r);
+        for (tries = 0; tries < 4; ++tries, t /= 2) {
+            for (i = 0; i < n; ++i) m->z_trial[i] = m->z[i] + t * m->dz[i];
+            elastori__residual_at(m, m->z_trial, m->r_trial, F);
+            trial = elastori__soft_energy(m, m->z_trial, m->r_trial);
+            if (trial < phi0 || (trial == phi0 && elastori__soft_residual(m, m->r_trial) < res)) { accepted = 1; break; }
+        }
+        ELASTORI__TRACE(("  soft %.1e it %d delta %.3g res %.3e phi %.9e -> %.9e tries %d%s\n", (double)m->soft, it, (double)m->prox_next,
+                         (double)res, (double)phi0, (double)trial, tries, accepted ? "" : " REJECT"));
+        if (!accepted) {
+            m->prox_next = m->prox_next > 0 ? m->prox_next * 10 : ELASTORI__PROX_START * m->scale;
+            if (m->prox_next > (elastori__r)1e12 * m->scale) return ELASTORI_STATUS_BUDGET_SPENT; /* no descent at all */
+            continue;
+        }
+        memcpy(m->z, m->z_trial, (size_t)n * sizeof(elastori__r));
+        memcpy(m->r, m->r_trial, (size_t)rows * sizeof(elastori__r));
+        elastori__accept_angles(m);
+        if (tries == 0) {
+            m->prox_next /= 4;
+            if (m->prox_next < ELASTORI__PROX_FLOOR * m->scale) m->prox_next = 0;
+        }
+    }
+}
+
+/* The supports without an anchor are free vertices during the soft stages (minimizing Phi over
+   them leaves them without reaction: an equilibrium of the model with them as supports too). */
+static void elastori__release_supports(elastori_model *m, int release) {
+    int u;
+    for (u = 0; u < m->nv; ++u) {
+        if (release) m->freed[u] = (unsigned char)(m->support[u] && m->anchor_of[u] < 0);
+        if (m->freed[u]) { m->support[u] = (unsigned char)!release; m->nsupports += release ? -1 : 1; m->sp_valid = 0; }
+    }
+}
+
+/* Newton on the exact model from the current state (with its supports). */
+static elastori_status elastori__correct_exact(elastori_model *m, const elastori_settings *s, elastori_info *info) {
+    m->soft = 0;
+    m->sp_valid = 0;
+    m->newton_stuck = 0;
+    return elastori__correct(m, s, info);
+}
+
+/* Equilibrium of the current rest angles. Newton on the exact model first (it converges from
+   a folded state a small step away); when it does not, the stages of stiff bars from the state
+   before it, trying the exact model again after each stage from ELASTORI__KAPPA_EXACT on. */
+static elastori_status elastori__descend(elastori_model *m, const elastori_settings *s, elastori_info *info) {
+    elastori__r kappa, stage_tol = (elastori__r)1e-2 * ELASTORI_SQRT(s->tolerance);
+    elastori_status st;
+    size_t bytes = (size_t)m->n * sizeof(elastori__r);
+    memcpy(m->z_backup, m->z, bytes);
+    st = elastori__correct_exact(m, s, info);
+    if (st == ELASTORI_STATUS_CONVERGED || st == ELASTORI_STATUS_NON_FINITE) return st;
+    memcpy(m->z, m->z_backup, bytes);
+    elastori__accept_angles(m);
+    if (stage_tol < s->tolerance) stage_tol = s->tolerance;
+    for (kappa = ELASTORI__KAPPA_FIRST; kappa <= ELASTORI__KAPPA_LAST; kappa *= 10) {
+        elastori__release_supports(m, 1);
+        m->soft = 1 / (kappa * m->scale);
+        m->sp_valid = 0;
+        st = elastori__descend_soft(m, s, stage_tol, ELASTORI__DESCENT_STEPS, info);
+        elastori__release_supports(m, 0);
+        m->soft = 0;
+        m->sp_valid = 0;
+        ELASTORI__TRACE(("stage kappa %.0e: %s, energy %.6e\n", (double)kappa, elastori_status_string(st), (double)elastori_bending_energy(m)));
+        if (st != ELASTORI_STATUS_CONVERGED) break;
+        if (kappa >= ELASTORI__KAPPA_EXACT) {
+            memcpy(m->z_backup, m->z, bytes);
+            st = elastori__correct_exact(m, s, info);
+            ELASTORI__TRACE(("  exact from kappa %.0e: %s\n", (double)kappa, elastori_status_string(st)));
+            if (st == ELASTORI_STATUS_CONVERGED || st == ELASTORI_STATUS_NON_FINITE) return st;
+            memcpy(m->z, m->z_backup, bytes);
+            elastori__accept_angles(m);
+        }
+    }
+    return st == ELASTORI_STATUS_CONVERGED ? ELASTORI_STATUS_BUDGET_SPENT : st;
+}
+
 ELASTORI_DEF elastori_result elastori_actuate(elastori_model *m, const elastori_real *target_deg, const unsigned char *has_target,
                                               elastori_real from_percent, elastori_real to_percent, elastori_real max_step_percent,
                                               const elastori_settings *settings, elastori_real *reached_percent, elastori_info *info) {
     elastori__r p = from_percent, step, maxstep = max_step_percent > 0 ? max_step_percent : 5, dir;
+    elastori_settings s;
     elastori_info local;
-    int e;
+    int e, factors0;
     elastori_result res;
-    if (!m || !target_deg) return ELASTORI_ERROR_INVALID_ARGUMENT;
+    if (!m || !target_deg) return m ? elastori__model_fail(m, ELASTORI_ERROR_INVALID_ARGUMENT, "actuate: target_deg is NULL") : ELASTORI_ERROR_INVALID_ARGUMENT;
     if (!info) info = &local;
     memset(info, 0, sizeof *info);
     if (!elastori__finite(from_percent) || !elastori__finite(to_percent) || !elastori__finite(maxstep))
@@ -4407,20 +4590,22 @@ ELASTORI_DEF elastori_result elastori_actuate(elastori_model *m, const elastori_
             return elastori__model_fail(m, ELASTORI_ERROR_NON_FINITE, "actuate: target of edge %d is not finite", e);
     res = elastori__check_settings(m, settings);
     if (res != ELASTORI_OK) return res;
+    s = elastori__settings(settings);
+    elastori__apply_scale(m, s.force_density_scale);
+    m->cg_iterations_cap = s.max_iterations;
+    m->clock = NULL;
+    factors0 = m->factor_count;
     dir = to_percent >= from_percent ? 1 : -1;
     step = maxstep;
     if (reached_percent) *reached_percent = p;
     memcpy(m->z_keep, m->z, (size_t)m->n * sizeof(elastori__r));
+    m->prox_next = ELASTORI__PROX_START * m->scale;
+    info->status = ELASTORI_STATUS_CONVERGED;
     while ((to_percent - p) * dir > 0) {
         elastori__r next = p + dir * step;
-        int f;
         if ((to_percent - next) * dir < 0) next = to_percent;
         elastori__set_rest_fraction(m, target_deg, has_target, next);
-        for (f = 0; f < 20; ++f) {
-            res = elastori_step(m, settings, info);
-            if (res != ELASTORI_OK) return res;
-            if (info->status != ELASTORI_STATUS_BUDGET_SPENT) break;
-        }
+        info->status = elastori__descend(m, &s, info);
         if (info->status == ELASTORI_STATUS_CONVERGED) {
             p = next;
             memcpy(m->z_keep, m->z, (size_t)m->n * sizeof(elastori__r));
@@ -4436,6 +4621,11 @@ ELASTORI_DEF elastori_result elastori_actuate(elastori_model *m, const elastori_
             if (step < maxstep / 64) break;
         }
     }
+    if (info->status != ELASTORI_STATUS_CONVERGED) { /* info of the state kept */
+        elastori__residual_at(m, m->z, m->r, m->d0);
+        elastori__measure(m, m->r, info);
+    }
+    info->factorizations = m->factor_count - factors0;
     return ELASTORI_OK;
 }
 
@@ -4646,6 +4836,7 @@ ELASTORI_DEF int elastori_jacobian_triplets(elastori_model *m, const elastori_re
             elastori__emit(&t, row, 3 * m->edge_v[2 * e + 1] + k, lv[k]);
             elastori__emit(&t, row, 3 * m->edge_v[2 * e] + k, -lv[k]);
         }
+        if (m->soft != 0) elastori__emit(&t, row, 3 * m->nv + e, -m->soft);
     }
     for (i = 0; i < m->nanchors; ++i)
         for (k = 0; k < 3; ++k, ++row) elastori__emit(&t, row, 3 * m->anchor_vertex[i] + k, 1);
