@@ -230,6 +230,9 @@ typedef struct elastori_model_desc {
                                          iteration and every 64 Krylov iterations; when it is spent
                                          the frame ends with BUDGET_SPENT (the state is kept, the
                                          next frame goes on from there)
+   stability             0               1: each converged frame also counts info.negative_curvature
+                                         (dense back-end; one symmetric factorization of 3V rows;
+                                         elastori_actuate counts it at its end whatever this says)
    plain_projection      0               0: the step is t d, d = (I - C+ C) d0 the projected drag
                                          (eq. 17) and t >= 1 the length that best moves the dragged
                                          vertices to their targets (|d|^2 / |d restricted to
@@ -250,6 +253,7 @@ typedef struct elastori_settings {
     double (*clock)(void *clock_user);
     void *clock_user;
     elastori_real time_budget;
+    int stability;
 } elastori_settings;
 
 typedef struct elastori_info {
@@ -266,6 +270,9 @@ typedef struct elastori_info {
     elastori_real rigid_residual;       /* max |rho - rho0| over rigid hinges, radians */
     elastori_real drag_applied;         /* norm of the drag d0 (mean edge lengths) */
     elastori_real drag_projected;       /* norm of the projected step t d taken (same units) */
+    int negative_curvature;             /* directions in which the energy curves down on the constraint
+                                           set at the final state (supports held): 0 a stable equilibrium;
+                                           -1 unknown (not asked for, or not the dense back-end) */
 } elastori_info;
 
 /* Scene generators (vertex numbering):
@@ -406,6 +413,13 @@ ELASTORI_API elastori_result elastori_evaluate(elastori_model *m, const elastori
 /* Rank and nullity of C at the current state (one factorization). Dense back-end only: the
    others return ELASTORI_ERROR_INVALID_ARGUMENT (build a dense model of the same mesh to ask). */
 ELASTORI_API elastori_result elastori_rank(elastori_model *m, const elastori_settings *s, int *rank, int *nullity);
+/* Directions of negative curvature of the energy on the constraint set at the current state
+   (supports held where they are): 0 for a stable equilibrium, -1 at a flat or flat-folded
+   state (every hinge at 0 or 180 degrees: there the lengths hold the out-of-plane motion at
+   second order only, and this first-order count cannot decide). Dense
+   back-end only (one symmetric factorization of 3 V rows); the others return
+   ELASTORI_ERROR_INVALID_ARGUMENT: build a dense model of the same mesh, elastori_set_z it. */
+ELASTORI_API elastori_result elastori_stability(elastori_model *m, const elastori_settings *s, int *negative);
 
 /* --- internal-unit access (tests, exporters, other solvers) ---
    z has elastori_unknown_count() entries: x / lbar from the rest centroid (3 V), force densities
@@ -780,6 +794,7 @@ struct elastori_model {
     elastori__r *xblk, *wvec, *gvec;
     /* workspace */
     elastori__r *z_backup, *z_keep, *z_trial, *r, *r_trial, *dz, *d0;
+    elastori__r *z_prev;     /* actuation: the state one continuation step back (its secant predictor) */
     elastori__r *CT;         /* dense: n x m_max, C transposed, column-major */
     elastori__r *qr_tau, *qr_norm, *qr_norm0, *qr_work, *qr_blk;
     int *qr_perm;
@@ -854,6 +869,7 @@ static elastori_settings elastori__settings(const elastori_settings *s) {
         o.clock = s->clock;
         o.clock_user = s->clock_user;
         if (s->time_budget > 0) o.time_budget = s->time_budget;
+        o.stability = s->stability;
     }
     return o;
 }
@@ -1134,6 +1150,7 @@ static void elastori__layout_workspace(elastori_model *m, elastori__arena *a) {
     int n = m->n, m_max = m->m_max;
     m->z_backup = (elastori__r *)elastori__take(a, (size_t)n, sizeof(elastori__r));
     m->z_keep = (elastori__r *)elastori__take(a, (size_t)n, sizeof(elastori__r));
+    m->z_prev = (elastori__r *)elastori__take(a, (size_t)n, sizeof(elastori__r));
     m->z_trial = (elastori__r *)elastori__take(a, (size_t)n, sizeof(elastori__r));
     m->dz = (elastori__r *)elastori__take(a, (size_t)n, sizeof(elastori__r));
     m->d0 = (elastori__r *)elastori__take(a, (size_t)n, sizeof(elastori__r));
@@ -4046,6 +4063,174 @@ static elastori__r elastori__min_norm(elastori_model *m, elastori__r *rhs, elast
 }
 
 /* ---------------------------------------------------------------------------------------- */
+/* Stability: the energy's curvature on the constraint set (dense back-end)                  */
+/*   A state is stable when the Hessian H of the Lagrangian (-dF/dx, the exact blocks) is     */
+/*   positive on the directions that keep the constraints to first order (lengths, anchors,  */
+/*   rigid hinges, and the supports held where they are). Its negative directions are those  */
+/*   of S = H + kappa J^T J, J the constraints' Jacobian, for kappa far above H's scale, and   */
+/*   by Sylvester's law they are the negative pivots of any symmetric factorization of S:     */
+/*   LDL^T with Bunch-Kaufman pivoting. Zero-energy motions (rigid ones) leave pivots at the  */
+/*   rounding level, which count as zero.                                                     */
+/* ---------------------------------------------------------------------------------------- */
+
+/* kappa over H's largest diagonal entry (double: 1e4, float: 1e2, so that kappa's rounding
+   stays below the curvatures it must tell apart), and the pivots that count as zero: 1e3
+   rounding units of kappa */
+#ifdef ELASTORI_FLOAT
+#define ELASTORI__STIFF_CONSTRAINTS 1e2f
+#else
+#define ELASTORI__STIFF_CONSTRAINTS 1e4
+#endif
+
+/* Adds kappa g g^T to S (ld rows) over the coordinates idx[0 .. cnt) with weights g. */
+static void elastori__add_outer(elastori__r *S, size_t ld, const int *idx, const elastori__r *g, int cnt, elastori__r kappa) {
+    int i, j;
+    for (i = 0; i < cnt; ++i)
+        for (j = 0; j < cnt; ++j) S[(size_t)idx[i] * ld + (size_t)idx[j]] += kappa * g[i] * g[j];
+}
+
+/* A free sheet's rigid motions (three translations, three rotations about the centroid) keep
+   every length and angle: S has zeros there that rounding would give either sign. S +=
+   kappa R R^T, R their orthonormal basis, moves them to kappa and leaves S on the other
+   directions of the constraint set as it was (H R = 0 at an equilibrium). Scratch: six of the
+   stepping loop's vectors (each of at least 3 nv entries), free once a frame has ended. */
+static void elastori__pin_rigid_motions(elastori_model *m, elastori__r *A, elastori__r kappa) {
+    size_t ld = (size_t)3 * (size_t)m->nv;
+    elastori__r c[3] = {0, 0, 0}, *R[6];
+    int u, k, a, b, i, j, nv = m->nv;
+    for (u = 0; u < nv; ++u) for (k = 0; k < 3; ++k) c[k] += m->z[3 * u + k] / (elastori__r)nv;
+    R[0] = m->dz; R[1] = m->z_trial; R[2] = m->d0; R[3] = m->r_trial; R[4] = m->r; R[5] = m->z_backup;
+    for (a = 0; a < 6; ++a) {
+        for (u = 0; u < nv; ++u) {
+            elastori__r d[3], w[3] = {0, 0, 0}, rot[3];
+            for (k = 0; k < 3; ++k) d[k] = m->z[3 * u + k] - c[k];
+            if (a < 3) { R[a][3 * u] = R[a][3 * u + 1] = R[a][3 * u + 2] = 0; R[a][3 * u + a] = 1; continue; }
+            w[a - 3] = 1;
+            elastori__cross(rot, w, d);
+            for (k = 0; k < 3; ++k) R[a][3 * u + k] = rot[k];
+        }
+        for (b = 0; b < a; ++b) { /* Gram-Schmidt */
+            elastori__r dp = elastori__dotn(R[a], R[b], (int)ld);
+            for (i = 0; i < (int)ld; ++i) R[a][i] -= dp * R[b][i];
+        }
+        {
+            elastori__r nr = elastori__vnorm(R[a], (int)ld);
+            for (i = 0; i < (int)ld; ++i) R[a][i] = nr > 0 ? R[a][i] / nr : 0; /* a collinear sheet has fewer rotations */
+        }
+    }
+    for (i = 0; i < (int)ld; ++i)
+        for (j = 0; j < (int)ld; ++j) {
+            elastori__r sum = 0;
+            for (a = 0; a < 6; ++a) sum += R[a][i] * R[a][j];
+            A[(size_t)i * ld + (size_t)j] += kappa * sum;
+        }
+}
+
+/* S = H + kappa J^T J at the current state, 3 nv x 3 nv, row-major in A; returns kappa,
+   ELASTORI__STIFF_CONSTRAINTS times H's largest diagonal entry (at least the scale). */
+static elastori__r elastori__stiffened_hessian(elastori_model *m, elastori__r *A) {
+    size_t ld = (size_t)3 * (size_t)m->nv;
+    int u, p, k, l, e, i, idx[12];
+    elastori__r g[12], kappa = m->scale;
+    elastori__jacobian_blocks(m, m->z);
+    memset(A, 0, ld * ld * sizeof(elastori__r));
+    for (u = 0; u < m->nv; ++u)
+        for (p = m->nb_start[u]; p < m->nb_start[u + 1]; ++p)
+            for (k = 0; k < 3; ++k)
+                for (l = 0; l < 3; ++l) A[(size_t)(3 * u + k) * ld + (size_t)(3 * m->nb[p] + l)] = -elastori__block_entry(m, p, k, l);
+    for (i = 0; i < 3 * m->nv; ++i) if (ELASTORI_FABS(A[(size_t)i * ld + (size_t)i]) > kappa) kappa = ELASTORI_FABS(A[(size_t)i * ld + (size_t)i]);
+    kappa *= ELASTORI__STIFF_CONSTRAINTS;
+    for (e = 0; e < m->ne; ++e) {
+        elastori__r lv[3];
+        elastori__length_gradient(m, e, lv);
+        for (k = 0; k < 3; ++k) {
+            idx[k] = 3 * m->edge_v[2 * e] + k; g[k] = -lv[k];
+            idx[3 + k] = 3 * m->edge_v[2 * e + 1] + k; g[3 + k] = lv[k];
+        }
+        elastori__add_outer(A, ld, idx, g, 6, kappa);
+    }
+    for (u = 0; u < m->nv; ++u)
+        if (m->support[u] || m->anchor_of[u] >= 0)
+            for (k = 0; k < 3; ++k) A[(size_t)(3 * u + k) * ld + (size_t)(3 * u + k)] += kappa;
+    for (i = 0; i < m->nrigid; ++i) {
+        const int *hv = m->hinge[m->rigid[i]].v;
+        for (p = 0; p < 4; ++p) for (k = 0; k < 3; ++k) idx[3 * p + k] = 3 * hv[p] + k;
+        elastori__add_outer(A, ld, idx, m->gvec + 12 * i, 12, kappa);
+    }
+    if (m->nsupports == 0 && m->nanchors == 0) elastori__pin_rigid_motions(m, A, kappa);
+    return kappa;
+}
+
+static void elastori__swap_symmetric(elastori__r *A, size_t ld, int n, int a, int b) {
+    int j;
+    for (j = 0; j < n; ++j) { elastori__r t = A[(size_t)a * ld + (size_t)j]; A[(size_t)a * ld + (size_t)j] = A[(size_t)b * ld + (size_t)j]; A[(size_t)b * ld + (size_t)j] = t; }
+    for (j = 0; j < n; ++j) { elastori__r t = A[(size_t)j * ld + (size_t)a]; A[(size_t)j * ld + (size_t)a] = A[(size_t)j * ld + (size_t)b]; A[(size_t)j * ld + (size_t)b] = t; }
+}
+
+/* The negative pivots of a Bunch-Kaufman LDL^T of the symmetric n x n matrix A (overwritten);
+   pivots (or 2x2 eigenvalues) of magnitude at most zero_tol count as zero. */
+static int elastori__negative_pivots(elastori__r *A, int n, elastori__r zero_tol) {
+    const elastori__r alpha = (elastori__r)0.6403882032022076; /* (1 + sqrt(17)) / 8 */
+    size_t ld = (size_t)n;
+    int k = 0, neg = 0, i, j;
+    while (k < n) {
+        elastori__r akk = ELASTORI_FABS(A[(size_t)k * ld + (size_t)k]), colmax = 0, rowmax = 0;
+        int imax = k, step = 1, kp = k;
+        for (i = k + 1; i < n; ++i) if (ELASTORI_FABS(A[(size_t)i * ld + (size_t)k]) > colmax) { colmax = ELASTORI_FABS(A[(size_t)i * ld + (size_t)k]); imax = i; }
+        if (!(akk > 0 || colmax > 0)) { ++k; continue; } /* a zero column: a zero pivot */
+        if (akk < alpha * colmax) {
+            for (j = k; j < n; ++j) if (j != imax && ELASTORI_FABS(A[(size_t)imax * ld + (size_t)j]) > rowmax) rowmax = ELASTORI_FABS(A[(size_t)imax * ld + (size_t)j]);
+            if (akk * rowmax >= alpha * colmax * colmax) kp = k;
+            else if (ELASTORI_FABS(A[(size_t)imax * ld + (size_t)imax]) >= alpha * rowmax) kp = imax;
+            else { kp = imax; step = 2; }
+        }
+        if (step == 1) {
+            elastori__r d;
+            if (kp != k) elastori__swap_symmetric(A, ld, n, k, kp);
+            d = A[(size_t)k * ld + (size_t)k];
+            if (d < -zero_tol) neg++;
+            if (d != 0)
+                for (i = k + 1; i < n; ++i) {
+                    elastori__r li = A[(size_t)i * ld + (size_t)k] / d;
+                    if (li != 0) for (j = k + 1; j < n; ++j) A[(size_t)i * ld + (size_t)j] -= li * A[(size_t)k * ld + (size_t)j];
+                }
+        } else {
+            elastori__r a, b, c, det, tr, disc, e1, e2;
+            if (kp != k + 1) elastori__swap_symmetric(A, ld, n, k + 1, kp);
+            a = A[(size_t)k * ld + (size_t)k]; b = A[(size_t)(k + 1) * ld + (size_t)k]; c = A[(size_t)(k + 1) * ld + (size_t)(k + 1)];
+            det = a * c - b * b; tr = a + c; disc = ELASTORI_SQRT((a - c) * (a - c) + 4 * b * b);
+            e1 = (tr + disc) / 2; e2 = (tr - disc) / 2;
+            neg += (e1 < -zero_tol) + (e2 < -zero_tol);
+            for (i = k + 2; i < n; ++i) {
+                elastori__r x = A[(size_t)i * ld + (size_t)k], y = A[(size_t)i * ld + (size_t)(k + 1)];
+                elastori__r l1 = (c * x - b * y) / det, l2 = (a * y - b * x) / det; /* [x y] D^-1 */
+                for (j = k + 2; j < n; ++j) A[(size_t)i * ld + (size_t)j] -= l1 * A[(size_t)k * ld + (size_t)j] + l2 * A[(size_t)(k + 1) * ld + (size_t)j];
+            }
+        }
+        k += step;
+    }
+    return neg;
+}
+
+/* Every hinge at 0 or 180 degrees: a flat or flat-folded sheet, where the lengths constrain
+   the out-of-plane motion at second order only and J^T J cannot tell stable from unstable. */
+static int elastori__is_planar(const elastori_model *m) {
+    int h;
+    for (h = 0; h < m->nh; ++h)
+        if (ELASTORI_FABS(ELASTORI_SIN(elastori__fold_angle(m->z, m->hinge[h].v, m->rho[h]))) > (elastori__r)1e-6) return 0;
+    return 1;
+}
+
+/* Directions of negative curvature at the current state, or -1 when the back-end keeps no
+   dense storage or the sheet is planar (elastori__is_planar). */
+static int elastori__negative_curvature(elastori_model *m) {
+    elastori__r kappa;
+    if (m->solver != ELASTORI_SOLVER_DENSE || !m->CT || elastori__is_planar(m)) return -1;
+    kappa = elastori__stiffened_hessian(m, m->CT); /* CT is scratch: every solve factors C anew */
+    return elastori__negative_pivots(m->CT, 3 * m->nv, 1e3f * ELASTORI__EPS * kappa);
+}
+
+/* ---------------------------------------------------------------------------------------- */
 /* Residual norms in the units of elastori_info                                              */
 /* ---------------------------------------------------------------------------------------- */
 
@@ -4333,6 +4518,7 @@ ELASTORI_DEF elastori_result elastori_step(elastori_model *m, const elastori_set
     if (!m) return ELASTORI_ERROR_INVALID_ARGUMENT;
     if (!info) info = &local;
     memset(info, 0, sizeof *info);
+    info->negative_curvature = -1;
     res = elastori__check_settings(m, settings);
     if (res != ELASTORI_OK) return res;
     s = elastori__settings(settings);
@@ -4372,6 +4558,7 @@ ELASTORI_DEF elastori_result elastori_step(elastori_model *m, const elastori_set
         m->sp_valid = 0;
         if (far_end) { elastori__residual_at(m, m->z, m->r, m->d0); elastori__measure(m, m->r, info); }
     }
+    if (s.stability && info->status == ELASTORI_STATUS_CONVERGED) info->negative_curvature = elastori__negative_curvature(m);
     info->factorizations = m->factor_count - factors0;
     m->clock = NULL;
     return ELASTORI_OK;
@@ -4385,6 +4572,7 @@ ELASTORI_DEF elastori_result elastori_evaluate(elastori_model *m, const elastori
     if (res != ELASTORI_OK) return res;
     s = elastori__settings(settings);
     memset(info, 0, sizeof *info);
+    info->negative_curvature = -1;
     elastori__apply_scale(m, s.force_density_scale);
     elastori__residual_at(m, m->z, m->r, m->d0);
     if (!elastori__all_finite(m->r, elastori__rows(m))) { info->status = ELASTORI_STATUS_NON_FINITE; return ELASTORI_OK; }
@@ -4408,6 +4596,19 @@ ELASTORI_DEF elastori_result elastori_rank(elastori_model *m, const elastori_set
     return ELASTORI_OK;
 }
 
+ELASTORI_DEF elastori_result elastori_stability(elastori_model *m, const elastori_settings *settings, int *negative) {
+    elastori_settings s;
+    elastori_result res;
+    if (!m || !negative) return m ? elastori__model_fail(m, ELASTORI_ERROR_INVALID_ARGUMENT, "stability: negative is NULL") : ELASTORI_ERROR_INVALID_ARGUMENT;
+    res = elastori__check_settings(m, settings);
+    if (res != ELASTORI_OK) return res;
+    s = elastori__settings(settings);
+    elastori__apply_scale(m, s.force_density_scale);
+    if (m->solver != ELASTORI_SOLVER_DENSE)
+        return elastori__model_fail(m, ELASTORI_ERROR_INVALID_ARGUMENT, "stability: only the dense back-end counts the negative curvature");
+    *negative = elastori__negative_curvature(m);
+    return ELASTORI_OK;
+}
 
 /* ---------------------------------------------------------------------------------------- */
 /* Folding to targets: continuation in the rest angles                                       */
@@ -4478,13 +4679,15 @@ static elastori_status elastori__descend_soft(elastori_model *m, const elastori_
                                               elastori_info *info) {
     elastori__r *F = m->d0;
     int it, rows = elastori__rows(m), n = m->n, i;
-    elastori__residual_at(m, m->z, m->r, F);
     for (it = 0;; ++it) {
-        elastori__r phi0, trial = 0, t = 1, res = elastori__soft_residual(m, m->r);
+        elastori__r phi0, trial = 0, t = 1, res;
         int tries, accepted = 0;
+        elastori__residual_at(m, m->z, m->r, F); /* (the matrix-free solves use r as scratch) */
         if (!elastori__all_finite(m->r, rows)) return ELASTORI_STATUS_NON_FINITE;
+        res = elastori__soft_residual(m, m->r);
         if (res <= tol) return ELASTORI_STATUS_CONVERGED;
         if (it >= budget) return ELASTORI_STATUS_BUDGET_SPENT;
+        phi0 = elastori__soft_energy(m, m->z, m->r);
         m->prox = m->prox_next;
         info->rank = elastori__factor(m, m->z, ELASTORI__RANK_TOL_FLOOR);
         if (info->rank != -2) {
@@ -4495,7 +4698,6 @@ static elastori_status elastori__descend_soft(elastori_model *m, const elastori_
         m->sp_valid = 0; /* the kept sparse factor is of the shifted C */
         info->newton_iterations++;
         if (info->rank == -2 || !elastori__all_finite(m->dz, n)) return ELASTORI_STATUS_NON_FINITE;
-        phi0 = elastori__soft_energy(m, m->z, m->r);
         for (tries = 0; tries < 4; ++tries, t /= 2) {
             for (i = 0; i < n; ++i) m->z_trial[i] = m->z[i] + t * m->dz[i];
             elastori__residual_at(m, m->z_trial, m->r_trial, F);
@@ -4510,7 +4712,6 @@ static elastori_status elastori__descend_soft(elastori_model *m, const elastori_
             continue;
         }
         memcpy(m->z, m->z_trial, (size_t)n * sizeof(elastori__r));
-        memcpy(m->r, m->r_trial, (size_t)rows * sizeof(elastori__r));
         elastori__accept_angles(m);
         if (tries == 0) {
             m->prox_next /= 4;
@@ -4540,15 +4741,24 @@ static elastori_status elastori__correct_exact(elastori_model *m, const elastori
 /* Equilibrium of the current rest angles. Newton on the exact model first (it converges from
    a folded state a small step away); when it does not, the stages of stiff bars from the state
    before it, trying the exact model again after each stage from ELASTORI__KAPPA_EXACT on. */
+static int elastori__is_flat(const elastori_model *m) {
+    int i;
+    for (i = 0; i < m->nactive + m->nrigid; ++i)
+        if (ELASTORI_FABS(m->rho[i < m->nactive ? m->active[i] : m->rigid[i - m->nactive]]) > (elastori__r)1e-6) return 0;
+    return 1;
+}
+
 static elastori_status elastori__descend(elastori_model *m, const elastori_settings *s, elastori_info *info) {
     elastori__r kappa, stage_tol = (elastori__r)1e-2 * ELASTORI_SQRT(s->tolerance);
-    elastori_status st;
+    elastori_status st = ELASTORI_STATUS_BUDGET_SPENT;
     size_t bytes = (size_t)m->n * sizeof(elastori__r);
     memcpy(m->z_backup, m->z, bytes);
-    st = elastori__correct_exact(m, s, info);
-    if (st == ELASTORI_STATUS_CONVERGED || st == ELASTORI_STATUS_NON_FINITE) return st;
-    memcpy(m->z, m->z_backup, bytes);
-    elastori__accept_angles(m);
+    if (!elastori__is_flat(m)) { /* (from a flat sheet it cannot converge) */
+        st = elastori__correct_exact(m, s, info);
+        if (st == ELASTORI_STATUS_CONVERGED || st == ELASTORI_STATUS_NON_FINITE) return st;
+        memcpy(m->z, m->z_backup, bytes);
+        elastori__accept_angles(m);
+    }
     if (stage_tol < s->tolerance) stage_tol = s->tolerance;
     for (kappa = ELASTORI__KAPPA_FIRST; kappa <= ELASTORI__KAPPA_LAST; kappa *= 10) {
         elastori__release_supports(m, 1);
@@ -4575,14 +4785,15 @@ static elastori_status elastori__descend(elastori_model *m, const elastori_setti
 ELASTORI_DEF elastori_result elastori_actuate(elastori_model *m, const elastori_real *target_deg, const unsigned char *has_target,
                                               elastori_real from_percent, elastori_real to_percent, elastori_real max_step_percent,
                                               const elastori_settings *settings, elastori_real *reached_percent, elastori_info *info) {
-    elastori__r p = from_percent, step, maxstep = max_step_percent > 0 ? max_step_percent : 5, dir;
+    elastori__r p = from_percent, prev_p = 0, step, maxstep = max_step_percent > 0 ? max_step_percent : 5, dir;
     elastori_settings s;
     elastori_info local;
-    int e, factors0;
+    int e, i, factors0, have_prev = 0;
     elastori_result res;
     if (!m || !target_deg) return m ? elastori__model_fail(m, ELASTORI_ERROR_INVALID_ARGUMENT, "actuate: target_deg is NULL") : ELASTORI_ERROR_INVALID_ARGUMENT;
     if (!info) info = &local;
     memset(info, 0, sizeof *info);
+    info->negative_curvature = -1;
     if (!elastori__finite(from_percent) || !elastori__finite(to_percent) || !elastori__finite(maxstep))
         return elastori__model_fail(m, ELASTORI_ERROR_NON_FINITE, "actuate: percentages must be finite");
     for (e = 0; e < m->ne; ++e)
@@ -4605,8 +4816,18 @@ ELASTORI_DEF elastori_result elastori_actuate(elastori_model *m, const elastori_
         elastori__r next = p + dir * step;
         if ((to_percent - next) * dir < 0) next = to_percent;
         elastori__set_rest_fraction(m, target_deg, has_target, next);
+        if (have_prev) { /* secant predictor along the path */
+            elastori__r f = (next - p) / (p - prev_p);
+            for (i = 0; i < m->n; ++i) m->z[i] = m->z_keep[i] + f * (m->z_keep[i] - m->z_prev[i]);
+            elastori__accept_angles(m);
+        }
         info->status = elastori__descend(m, &s, info);
+        ELASTORI__TRACE(("actuate %.4g -> %.4g: %s, %d Newton iterations so far, %d factorizations\n", (double)p, (double)next,
+                         elastori_status_string(info->status), info->newton_iterations, m->factor_count - factors0));
         if (info->status == ELASTORI_STATUS_CONVERGED) {
+            memcpy(m->z_prev, m->z_keep, (size_t)m->n * sizeof(elastori__r));
+            prev_p = p;
+            have_prev = 1;
             p = next;
             memcpy(m->z_keep, m->z, (size_t)m->n * sizeof(elastori__r));
             if (reached_percent) *reached_percent = p;
@@ -4625,6 +4846,7 @@ ELASTORI_DEF elastori_result elastori_actuate(elastori_model *m, const elastori_
         elastori__residual_at(m, m->z, m->r, m->d0);
         elastori__measure(m, m->r, info);
     }
+    info->negative_curvature = elastori__negative_curvature(m);
     info->factorizations = m->factor_count - factors0;
     return ELASTORI_OK;
 }

@@ -60,6 +60,7 @@ typedef struct options {
     const char *fold_path;
     int frame;
     double fold_percent;       /* < 0: no actuation */
+    double fold_step;          /* largest continuation step in percent (0: the library's 5) */
     double crease_k, panel_k;  /* < 0: defaults */
     const char *out, *obj;
     elastori_settings settings;
@@ -84,7 +85,8 @@ static void usage(FILE *f) {
           "         --force-density-scale S  --plain-projection  --rigid-panels\n"
           "         --time-budget MS (per frame, on the monotonic clock; a frame out of time ends BUDGET_SPENT)\n"
           "         --fold-percent P (fold to P% of the targets: edges_foldAngle, or the Miura's rigid\n"
-          "           angles from flat)  --crease-stiffness K (default 0, or 1 with --fold-percent)\n"
+          "           angles from flat)  --fold-step P (largest continuation step, default 5)\n"
+          "           --crease-stiffness K (default 0, or 1 with --fold-percent)\n"
           "           --panel-stiffness K (default 1)\n"
           "exit status: 0 converged (or folded to the asked percent), 1 internal error, 2 bad arguments\n"
           "         or input, 3 stopped short (a fold) or a budget spent (the last frame), 4 infeasible\n"
@@ -212,6 +214,9 @@ static void parse(int argc, char **argv, options *o) {
         else if (!strcmp(a, "--fold-percent")) {
             o->fold_percent = parse_double(need(argc, argv, &i), a);
             if (o->fold_percent < 0 || o->fold_percent > 100) die(a, "expected a percentage in [0, 100]");
+        } else if (!strcmp(a, "--fold-step")) {
+            o->fold_step = parse_double(need(argc, argv, &i), a);
+            if (!(o->fold_step > 0 && o->fold_step <= 100)) die(a, "expected a percentage in (0, 100]");
         } else if (!strcmp(a, "--crease-stiffness")) {
             o->crease_k = parse_double(need(argc, argv, &i), a);
             if (o->crease_k < 0) die(a, "must be >= 0");
@@ -326,6 +331,36 @@ static void print_info_json(const elastori_info *info, int frames, int iteration
            elastori_status_string(info->status), frames, iterations, info->factorizations, info->refinements, info->rank, info->nullity,
            (double)info->equilibrium_residual, (double)info->length_residual, (double)info->anchor_residual,
            (double)info->rigid_residual, (double)info->drag_applied, (double)info->drag_projected);
+}
+
+/* The negative-curvature count of the state (0: stable) from a dense model of the same mesh
+   when m's back-end does not count it, up to DENSE_RANK_MAX_VERTICES; -1 if unknown. */
+static int negative_curvature(elastori_model *m, const elastori_model_desc *desc, const elastori_settings *s, int known) {
+    elastori_model_desc d = *desc;
+    elastori_model *twin;
+    elastori_real *z;
+    int neg = -1, v;
+    if (known >= 0 || elastori_vertex_count(m) > DENSE_RANK_MAX_VERTICES) return known;
+    d.solver = ELASTORI_SOLVER_DENSE;
+    d.max_anchors = desc->max_anchors;
+    if (elastori_model_create(&d, NULL, &twin, NULL) != ELASTORI_OK) return -1;
+    z = (elastori_real *)malloc(sizeof *z * (size_t)elastori_unknown_count(m));
+    if (z) {
+        elastori_real *x = (elastori_real *)malloc(sizeof *x * 3 * (size_t)elastori_vertex_count(m));
+        if (x) {
+            elastori_get_positions(m, x);
+            for (v = 0; v < elastori_vertex_count(m); ++v) {
+                if (elastori_is_support(m, v)) elastori_set_support(twin, v, 1);
+                if (elastori_is_anchor(m, v)) elastori_set_anchor(twin, v, x + 3 * v);
+            }
+            free(x);
+        }
+        elastori_get_z(m, z);
+        if (elastori_set_z(twin, z) != ELASTORI_OK || elastori_stability(twin, s, &neg) != ELASTORI_OK) neg = -1;
+        free(z);
+    }
+    elastori_model_destroy(twin);
+    return neg;
 }
 
 /* a drag the constraints take (almost) all of: the dragged vertices cannot move */
@@ -451,16 +486,18 @@ int main(int argc, char **argv) {
     if (o.fold_percent >= 0) {
         elastori_real reached = 0, *ang;
         elastori_closure closure;
-        double worst = 0;
-        int e, driven = 0, flat_start = 1;
+        double worst = 0, t0 = monotonic_seconds(NULL), seconds;
+        int e, driven = 0, flat_start = 1, wrong_sign = 0;
         const char *stopped = NULL;
         if (!targets) die("--fold-percent", "the scene has no target angles (edges_foldAngle)");
         ang = (elastori_real *)malloc(sizeof *ang * (size_t)elastori_edge_count(m));
         if (!ang) die_internal("out of memory");
         elastori_get_fold_angles(m, ang);
         for (e = 0; e < elastori_edge_count(m); ++e) if (fabs(ang[e]) > 1e-6) flat_start = 0;
-        if (elastori_actuate(m, targets, has_target, 0, (elastori_real)o.fold_percent, 0, &o.settings, &reached, &info) != ELASTORI_OK)
+        if (elastori_actuate(m, targets, has_target, 0, (elastori_real)o.fold_percent, (elastori_real)o.fold_step, &o.settings, &reached, &info) != ELASTORI_OK)
             die("--fold-percent", elastori_model_error(m));
+        seconds = monotonic_seconds(NULL) - t0;
+        if (info.status == ELASTORI_STATUS_CONVERGED) info.negative_curvature = negative_curvature(m, &desc, &o.settings, info.negative_curvature);
         elastori_get_fold_angles(m, ang);
         for (e = 0; e < elastori_edge_count(m); ++e) {
             elastori_edge_kind kind;
@@ -470,10 +507,13 @@ int main(int argc, char **argv) {
             if (kind != ELASTORI_EDGE_CREASE || !(k > 0)) continue;
             driven++;
             if (fabs(ang[e] - targets[e] * reached / 100) > worst) worst = fabs(ang[e] - targets[e] * reached / 100);
+            /* a mountain (negative target) folded as a valley, or the other way round */
+            if (reached > 0 && targets[e] * ang[e] < 0) wrong_sign++;
         }
         if (!driven) die("--fold-percent", "no crease has a target angle (the file has no edges_foldAngle, or --crease-stiffness is 0)");
-        fprintf(human, "folded to %.4g%% of the targets (asked %.4g%%): %d creases, worst |angle - target| %.3g degrees\n",
-                (double)reached, o.fold_percent, driven, worst);
+        fprintf(human, "folded to %.4g%% of the targets (asked %.4g%%) in %.3g s: %d creases, worst |angle - target| %.3g degrees, %d on the wrong side; %s\n",
+                (double)reached, o.fold_percent, seconds, driven, worst, wrong_sign,
+                info.negative_curvature == 0 ? "stable" : info.negative_curvature > 0 ? "UNSTABLE (negative curvature)" : "stability unknown");
         /* are the asked angles a rigid state at all? (if not, only an elastic compromise exists) */
         elastori_check_target_closure(m, targets, has_target, (elastori_real)o.fold_percent, 0, &closure);
         if (closure.checked == 0)
@@ -493,8 +533,12 @@ int main(int argc, char **argv) {
         fold_short = reached < o.fold_percent;
         if (o.json)
             printf("{\"fold_percent_reached\": %.6g, \"fold_percent_asked\": %.6g, \"creases\": %d, \"worst_angle_error_deg\": %.4g, \"status\": \"%s\", "
+                   "\"wrong_sign\": %d, \"negative_curvature\": %d, \"seconds\": %.4g, \"newton_iterations\": %d, \"factorizations\": %d, "
+                   "\"equilibrium_residual\": %.3e, \"length_residual\": %.3e, \"energy\": %.6g, "
                    "\"closure_checked\": %d, \"closure_open\": %d, \"closure_worst\": %.4g, \"stopped\": %s%s%s}\n",
-                   (double)reached, o.fold_percent, driven, worst, elastori_status_string(info.status), closure.checked, closure.open,
+                   (double)reached, o.fold_percent, driven, worst, elastori_status_string(info.status), wrong_sign, info.negative_curvature, seconds,
+                   info.newton_iterations, info.factorizations, (double)info.equilibrium_residual, (double)info.length_residual,
+                   (double)elastori_bending_energy(m), closure.checked, closure.open,
                    (double)closure.worst_error, stopped ? "\"" : "", stopped ? stopped : "null", stopped ? "\"" : "");
         o.frames = 0;
     }
