@@ -69,7 +69,7 @@ $(B)/test_blas: tests/blas_tu.c tests/test_blas.c $(HDR) | $(B)
 
 TESTS = $(B)/test_core $(B)/test_core_float $(B)/test_api $(B)/test_api_float $(B)/test_sparse $(B)/test_sparse_float $(B)/test_fold $(B)/test_extremes $(B)/test_extremes_float $(B)/test_static
 RUNS = ./$(B)/test_core ./$(B)/test_core_float ./$(B)/test_api ./$(B)/test_api_float ./$(B)/test_sparse ./$(B)/test_sparse_float ./$(B)/test_fold ./$(B)/test_extremes ./$(B)/test_extremes_float ./$(B)/test_static \
-       "sh tests/test_cli.sh $(B)/elastori" ./$(B)/demo_fig5 ./$(B)/host_loop \
+       "sh tests/test_cli.sh $(B)/elastori $(FOLD_DIR)" ./$(B)/demo_fig5 ./$(B)/host_loop \
        $(foreach f,$(FIGURES),"./$(B)/$(f) --fast $(B)")
 ifeq ($(HAVE_CXX),yes)
 TESTS += $(B)/test_cpp

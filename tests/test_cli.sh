@@ -84,6 +84,12 @@ for args in "solve --miura 4x4 --fold-percent 50" "solve --miura 3x3 --support 0
         [ "$(grep -c . "$tmp/j.out")" -eq 1 ] && ok || no "'$args --json': expected one line on stdout"
     fi
 done
+# a fold from flat reports the side of every crease and the stability
+out=$($bin solve --miura 4x4 --fold-percent 50 --json 2>/dev/null)
+expect "fold: every crease on its side" "$out" '"wrong_sign": 0,'
+expect "fold: a stable equilibrium" "$out" '"negative_curvature": 0,'
+out=$($bin solve --miura 4x4 --fold-percent 50 2>/dev/null)
+expect "fold report for people" "$out" '0 on the wrong side; stable'
 # exit statuses: 0 converged, 3 stopped short
 $bin solve --miura 4x4 --fold-percent 100 >/dev/null 2>&1; code=$?
 [ $code -eq 0 ] && ok || no "a fold that reaches its percent exits 0, got $code"
@@ -96,6 +102,14 @@ for opt in $($bin --help | grep -o -- '--[a-z][a-z-]*' | sort -u); do
     case "$err" in *"elastori: $opt: unknown option"*) no "usage lists $opt, but the CLI refuses it: $err";; *) ok;; esac
 done
 $bin --help | grep -q '%%' && no "usage prints a doubled %" || ok
+# a fold that stops short of its percent exits 3 (the flat hypar of ../shared/fold, when there)
+fold_dir=${2:-}
+if [ -n "$fold_dir" ] && [ -f "$fold_dir/ethsim_hypar.fold" ]; then
+    $bin solve --fold "$fold_dir/ethsim_hypar.fold" --fold-percent 100 >/dev/null 2>&1; code=$?
+    [ $code -eq 3 ] && ok || no "a fold that stops short exits 3, got $code"
+else
+    echo "    skipped: the stopped-fold exit status (no ethsim_hypar.fold in '$fold_dir')"
+fi
 # file errors name the path and the reason
 err=$($bin solve --fold "$tmp/no such file.fold" 2>&1); code=$?
 expect "missing file: the path" "$err" "no such file.fold"

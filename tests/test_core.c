@@ -735,6 +735,50 @@ static void test_jacobian_triplets(void) {
     scene_free(&s);
 }
 
+/* The inertia behind elastori_stability: Bunch-Kaufman LDL^T's negative pivots equal the
+   negative eigenvalues of A = Q diag(lambda) Q^T (Q a product of Householder reflections),
+   also with a 2x2 pivot forced by a zero diagonal and with eigenvalues of both signs close to
+   zero (above the zero tolerance). */
+static void test_inertia_counts(void) {
+    enum { N = 24 };
+    static real A[N * N], Q[N * N];
+    int trial, bad = 0;
+    for (trial = 0; trial < 60; ++trial) {
+        double lam[N];
+        int i, j, k, negs = 0, got;
+        for (i = 0; i < N * N; ++i) Q[i] = 0;
+        for (i = 0; i < N; ++i) Q[i * N + i] = 1;
+        for (k = 0; k < 4; ++k) {
+            double v[N], nn = 0;
+            for (i = 0; i < N; ++i) { v[i] = rnd() - 0.5; nn += v[i] * v[i]; }
+            for (j = 0; j < N; ++j) {
+                double d = 0;
+                for (i = 0; i < N; ++i) d += v[i] * Q[i * N + j];
+                for (i = 0; i < N; ++i) Q[i * N + j] -= (real)(2 * v[i] * d / nn);
+            }
+        }
+        for (i = 0; i < N; ++i) {
+            lam[i] = (rnd() < 0.5 ? -1 : 1) * (0.05 + rnd());
+            if (trial % 3 == 0 && i < 3) lam[i] = (i % 2 ? -1 : 1) * 1e-3; /* small, of both signs */
+            negs += lam[i] < 0;
+        }
+        for (i = 0; i < N; ++i)
+            for (j = 0; j < N; ++j) {
+                double sum = 0;
+                for (k = 0; k < N; ++k) sum += Q[i * N + k] * lam[k] * Q[j * N + k];
+                A[i * N + j] = (real)sum;
+            }
+        if (trial == 1) { /* a zero diagonal with a large off-diagonal: the 2x2 pivot, eigenvalues +-1 */
+            for (i = 0; i < N * N; ++i) A[i] = 0;
+            for (i = 0; i < N; i += 2) { A[i * N + i + 1] = A[(i + 1) * N + i] = 1; }
+            negs = N / 2;
+        }
+        got = elastori__negative_pivots(A, N, (real)(100 * ELASTORI__EPS));
+        if (got != negs) { bad++; printf("    trial %d: %d negative pivots, %d negative eigenvalues\n", trial, got, negs); }
+    }
+    CHECK_EQ_INT(bad, 0);
+}
+
 int main(void) {
     printf("elastori core tests (%s)\n", sizeof(real) == 4 ? "float" : "double");
     RUN(test_bending_forces_are_energy_gradient);
@@ -755,5 +799,6 @@ int main(void) {
     RUN(test_dense_blocked_qr);
     RUN(test_fold_angles_extremes);
     RUN(test_jacobian_triplets);
+    RUN(test_inertia_counts);
     return HARNESS_REPORT();
 }

@@ -8,6 +8,13 @@
 
 HARNESS_STATE
 
+/* a solved state's residuals: the default tolerance of the real type */
+#ifdef ELASTORI_FLOAT
+#define TOL 2e-5
+#else
+#define TOL 1e-12
+#endif
+
 #ifndef FOLD_DIR
 #define FOLD_DIR "../shared/fold"
 #endif
@@ -377,6 +384,83 @@ static void test_actuation(void) {
     }
 }
 
+/* Folding from the exact flat sheet, where C is rank deficient and Newton on the equations
+   stalls: a Miura-ori 4x4 and a waterbomb base generated here (a degree-8 vertex: diagonals
+   valleys, midlines mountains). At each asked percent the state is an equilibrium to the
+   tolerance, every crease folds to its target's side, and the state is stable (0 directions
+   of negative curvature; dense back-end). */
+static void check_fold_from_flat(elastori_model *m, const real *targets, const unsigned char *has, double percent, const char *name) {
+    elastori_info info;
+    real reached = -1, *ang = (real *)malloc(sizeof(real) * (size_t)elastori_edge_count(m));
+    int e, wrong = 0, driven = 0, neg = -2;
+    CHECK_EQ_INT(elastori_actuate(m, targets, has, 0, (real)percent, 0, NULL, &reached, &info), ELASTORI_OK);
+    CHECK_NEAR(reached, percent, 0);
+    CHECK_EQ_INT(info.status, ELASTORI_STATUS_CONVERGED);
+    CHECK_LE(info.equilibrium_residual, TOL);
+    CHECK_LE(info.length_residual, TOL);
+    elastori_get_fold_angles(m, ang);
+    for (e = 0; e < elastori_edge_count(m); ++e) {
+        if ((has && !has[e]) || fabs(targets[e]) < 1e-6) continue; /* (a flat panel's diagonal) */
+        driven++;
+        if (targets[e] * ang[e] <= 0) wrong++;
+    }
+    CHECK(driven > 0);
+    CHECK_EQ_INT(wrong, 0);
+    CHECK_EQ_INT(info.negative_curvature, 0);
+    CHECK_EQ_INT(elastori_stability(m, NULL, &neg), ELASTORI_OK);
+    CHECK_EQ_INT(neg, 0);
+    printf("    %s from flat to %.0f%%: %d creases on their side, equilibrium %.1e, lengths %.1e, %d negative directions\n", name,
+           percent, driven - wrong, (double)info.equilibrium_residual, (double)info.length_residual, info.negative_curvature);
+    free(ang);
+}
+
+static void test_fold_from_flat(void) {
+    static const real wx[27] = {0, 0, 0, 1, 0, 0, 1, 1, 0, 0, 1, 0, -1, 1, 0, -1, 0, 0, -1, -1, 0, 0, -1, 0, 1, -1, 0};
+    static const int wt[24] = {0, 1, 2, 0, 2, 3, 0, 3, 4, 0, 4, 5, 0, 5, 6, 0, 6, 7, 0, 7, 8, 0, 8, 1};
+    double percents[2] = {50, 100};
+    int k;
+    for (k = 0; k < 2; ++k) { /* Miura 4x4, tilt 45: targets its rigid angles; creases k = 1 */
+        scene folded, flat;
+        elastori_scene_params p = scene_params(ELASTORI_SCENE_MIURA, 4, 4);
+        real *targets;
+        int e;
+        p.tilt_deg = 45;
+        scene_make(&folded, &p, NULL, NULL);
+        targets = (real *)malloc(sizeof(real) * (size_t)elastori_edge_count(folded.m));
+        elastori_get_fold_angles(folded.m, targets);
+        p.flat = 1;
+        scene_make(&flat, &p, NULL, NULL);
+        for (e = 0; e < elastori_edge_count(flat.m); ++e) {
+            elastori_edge_kind kind = ELASTORI_EDGE_DEFAULT;
+            elastori_edge_info(flat.m, e, NULL, NULL, &kind, NULL, NULL);
+            if (kind == ELASTORI_EDGE_CREASE) elastori_set_stiffness(flat.m, e, 1);
+        }
+        check_fold_from_flat(flat.m, targets, NULL, percents[k], "Miura 4x4");
+        free(targets);
+        scene_free(&folded); scene_free(&flat);
+    }
+    for (k = 0; k < 2; ++k) { /* waterbomb base: centre 0, boundary 1..8 counter-clockwise from (1, 0) */
+        elastori_model_desc d;
+        elastori_model *m = NULL;
+        elastori_error err;
+        real targets[16];
+        int e;
+        memset(&d, 0, sizeof d);
+        d.vertex_count = 9; d.dim = 3; d.coords = wx; d.face_count = 8; d.face_vertices = wt; d.crease_stiffness = 1;
+        CHECK_EQ_INT(elastori_model_create(&d, NULL, &m, &err), ELASTORI_OK);
+        if (!m) return;
+        for (e = 0; e < elastori_edge_count(m); ++e) {
+            int u, v, other;
+            elastori_edge_info(m, e, &u, &v, NULL, NULL, NULL);
+            other = u == 0 ? v : v == 0 ? u : -1;
+            /* corners (even boundary vertices) on the diagonals: valleys; midpoints: mountains */
+            targets[e] = other < 0 ? 0 : (other % 2 == 0 ? 120 : -120);
+        }
+        check_fold_from_flat(m, targets, NULL, percents[k], "waterbomb base");
+        elastori_model_destroy(m);
+    }
+}
+
 /* Rigid loop closure of targets: the fold angles of a rigid folded Miura close at every interior
    vertex (to rounding) and at 0 percent; a single crease moved by 2 degrees opens the loops at
    its interior ends only; files from ../shared/fold whose targets are a rigid state close, one
@@ -508,6 +592,7 @@ int main(void) {
     RUN(test_frames);
     RUN(test_bad_input);
     RUN(test_actuation);
+    RUN(test_fold_from_flat);
     RUN(test_target_closure);
     RUN(test_reader_allocation_failures);
     return HARNESS_REPORT();
