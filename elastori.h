@@ -4669,8 +4669,15 @@ static elastori__r elastori__soft_residual(const elastori_model *m, const elasto
 #define ELASTORI__PROX_START 1e-2f /* delta of a descent's first step, in units of the force-density scale */
 #define ELASTORI__PROX_FLOOR 1e-8f /* below this (same units) delta is 0: Newton's step */
 #define ELASTORI__KAPPA_FIRST 1e2f /* the first stage's bar stiffness, in units of the force-density scale */
-#define ELASTORI__KAPPA_LAST 1e8f  /* the last soft stage's */
-#define ELASTORI__KAPPA_EXACT 1e4f /* from this stage on, each is followed by an attempt at the exact model */
+/* the last soft stage's, and the first after which the exact model is tried (float: kappa's
+   rounding, eps kappa, must stay far below the bending forces) */
+#ifdef ELASTORI_FLOAT
+#define ELASTORI__KAPPA_LAST 1e4f
+#define ELASTORI__KAPPA_EXACT 1e3f
+#else
+#define ELASTORI__KAPPA_LAST 1e8
+#define ELASTORI__KAPPA_EXACT 1e4
+#endif
 
 /* Minimizes Phi at the current soft (> 0) from the current state to a stationary point (the
    largest residual row at most tol), in at most budget steps. m->prox_next carries delta from one
@@ -4782,6 +4789,22 @@ static elastori_status elastori__descend(elastori_model *m, const elastori_setti
     return st == ELASTORI_STATUS_CONVERGED ? ELASTORI_STATUS_BUDGET_SPENT : st;
 }
 
+/* The largest change of a hinge's angle from state z_from to the current one (radians). A
+   continuation step that turns a hinge much further than its rest angle moved has jumped to
+   another branch (through a bifurcation, often through the sheet itself). */
+static elastori__r elastori__largest_turn(const elastori_model *m, const elastori__r *z_from) {
+    elastori__r big = 0;
+    int i;
+    for (i = 0; i < m->nactive; ++i) {
+        int h = m->active[i];
+        elastori__r d = ELASTORI_FABS(m->rho[h] - elastori__fold_angle(z_from, m->hinge[h].v, m->rho[h]));
+        if (d > big) big = d;
+    }
+    return big;
+}
+
+#define ELASTORI__JUMP_SLACK 0.35f /* radians (20 degrees) a step may turn a hinge beyond twice its rest angle's change */
+
 ELASTORI_DEF elastori_result elastori_actuate(elastori_model *m, const elastori_real *target_deg, const unsigned char *has_target,
                                               elastori_real from_percent, elastori_real to_percent, elastori_real max_step_percent,
                                               const elastori_settings *settings, elastori_real *reached_percent, elastori_info *info) {
@@ -4822,6 +4845,16 @@ ELASTORI_DEF elastori_result elastori_actuate(elastori_model *m, const elastori_
             elastori__accept_angles(m);
         }
         info->status = elastori__descend(m, &s, info);
+        if (info->status == ELASTORI_STATUS_CONVERGED) {
+            elastori__r moved = 0;
+            for (e = 0; e < m->ne; ++e)
+                if ((!has_target || has_target[e]) && ELASTORI_FABS(target_deg[e]) * ELASTORI_FABS(next - p) / 100 / (elastori__r)ELASTORI__DEG > moved)
+                    moved = ELASTORI_FABS(target_deg[e]) * ELASTORI_FABS(next - p) / 100 / (elastori__r)ELASTORI__DEG;
+            if (elastori__largest_turn(m, m->z_keep) > 2 * moved + ELASTORI__JUMP_SLACK) {
+                info->status = ELASTORI_STATUS_BUDGET_SPENT; /* undone below: a smaller step, or none */
+                have_prev = 0;
+            }
+        }
         ELASTORI__TRACE(("actuate %.4g -> %.4g: %s, %d Newton iterations so far, %d factorizations\n", (double)p, (double)next,
                          elastori_status_string(info->status), info->newton_iterations, m->factor_count - factors0));
         if (info->status == ELASTORI_STATUS_CONVERGED) {

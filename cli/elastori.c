@@ -487,7 +487,7 @@ int main(int argc, char **argv) {
         elastori_real reached = 0, *ang;
         elastori_closure closure;
         double worst = 0, t0 = monotonic_seconds(NULL), seconds;
-        int e, driven = 0, flat_start = 1, wrong_sign = 0;
+        int e, driven = 0, flat_start = 1, wrong_sign = 0, through = 0;
         const char *stopped = NULL;
         if (!targets) die("--fold-percent", "the scene has no target angles (edges_foldAngle)");
         ang = (elastori_real *)malloc(sizeof *ang * (size_t)elastori_edge_count(m));
@@ -510,10 +510,14 @@ int main(int argc, char **argv) {
             /* a mountain (negative target) folded as a valley, or the other way round */
             if (reached > 0 && targets[e] * ang[e] < 0) wrong_sign++;
         }
+        /* an angle beyond +-180 degrees: the two faces have passed through each other (self-contact is not modelled) */
+        for (e = 0; e < elastori_edge_count(m); ++e) if (fabs(ang[e]) > 180 + 1e-6) through++;
         if (!driven) die("--fold-percent", "no crease has a target angle (the file has no edges_foldAngle, or --crease-stiffness is 0)");
         fprintf(human, "folded to %.4g%% of the targets (asked %.4g%%) in %.3g s: %d creases, worst |angle - target| %.3g degrees, %d on the wrong side; %s\n",
                 (double)reached, o.fold_percent, seconds, driven, worst, wrong_sign,
                 info.negative_curvature == 0 ? "stable" : info.negative_curvature > 0 ? "UNSTABLE (negative curvature)" : "stability unknown");
+        if (through)
+            fprintf(human, "%d hinges are folded beyond 180 degrees: the sheet passes through itself there (self-contact is not modelled)\n", through);
         /* are the asked angles a rigid state at all? (if not, only an elastic compromise exists) */
         elastori_check_target_closure(m, targets, has_target, (elastori_real)o.fold_percent, 0, &closure);
         if (closure.checked == 0)
@@ -533,10 +537,10 @@ int main(int argc, char **argv) {
         fold_short = reached < o.fold_percent;
         if (o.json)
             printf("{\"fold_percent_reached\": %.6g, \"fold_percent_asked\": %.6g, \"creases\": %d, \"worst_angle_error_deg\": %.4g, \"status\": \"%s\", "
-                   "\"wrong_sign\": %d, \"negative_curvature\": %d, \"seconds\": %.4g, \"newton_iterations\": %d, \"factorizations\": %d, "
+                   "\"wrong_sign\": %d, \"through_itself\": %d, \"negative_curvature\": %d, \"seconds\": %.4g, \"newton_iterations\": %d, \"factorizations\": %d, "
                    "\"equilibrium_residual\": %.3e, \"length_residual\": %.3e, \"energy\": %.6g, "
                    "\"closure_checked\": %d, \"closure_open\": %d, \"closure_worst\": %.4g, \"stopped\": %s%s%s}\n",
-                   (double)reached, o.fold_percent, driven, worst, elastori_status_string(info.status), wrong_sign, info.negative_curvature, seconds,
+                   (double)reached, o.fold_percent, driven, worst, elastori_status_string(info.status), wrong_sign, through, info.negative_curvature, seconds,
                    info.newton_iterations, info.factorizations, (double)info.equilibrium_residual, (double)info.length_residual,
                    (double)elastori_bending_energy(m), closure.checked, closure.open,
                    (double)closure.worst_error, stopped ? "\"" : "", stopped ? stopped : "null", stopped ? "\"" : "");

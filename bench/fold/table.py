@@ -24,8 +24,8 @@ def main():
         with open(os.path.join(fold_dir, name)) as f:
             d = json.load(f)
         if "edges_foldAngle" in d or "edges_foldAngles" in d: files.append(name)
-    print("| file | asked % | reached % | worst angle error (deg) | wrong-sign creases | stable | time (s) | status |")
-    print("|---|---|---|---|---|---|---|---|")
+    print("| file | asked % | reached % | worst angle error (deg) | wrong-sign creases | through itself | stable | time (s) | status |")
+    print("|---|---|---|---|---|---|---|---|---|")
     for name in files:
         for p in percents:
             cmd = [cli, "solve", "--fold", os.path.join(fold_dir, name), "--fold-percent", "%g" % p, "--json"]
@@ -36,13 +36,13 @@ def main():
                 try:
                     j = json.loads(out.stdout)
                 except ValueError:
-                    print("| %s | %g | error: %s |  |  |  | %.3g | exit %d |" % (name[:-5], p, out.stderr.strip()[:60], wall, out.returncode)); continue
+                    print("| %s | %g | error: %s |  |  |  |  | %.3g | exit %d |" % (name[:-5], p, out.stderr.strip()[:60], wall, out.returncode)); continue
                 stable = j.get("negative_curvature", None)
                 stable = "unknown" if stable is None or stable < 0 else ("yes" if stable == 0 else "no (%d)" % stable)
-                print("| %s | %g | %.4g | %.3g | %d | %s | %.3g | %s |" % (name[:-5], p, j["fold_percent_reached"], j["worst_angle_error_deg"],
-                      j.get("wrong_sign", -1), stable, wall, j["status"]))
+                print("| %s | %g | %.4g | %.3g | %d | %d | %s | %.3g | %s |" % (name[:-5], p, j["fold_percent_reached"], j["worst_angle_error_deg"],
+                      j.get("wrong_sign", -1), j.get("through_itself", -1), stable, wall, j["status"]))
             except subprocess.TimeoutExpired:
-                print("| %s | %g | (no answer in %g s) |  |  |  | > %g |  |" % (name[:-5], p, timeout, timeout))
+                print("| %s | %g | (no answer in %g s) |  |  |  |  | > %g |  |" % (name[:-5], p, timeout, timeout))
             sys.stdout.flush()
     return 0
 
