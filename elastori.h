@@ -185,7 +185,8 @@ typedef struct elastori_allocator {
      edge_vertices     2 * edge_count indices
      edge_kinds        NULL: kinds unchanged (BOUNDARY edges stay boundary)
      edge_stiffness    NULL: default of the kind; must be >= 0
-     edge_rest_angle   NULL: 0; degrees, FOLD sign
+     edge_rest_angle   NULL: each hinge's angle in coords (the start is at rest); degrees, FOLD
+                       sign; an entry NaN: that edge's angle in coords
    max_anchors         16            anchors that may be set at one time
    solver              DENSE                                                               */
 typedef struct elastori_model_desc {
@@ -349,7 +350,13 @@ ELASTORI_API int elastori_find_edge(const elastori_model *m, int u, int v); /* -
 ELASTORI_API const int *elastori_triangles(const elastori_model *m);   /* 3 per triangle, CCW */
 
 /* --- boundary conditions and parameters (changeable between frames) --- */
+/* A support is a vertex whose equilibrium is not imposed: its reaction is reported, and its
+   position is an unknown like any other (inverse support design). An anchor holds a vertex at
+   p. A fixed pin is both (at the vertex's current position): each support adds three freedoms,
+   each anchor takes three away. */
 ELASTORI_API elastori_result elastori_set_support(elastori_model *m, int v, int on);
+ELASTORI_API elastori_result elastori_set_fixed_pin(elastori_model *m, int v);
+ELASTORI_API elastori_result elastori_clear_fixed_pin(elastori_model *m, int v);
 ELASTORI_API elastori_result elastori_set_anchor(elastori_model *m, int v, const elastori_real p[3]);
 ELASTORI_API elastori_result elastori_clear_anchor(elastori_model *m, int v);
 ELASTORI_API elastori_result elastori_set_drag(elastori_model *m, int v, const elastori_real target[3]);
@@ -1106,8 +1113,8 @@ static elastori_result elastori__check_desc(const elastori_model_desc *d, elasto
         if (d->edge_kinds && d->edge_kinds[i] == ELASTORI_EDGE_RIGID) c->nrigid_max++;
         if (d->edge_stiffness && (!elastori__finite(d->edge_stiffness[i]) || d->edge_stiffness[i] < 0))
             return elastori__fail(err, ELASTORI_ERROR_INVALID_ARGUMENT, "model: edge override %d: stiffness must be finite and >= 0", i);
-        if (d->edge_rest_angle && (!elastori__finite(d->edge_rest_angle[i]) || ELASTORI_FABS(d->edge_rest_angle[i]) > 360))
-            return elastori__fail(err, ELASTORI_ERROR_INVALID_ARGUMENT, "model: edge override %d: rest angle must be finite, |angle| <= 360", i);
+        if (d->edge_rest_angle && d->edge_rest_angle[i] == d->edge_rest_angle[i] && (!elastori__finite(d->edge_rest_angle[i]) || ELASTORI_FABS(d->edge_rest_angle[i]) > 360))
+            return elastori__fail(err, ELASTORI_ERROR_INVALID_ARGUMENT, "model: edge override %d: rest angle must be finite, |angle| <= 360 (NaN: its angle in coords)", i);
     }
     c->nhalf = 3 * c->nt;
     return ELASTORI_OK;
@@ -1383,7 +1390,9 @@ static elastori_result elastori__build(const elastori_model_desc *d, elastori_mo
                     if (ov_kind[e] >= 0 && d->edge_stiffness) k = d->edge_stiffness[ov_kind[e]];
                     if (kind_tmp[e] == ELASTORI_EDGE_BOUNDARY || kind_tmp[e] == ELASTORI_EDGE_RIGID) k = kind_tmp[e] == ELASTORI_EDGE_RIGID ? k : 0;
                     m->edge_k[e] = k;
-                    m->edge_rest[e] = (ov_kind[e] >= 0 && d->edge_rest_angle) ? d->edge_rest_angle[ov_kind[e]] / ELASTORI__DEG : 0;
+                    /* a rest angle not given (NaN marks one) is the angle in coords, set below */
+                    m->edge_rest[e] = (ov_kind[e] >= 0 && d->edge_rest_angle) ? d->edge_rest_angle[ov_kind[e]] / ELASTORI__DEG : -1000;
+                    if (m->edge_rest[e] != m->edge_rest[e]) m->edge_rest[e] = -1000;
                     if (kind_tmp[e] == ELASTORI_EDGE_BOUNDARY) m->edge_rest[e] = 0;
                 }
                 /* hinges: a = edge start in the first triangle, c its wing; d the other wing */
@@ -1446,6 +1455,7 @@ static elastori_result elastori__build(const elastori_model_desc *d, elastori_mo
     for (i = 0; i < nh; ++i) {
         m->hinge[i].c = elastori__hinge_c_rest(m->z, m->hinge[i].v);
         m->rho[i] = elastori__fold_angle(m->z, m->hinge[i].v, 0);
+        if (m->edge_rest[m->hinge[i].edge] == -1000) m->edge_rest[m->hinge[i].edge] = m->rho[i]; /* the start is at rest */
     }
     elastori__refresh_active(m);
     memset(m->support, 0, (size_t)nv);
@@ -1635,6 +1645,22 @@ ELASTORI_DEF elastori_result elastori_set_support(elastori_model *m, int v, int 
     if (!!on != !!m->support[v]) { m->nsupports += on ? 1 : -1; m->support[v] = (unsigned char)!!on; m->sp_valid = 0; }
     return ELASTORI_OK;
 }
+ELASTORI_DEF elastori_result elastori_set_fixed_pin(elastori_model *m, int v) {
+    elastori_real p[3];
+    int k;
+    elastori_result res;
+    if (!m) return ELASTORI_ERROR_INVALID_ARGUMENT;
+    if (v < 0 || v >= m->nv) return elastori__model_fail(m, ELASTORI_ERROR_INVALID_ARGUMENT, "set_fixed_pin: vertex %d out of range [0, %d)", v, m->nv);
+    for (k = 0; k < 3; ++k) p[k] = m->z[3 * v + k] * m->lbar + m->origin[k];
+    res = elastori_set_anchor(m, v, p); /* first: it may fail (max_anchors), the support cannot */
+    return res != ELASTORI_OK ? res : elastori_set_support(m, v, 1);
+}
+
+ELASTORI_DEF elastori_result elastori_clear_fixed_pin(elastori_model *m, int v) {
+    elastori_result res = elastori_clear_anchor(m, v);
+    return res != ELASTORI_OK ? res : elastori_set_support(m, v, 0);
+}
+
 ELASTORI_DEF int elastori_is_support(const elastori_model *m, int v) { return m && v >= 0 && v < m->nv && m->support[v]; }
 ELASTORI_DEF int elastori_is_anchor(const elastori_model *m, int v) { return m && v >= 0 && v < m->nv && m->anchor_of[v] >= 0; }
 
@@ -5864,7 +5890,7 @@ ELASTORI_DEF elastori_result elastori_fold_read(const char *text, size_t len, in
             goto fail_block;
         }
         fold->edge_has_rest[i] = vre->n ? ((unsigned char *)vres->p)[i] : 0;
-        fold->edge_rest_angle[i] = fold->edge_has_rest[i] ? (elastori_real)((double *)vre->p)[i] : 0;
+        fold->edge_rest_angle[i] = fold->edge_has_rest[i] ? (elastori_real)((double *)vre->p)[i] : (elastori_real)NAN; /* NaN: the angle in the file's coordinates */
         if (fold->edge_has_angle[i] && ELASTORI_FABS(fold->edge_fold_angle[i]) > 180) {
             res = elastori__fail(err, ELASTORI_ERROR_INVALID_MESH, "fold: edges_foldAngle[%d] = %g is outside [-180, 180]", i, (double)fold->edge_fold_angle[i]);
             goto fail_block;

@@ -8,6 +8,12 @@
 
 HARNESS_STATE
 
+#ifdef ELASTORI_FLOAT
+#define TOL 2e-5
+#else
+#define TOL 1e-12
+#endif
+
 /* --- counting every heap call of the process ---------------------------------------------- */
 void *__real_malloc(size_t);
 void *__real_calloc(size_t, size_t);
@@ -454,6 +460,57 @@ static void test_null_everywhere(void) {
     elastori_model_destroy(m);
 }
 
+/* The newcomer's scene: a folded Miura-ori with stiff creases (the rest angles are the start's,
+   so it starts in equilibrium), three corners held by fixed pins, the fourth dragged. As a free
+   vertex it cannot move (3 x 3 support freedoms - 3 x 3 anchored: nullity 0), and the frame
+   says so (drag_projected ~ 0); as a support (the hand that pulls it) it follows the drag,
+   while the pins stay where they were and every frame converges. */
+static void test_fixed_pins_and_rest_from_start(void) {
+    scene s;
+    elastori_scene_params p = scene_params(ELASTORI_SCENE_MIURA, 4, 4);
+    elastori_info info;
+    real x0[75], x[75], target[3];
+    int frame, k, pins[3] = {0, 4, 20}, converged = 0;
+    double moved = 0;
+    scene_make(&s, &p, NULL, NULL);
+    for (k = 0; k < elastori_edge_count(s.m); ++k) {
+        elastori_edge_kind kind = ELASTORI_EDGE_DEFAULT;
+        elastori_edge_info(s.m, k, NULL, NULL, &kind, NULL, NULL);
+        if (kind == ELASTORI_EDGE_CREASE) elastori_set_stiffness(s.m, k, 1);
+    }
+    CHECK_EQ_INT(elastori_evaluate(s.m, NULL, &info), ELASTORI_OK);
+    CHECK_EQ_INT(info.status, ELASTORI_STATUS_CONVERGED); /* at rest: no moment anywhere */
+    for (k = 0; k < 3; ++k) CHECK_EQ_INT(elastori_set_fixed_pin(s.m, pins[k]), ELASTORI_OK);
+    CHECK(elastori_is_support(s.m, 0) && elastori_is_anchor(s.m, 0));
+    CHECK_EQ_INT(elastori_set_fixed_pin(s.m, 99), ELASTORI_ERROR_INVALID_ARGUMENT);
+    elastori_get_positions(s.m, x0);
+    target[0] = x0[72] - (real)0.3; target[1] = x0[73] - (real)0.3; target[2] = x0[74] + (real)0.5;
+    CHECK_EQ_INT(elastori_set_drag(s.m, 24, target), ELASTORI_OK);
+    CHECK_EQ_INT(elastori_step(s.m, NULL, &info), ELASTORI_OK);
+    CHECK_EQ_INT(info.status, ELASTORI_STATUS_CONVERGED);
+    CHECK(info.drag_applied > 0);
+    CHECK_LE(info.drag_projected, 1e-6 * info.drag_applied);
+    CHECK_EQ_INT(elastori_set_support(s.m, 24, 1), ELASTORI_OK);
+    for (frame = 0; frame < 20; ++frame) {
+        CHECK_EQ_INT(elastori_step(s.m, NULL, &info), ELASTORI_OK);
+        converged += info.status == ELASTORI_STATUS_CONVERGED;
+    }
+    elastori_get_positions(s.m, x);
+    CHECK_EQ_INT(converged, 20);
+    for (k = 0; k < 3; ++k) {
+        int v = pins[k], c;
+        for (c = 0; c < 3; ++c) if (fabs(x[3 * v + c] - x0[3 * v + c]) > moved) moved = fabs(x[3 * v + c] - x0[3 * v + c]);
+    }
+    printf("    fixed pins moved %.1e; the dragged corner is %.3f from its target (%.3f at the start)\n", moved,
+           sqrt((x[72] - target[0]) * (x[72] - target[0]) + (x[73] - target[1]) * (x[73] - target[1]) + (x[74] - target[2]) * (x[74] - target[2])),
+           sqrt(0.09 + 0.09 + 0.25));
+    CHECK_LE(moved, 100 * TOL);
+    CHECK_LE(sqrt((x[72] - target[0]) * (x[72] - target[0]) + (x[73] - target[1]) * (x[73] - target[1]) + (x[74] - target[2]) * (x[74] - target[2])), 0.8 * sqrt(0.43)); /* it follows (the pins bound how far) */
+    CHECK_EQ_INT(elastori_clear_fixed_pin(s.m, 0), ELASTORI_OK);
+    CHECK(!elastori_is_support(s.m, 0) && !elastori_is_anchor(s.m, 0));
+    scene_free(&s);
+}
+
 static void test_strings(void) {
     int r;
     for (r = ELASTORI_OK; r <= ELASTORI_ERROR_CAPACITY; ++r) CHECK(strcmp(elastori_result_string((elastori_result)r), "unknown result") != 0);
@@ -473,5 +530,6 @@ int main(void) {
     RUN(test_two_models_two_threads);
     RUN(test_strings);
     RUN(test_null_everywhere);
+    RUN(test_fixed_pins_and_rest_from_start);
     return HARNESS_REPORT();
 }

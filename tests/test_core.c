@@ -439,7 +439,8 @@ static void split_model(int split, double fold_deg, double scale, double *energy
     d.crease_stiffness = 1; /* input triangles: interior sides are creases; give them k = 1 */
     if (elastori_model_create(&d, NULL, &m, &err) != ELASTORI_OK) { printf("    %s\n", err.message); CHECK(0); return; }
     /* the rest geometry is the folded one (lengths and heights are the same as flat); the
-       rest angle is 0, so the fold carries a moment */
+       rest angle is set to 0 (by default it would be the folded angle), so the fold carries a moment */
+    for (i = 0; i < elastori_edge_count(m); ++i) elastori_set_rest_angle(m, i, 0);
     *energy = elastori_bending_energy(m);
     rows = elastori_equation_count(m);
     r = (real *)malloc(sizeof(real) * rows);
