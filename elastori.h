@@ -493,7 +493,8 @@ typedef struct elastori_fold {
 ELASTORI_API elastori_result elastori_fold_read(const char *text, size_t len, int frame, const elastori_allocator *alloc,
                                                 elastori_fold *fold, elastori_error *err);
 ELASTORI_API void elastori_fold_free(elastori_fold *fold);
-/* Points desc at the fold's arrays. Edges without edges_elastori:stiffness get crease_stiffness
+/* Points desc at the fold's arrays, keeping desc->solver and desc->max_anchors as the caller set
+   them (zero-initialize desc first). Edges without edges_elastori:stiffness get crease_stiffness
    (creases) or bending_stiffness (F, J and the added diagonals). */
 ELASTORI_API elastori_result elastori_fold_desc(elastori_fold *fold, elastori_real crease_stiffness, elastori_real bending_stiffness,
                                                 elastori_model_desc *desc);
@@ -1368,7 +1369,10 @@ static elastori_result elastori__build(const elastori_model_desc *d, elastori_mo
                             return elastori__fail(err, ELASTORI_ERROR_INVALID_MESH, "model: edge override %d asks a boundary edge to be rigid", ov_kind[e]);
                         if (interior && want != ELASTORI_EDGE_DEFAULT) {
                             if (want == ELASTORI_EDGE_BOUNDARY)
-                                return elastori__fail(err, ELASTORI_ERROR_INVALID_MESH, "model: edge override %d marks an interior edge as boundary", ov_kind[e]);
+                                return elastori__fail(err, ELASTORI_ERROR_INVALID_MESH,
+                                                      "model: edge %d-%d (override %d) is marked boundary (in FOLD: a cut, C) but two faces "
+                                                      "share it; a cut inside the sheet needs its vertices duplicated on one side",
+                                                      d->edge_vertices[2 * ov_kind[e]], d->edge_vertices[2 * ov_kind[e] + 1], ov_kind[e]);
                             k = want;
                         }
                     }
@@ -5374,11 +5378,14 @@ static void elastori__where(const elastori__json *j, int *line, int *col) {
 }
 
 static int elastori__jfail(elastori__json *j, const char *what) {
-    int line, col;
+    int line, col, at_end;
     if (j->failed) return 0;
+    while (j->pos < j->len && (j->s[j->pos] == ' ' || j->s[j->pos] == '\t' || j->s[j->pos] == '\n' || j->s[j->pos] == '\r')) j->pos++;
+    at_end = j->pos >= j->len; /* a truncated file: say so before what was expected */
     elastori__where(j, &line, &col);
     j->failed = ELASTORI_ERROR_INVALID_MESH;
-    elastori__fail(j->err, ELASTORI_ERROR_INVALID_MESH, "fold: %s%s%s at line %d, column %d", j->path, j->path[0] ? ": " : "", what, line, col);
+    elastori__fail(j->err, ELASTORI_ERROR_INVALID_MESH, "fold: %s%s%s%s%s at line %d, column %d", j->path, j->path[0] ? ": " : "",
+                   at_end ? "unexpected end of input (" : "", what, at_end ? ")" : "", line, col);
     return 0;
 }
 
@@ -5408,7 +5415,15 @@ static int elastori__jstring(elastori__json *j, char *buf, size_t cap) {
         if (c == '\\') {
             if (j->pos >= j->len) break;
             c = j->s[j->pos++];
-            if (c == 'u') { if (j->pos + 4 > j->len) break; j->pos += 4; c = '?'; }
+            if (c == 'u') { /* four hex digits; the code point is kept as '?' (no field needs it) */
+                int h;
+                if (j->pos + 4 > j->len) break;
+                for (h = 0; h < 4; ++h) {
+                    char x = j->s[j->pos + (size_t)h];
+                    if (!((x >= '0' && x <= '9') || (x >= 'a' && x <= 'f') || (x >= 'A' && x <= 'F'))) return elastori__jfail(j, "invalid \\u escape (need four hex digits)");
+                }
+                j->pos += 4; c = '?';
+            } else if (!strchr("\"\\/bfnrt", c)) return elastori__jfail(j, "invalid escape in a string");
         }
         if (k + 1 < cap) buf[k++] = c;
     }
@@ -5598,14 +5613,32 @@ static int elastori__read_bools(elastori__json *j, const char *key, elastori__ve
 
 /* Reads one frame object; with nframes, also walks file_frames and reads frame `want` (>= 1)
    into chosen. */
+/* The keys the reader keeps; one of them twice in a frame is refused (JSON leaves duplicates
+   undefined, and which one wins would be a guess). */
+static int elastori__known_key(const char *key) {
+    static const char *const known[] = {"vertices_coords", "edges_vertices", "faces_vertices", "edges_assignment", "edges_foldAngle",
+                                        "vertices_elastori:support", "vertices_elastori:anchor", "edges_elastori:stiffness",
+                                        "edges_elastori:restAngle", "edges_elastori:kind", "frame_unit", "frame_inherit", "frame_parent",
+                                        "file_frames", "edges_foldAngles"};
+    int i;
+    for (i = 0; i < (int)(sizeof known / sizeof known[0]); ++i) if (!strcmp(key, known[i])) return i == 14 ? 4 : i;
+    return -1;
+}
+
 static int elastori__read_frame(elastori__json *j, elastori__frame *f, int want, elastori__frame *chosen, int *nframes) {
+    unsigned seen = 0;
     if (!elastori__expect(j, '{')) return 0;
     if (elastori__peek(j) == '}') { j->pos++; return 1; }
     for (;;) {
         char key[64];
+        int kk;
         j->path[0] = 0;
         if (!elastori__jstring(j, key, sizeof key) || !elastori__expect(j, ':')) return 0;
         elastori__set_path(j, key, -1, -1);
+        if ((kk = elastori__known_key(key)) >= 0) {
+            if (seen & (1u << kk)) return elastori__jfail(j, "duplicate key");
+            seen |= 1u << kk;
+        }
         if (!strcmp(key, "vertices_coords")) { if (!elastori__read_rows(j, key, &f->coords, &f->coords_dim, 2, 3, NULL, 0)) return 0; }
         else if (!strcmp(key, "edges_vertices")) { if (!elastori__read_rows(j, key, &f->edges, NULL, 2, 2, NULL, 1)) return 0; }
         else if (!strcmp(key, "faces_vertices")) { if (!elastori__read_rows(j, key, &f->fverts, &f->fsize, 3, 1 << 20, NULL, 1)) return 0; }
@@ -5755,8 +5788,9 @@ ELASTORI_DEF elastori_result elastori_fold_read(const char *text, size_t len, in
     memset(&rebuilt_size, 0, sizeof rebuilt_size); memset(&rebuilt_verts, 0, sizeof rebuilt_verts);
     rebuilt_size.elem = sizeof(int); rebuilt_verts.elem = sizeof(double);
     j.s = text; j.len = len; j.al = &al; j.err = err;
+    if (len >= 3 && (unsigned char)text[0] == 0xEF && (unsigned char)text[1] == 0xBB && (unsigned char)text[2] == 0xBF) j.pos = 3; /* a UTF-8 byte-order mark */
     if (!elastori__read_frame(&j, &top, frame, &chosen, &nframes)) { res = j.failed ? j.failed : ELASTORI_ERROR_INVALID_MESH; goto fail; }
-    if (elastori__peek(&j) != -1) { elastori__jfail(&j, "text after the top-level object"); res = ELASTORI_ERROR_INVALID_MESH; goto fail; }
+    if (elastori__peek(&j) != -1) { j.path[0] = 0; elastori__jfail(&j, "text after the top-level object"); res = ELASTORI_ERROR_INVALID_MESH; goto fail; }
     if (frame > nframes) { res = elastori__fail(err, ELASTORI_ERROR_INVALID_ARGUMENT, "fold: frame %d requested, the file has frames 0..%d", frame, nframes); goto fail; }
     if (frame >= 1) { chosen_ok = 1; inherit = chosen.has_inherit && chosen.inherit; }
     vc = ELASTORI__PICK(coords); vdim = ELASTORI__PICK(coords_dim); ve = ELASTORI__PICK(edges); vas = ELASTORI__PICK(assign);
@@ -5933,7 +5967,13 @@ ELASTORI_DEF elastori_result elastori_fold_desc(elastori_fold *fold, elastori_re
         if (!fold->edge_has_stiffness[e])
             fold->edge_stiffness[e] = fold->edge_kind[e] == ELASTORI_EDGE_CREASE ? crease_stiffness
                                     : (fold->edge_kind[e] == ELASTORI_EDGE_BENDING || fold->edge_kind[e] == ELASTORI_EDGE_RIGID) ? bending_stiffness : 0;
-    memset(desc, 0, sizeof *desc);
+    {
+        elastori_solver solver = desc->solver; /* the caller's choices that the file does not make */
+        int max_anchors = desc->max_anchors;
+        memset(desc, 0, sizeof *desc);
+        desc->solver = solver;
+        desc->max_anchors = max_anchors;
+    }
     desc->vertex_count = fold->vertex_count; desc->dim = 3; desc->coords = fold->coords;
     desc->face_count = fold->face_count; desc->face_sizes = fold->face_sizes; desc->face_vertices = fold->face_vertices;
     desc->edge_count = fold->edge_count; desc->edge_vertices = fold->edge_vertices; desc->edge_kinds = fold->edge_kind;

@@ -380,7 +380,7 @@ int main(int argc, char **argv) {
     elastori_real *coords = NULL;
     int *sizes = NULL, *fv = NULL;
     elastori_fold fold;
-    elastori_model_desc desc;
+    elastori_model_desc desc = {0};
     elastori_model *m;
     elastori_error err;
     elastori_info info;

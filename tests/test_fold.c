@@ -52,7 +52,7 @@ static int mem_write(void *user, const char *bytes, size_t len) {
 
 static elastori_model *model_from_text(const char *text, size_t len, int frame, elastori_solver solver, elastori_fold *fold,
                                        elastori_error *err) {
-    elastori_model_desc d;
+    elastori_model_desc d = {0};
     elastori_model *m = NULL;
     if (elastori_fold_read(text, len, frame, NULL, fold, err) != ELASTORI_OK) return NULL;
     elastori_fold_desc(fold, 1, 1, &d);
@@ -279,7 +279,7 @@ static void test_bad_input(void) {
     char deep[600];
     int i;
     expect_refused("", "expected '{'");
-    expect_refused("{\"vertices_coords\": [[0,0],[1,0],[0,1]], \"faces_vertices\": [[0,1,", "faces_vertices[0][2]: expected a number");
+    expect_refused("{\"vertices_coords\": [[0,0],[1,0],[0,1]], \"faces_vertices\": [[0,1,", "faces_vertices[0][2]: unexpected end of input (expected a number)");
     expect_refused("{\"vertices_coords\": [[0,0],[1,0],[0,NaN]]}", "vertices_coords[2][1]: expected a number at line 1");
     expect_refused("{\"vertices_coords\": [[0,0],[1,0],[0,1e999]]}", "vertices_coords[2][1]: number out of range");
     expect_refused("{\"vertices_coords\": [[0,0],[1,0],[0,1.]]}", "malformed number");
@@ -294,6 +294,22 @@ static void test_bad_input(void) {
                    "edges_foldAngle[0] = 270");
     expect_refused("{\"vertices_coords\": [[0,0],[1,0],[0,1]], \"faces_vertices\": [[0,1,2]]} trailing", "text after the top-level object");
     expect_refused("{\"faces_vertices\": [[0,1,2]]}", "vertices_coords is missing");
+    /* a truncated file, trailing text (not blamed on the last field), escapes, duplicate keys */
+    expect_refused("{\"vertices_coords\": [[0,0],[1,0],[0,", "unexpected end of input (expected a number)");
+    expect_refused("{\"vertices_coords\": [[0,0],[1,0],[0,1]]", "unexpected end of input (expected '}')");
+    expect_refused("{\"vertices_coords\": [[0,0],[1,0],[0,1]], \"faces_vertices\": [[0,1,2]]}}", "fold: text after the top-level object at line 1");
+    expect_refused("{\"file_creator\": \"a\\u12G4\", \"vertices_coords\": [[0,0],[1,0],[0,1]]}", "invalid \\u escape");
+    expect_refused("{\"file_creator\": \"a\\q\", \"vertices_coords\": [[0,0],[1,0],[0,1]]}", "invalid escape");
+    expect_refused("{\"vertices_coords\": [[0,0],[1,0],[0,1]], \"faces_vertices\": [[0,1,2]], \"vertices_coords\": [[0,0],[2,0],[0,2]]}",
+                   "vertices_coords: duplicate key");
+    {   /* a UTF-8 byte-order mark before the object is accepted; \u escapes that are valid too */
+        const char *bom = "\xEF\xBB\xBF{\"file_creator\": \"\\u00e9l\", \"vertices_coords\": [[0,0],[1,0],[0,1]], \"faces_vertices\": [[0,1,2]]}";
+        elastori_fold f;
+        elastori_error err;
+        CHECK_EQ_INT(elastori_fold_read(bom, strlen(bom), 0, NULL, &f, &err), ELASTORI_OK);
+        CHECK_EQ_INT(f.vertex_count, 3);
+        elastori_fold_free(&f);
+    }
     for (i = 0; i < 200; ++i) deep[i] = '[';
     deep[200] = 0;
     {
@@ -321,12 +337,12 @@ static void test_bad_input(void) {
                           "\"edges_vertices\":[[0,1],[1,2],[2,3],[3,0],[0,2]],\"edges_assignment\":[\"B\",\"B\",\"B\",\"B\",\"C\"]}";
         elastori_fold f;
         elastori_error err;
-        elastori_model_desc d;
+        elastori_model_desc d = {0};
         elastori_model *m = NULL;
         CHECK_EQ_INT(elastori_fold_read(cut, strlen(cut), 0, NULL, &f, &err), ELASTORI_OK);
         elastori_fold_desc(&f, 0, 1, &d);
         CHECK_EQ_INT(elastori_model_create(&d, NULL, &m, &err), ELASTORI_ERROR_INVALID_MESH);
-        CHECK(strstr(err.message, "interior edge as boundary") != NULL);
+        CHECK(strstr(err.message, "edge 0-2 (override 4) is marked boundary (in FOLD: a cut, C)") != NULL);
         elastori_fold_free(&f);
     }
 }

@@ -129,7 +129,7 @@ WEB_EXPORT(web_load_scene) int web_load_scene(int kind, int m, int n) {
 /* A FOLD text (frame 0). Supports and anchors named in the file are applied; creases get
    stiffness 1 when the file gives target angles (so that web_fold_to can drive them), else 0. */
 WEB_EXPORT(web_load_fold) int web_load_fold(const char *text, int len) {
-    elastori_model_desc desc;
+    elastori_model_desc desc = {0};
     elastori_error err;
     int e, any_target = 0, ne;
     web_unload();

@@ -7,7 +7,7 @@
 int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size) {
     elastori_fold fold;
     elastori_error err;
-    elastori_model_desc desc;
+    elastori_model_desc desc = {0};
     elastori_model *m;
     int frame = size ? data[0] % 3 : 0;
     if (elastori_fold_read((const char *)data, size, frame, NULL, &fold, &err) != ELASTORI_OK) return 0;
