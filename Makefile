@@ -60,6 +60,9 @@ $(B)/test_static: tests/static_tu.c tests/static_main.c $(HDR) | $(B)
 	$(CC) $(WARN) $(CFLAGS) -DSTATIC_TU_NAME=static_a -c tests/static_tu.c -o $(B)/static_a.o
 	$(CC) $(WARN) $(CFLAGS) -DSTATIC_TU_NAME=static_b -c tests/static_tu.c -o $(B)/static_b.o
 	$(CC) $(WARN) $(CFLAGS) tests/static_main.c $(B)/static_a.o $(B)/static_b.o -o $@ $(LDLIBS)
+# float and double builds in one C++ program, with link-time one-definition checks
+$(B)/test_cpp_mixed: tests/cpp_mixed_float.cpp tests/cpp_mixed_double.cpp $(HDR) | $(B)
+	$(CXX) $(CXXWARN) $(CFLAGS) -flto -Wodr tests/cpp_mixed_float.cpp tests/cpp_mixed_double.cpp -o $@ $(LDLIBS)
 $(B)/test_cpp: tests/cpp_impl.cpp tests/cpp_use.cpp $(HDR) | $(B)
 	$(CXX) $(CXXWARN) $(CFLAGS) tests/cpp_impl.cpp tests/cpp_use.cpp -o $@ $(LDLIBS)
 $(B)/test_blas: tests/blas_tu.c tests/test_blas.c $(HDR) | $(B)
@@ -72,8 +75,8 @@ RUNS = ./$(B)/test_core ./$(B)/test_core_float ./$(B)/test_api ./$(B)/test_api_f
        "sh tests/test_cli.sh $(B)/elastori $(FOLD_DIR)" ./$(B)/demo_fig5 ./$(B)/host_loop \
        $(foreach f,$(FIGURES),"./$(B)/$(f) --fast $(B)")
 ifeq ($(HAVE_CXX),yes)
-TESTS += $(B)/test_cpp
-RUNS += ./$(B)/test_cpp
+TESTS += $(B)/test_cpp $(B)/test_cpp_mixed
+RUNS += ./$(B)/test_cpp ./$(B)/test_cpp_mixed
 else
 RUNS += "echo 'C++ build: no C++ compiler ($(CXX)), skipped'; echo '0 passed, 0 failed, 1 skipped'"
 endif

@@ -90,6 +90,94 @@
 #ifndef ELASTORI_H
 #define ELASTORI_H
 
+#ifdef ELASTORI_FLOAT
+/* The float build's names: every function, and every type whose layout depends on the real
+   type, is elastorif_ in the object code, so that a float and a double build (one translation
+   unit each) link into one program. Callers write the elastori_ names either way. */
+#define elastori__arena elastorif__arena
+#define elastori__axpy_batch elastorif__axpy_batch
+#define elastori__counts elastorif__counts
+#define elastori__frame elastorif__frame
+#define elastori__half elastorif__half
+#define elastori__hinge elastorif__hinge
+#define elastori__json elastorif__json
+#define elastori__nd_ctx elastorif__nd_ctx
+#define elastori__out elastorif__out
+#define elastori__pattern_ctx elastorif__pattern_ctx
+#define elastori__triplets elastorif__triplets
+#define elastori__vec elastorif__vec
+#define elastori_active_hinge_count elastorif_active_hinge_count
+#define elastori_actuate elastorif_actuate
+#define elastori_bending_energy elastorif_bending_energy
+#define elastori_check_target_closure elastorif_check_target_closure
+#define elastori_clear_anchor elastorif_clear_anchor
+#define elastori_clear_drag elastorif_clear_drag
+#define elastori_clear_drags elastorif_clear_drags
+#define elastori_clear_fixed_pin elastorif_clear_fixed_pin
+#define elastori_closure elastorif_closure
+#define elastori_default_settings elastorif_default_settings
+#define elastori_drag_vector elastorif_drag_vector
+#define elastori_edge_count elastorif_edge_count
+#define elastori_edge_info elastorif_edge_info
+#define elastori_equation_count elastorif_equation_count
+#define elastori_evaluate elastorif_evaluate
+#define elastori_find_edge elastorif_find_edge
+#define elastori_fold elastorif_fold
+#define elastori_fold_apply elastorif_fold_apply
+#define elastori_fold_desc elastorif_fold_desc
+#define elastori_fold_free elastorif_fold_free
+#define elastori_fold_read elastorif_fold_read
+#define elastori_fold_targets elastorif_fold_targets
+#define elastori_get_axial_forces elastorif_get_axial_forces
+#define elastori_get_fold_angles elastorif_get_fold_angles
+#define elastori_get_force_densities elastorif_get_force_densities
+#define elastori_get_positions elastorif_get_positions
+#define elastori_get_reactions elastorif_get_reactions
+#define elastori_get_z elastorif_get_z
+#define elastori_hinge_count elastorif_hinge_count
+#define elastori_info elastorif_info
+#define elastori_is_anchor elastorif_is_anchor
+#define elastori_is_support elastorif_is_support
+#define elastori_jacobian_dense elastorif_jacobian_dense
+#define elastori_jacobian_triplets elastorif_jacobian_triplets
+#define elastori_model elastorif_model
+#define elastori_model_create elastorif_model_create
+#define elastori_model_desc elastorif_model_desc
+#define elastori_model_destroy elastorif_model_destroy
+#define elastori_model_error elastorif_model_error
+#define elastori_model_init elastorif_model_init
+#define elastori_model_memory elastorif_model_memory
+#define elastori_model_size elastorif_model_size
+#define elastori_newton_step elastorif_newton_step
+#define elastori_project elastorif_project
+#define elastori_rank elastorif_rank
+#define elastori_residual elastorif_residual
+#define elastori_result_string elastorif_result_string
+#define elastori_scene_boundary elastorif_scene_boundary
+#define elastori_scene_counts elastorif_scene_counts
+#define elastori_scene_generate elastorif_scene_generate
+#define elastori_scene_params elastorif_scene_params
+#define elastori_set_anchor elastorif_set_anchor
+#define elastori_set_drag elastorif_set_drag
+#define elastori_set_fixed_pin elastorif_set_fixed_pin
+#define elastori_set_positions elastorif_set_positions
+#define elastori_set_rest_angle elastorif_set_rest_angle
+#define elastori_set_stiffness elastorif_set_stiffness
+#define elastori_set_support elastorif_set_support
+#define elastori_set_z elastorif_set_z
+#define elastori_settings elastorif_settings
+#define elastori_solve_min_norm elastorif_solve_min_norm
+#define elastori_stability elastorif_stability
+#define elastori_status_string elastorif_status_string
+#define elastori_step elastorif_step
+#define elastori_triangle_count elastorif_triangle_count
+#define elastori_triangles elastorif_triangles
+#define elastori_unknown_count elastorif_unknown_count
+#define elastori_vertex_count elastorif_vertex_count
+#define elastori_write_fold elastorif_write_fold
+#define elastori_write_obj elastorif_write_obj
+#endif
+
 #if (defined(ELASTORI_NO_STDIO) || defined(ELASTORI_NO_MALLOC)) && !defined(ELASTORI_NO_FOLD)
 #define ELASTORI_NO_FOLD /* FOLD text I/O formats and parses numbers with stdio and strtod */
 #endif
@@ -278,7 +366,7 @@ typedef struct elastori_info {
 
 /* Scene generators (vertex numbering):
    MIURA m x n (a, b, sector_deg, tilt_deg; defaults 1, 1, 60, 30; flat = 1 for tilt 0): vertex (i, j), i = 0..m,
-     j = 0..n, has index j (m + 1) + i and lies at (i S, j L + V [i odd], H [j odd]) (DESIGN.md 5).
+     j = 0..n, has index j (m + 1) + i and lies at (i S, j L + V [i odd], H [j odd]) (docs/DESIGN.md section 9).
      Quads (i,j),(i+1,j),(i+1,j+1),(i,j+1), diagonal (i,j)-(i+1,j+1).
    EGGBOX m x n (pitch 1, height 0.4): vertex (i, j) at (i p, j p, h ((i mod 2) + (j mod 2))),
      numbered and split as MIURA.
@@ -1085,9 +1173,6 @@ static elastori_result elastori__check_desc(const elastori_model_desc *d, elasto
     if (!elastori__finite(d->crease_stiffness) || d->crease_stiffness < 0 || !elastori__finite(d->bending_stiffness) || d->bending_stiffness < 0)
         return elastori__fail(err, ELASTORI_ERROR_INVALID_ARGUMENT, "model: crease/bending stiffness must be finite and >= 0");
     if (!elastori__in_range((int)d->solver, ELASTORI_SOLVER_DENSE, ELASTORI_SOLVER_CG)) return elastori__fail(err, ELASTORI_ERROR_INVALID_ARGUMENT, "model: unknown solver %d", (int)d->solver);
-    for (i = 0; i < d->dim * d->vertex_count; ++i)
-        if (!elastori__finite(d->coords[i]))
-            return elastori__fail(err, ELASTORI_ERROR_NON_FINITE, "model: coords of vertex %d are not finite", i / d->dim);
     c->nt = 0; c->nrigid_max = 0;
     for (f = 0; f < d->face_count; ++f) {
         int k = d->face_sizes ? d->face_sizes[f] : 3, a, b;
@@ -1096,13 +1181,14 @@ static elastori_result elastori__check_desc(const elastori_model_desc *d, elasto
             int v = d->face_vertices[off + a];
             if (v < 0 || v >= d->vertex_count)
                 return elastori__fail(err, ELASTORI_ERROR_INVALID_MESH, "model: face %d corner %d names vertex %d (have %d)", f, a, v, d->vertex_count);
-            for (b = 0; b < a; ++b)
-                if (d->face_vertices[off + b] == v)
-                    return elastori__fail(err, ELASTORI_ERROR_INVALID_MESH, "model: face %d names vertex %d twice", f, v);
+            (void)b; /* repeats further apart are found by the build (elastori__check_corners), in linear time */
+            if (a > 0 && d->face_vertices[off + a - 1] == v)
+                return elastori__fail(err, ELASTORI_ERROR_INVALID_MESH, "model: face %d names vertex %d twice", f, v);
         }
         c->nt += k - 2;
         if (d->diagonal_kind == ELASTORI_EDGE_RIGID) c->nrigid_max += k - 3;
         off += k;
+        if (off > 400000000LL) return elastori__fail(err, ELASTORI_ERROR_INVALID_MESH, "model: the faces have more than 4e8 corners");
         if (c->nt > 100000000LL) return elastori__fail(err, ELASTORI_ERROR_INVALID_MESH, "model: too many triangles");
     }
     for (i = 0; i < d->edge_count; ++i) {
@@ -1117,7 +1203,35 @@ static elastori_result elastori__check_desc(const elastori_model_desc *d, elasto
         if (d->edge_rest_angle && d->edge_rest_angle[i] == d->edge_rest_angle[i] && (!elastori__finite(d->edge_rest_angle[i]) || ELASTORI_FABS(d->edge_rest_angle[i]) > 360))
             return elastori__fail(err, ELASTORI_ERROR_INVALID_ARGUMENT, "model: edge override %d: rest angle must be finite, |angle| <= 360 (NaN: its angle in coords)", i);
     }
+    /* every vertex must be a corner of some face: more vertices than corners cannot be (said
+       before anything is allocated; which vertex, the build says) */
+    if ((long long)d->vertex_count > off)
+        return elastori__fail(err, ELASTORI_ERROR_INVALID_MESH, "model: %d vertices but the faces have %lld corners: some vertices are in no face",
+                              d->vertex_count, off);
+    for (i = 0; i < d->dim * d->vertex_count; ++i)
+        if (!elastori__finite(d->coords[i]))
+            return elastori__fail(err, ELASTORI_ERROR_NON_FINITE, "model: coords of vertex %d are not finite", i / d->dim);
     c->nhalf = 3 * c->nt;
+    return ELASTORI_OK;
+}
+
+/* A vertex named twice by one face, and a vertex in no face, in one pass over the corners
+   with a mark per vertex (scratch of nv ints). */
+static elastori_result elastori__check_corners(const elastori_model_desc *d, int *mark, elastori_error *err) {
+    long long off = 0;
+    int f, a, v;
+    for (v = 0; v < d->vertex_count; ++v) mark[v] = -1;
+    for (f = 0; f < d->face_count; ++f) {
+        int k = d->face_sizes ? d->face_sizes[f] : 3;
+        for (a = 0; a < k; ++a) {
+            v = d->face_vertices[off + a];
+            if (mark[v] == f) return elastori__fail(err, ELASTORI_ERROR_INVALID_MESH, "model: face %d names vertex %d twice", f, v);
+            mark[v] = f;
+        }
+        off += k;
+    }
+    for (v = 0; v < d->vertex_count; ++v)
+        if (mark[v] < 0) return elastori__fail(err, ELASTORI_ERROR_INVALID_MESH, "model: vertex %d is in no face", v);
     return ELASTORI_OK;
 }
 
@@ -1276,6 +1390,47 @@ static int elastori__hinge_has_blocks(const elastori_model *m, int h);
 static elastori_result elastori__sparse_analyse(elastori_model *m, elastori__arena *a);
 
 /* Builds the model into the arena; on failure returns the error and the arena content is junk. */
+/* Edge numbers of the half-edges, bucketed by their lower vertex (positions bucket_start[lo]
+   .. bucket_start[lo + 1]): half-edges with the same hi in a bucket are one edge, numbered in
+   the order of their first half-edge. A stable counting sort by hi, then one by bucket, puts
+   each bucket's half-edges in order of hi; a group's first member (its smallest position) is
+   its representative, and a pass in position order numbers the representatives. Linear in
+   the half-edges but for the bucket look-up (a binary search); scratch: order, tmp (nhalf)
+   and count (nv + 1). */
+static int elastori__bucket_of(const int *bucket_start, int nv, int p) {
+    int lo = 0, hi = nv; /* the last b with bucket_start[b] <= p */
+    while (hi - lo > 1) { int mid = lo + (hi - lo) / 2; if (bucket_start[mid] <= p) lo = mid; else hi = mid; }
+    return lo;
+}
+
+static int elastori__number_edges(const elastori__half *half, const int *bucket_start, int nv, int nhalf, int *order, int *tmp, int *count,
+                                  int *edge_of_half) {
+    int i, q, b, ne = 0;
+    memset(count, 0, ((size_t)nv + 1) * sizeof(int));
+    for (q = 0; q < nhalf; ++q) count[half[q].hi + 1]++;
+    for (i = 0; i < nv; ++i) count[i + 1] += count[i];
+    for (q = 0; q < nhalf; ++q) tmp[count[half[q].hi]++] = q;
+    for (b = 0; b < nv; ++b) count[b] = bucket_start[b];
+    for (i = 0; i < nhalf; ++i) order[count[elastori__bucket_of(bucket_start, nv, tmp[i])]++] = tmp[i];
+    for (b = 0; b < nv; ++b)
+        for (i = bucket_start[b]; i < bucket_start[b + 1]; ++i) {
+            int p = order[i];
+            edge_of_half[p] = i > bucket_start[b] && half[order[i - 1]].hi == half[p].hi ? edge_of_half[order[i - 1]] : p;
+        }
+    for (q = 0; q < nhalf; ++q) edge_of_half[q] = edge_of_half[q] == q ? ne++ : edge_of_half[edge_of_half[q]];
+    return ne;
+}
+
+/* The face that fan triangulation turned into triangle t (for messages). */
+static int elastori__face_of_triangle(const elastori_model_desc *d, int t) {
+    int f, first = 0;
+    for (f = 0; f < d->face_count; ++f) {
+        first += (d->face_sizes ? d->face_sizes[f] : 3) - 2;
+        if (t < first) return f;
+    }
+    return -1;
+}
+
 static elastori_result elastori__build(const elastori_model_desc *d, elastori_model *m, elastori__arena *a,
                                        const elastori__counts *c, elastori_error *err) {
     int nv = d->vertex_count, nt = (int)c->nt, nhalf = (int)c->nhalf, ne, nh, nrigid, t, i, e;
@@ -1292,7 +1447,10 @@ static elastori_result elastori__build(const elastori_model_desc *d, elastori_mo
     {
         int *tri_tmp = (int *)elastori__take_scratch(a, (size_t)3 * (size_t)nt, sizeof(int));
         int *first_edge_half; /* per edge: one half-edge, to recover its triangles */
+        elastori_result corners;
         if (a->overflow) return elastori__fail(err, ELASTORI_ERROR_BUFFER_TOO_SMALL, "model: buffer of %lu bytes is too small", (unsigned long)a->size);
+        corners = elastori__check_corners(d, tri_tmp, err); /* tri_tmp (3 nt >= nv ints) as the marks */
+        if (corners != ELASTORI_OK) return corners;
         elastori__triangulate(d, tri_tmp, side);
         /* bucket half-edges by their lower vertex (counting sort) */
         memset(bucket_start, 0, ((size_t)nv + 2) * sizeof(int));
@@ -1306,16 +1464,16 @@ static elastori_result elastori__build(const elastori_model_desc *d, elastori_mo
             int lo = u < w ? u : w, slot = bucket_start[lo + 1]++;
             half[slot].hi = u < w ? w : u; half[slot].tri = i / 3; half[slot].corner = i % 3; half[slot].is_side = side[i];
         }
-        /* number edges: within a bucket, equal hi means the same edge */
-        ne = 0;
-        for (i = 0; i < nv; ++i) {
-            int s = bucket_start[i], q, r;
-            for (q = s; q < bucket_start[i + 1]; ++q) {
-                edge_of_half[q] = -1;
-                for (r = s; r < q; ++r)
-                    if (half[r].hi == half[q].hi) { edge_of_half[q] = edge_of_half[r]; break; }
-                if (edge_of_half[q] < 0) edge_of_half[q] = ne++;
-            }
+        /* number edges: within a bucket, equal hi means the same edge; numbered in the order of
+           their first half-edge (elastori__number_edges, linear time) */
+        {
+            size_t top_edges = a->top;
+            int *order = (int *)elastori__take_scratch(a, (size_t)nhalf, sizeof(int));
+            int *tmp = (int *)elastori__take_scratch(a, (size_t)nhalf, sizeof(int));
+            int *count = (int *)elastori__take_scratch(a, (size_t)nv + 1, sizeof(int));
+            if (a->overflow) return elastori__fail(err, ELASTORI_ERROR_BUFFER_TOO_SMALL, "model: buffer of %lu bytes is too small", (unsigned long)a->size);
+            ne = elastori__number_edges(half, bucket_start, nv, nhalf, order, tmp, count, edge_of_half);
+            a->top = top_edges;
         }
         /* count triangles per edge, check manifoldness and orientation */
         first_edge_half = (int *)elastori__take_scratch(a, (size_t)ne * 2, sizeof(int));
@@ -1327,6 +1485,10 @@ static elastori_result elastori__build(const elastori_model_desc *d, elastori_mo
             if (first_edge_half[2 * q] < 0) first_edge_half[2 * q] = slot;
             else if (first_edge_half[2 * q + 1] < 0) {
                 int s0 = first_edge_half[2 * q];
+                if (tri_tmp[3 * (s0 / 3) + (s0 % 3 + 2) % 3] == tri_tmp[3 * (slot / 3) + (slot % 3 + 2) % 3])
+                    return elastori__fail(err, ELASTORI_ERROR_INVALID_MESH, "model: faces %d and %d are the same triangle (%d, %d, %d) twice",
+                                          elastori__face_of_triangle(d, s0 / 3), elastori__face_of_triangle(d, slot / 3), tri_tmp[3 * (s0 / 3)],
+                                          tri_tmp[3 * (s0 / 3) + 1], tri_tmp[3 * (s0 / 3) + 2]);
                 if (tri_tmp[s0] == tri_tmp[slot])
                     return elastori__fail(err, ELASTORI_ERROR_INVALID_MESH,
                                           "model: triangles %d and %d have opposite orientation across edge %d-%d",
@@ -1925,10 +2087,15 @@ static int elastori__hinge_in_pattern(const elastori_model *m, int h) {
     return m->solver == ELASTORI_SOLVER_DENSE || m->edge_kind[e] == ELASTORI_EDGE_RIGID || m->edge_k[e] > 0;
 }
 
+/* The neighbour entry of v in u's list (u itself first, then ascending: a binary search), or -1. */
 static int elastori__block_index(const elastori_model *m, int u, int v) {
-    int p;
-    for (p = m->nb_start[u]; p < m->nb_start[u + 1]; ++p) if (m->nb[p] == v) return p;
-    return -1;
+    int lo = m->nb_start[u] + 1, hi = m->nb_start[u + 1];
+    if (v == u) return m->nb_start[u];
+    while (lo < hi) {
+        int mid = lo + (hi - lo) / 2;
+        if (m->nb[mid] < v) lo = mid + 1; else hi = mid;
+    }
+    return lo < m->nb_start[u + 1] && m->nb[lo] == v ? lo : -1;
 }
 
 /* The stored block of the pair {u, v} (its rows are the lower-numbered vertex's). */
@@ -1960,6 +2127,8 @@ static elastori__r elastori__block_entry(const elastori_model *m, int p, int k, 
     int b = m->nb_blk[p];
     return b >= 0 ? m->xblk[9 * b + 3 * k + l] : m->xblk[9 * (-1 - b) + 3 * l + k];
 }
+
+static void elastori__sort_along(int *idx, int cnt, const elastori__r *pos, int axis);
 
 /* Neighbour lists (self included), each entry's stored block, and (dense and sparse) the block
    tables of edges and hinges. Scratch, from the arena's top: vertex incidences, one mark per
@@ -2017,6 +2186,7 @@ static elastori_result elastori__build_blocks(elastori_model *m, elastori__arena
                 } else
                     for (i = 0; i < 4; ++i) if (mark[m->hinge[k].v[i]] != u) { mark[m->hinge[k].v[i]] = u; m->nb[c++] = m->hinge[k].v[i]; }
             }
+            elastori__sort_along(m->nb + m->nb_start[u] + 1, c - m->nb_start[u] - 1, NULL, 0); /* for elastori__block_index */
         }
     }
     m->vedge_start = (int *)elastori__take(a, (size_t)m->nv + 1, sizeof(int));

@@ -511,6 +511,61 @@ static void test_fixed_pins_and_rest_from_start(void) {
     scene_free(&s);
 }
 
+/* Meshes that the loader must refuse with the right words, or take in linear time. */
+static void test_mesh_checks(void) {
+    static real tx[15] = {0, 0, 0, 1, 0, 0, 1, 1, 0, 0, 1, 0, 5, 5, 0};
+    static const int twice_same[6] = {0, 1, 2, 0, 1, 2}, twice_flipped[6] = {0, 1, 2, 0, 2, 1}, two[6] = {0, 1, 2, 0, 2, 3};
+    static const int repeat[5] = {0, 1, 2, 0, 3}, sizes5[1] = {5};
+    elastori_model_desc d = quad_desc();
+    faulty counter = {0, 0, 0, 0};
+    elastori_allocator al;
+    d.vertex_count = 3; /* the unit square's first three corners */
+    d.face_vertices = twice_same;
+    expect_error(&d, ELASTORI_ERROR_INVALID_MESH, "faces 0 and 1 are the same triangle (0, 1, 2) twice");
+    d.face_vertices = twice_flipped;
+    expect_error(&d, ELASTORI_ERROR_INVALID_MESH, "faces 0 and 1 are the same triangle");
+    d.face_vertices = two; d.coords = tx; d.vertex_count = 5; /* vertex 4 is in no face */
+    expect_error(&d, ELASTORI_ERROR_INVALID_MESH, "vertex 4 is in no face");
+    d = quad_desc(); d.vertex_count = 5; d.coords = tx; d.face_count = 1; d.face_sizes = sizes5; d.face_vertices = repeat;
+    expect_error(&d, ELASTORI_ERROR_INVALID_MESH, "face 0 names vertex 0 twice");
+    /* a huge vertex count with one small face is refused before anything is allocated */
+    d = quad_desc(); d.vertex_count = 10000000; d.face_count = 1;
+    al.alloc = faulty_alloc; al.free = faulty_free; al.user = &counter;
+    {
+        elastori_model *m = NULL;
+        elastori_error err;
+        CHECK_EQ_INT(elastori_model_create(&d, &al, &m, &err), ELASTORI_ERROR_INVALID_MESH);
+        CHECK_EQ_INT(counter.calls, 0);
+        CHECK(strstr(err.message, "in no face") != NULL);
+    }
+    /* one polygon of 10^6 corners (matrix-free: the least memory; about 1.1 GB): linear-time checks and edge
+       numbering (they were quadratic in a face's size) */
+    {
+        /* (float: 10^4, since a polygon of 10^6 corners on a unit circle has triangles too thin for float) */
+        int n = sizeof(real) == 4 ? 10000 : 1000000, i, *fv = (int *)malloc(sizeof(int) * (size_t)n), sz = n;
+        real *x = (real *)malloc(sizeof(real) * 3 * (size_t)n);
+        elastori_model *m = NULL;
+        elastori_error err;
+        for (i = 0; i < n; ++i) {
+            x[3 * i] = (real)cos(6.283185307179586 * i / n); x[3 * i + 1] = (real)sin(6.283185307179586 * i / n); x[3 * i + 2] = 0;
+            fv[i] = i;
+        }
+        d = quad_desc(); d.vertex_count = n; d.coords = x; d.face_count = 1; d.face_sizes = &sz; d.face_vertices = fv;
+        d.solver = ELASTORI_SOLVER_CG;
+        CHECK_EQ_INT(elastori_model_create(&d, NULL, &m, &err), ELASTORI_OK);
+        CHECK_EQ_INT(elastori_vertex_count(m), n);
+        CHECK_EQ_INT(elastori_triangle_count(m), n - 2);
+        CHECK_EQ_INT(elastori_edge_count(m), 2 * n - 3);
+        CHECK_EQ_INT(elastori_hinge_count(m), n - 3);
+        elastori_model_destroy(m);
+        fv[n / 2] = 3; /* a corner far from the other 3 */
+        m = NULL;
+        CHECK_EQ_INT(elastori_model_create(&d, NULL, &m, &err), ELASTORI_ERROR_INVALID_MESH);
+        CHECK(strstr(err.message, "face 0 names vertex 3 twice") != NULL);
+        free(fv); free(x);
+    }
+}
+
 static void test_strings(void) {
     int r;
     for (r = ELASTORI_OK; r <= ELASTORI_ERROR_CAPACITY; ++r) CHECK(strcmp(elastori_result_string((elastori_result)r), "unknown result") != 0);
@@ -531,5 +586,6 @@ int main(void) {
     RUN(test_strings);
     RUN(test_null_everywhere);
     RUN(test_fixed_pins_and_rest_from_start);
+    RUN(test_mesh_checks);
     return HARNESS_REPORT();
 }

@@ -182,7 +182,7 @@ static void test_null_space_matches_finite_differences(void) {
     scene_free(&s);
 }
 
-/* --- degree-of-freedom counts (DESIGN.md section 3) -------------------------------------- */
+/* --- degree-of-freedom counts (docs/DESIGN.md section 9) ----------------------------------- */
 
 static int nullity_of(elastori_model *m) {
     int r, nl;
@@ -471,7 +471,7 @@ static void test_splitting_and_scaling_consistency(void) {
     CHECK_NEAR(vnorm(f1, 3) / vnorm(f1 + 3, 3), vnorm(f2, 3) / vnorm(f2 + 3, 3), TOL_REL);
 }
 
-/* --- rigid origami: the Miura fold-angle relation (DESIGN.md section 5) ------------------ */
+/* --- rigid origami: the Miura fold-angle relation (docs/DESIGN.md section 9) --------------- */
 
 static void test_rigid_miura_relation(void) {
     scene s;
