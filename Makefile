@@ -13,7 +13,7 @@ FOLD_DIR ?= $(abspath ../shared/fold)
 HAVE_CXX := $(shell command -v $(CXX) >/dev/null 2>&1 && echo yes)
 HAVE_BLAS := $(shell $(CC) tests/probe_blas.c -o /dev/null -lopenblas 2>/dev/null && echo yes)
 
-.PHONY: all demo examples pictures test check-builds check-embedded bench bench-quick bench-peers bench-precond fuzz web test-web test-interop clean
+.PHONY: all demo examples pictures test check-builds check-embedded bench bench-quick bench-peers bench-precond bench-fold fuzz web test-web test-interop clean
 
 all: $(B)/elastori examples
 
@@ -226,6 +226,13 @@ $(B)/sparse_peer: bench/peers/sparse_peer.c bench/peers/peer_util.h bench/peers/
 # The matrix-free issue's alternatives to the kept factor (incomplete factorizations, algebraic
 # multigrid) on the peers' projection problems: bench/PRECOND.md. See bench/peers/precond_study.py.
 PRECOND_SECONDS ?= 60
+# the README's FOLD table: every file of FOLD_DIR with edges_foldAngle folded from flat to 25/50/75/100 %
+# (one CLI run each; FOLD_TIMEOUT seconds at most per run); the full table in bench/fold/RESULTS.md
+FOLD_TIMEOUT ?= 60
+bench-fold: $(B)/elastori
+	python3 bench/fold/table.py $(B)/elastori $(FOLD_DIR) --timeout $(FOLD_TIMEOUT) > bench/fold/RESULTS.md
+	python3 bench/fold/table.py $(B)/elastori $(FOLD_DIR) --timeout $(FOLD_TIMEOUT) --compact
+
 bench-precond: | $(B)
 	@if [ "$(HAVE_SPQR)" = yes ] && [ "$(HAVE_SCIPY)" = yes ]; then \
 	  $(MAKE) --no-print-directory $(B)/sparse_peer && mkdir -p $(B)/precond && ./$(B)/sparse_peer --problems $(B)/precond > /dev/null && \

@@ -1499,6 +1499,21 @@ static elastori_result elastori__build(const elastori_model_desc *d, elastori_mo
                 return elastori__fail(err, ELASTORI_ERROR_INVALID_MESH, "model: edge %d-%d is shared by more than two triangles (non-manifold)",
                                       tri_tmp[slot], tri_tmp[3 * (slot / 3) + (slot % 3 + 1) % 3]);
         }
+        {
+            /* a vertex where two fans of triangles meet (a bow-tie) has more than two boundary edges */
+            size_t top_bow = a->top;
+            int *nbound = (int *)elastori__take_scratch(a, (size_t)nv, sizeof(int));
+            if (a->overflow) return elastori__fail(err, ELASTORI_ERROR_BUFFER_TOO_SMALL, "model: buffer of %lu bytes is too small", (unsigned long)a->size);
+            memset(nbound, 0, (size_t)nv * sizeof(int));
+            for (e = 0; e < ne; ++e)
+                if (first_edge_half[2 * e + 1] < 0) {
+                    int s0 = first_edge_half[2 * e], u = tri_tmp[s0], w = tri_tmp[3 * (s0 / 3) + (s0 % 3 + 1) % 3];
+                    if (++nbound[u] > 2 || ++nbound[w] > 2)
+                        return elastori__fail(err, ELASTORI_ERROR_INVALID_MESH, "model: vertex %d joins two fans of triangles (a bow-tie: the sheet pinches there)",
+                                              nbound[u] > 2 ? u : w);
+                }
+            a->top = top_bow;
+        }
         nrigid = 0;
         /* the final layout needs counts: copy what we need out of the scratch first */
         {
@@ -4425,7 +4440,16 @@ static int elastori__is_planar(const elastori_model *m) {
    dense storage or the sheet is planar (elastori__is_planar). */
 static int elastori__negative_curvature(elastori_model *m) {
     elastori__r kappa;
-    if (m->solver != ELASTORI_SOLVER_DENSE || !m->CT || elastori__is_planar(m)) return -1;
+    int i;
+    if (m->solver != ELASTORI_SOLVER_DENSE || !m->CT) return -1;
+    /* every spring at rest: E = 0 is the energy's least value, a stable state whatever
+       self-stress the force densities carry (their second-order terms would say otherwise) */
+    for (i = 0; i < m->nactive; ++i) {
+        const elastori__hinge *hg = &m->hinge[m->active[i]];
+        if (ELASTORI_FABS(m->rho[m->active[i]] - m->edge_rest[hg->edge]) > ELASTORI_SQRT(ELASTORI__EPS)) break;
+    }
+    if (i == m->nactive) return 0;
+    if (elastori__is_planar(m)) return -1;
     kappa = elastori__stiffened_hessian(m, m->CT); /* CT is scratch: every solve factors C anew */
     return elastori__negative_pivots(m->CT, 3 * m->nv, 1e3f * ELASTORI__EPS * kappa);
 }

@@ -528,6 +528,12 @@ static void test_mesh_checks(void) {
     expect_error(&d, ELASTORI_ERROR_INVALID_MESH, "vertex 4 is in no face");
     d = quad_desc(); d.vertex_count = 5; d.coords = tx; d.face_count = 1; d.face_sizes = sizes5; d.face_vertices = repeat;
     expect_error(&d, ELASTORI_ERROR_INVALID_MESH, "face 0 names vertex 0 twice");
+    {   /* two triangles that touch at one vertex only: a bow-tie */
+        static real bx[15] = {0, 0, 0, 1, 0, 0, 0, 1, 0, -1, 0, 0, 0, -1, 0};
+        static const int bt[6] = {0, 1, 2, 0, 3, 4};
+        d = quad_desc(); d.vertex_count = 5; d.coords = bx; d.face_vertices = bt;
+        expect_error(&d, ELASTORI_ERROR_INVALID_MESH, "vertex 0 joins two fans of triangles (a bow-tie");
+    }
     /* a huge vertex count with one small face is refused before anything is allocated */
     d = quad_desc(); d.vertex_count = 10000000; d.face_count = 1;
     al.alloc = faulty_alloc; al.free = faulty_free; al.user = &counter;

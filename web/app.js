@@ -220,8 +220,10 @@ function draw() {
 function fmt(v) { return v === 0 ? '0' : Math.abs(v) >= 1e-3 && Math.abs(v) < 1e4 ? v.toFixed(5) : v.toExponential(3); }
 
 function updatePanel() {
-  $('status').textContent = STATUS[lastStatus] || String(lastStatus);
-  $('status').className = 'v ' + (lastStatus === 0 ? 'ok' : 'bad');
+  const kept = lib.web_info(12); // projected / applied drag; ~0: the supports and anchors leave the vertex no freedom
+  const blocked = kept >= 0 && kept < 1e-6;
+  $('status').textContent = (STATUS[lastStatus] || String(lastStatus)) + (blocked ? ` (drag blocked: nullity ${lib.web_info(5)})` : '');
+  $('status').className = 'v ' + (lastStatus === 0 && !blocked ? 'ok' : 'bad');
   $('residual').textContent = lib.web_info(10).toExponential(2);
   $('tolerance').textContent = lib.web_info(11).toExponential(0);
   $('dragmax').textContent = dragMax.toExponential(2);

@@ -233,7 +233,8 @@ WEB_EXPORT(web_fold_to) double web_fold_to(double percent) {
 
 /* Fields of the last frame's elastori_info: 0 status, 1 Newton iterations, 2 factorizations,
    3 refinements, 4 rank, 5 nullity, 6 equilibrium, 7 length, 8 anchor, 9 rigid residual,
-   10 the largest of the four residuals, 11 the tolerance. */
+   10 the largest of the four residuals, 11 the tolerance, 12 the share of the drag the
+   projection kept (drag_projected / drag_applied; 0 with no drag: a blocked drag shows as ~0). */
 WEB_EXPORT(web_info) double web_info(int field) {
     const elastori_info *i = &web.info;
     double r = i->equilibrium_residual;
@@ -253,6 +254,7 @@ WEB_EXPORT(web_info) double web_info(int field) {
     case 9: return i->rigid_residual;
     case 10: return r;
     case 11: return web.settings.tolerance;
+    case 12: return i->drag_applied > 0 ? i->drag_projected / i->drag_applied : -1;
     default: return 0;
     }
 }

@@ -1,7 +1,8 @@
 #!/usr/bin/env python3
 """Folds every FOLD file that has edges_foldAngle from its flat state to 25/50/75/100 % with the
 CLI (one process per run, each from flat) and prints the README's FOLD table as Markdown.
-usage: bench/fold/table.py BUILD/elastori FOLD_DIR [--timeout S] [--percents 25,50,75,100] [--files a,b]"""
+usage: bench/fold/table.py BUILD/elastori FOLD_DIR [--timeout S] [--percents 25,50,75,100] [--files a,b] [--compact]
+--compact: one row per file (the README's form); otherwise one row per file and percent."""
 import json, os, subprocess, sys, time
 
 def main():
@@ -9,12 +10,13 @@ def main():
     if len(args) < 2:
         print(__doc__); return 2
     cli, fold_dir = args[0], args[1]
-    timeout, percents, only = 120.0, [25, 50, 75, 100], None
+    timeout, percents, only, compact = 120.0, [25, 50, 75, 100], None, False
     i = 2
     while i < len(args):
         if args[i] == "--timeout": timeout = float(args[i + 1]); i += 2
         elif args[i] == "--percents": percents = [float(p) for p in args[i + 1].split(",")]; i += 2
         elif args[i] == "--files": only = args[i + 1].split(","); i += 2
+        elif args[i] == "--compact": compact = True; i += 1
         else: print("unknown argument", args[i]); return 2
     if not os.path.isdir(fold_dir):
         print("FOLD table: %s is absent, skipped" % fold_dir); return 0
@@ -24,27 +26,59 @@ def main():
         with open(os.path.join(fold_dir, name)) as f:
             d = json.load(f)
         if "edges_foldAngle" in d or "edges_foldAngles" in d: files.append(name)
-    print("| file | asked % | reached % | worst angle error (deg) | wrong-sign creases | through itself | stable | time (s) | status |")
-    print("|---|---|---|---|---|---|---|---|---|")
+    rows = {}
     for name in files:
+        rows[name] = []
         for p in percents:
             cmd = [cli, "solve", "--fold", os.path.join(fold_dir, name), "--fold-percent", "%g" % p, "--json"]
             t0 = time.monotonic()
+            r = {"asked": p}
             try:
                 out = subprocess.run(cmd, capture_output=True, text=True, timeout=timeout)
-                wall = time.monotonic() - t0
+                r["wall"] = time.monotonic() - t0
                 try:
-                    j = json.loads(out.stdout)
+                    r.update(json.loads(out.stdout))
                 except ValueError:
-                    print("| %s | %g | error: %s |  |  |  |  | %.3g | exit %d |" % (name[:-5], p, out.stderr.strip()[:60], wall, out.returncode)); continue
-                stable = j.get("negative_curvature", None)
-                stable = "unknown" if stable is None or stable < 0 else ("yes" if stable == 0 else "no (%d)" % stable)
-                print("| %s | %g | %.4g | %.3g | %d | %d | %s | %.3g | %s |" % (name[:-5], p, j["fold_percent_reached"], j["worst_angle_error_deg"],
-                      j.get("wrong_sign", -1), j.get("through_itself", -1), stable, wall, j["status"]))
+                    r["error"] = out.stderr.strip()[:60]
             except subprocess.TimeoutExpired:
-                print("| %s | %g | (no answer in %g s) |  |  |  |  | > %g |  |" % (name[:-5], p, timeout, timeout))
+                r["timeout"] = timeout
+            rows[name].append(r)
+            if not compact: print_row(name, r)
             sys.stdout.flush()
+    if compact: print_compact(rows, percents)
     return 0
+
+def stable_word(r):
+    s = r.get("negative_curvature", None)
+    return "?" if s is None or s < 0 else ("yes" if s == 0 else "no")
+
+def print_row(name, r):
+    if not print_row.header:
+        print("| file | asked % | reached % | worst angle error (deg) | wrong-sign creases | through itself | stable | time (s) | status |")
+        print("|---|---|---|---|---|---|---|---|---|")
+        print_row.header = True
+    if "timeout" in r:
+        print("| %s | %g | (no answer in %g s) |  |  |  |  | > %g |  |" % (name[:-5], r["asked"], r["timeout"], r["timeout"]))
+    elif "error" in r:
+        print("| %s | %g | error: %s |  |  |  |  | %.3g |  |" % (name[:-5], r["asked"], r["error"], r["wall"]))
+    else:
+        s = r.get("negative_curvature", -1)
+        s = "unknown" if s < 0 else ("yes" if s == 0 else "no (%d)" % s)
+        print("| %s | %g | %.4g | %.3g | %d | %d | %s | %.3g | %s |" % (name[:-5], r["asked"], r["fold_percent_reached"], r["worst_angle_error_deg"],
+              r.get("wrong_sign", -1), r.get("through_itself", -1), s, r["wall"], r["status"]))
+print_row.header = False
+
+def print_compact(rows, percents):
+    head = " / ".join("%g" % p for p in percents)
+    print("| file | reached %% (asked %s) | worst angle error, deg | wrong side | stable | time, s |" % head)
+    print("|---|---|---|---|---|---|")
+    for name, rs in rows.items():
+        reached = " / ".join("-" if "fold_percent_reached" not in r else "%.3g" % r["fold_percent_reached"] for r in rs)
+        worst = " / ".join("-" if "worst_angle_error_deg" not in r else "%.2g" % r["worst_angle_error_deg"] for r in rs)
+        wrong = max([r.get("wrong_sign", 0) for r in rs] + [0])
+        stable = " / ".join(stable_word(r) for r in rs)
+        times = " / ".join((">%g" % r["timeout"]) if "timeout" in r else "%.2g" % r.get("wall", 0) for r in rs)
+        print("| %s | %s | %s | %d | %s | %s |" % (name[:-5], reached, worst, wrong, stable, times))
 
 if __name__ == "__main__":
     sys.exit(main())
