@@ -61,7 +61,7 @@ $(B)/test_static: tests/static_tu.c tests/static_main.c $(HDR) | $(B)
 	$(CC) $(WARN) $(CFLAGS) -DSTATIC_TU_NAME=static_b -c tests/static_tu.c -o $(B)/static_b.o
 	$(CC) $(WARN) $(CFLAGS) tests/static_main.c $(B)/static_a.o $(B)/static_b.o -o $@ $(LDLIBS)
 # float and double builds in one C++ program, with link-time one-definition checks
-$(B)/test_cpp_mixed: tests/cpp_mixed_float.cpp tests/cpp_mixed_double.cpp $(HDR) | $(B)
+$(B)/test_cpp_mixed: tests/cpp_mixed_float.cpp tests/cpp_mixed_double.cpp tests/cpp_mixed_scene.h $(HDR) | $(B)
 	$(CXX) $(CXXWARN) $(CFLAGS) -flto -Wodr tests/cpp_mixed_float.cpp tests/cpp_mixed_double.cpp -o $@ $(LDLIBS)
 $(B)/test_cpp: tests/cpp_impl.cpp tests/cpp_use.cpp $(HDR) | $(B)
 	$(CXX) $(CXXWARN) $(CFLAGS) tests/cpp_impl.cpp tests/cpp_use.cpp -o $@ $(LDLIBS)

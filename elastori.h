@@ -1339,6 +1339,8 @@ static elastori_result elastori__size_bound(const elastori_model_desc *desc, siz
                      (int)(c.nrigid_max < c.nhalf / 2 ? c.nrigid_max : c.nhalf / 2), elastori__max_anchors(desc), desc->solver);
     elastori__layout_workspace(&tmp, &a);
     scratch = (size_t)(desc->vertex_count + 1) * sizeof(int) * 2 + (size_t)c.nhalf * (sizeof(elastori__half) + sizeof(int)) + 64;
+    /* the edge numbering's sorts (order, tmp, count) and the bow-tie count, while the topology is built */
+    scratch += ((size_t)2 * (size_t)c.nhalf + (size_t)2 * (size_t)desc->vertex_count + 2) * sizeof(int) + 32;
     {
         /* Jacobian blocks: vertex pairs <= V + 2 E + 2 H (edges both ways, wing pairs of hinges) */
         size_t V = (size_t)desc->vertex_count, E = (size_t)c.nhalf, H = (size_t)c.nhalf / 2, R = (size_t)c.nrigid_max;
@@ -2050,6 +2052,18 @@ static void elastori__forces(const elastori_model *m, const elastori__r *z, elas
         for (j = 0; j < 4; ++j)
             for (k = 0; k < 3; ++k) F[3 * hg->v[j] + k] += M * g[3 * j + k];
     }
+}
+
+/* Bending energy sum (k / kref) c (rho - rho0)^2 / 2 at state z (times kref: the caller's units). */
+static elastori__r elastori__energy_at(const elastori_model *m, const elastori__r *z) {
+    elastori__r E = 0;
+    int i;
+    for (i = 0; i < m->nactive; ++i) {
+        const elastori__hinge *h = &m->hinge[m->active[i]];
+        elastori__r d = elastori__fold_angle(z, h->v, m->rho[m->active[i]]) - m->edge_rest[h->edge];
+        E += (m->edge_k[h->edge] / m->kref) * h->c * d * d / 2;
+    }
+    return E;
 }
 
 /* r (elastori__rows entries) at state z. F is scratch of 3 nv. */
@@ -4652,7 +4666,6 @@ static elastori_status elastori__correct(elastori_model *m, const elastori_setti
            will not go away is the rounding floor of a nearly singular C (a flat sheet) */
         if (it >= s->max_newton) return elastori__contradiction(m, incons, 1, info, s) ? ELASTORI_STATUS_INFEASIBLE : ELASTORI_STATUS_BUDGET_SPENT;
         rnorm = elastori__vnorm(m->r, rows);
-        ELASTORI__TRACE(("  correct it %d rnorm %.3e eq %.2e len %.2e\n", it, (double)rnorm, (double)info->equilibrium_residual, (double)info->length_residual));
         info->rank = elastori__factor(m, m->z, s->rank_tolerance);
         if (info->rank == -2) return ELASTORI_STATUS_NON_FINITE;
         info->nullity = info->rank >= 0 ? n - info->rank : -1;
@@ -4856,20 +4869,16 @@ static void elastori__set_rest_fraction(elastori_model *m, const elastori__r *ta
    merit the step must lower; the Hessian block is shifted by delta I (the proximal step of
    min Phi + delta/2 |x - x_k|^2), delta growing tenfold on a rejected step (towards a gradient
    step, which always descends) and shrinking fourfold on a full one, down to 0 (Newton's step,
-   quadratic). kappa then grows a hundredfold a stage, each stage starting from the last one's
-   equilibrium, and the last stage is the exact model (1/kappa = 0), solved by the minimum-norm
-   Newton iteration of the frames from a state O(1/kappa) away from its solution. */
+   quadratic). kappa then grows tenfold a stage, each stage starting from the last one's
+   equilibrium; after each stage from ELASTORI__KAPPA_EXACT on, the exact model (1/kappa = 0) is
+   tried with the frames' minimum-norm Newton iteration from a state O(1/kappa) away from its
+   solution. (A step that Newton on the exact model finishes by itself skips all this.) */
 
 /* Phi = E + sum kappa g^2 / (2 l0) + kappa/2 |anchor and rigid rows|^2 at z, r its residual with
    soft = 1/kappa (internal units; the length rows of r are g / l0 - soft w). */
 static elastori__r elastori__soft_energy(const elastori_model *m, const elastori__r *z, const elastori__r *r) {
     int i, row = 3 * (m->nv - m->nsupports), rows = elastori__rows(m);
-    elastori__r E = 0, bars = 0, rest = 0;
-    for (i = 0; i < m->nactive; ++i) {
-        const elastori__hinge *hg = &m->hinge[m->active[i]];
-        elastori__r d = elastori__fold_angle(z, hg->v, m->rho[m->active[i]]) - m->edge_rest[hg->edge];
-        E += m->scale * (m->edge_k[hg->edge] / m->kref) * hg->c * d * d / 2;
-    }
+    elastori__r E = m->scale * elastori__energy_at(m, z), bars = 0, rest = 0;
     for (i = 0; i < m->ne; ++i) {
         elastori__r gl = r[row + i] + m->soft * z[3 * m->nv + i]; /* g / l0 */
         bars += gl * gl * m->l0[i];
@@ -5217,17 +5226,7 @@ ELASTORI_DEF void elastori_get_fold_angles(const elastori_model *m, elastori_rea
     }
 }
 
-ELASTORI_DEF elastori_real elastori_bending_energy(const elastori_model *m) {
-    elastori__r E = 0;
-    int i;
-    if (!m) return 0;
-    for (i = 0; i < m->nactive; ++i) {
-        const elastori__hinge *h = &m->hinge[m->active[i]];
-        elastori__r d = elastori__fold_angle(m->z, h->v, m->rho[m->active[i]]) - m->edge_rest[h->edge];
-        E += m->edge_k[h->edge] * h->c * d * d / 2;
-    }
-    return E;
-}
+ELASTORI_DEF elastori_real elastori_bending_energy(const elastori_model *m) { return m ? m->kref * elastori__energy_at(m, m->z) : 0; }
 
 ELASTORI_DEF elastori_result elastori_set_positions(elastori_model *m, const elastori_real *xyz) {
     int i;

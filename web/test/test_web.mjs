@@ -156,6 +156,24 @@ async function main() {
     skipped++;
     console.log(`skip: the FOLD part (no ${foldFile || 'FOLD_DIR'})`);
   }
+  // 4. a pattern that is no rigid origami (its targets close at none of its vertices): the
+  // waterbomb tessellation folds from flat to 50 % by energy descent, in exact equilibrium
+  const bombFile = foldDir && path.join(foldDir, 'ethsim_waterbomb.fold');
+  if (bombFile && fs.existsSync(bombFile)) {
+    await page.setInputFiles('#file', bombFile);
+    await page.waitForFunction(() => window.elastoriDemo.vertexCount() === 81, null, { timeout: 20000 });
+    await page.$eval('#percent', (e) => { e.value = '50'; e.dispatchEvent(new Event('input')); });
+    await page.click('#foldbtn');
+    const reached = await shownNumber(page, '#reached');
+    const residual = await shownNumber(page, '#residual'), tolerance = await shownNumber(page, '#tolerance');
+    check('the waterbomb (not rigidly foldable) folds to 50 %', Math.abs(reached - 50) < 1e-9, `reached ${reached} %`);
+    check('in equilibrium: the residual under the tolerance', residual <= tolerance, `residual ${residual}, tolerance ${tolerance}`);
+    const bp = await page.evaluate(() => window.elastoriDemo.positions());
+    check('the waterbomb left its plane', maxAbs(bp.filter((_, i) => i % 3 === 2)) > 0.01);
+  } else {
+    skipped++;
+    console.log(`skip: the non-rigid fold (no ${bombFile || 'FOLD_DIR'})`);
+  }
   check('no script error on the page', errors.length === 0, errors.join('; '));
   await browser.close();
   server.close();
