@@ -1175,13 +1175,13 @@ static elastori_result elastori__check_desc(const elastori_model_desc *d, elasto
     if (!elastori__in_range((int)d->solver, ELASTORI_SOLVER_DENSE, ELASTORI_SOLVER_CG)) return elastori__fail(err, ELASTORI_ERROR_INVALID_ARGUMENT, "model: unknown solver %d", (int)d->solver);
     c->nt = 0; c->nrigid_max = 0;
     for (f = 0; f < d->face_count; ++f) {
-        int k = d->face_sizes ? d->face_sizes[f] : 3, a, b;
+        int k = d->face_sizes ? d->face_sizes[f] : 3, a;
         if (k < 3 || k > 1000000) return elastori__fail(err, ELASTORI_ERROR_INVALID_MESH, "model: face %d has %d corners", f, k);
         for (a = 0; a < k; ++a) {
             int v = d->face_vertices[off + a];
             if (v < 0 || v >= d->vertex_count)
                 return elastori__fail(err, ELASTORI_ERROR_INVALID_MESH, "model: face %d corner %d names vertex %d (have %d)", f, a, v, d->vertex_count);
-            (void)b; /* repeats further apart are found by the build (elastori__check_corners), in linear time */
+            /* (repeats further apart are found by the build, elastori__check_corners, in linear time) */
             if (a > 0 && d->face_vertices[off + a - 1] == v)
                 return elastori__fail(err, ELASTORI_ERROR_INVALID_MESH, "model: face %d names vertex %d twice", f, v);
         }
