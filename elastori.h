@@ -1,4 +1,4 @@
-/* elastori.h - interactive form finding of elastic origami - v0.1.0
+/* elastori.h - interactive form finding of elastic origami - v0.2.0
    Single-file C99 library (libc and libm only; CBLAS optional). MIT licence at the end.
 
    WHAT IT DOES
@@ -27,6 +27,8 @@
 
    CONFIGURATION (define before including the implementation)
      ELASTORI_FLOAT       real type is float (default double). Every public real is elastori_real.
+                          The object code's names are elastorif_: a float and a double build (one
+                          translation unit each) link into one program.
      ELASTORI_STATIC      all functions static (private copy per translation unit).
      ELASTORI_USE_BLAS    the dense back-end's reflector kernels call CBLAS (?gemv, ?ger).
      ELASTORI_SQRT, ELASTORI_FABS, ELASTORI_ATAN2, ELASTORI_SIN, ELASTORI_COS, ELASTORI_TAN, ELASTORI_LOG
@@ -84,6 +86,9 @@
      change, so the sheet follows the drag more closely (paper section 6).
 
    REVISION HISTORY
+     0.2.0  folding from the flat sheet by energy descent; stability counts; fixed pins; rest
+            angles from the start state; locale-independent FOLD output; NULL-safe API; linear
+            mesh checks; float and double in one program.
      0.1.0  model, generators, residual and exact Jacobian; dense, sparse and matrix-free
             back-ends; stepping; folding to targets; FOLD and OBJ I/O.
 */
