@@ -4975,17 +4975,23 @@ static void elastori__release_supports(elastori_model *m, int release) {
     }
 }
 
-/* Newton on the exact model from the current state (with its supports). */
-static elastori_status elastori__correct_exact(elastori_model *m, const elastori_settings *s, elastori_info *info) {
+/* Newton on the exact model from the current state (with its supports); when it neither
+   converges nor overflows, the state it started from is put back. */
+static elastori_status elastori__try_exact(elastori_model *m, const elastori_settings *s, elastori_info *info) {
+    size_t bytes = (size_t)m->n * sizeof(elastori__r);
+    elastori_status st;
+    memcpy(m->z_backup, m->z, bytes);
     m->soft = 0;
     m->sp_valid = 0;
     m->newton_stuck = 0;
-    return elastori__correct(m, s, info);
+    st = elastori__correct(m, s, info);
+    if (st != ELASTORI_STATUS_CONVERGED && st != ELASTORI_STATUS_NON_FINITE) {
+        memcpy(m->z, m->z_backup, bytes);
+        elastori__accept_angles(m);
+    }
+    return st;
 }
 
-/* Equilibrium of the current rest angles. Newton on the exact model first (it converges from
-   a folded state a small step away); when it does not, the stages of stiff bars from the state
-   before it, trying the exact model again after each stage from ELASTORI__KAPPA_EXACT on. */
 static int elastori__is_flat(const elastori_model *m) {
     int i;
     for (i = 0; i < m->nactive + m->nrigid; ++i)
@@ -4993,16 +4999,15 @@ static int elastori__is_flat(const elastori_model *m) {
     return 1;
 }
 
+/* Equilibrium of the current rest angles. Newton on the exact model first (it converges from
+   a folded state a small step away); when it does not, the stages of stiff bars from the state
+   before it, trying the exact model again after each stage from ELASTORI__KAPPA_EXACT on. */
 static elastori_status elastori__descend(elastori_model *m, const elastori_settings *s, elastori_info *info) {
     elastori__r kappa, stage_tol = (elastori__r)1e-2 * ELASTORI_SQRT(s->tolerance);
     elastori_status st = ELASTORI_STATUS_BUDGET_SPENT;
-    size_t bytes = (size_t)m->n * sizeof(elastori__r);
-    memcpy(m->z_backup, m->z, bytes);
     if (!elastori__is_flat(m)) { /* (from a flat sheet it cannot converge) */
-        st = elastori__correct_exact(m, s, info);
+        st = elastori__try_exact(m, s, info);
         if (st == ELASTORI_STATUS_CONVERGED || st == ELASTORI_STATUS_NON_FINITE) return st;
-        memcpy(m->z, m->z_backup, bytes);
-        elastori__accept_angles(m);
     }
     if (stage_tol < s->tolerance) stage_tol = s->tolerance;
     for (kappa = ELASTORI__KAPPA_FIRST; kappa <= ELASTORI__KAPPA_LAST; kappa *= 10) {
@@ -5016,12 +5021,9 @@ static elastori_status elastori__descend(elastori_model *m, const elastori_setti
         ELASTORI__TRACE(("stage kappa %.0e: %s, energy %.6e\n", (double)kappa, elastori_status_string(st), (double)elastori_bending_energy(m)));
         if (st != ELASTORI_STATUS_CONVERGED) break;
         if (kappa >= ELASTORI__KAPPA_EXACT) {
-            memcpy(m->z_backup, m->z, bytes);
-            st = elastori__correct_exact(m, s, info);
+            st = elastori__try_exact(m, s, info);
             ELASTORI__TRACE(("  exact from kappa %.0e: %s\n", (double)kappa, elastori_status_string(st)));
             if (st == ELASTORI_STATUS_CONVERGED || st == ELASTORI_STATUS_NON_FINITE) return st;
-            memcpy(m->z, m->z_backup, bytes);
-            elastori__accept_angles(m);
         }
     }
     return st == ELASTORI_STATUS_CONVERGED ? ELASTORI_STATUS_BUDGET_SPENT : st;
