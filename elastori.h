@@ -102,6 +102,7 @@
 #define elastori__arena elastorif__arena
 #define elastori__axpy_batch elastorif__axpy_batch
 #define elastori__counts elastorif__counts
+#define elastori__flat_start elastorif__flat_start
 #define elastori__frame elastorif__frame
 #define elastori__half elastorif__half
 #define elastori__hinge elastorif__hinge
@@ -281,7 +282,10 @@ typedef struct elastori_allocator {
      edge_rest_angle   NULL: each hinge's angle in coords (the start is at rest); degrees, FOLD
                        sign; an entry NaN: that edge's angle in coords
    max_anchors         16            anchors that may be set at one time
-   solver              DENSE                                                               */
+   solver              DENSE
+   flat_start          0             the dense scratch of folding off a flat sheet (about
+                                     11 V^2 reals, see elastori_actuate): 0 reserves it when the
+                                     coords are planar and V <= 256, 1 always, -1 never          */
 typedef struct elastori_model_desc {
     int vertex_count;
     int dim;
@@ -299,6 +303,7 @@ typedef struct elastori_model_desc {
     const elastori_real *edge_rest_angle;
     int max_anchors;
     elastori_solver solver;
+    int flat_start;
 } elastori_model_desc;
 
 /* Per-frame settings. Zero-initialize (or pass NULL) for the defaults.
@@ -586,7 +591,7 @@ typedef struct elastori_fold {
 ELASTORI_API elastori_result elastori_fold_read(const char *text, size_t len, int frame, const elastori_allocator *alloc,
                                                 elastori_fold *fold, elastori_error *err);
 ELASTORI_API void elastori_fold_free(elastori_fold *fold);
-/* Points desc at the fold's arrays, keeping desc->solver and desc->max_anchors as the caller set
+/* Points desc at the fold's arrays, keeping desc->solver, max_anchors and flat_start as the caller set
    them (zero-initialize desc first). Edges without edges_elastori:stiffness get crease_stiffness
    (creases) or bending_stiffness (F, J and the added diagonals). */
 ELASTORI_API elastori_result elastori_fold_desc(elastori_fold *fold, elastori_real crease_stiffness, elastori_real bending_stiffness,
@@ -915,6 +920,10 @@ struct elastori_model {
     elastori__r prox;                   /* descent: delta added to the Hessian's diagonal in C (0: the true C) */
     elastori__r prox_next;              /* descent: the delta of its next step */
     elastori__r soft;                   /* descent: 1 / kappa of soft bars, length rows g/l0 - soft w (0: exact) */
+    elastori__r *fs;                    /* the second-order start's dense scratch (NULL: not reserved) */
+    int *fs_int;                        /* its integers: edge pivots, free-vertex numbers */
+    int fs_wanted;                      /* reserve it (elastori__flat_start_wanted of the desc) */
+    int fs_prefer;                      /* a fold's last step converged with the equilibrated Newton only */
     /* CG back-end: dual (warm start), Krylov vectors over the rows and the unknowns, row scaling */
     elastori__r *cg_y, *cg_r, *cg_p, *cg_q, *cg_scale, *cg_v, *cg_w, *cg_t; /* cg_scale: 1 / |row of C| */
     int cg_iterations_cap;
@@ -1271,10 +1280,22 @@ static void elastori__layout(elastori_model *m, elastori__arena *a, int nv, int 
     m->solver = (int)solver;
 }
 
+/* The second-order start's scratch (see "Folding off the flat sheet"): the in-plane rigidity
+   matrix R^T (2 V x E, factored in place), the Hessian (V x V), the constraint gradients (at
+   most E x V), two saved states (n each), vectors, and C transposed for its Newton (n x m_max). */
+static size_t elastori__flat_start_reals(int nv, int ne, int n, int m_max) {
+    size_t V = (size_t)nv, E = (size_t)ne, N = (size_t)n, M = (size_t)m_max;
+    return 2 * V * E + V * V + E * V + 12 * V + 12 * E + N * M + 4 * M + 5 * N + 16;
+}
+
 /* The solvers' workspace: vectors over the unknowns and the rows, and each back-end's storage
    (the sparse factor is laid out by its analysis). Not touched while the model is built. */
 static void elastori__layout_workspace(elastori_model *m, elastori__arena *a) {
     int n = m->n, m_max = m->m_max;
+    if (m->fs_wanted) {
+        m->fs = (elastori__r *)elastori__take(a, elastori__flat_start_reals(m->nv, m->ne, n, m_max), sizeof(elastori__r));
+        m->fs_int = (int *)elastori__take(a, (size_t)m->ne + 2 * (size_t)m->nv + (size_t)m_max + 1, sizeof(int));
+    }
     m->z_backup = (elastori__r *)elastori__take(a, (size_t)n, sizeof(elastori__r));
     m->z_keep = (elastori__r *)elastori__take(a, (size_t)n, sizeof(elastori__r));
     m->z_prev = (elastori__r *)elastori__take(a, (size_t)n, sizeof(elastori__r));
@@ -1327,6 +1348,45 @@ typedef struct elastori__half {
 
 static int elastori__max_anchors(const elastori_model_desc *d) { return d->max_anchors > 0 ? d->max_anchors : 16; }
 
+#define ELASTORI__FLAT_START_VERTICES 256 /* flat_start 0: the largest sheet that reserves the start's scratch */
+
+/* flat_start 0: the coords lie in a plane (within 1e-9 of their extent) and V is small enough */
+static int elastori__flat_start_wanted(const elastori_model_desc *d) {
+    const elastori_real *x = d->coords;
+    elastori__r far = 0, off = 0, e1[3], e2[3], nrm[3], ext;
+    int i, k, a = 0, b = 0;
+    if (d->flat_start) return d->flat_start > 0;
+    if (d->vertex_count > ELASTORI__FLAT_START_VERTICES) return 0;
+    if (d->dim == 2) return 1;
+    for (i = 1; i < d->vertex_count; ++i) { /* the farthest vertex from the first, then from their line */
+        elastori__r dd = 0;
+        for (k = 0; k < 3; ++k) dd += (x[3 * i + k] - x[k]) * (x[3 * i + k] - x[k]);
+        if (dd > far) { far = dd; a = i; }
+    }
+    if (far == 0) return 0;
+    for (k = 0; k < 3; ++k) e1[k] = x[3 * a + k] - x[k];
+    for (i = 1; i < d->vertex_count; ++i) {
+        elastori__r u[3], c[3];
+        for (k = 0; k < 3; ++k) u[k] = x[3 * i + k] - x[k];
+        elastori__cross(c, e1, u);
+        if (elastori__dot(c, c) > off) { off = elastori__dot(c, c); b = i; }
+    }
+    if (off == 0) return 0;
+    for (k = 0; k < 3; ++k) e2[k] = x[3 * b + k] - x[k];
+    elastori__cross(nrm, e1, e2);
+    ext = ELASTORI_SQRT(far);
+    {
+        elastori__r nn = elastori__vnorm(nrm, 3);
+        for (k = 0; k < 3; ++k) nrm[k] /= nn;
+    }
+    for (i = 0; i < d->vertex_count; ++i) {
+        elastori__r h = 0;
+        for (k = 0; k < 3; ++k) h += (x[3 * i + k] - x[k]) * nrm[k];
+        if (ELASTORI_FABS(h) > (elastori__r)1e-9 * ext) return 0;
+    }
+    return 1;
+}
+
 static elastori_result elastori__size_bound(const elastori_model_desc *desc, size_t *bytes, elastori_error *err) {
     elastori__counts c;
     elastori_model tmp;
@@ -1338,6 +1398,7 @@ static elastori_result elastori__size_bound(const elastori_model_desc *desc, siz
     if (res != ELASTORI_OK) return res;
     memset(&a, 0, sizeof a);
     memset(&tmp, 0, sizeof tmp);
+    tmp.fs_wanted = elastori__flat_start_wanted(desc);
     (void)elastori__take(&a, 1, sizeof(elastori_model));
     /* edges <= half-edges, interior edges <= half-edges / 2: an upper bound for any mesh */
     elastori__layout(&tmp, &a, desc->vertex_count, (int)c.nhalf, (int)c.nt, (int)(c.nhalf / 2),
@@ -1661,6 +1722,7 @@ static elastori_result elastori__build(const elastori_model_desc *d, elastori_mo
         if (res != ELASTORI_OK)
             return elastori__fail(err, res, "model: the sparse factor would exceed 2^31 entries (the matrix-free back-end needs no factor)");
     }
+    m->fs_wanted = elastori__flat_start_wanted(d);
     elastori__layout_workspace(m, a);
     if (a->overflow) return elastori__fail(err, ELASTORI_ERROR_BUFFER_TOO_SMALL, "model: buffer of %lu bytes is too small", (unsigned long)a->size);
     if (m->cg_y) memset(m->cg_y, 0, (size_t)elastori__full_rows(m) * sizeof(elastori__r));
@@ -2319,7 +2381,7 @@ static void elastori__shift_hessian(elastori_model *m) {
 }
 
 /* Dense C^T (column j = row j of C, leading dimension n) from the blocks. */
-static void elastori__dense_from_blocks(const elastori_model *m, elastori__r *CT) {
+static void elastori__dense_from_blocks(const elastori_model *m, elastori__r *CT, int *row_of) {
     int n = m->n, nrows = elastori__rows(m), u, e, i, k, p, row = 0;
     size_t ld = (size_t)n;
     memset(CT, 0, (size_t)n * (size_t)nrows * sizeof(elastori__r));
@@ -2331,8 +2393,7 @@ static void elastori__dense_from_blocks(const elastori_model *m, elastori__r *CT
         row += 3;
     }
     {
-        int *row_of = m->qr_perm; /* scratch: first equilibrium row of each vertex, or -1 */
-        int r = 0;
+        int r = 0; /* row_of (scratch of nv): first equilibrium row of each vertex, or -1 */
         for (u = 0; u < m->nv; ++u) { row_of[u] = m->support[u] ? -1 : r; if (!m->support[u]) r += 3; }
         for (e = 0; e < m->ne; ++e) {
             int a = m->edge_v[2 * e], b = m->edge_v[2 * e + 1];
@@ -3218,7 +3279,7 @@ static elastori__r elastori__dense_min_norm(elastori_model *m, elastori__r *rhs,
 static int elastori__dense_factor_at(elastori_model *m, const elastori__r *z, elastori__r rank_tol) {
     int rows = elastori__rows(m);
     elastori__jacobian_blocks(m, z);
-    elastori__dense_from_blocks(m, m->CT);
+    elastori__dense_from_blocks(m, m->CT, m->qr_perm);
     if (m->qr_blk_skip > 0) m->qr_blk_skip--;
     else if (m->qr_blk && rows <= m->n && rows >= ELASTORI__QR_BLOCK_MIN) {
         int r = elastori__qr_factor_blocked(m, rows, rank_tol);
@@ -3226,7 +3287,7 @@ static int elastori__dense_factor_at(elastori_model *m, const elastori__r *z, el
         /* near a rank drop the pivoted QR decides, alone for the next few factorizations
            (neighbouring states are as ill-conditioned: a second QR each time would be waste) */
         m->qr_blk_skip = ELASTORI__QR_BLOCK_SKIP;
-        elastori__dense_from_blocks(m, m->CT);
+        elastori__dense_from_blocks(m, m->CT, m->qr_perm);
     }
     return elastori__qr_factor(m, rows, rank_tol);
 }
@@ -4511,9 +4572,39 @@ static int elastori__stuck_far(const elastori_info *info, elastori__r tol) {
     return info->equilibrium_residual > far || info->length_residual > far || info->anchor_residual > far || info->rigid_residual > far;
 }
 
-static int elastori__converged(const elastori_info *info, elastori__r tol) {
-    return info->equilibrium_residual <= tol && info->length_residual <= tol && info->anchor_residual <= tol &&
-           info->rigid_residual <= tol;
+/* The rounding floor of the equilibrium rows (units of elastori_info): 16 eps times the largest
+   sum over a vertex of the magnitudes of its bar and hinge forces. Slivers (a hinge's force
+   grows as 1 / height) can put it above the tolerance. z_trial is its scratch. */
+static elastori__r elastori__force_floor(elastori_model *m) {
+    elastori__r *F = m->z_trial, big = 0;
+    const elastori__r *w = m->z + 3 * m->nv;
+    int e, i, j, u;
+    memset(F, 0, (size_t)m->nv * sizeof(elastori__r));
+    for (e = 0; e < m->ne; ++e) {
+        elastori__r dv[3], f;
+        elastori__sub(dv, m->z + 3 * m->edge_v[2 * e + 1], m->z + 3 * m->edge_v[2 * e]);
+        f = ELASTORI_FABS(w[e]) * elastori__norm3(dv);
+        F[m->edge_v[2 * e]] += f; F[m->edge_v[2 * e + 1]] += f;
+    }
+    for (i = 0; i < m->nactive + m->nrigid; ++i) {
+        int h = i < m->nactive ? m->active[i] : m->rigid[i - m->nactive];
+        const elastori__hinge *hg = &m->hinge[h];
+        elastori__r g[12], M;
+        if (i < m->nactive) M = m->scale * (m->edge_k[hg->edge] / m->kref) * hg->c * (m->rho[h] - m->edge_rest[hg->edge]);
+        else M = m->z[3 * m->nv + m->ne + i - m->nactive];
+        elastori__hinge_derivatives(m->z, hg->v, g, NULL);
+        for (j = 0; j < 4; ++j) F[hg->v[j]] += ELASTORI_FABS(M) * elastori__norm3(g + 3 * j);
+    }
+    for (u = 0; u < m->nv; ++u) if (!m->support[u] && F[u] > big) big = F[u];
+    return 16 * ELASTORI__EPS * big / m->scale;
+}
+
+/* Every residual at most tol; the equilibrium one may instead be at most its rounding floor
+   (checked only when it is within 1e4 tol: a residual far above that is not rounding). */
+static int elastori__converged(elastori_model *m, const elastori_info *info, elastori__r tol) {
+    if (!(info->length_residual <= tol && info->anchor_residual <= tol && info->rigid_residual <= tol)) return 0;
+    if (info->equilibrium_residual <= tol) return 1;
+    return info->equilibrium_residual <= 1e4f * tol && info->equilibrium_residual <= elastori__force_floor(m);
 }
 
 /* ---------------------------------------------------------------------------------------- */
@@ -4588,7 +4679,7 @@ static int elastori__dense_contradiction_holds(elastori_model *m, elastori__r sh
     int rows = elastori__rows(m), j, i;
     size_t ld = (size_t)m->n;
     elastori__jacobian_blocks(m, m->z);
-    elastori__dense_from_blocks(m, m->CT);
+    elastori__dense_from_blocks(m, m->CT, m->qr_perm);
     for (j = 0; j < rows; ++j) {
         elastori__r *col = m->CT + (size_t)j * ld, nrm = elastori__vnorm(col, m->n), sc = nrm > 0 ? 1 / nrm : 1;
         for (i = 0; i < m->n; ++i) col[i] *= sc;
@@ -4665,7 +4756,7 @@ static elastori_status elastori__correct(elastori_model *m, const elastori_setti
         int tries, i;
         if (!elastori__all_finite(m->r, rows)) return ELASTORI_STATUS_NON_FINITE;
         elastori__measure(m, m->r, info);
-        if (elastori__converged(info, s->tolerance)) return ELASTORI_STATUS_CONVERGED;
+        if (elastori__converged(m, info, s->tolerance)) return ELASTORI_STATUS_CONVERGED;
         if (elastori__out_of_time(m)) return ELASTORI_STATUS_BUDGET_SPENT;
         /* contradicting constraints leave a residual far above the tolerance; a tiny one that
            will not go away is the rounding floor of a nearly singular C (a flat sheet) */
@@ -4819,7 +4910,7 @@ ELASTORI_DEF elastori_result elastori_evaluate(elastori_model *m, const elastori
     elastori__residual_at(m, m->z, m->r, m->d0);
     if (!elastori__all_finite(m->r, elastori__rows(m))) { info->status = ELASTORI_STATUS_NON_FINITE; return ELASTORI_OK; }
     elastori__measure(m, m->r, info);
-    info->status = elastori__converged(info, s.tolerance) ? ELASTORI_STATUS_CONVERGED : ELASTORI_STATUS_BUDGET_SPENT;
+    info->status = elastori__converged(m, info, s.tolerance) ? ELASTORI_STATUS_CONVERGED : ELASTORI_STATUS_BUDGET_SPENT;
     return ELASTORI_OK;
 }
 
@@ -4999,16 +5090,643 @@ static int elastori__is_flat(const elastori_model *m) {
     return 1;
 }
 
-/* Equilibrium of the current rest angles. Newton on the exact model first (it converges from
-   a folded state a small step away); when it does not, the stages of stiff bars from the state
-   before it, trying the exact model again after each stage from ELASTORI__KAPPA_EXACT on. */
-static elastori_status elastori__descend(elastori_model *m, const elastori_settings *s, elastori_info *info) {
+/* ---------------------------------------------------------------------------------------- */
+/* Folding off the flat sheet: the second-order start                                        */
+/* ---------------------------------------------------------------------------------------- */
+
+/* At a flat sheet the lengths constrain the out-of-plane motion at second order only: Newton
+   from the flat state has no direction to go, and a first-order guess leaves an error as
+   large as the step. Expanding the equations in the size s of the step (positions p + s y n +
+   s^2 u, u in the plane and n its normal; force densities w0 + O(s); rest angles s theta):
+     in-plane equilibrium, O(1):      R^T w0 = 0          w0 a self-stress of the flat bars
+     out-of-plane equilibrium, O(s):  Omega(w0) y + scale B^T K (B y - theta) = 0
+     lengths, O(s^2):                 R u + q(y) = 0,      q_e = (y_v - y_u)^2 / (2 l0_e)
+   with R the in-plane rigidity matrix (rows d_e / l0_e), B the hinges' angle gradients along
+   n, K their stiffnesses k c / kref and Omega(w) the stress matrix of w. The lengths can be
+   solved for u exactly when N^T q(y) = 0 for a basis N of the self-stresses (null(R^T)), and
+   then the first two lines are the stationarity conditions of
+       f(y) = sum_h K_h (b_h . y - theta_h)^2 / 2   subject to   N^T q(y) = 0,
+   with multipliers lambda and w0 = scale N lambda / l0: the out-of-plane shape that best
+   matches the rest angles among those the bars allow to second order (the mountain and valley
+   signs enter through theta). That problem is small and dense; an augmented Lagrangian solves
+   it from the least-squares fit of the angles. With u from the lengths, the state is O(s^3)
+   from equilibrium, and Newton on the exact model converges from it. y, u and w0 scale with s,
+   so the problem is posed in the rest angles themselves. */
+
+typedef struct elastori__flat_start {
+    int nf, nw, r, nb;        /* free vertices, self-stresses, rank of R, hinges in f and the rigid rows */
+    int *perm, *fidx;         /* R^T's column pivots (edges); per vertex its free number or -1 (held) */
+    int held;                 /* some vertex is held (anchored): no rigid motions to pin */
+    elastori__r nrm[3], e1[3], e2[3];
+    elastori__r *RT;          /* 2 nf x E: R^T, then its QR (T11 and, right of it, X = T11^-1 T12) */
+    elastori__r *H, *hd, *Ld; /* Hessian (upper triangle, row-major), its diagonal; Cholesky L below it, L's diagonal */
+    elastori__r *A;           /* nw x nf: the gradients of N^T q */
+    elastori__r *b;           /* 4 per hinge of nb: the angle gradients along n */
+    elastori__r *y, *g, *dy, *yt, *pin, *t;
+    elastori__r *tau, *lam, *c, *q, *om, *nu, *cr;
+    elastori__r *K, *ktau, *kr, *kd, *kwork; /* its Newton: C^T (n x rows), tau, scaled residual and step, QR work */
+    elastori__r *kdr, *kdc;                  /* the equilibration of the scaled C: rows, columns */
+    int *kperm, *row_of;
+} elastori__flat_start;
+
+/* Householder QR with column pivoting of A (rows x cols, column-major, ld = rows), in place:
+   A P = Q T, the reflectors below T's diagonal, tau, perm the columns of P. Stops at the first
+   |T_kk| <= tol |T_00| and returns that rank. work: rows + cols (BLAS builds). */
+static int elastori__pivoted_qr(elastori__r *A, int rows, int cols, elastori__r tol, elastori__r *tau, int *perm, elastori__r *work) {
+    size_t ld = (size_t)rows;
+    int k, j, i, kmax = rows < cols ? rows : cols;
+    elastori__r t00 = 0;
+    for (j = 0; j < cols; ++j) perm[j] = j;
+    for (k = 0; k < kmax; ++k) {
+        int p = k;
+        elastori__r best = -1, beta;
+        for (j = k; j < cols; ++j) {
+            elastori__r nn = elastori__vnorm(A + (size_t)j * ld + k, rows - k);
+            if (nn > best) { best = nn; p = j; }
+        }
+        if (p != k) {
+            elastori__r *a = A + (size_t)k * ld, *o = A + (size_t)p * ld, tmp;
+            int ti = perm[p]; perm[p] = perm[k]; perm[k] = ti;
+            for (i = 0; i < rows; ++i) { tmp = a[i]; a[i] = o[i]; o[i] = tmp; }
+        }
+        beta = elastori__householder(A + (size_t)k * ld + k, rows - k, 1, &tau[k]);
+        if (k == 0) t00 = ELASTORI_FABS(beta);
+        if (!(ELASTORI_FABS(beta) > tol * t00)) return k;
+        A[(size_t)k * ld + k] = 1;
+        elastori__apply_left(A, ld, k, rows - k, tau[k], A + (size_t)k * ld + k, k + 1, cols, work);
+        A[(size_t)k * ld + k] = beta;
+    }
+    return kmax;
+}
+
+/* x = the least-norm solution of A^T x = b (A: nx x cols, cols >= rank) from its pivoted QR
+   (elastori__pivoted_qr): T11^T t = (P^T b) on the rank's rows, t = 0 below, x = Q t. The
+   rows of A^T x = b beyond the rank are taken as consistent. */
+static void elastori__qr_transpose_solve(const elastori__r *A, int nx, int rank, const elastori__r *tau, const int *perm, const elastori__r *b,
+                                         elastori__r *x) {
+    size_t ld = (size_t)nx;
+    int i, k;
+    for (i = 0; i < rank; ++i) {
+        elastori__r sum = b[perm[i]];
+        for (k = 0; k < i; ++k) sum -= A[(size_t)i * ld + (size_t)k] * x[k];
+        x[i] = sum / A[(size_t)i * ld + (size_t)i];
+    }
+    for (i = rank; i < nx; ++i) x[i] = 0;
+    for (k = rank - 1; k >= 0; --k) {
+        const elastori__r *v = A + (size_t)k * ld + k;
+        elastori__r sum = x[k];
+        for (i = k + 1; i < nx; ++i) sum += v[i - k] * x[i];
+        sum *= tau[k];
+        x[k] -= sum;
+        for (i = k + 1; i < nx; ++i) x[i] -= sum * v[i - k];
+    }
+}
+
+/* The sheet's unit normal (the triangles' area vectors summed) and an in-plane basis. */
+static int elastori__sheet_plane(const elastori_model *m, elastori__r *nrm, elastori__r *e1, elastori__r *e2) {
+    elastori__r ax[3] = {0, 0, 0}, nn;
+    int t, k;
+    nrm[0] = nrm[1] = nrm[2] = 0;
+    for (t = 0; t < m->nt; ++t) {
+        elastori__r u[3], v[3], c[3];
+        const elastori__r *a = m->z + 3 * m->tri[3 * t];
+        elastori__sub(u, m->z + 3 * m->tri[3 * t + 1], a);
+        elastori__sub(v, m->z + 3 * m->tri[3 * t + 2], a);
+        elastori__cross(c, u, v);
+        for (k = 0; k < 3; ++k) nrm[k] += c[k];
+    }
+    nn = elastori__vnorm(nrm, 3);
+    if (!(nn > 0)) return 0;
+    for (k = 0; k < 3; ++k) nrm[k] /= nn;
+    k = ELASTORI_FABS(nrm[0]) <= ELASTORI_FABS(nrm[1]) ? 0 : 1;
+    if (ELASTORI_FABS(nrm[2]) < ELASTORI_FABS(nrm[k])) k = 2;
+    ax[k] = 1; /* the axis least along n */
+    elastori__cross(e1, nrm, ax);
+    nn = elastori__vnorm(e1, 3);
+    for (k = 0; k < 3; ++k) e1[k] /= nn;
+    elastori__cross(e2, nrm, e1);
+    return 1;
+}
+
+/* Lays the scratch out, numbers the free vertices, factors R^T (the self-stresses N =
+   P [-X; I], X = T11^-1 T12 overwriting T12) and takes the angle gradients along n. Returns 0
+   where the start does not apply: a sheet that is not flat, an anchor without a support or a
+   support without an anchor (supports are released while a fold starts). */
+static void elastori__flat_start_layout(const elastori_model *m, elastori__flat_start *fs) {
+    elastori__r *p = m->fs;
+    size_t V = (size_t)m->nv, E = (size_t)m->ne;
+    fs->perm = m->fs_int; fs->fidx = m->fs_int + m->ne;
+    fs->RT = p; p += 2 * V * E;
+    fs->H = p; p += V * V;
+    fs->A = p; p += E * V;
+    p += 2 * (size_t)m->n; /* the saved states (elastori__flat_start_keep) */
+    fs->hd = p; p += V; fs->Ld = p; p += V; fs->y = p; p += V; fs->g = p; p += V; fs->dy = p; p += V; fs->yt = p; p += V;
+    fs->pin = p; p += 3 * V; fs->t = p; p += 2 * V;
+    fs->tau = p; p += E; fs->lam = p; p += E; fs->c = p; p += E; fs->q = p; p += E; fs->om = p; p += E;
+    fs->nu = p; p += E; fs->cr = p; p += E;
+    fs->b = p; p += 4 * E;
+    fs->K = p; p += (size_t)m->n * (size_t)m->m_max;
+    fs->ktau = p; p += (size_t)m->m_max; fs->kr = p; p += (size_t)m->m_max; fs->kd = p; p += (size_t)m->n;
+    fs->kwork = p; p += (size_t)m->n + (size_t)m->m_max;
+    fs->kdr = p; p += (size_t)m->m_max; fs->kdc = p;
+    fs->kperm = m->fs_int + m->ne + m->nv; fs->row_of = fs->kperm + m->m_max;
+}
+
+static int elastori__flat_start_setup(elastori_model *m, elastori__flat_start *fs) {
+    size_t E = (size_t)m->ne, ld;
+    int u, e, i, j, k, nf = 0;
+    for (i = 0; i < m->nh; ++i)
+        if (ELASTORI_FABS(m->rho[i]) > (elastori__r)1e-6) return 0;
+    elastori__flat_start_layout(m, fs);
+    if (!elastori__sheet_plane(m, fs->nrm, fs->e1, fs->e2)) return 0;
+    fs->held = 0;
+    for (u = 0; u < m->nv; ++u) {
+        if ((m->support[u] != 0) != (m->anchor_of[u] >= 0)) return 0;
+        if (m->support[u]) { fs->fidx[u] = -1; fs->held = 1; }
+        else fs->fidx[u] = nf++;
+    }
+    fs->nf = nf;
+    fs->nb = m->nactive + m->nrigid;
+    /* R^T: column e holds d_e / l0 at v and -d_e / l0 at u, in plane coordinates */
+    ld = (size_t)(2 * nf);
+    memset(fs->RT, 0, ld * E * sizeof(elastori__r));
+    for (e = 0; e < m->ne; ++e) {
+        int a = m->edge_v[2 * e], bv = m->edge_v[2 * e + 1];
+        elastori__r d[3], d1, d2;
+        elastori__sub(d, m->z + 3 * bv, m->z + 3 * a);
+        d1 = elastori__dot(d, fs->e1) / m->l0[e]; d2 = elastori__dot(d, fs->e2) / m->l0[e];
+        if (fs->fidx[a] >= 0) { fs->RT[(size_t)e * ld + 2 * (size_t)fs->fidx[a]] = -d1; fs->RT[(size_t)e * ld + 2 * (size_t)fs->fidx[a] + 1] = -d2; }
+        if (fs->fidx[bv] >= 0) { fs->RT[(size_t)e * ld + 2 * (size_t)fs->fidx[bv]] = d1; fs->RT[(size_t)e * ld + 2 * (size_t)fs->fidx[bv] + 1] = d2; }
+    }
+    fs->r = elastori__pivoted_qr(fs->RT, 2 * nf, m->ne, (elastori__r)1e3 * ELASTORI__EPS * (elastori__r)(2 * nf + m->ne), fs->tau, fs->perm, fs->t);
+    fs->nw = m->ne - fs->r;
+    for (j = fs->r; j < m->ne; ++j) { /* X = T11^-1 T12, column by column */
+        elastori__r *x = fs->RT + (size_t)j * ld;
+        for (i = fs->r - 1; i >= 0; --i) {
+            elastori__r sum = x[i];
+            for (k = i + 1; k < fs->r; ++k) sum -= fs->RT[(size_t)k * ld + (size_t)i] * x[k];
+            x[i] = sum / fs->RT[(size_t)i * ld + (size_t)i];
+        }
+    }
+    for (i = 0; i < fs->nb; ++i) {
+        int h = i < m->nactive ? m->active[i] : m->rigid[i - m->nactive];
+        elastori__r gr[12];
+        elastori__hinge_derivatives(m->z, m->hinge[h].v, gr, NULL);
+        for (j = 0; j < 4; ++j) fs->b[4 * i + j] = elastori__dot(gr + 3 * j, fs->nrm);
+    }
+    if (!fs->held) { /* the out-of-plane rigid motions (1, p1, p2), orthonormal over the free vertices */
+        for (u = 0; u < m->nv; ++u) {
+            int f = fs->fidx[u];
+            fs->pin[f] = 1;
+            fs->pin[nf + f] = elastori__dot(m->z + 3 * u, fs->e1);
+            fs->pin[2 * nf + f] = elastori__dot(m->z + 3 * u, fs->e2);
+        }
+        for (k = 0; k < 3; ++k) {
+            elastori__r *pk = fs->pin + (size_t)k * (size_t)nf, nn;
+            for (j = 0; j < k; ++j) {
+                elastori__r dp = elastori__dotn(pk, fs->pin + (size_t)j * (size_t)nf, nf);
+                for (i = 0; i < nf; ++i) pk[i] -= dp * fs->pin[(size_t)j * (size_t)nf + (size_t)i];
+            }
+            nn = elastori__vnorm(pk, nf);
+            for (i = 0; i < nf; ++i) pk[i] = nn > 0 ? pk[i] / nn : 0;
+        }
+    }
+    return nf > 0;
+}
+
+/* om = N v over the edges (N = P [-X; I]) */
+static void elastori__stress_of(const elastori_model *m, const elastori__flat_start *fs, const elastori__r *v, elastori__r *om) {
+    size_t ld = (size_t)(2 * fs->nf);
+    int i, k;
+    for (i = 0; i < fs->r; ++i) {
+        elastori__r sum = 0;
+        for (k = 0; k < fs->nw; ++k) sum -= fs->RT[(size_t)(fs->r + k) * ld + (size_t)i] * v[k];
+        om[fs->perm[i]] = sum;
+    }
+    for (k = 0; k < fs->nw; ++k) om[fs->perm[fs->r + k]] = v[k];
+    (void)m;
+}
+
+/* q(y) over the edges, c = N^T q and the rigid rows cr = b . y - rest; returns f(y) */
+static elastori__r elastori__flat_start_eval(const elastori_model *m, elastori__flat_start *fs, const elastori__r *y) {
+    size_t ld = (size_t)(2 * fs->nf);
+    elastori__r f = 0;
+    int e, i, k, j;
+    for (e = 0; e < m->ne; ++e) {
+        int a = fs->fidx[m->edge_v[2 * e]], bv = fs->fidx[m->edge_v[2 * e + 1]];
+        elastori__r dlt = (bv >= 0 ? y[bv] : 0) - (a >= 0 ? y[a] : 0);
+        fs->q[e] = dlt * dlt / (2 * m->l0[e]);
+    }
+    for (k = 0; k < fs->nw; ++k) {
+        const elastori__r *x = fs->RT + (size_t)(fs->r + k) * ld;
+        elastori__r sum = fs->q[fs->perm[fs->r + k]];
+        for (i = 0; i < fs->r; ++i) sum -= x[i] * fs->q[fs->perm[i]];
+        fs->c[k] = sum;
+    }
+    for (i = 0; i < fs->nb; ++i) {
+        int h = i < m->nactive ? m->active[i] : m->rigid[i - m->nactive];
+        elastori__r by = 0, rest = m->edge_rest[m->hinge[h].edge];
+        for (j = 0; j < 4; ++j) { int f = fs->fidx[m->hinge[h].v[j]]; if (f >= 0) by += fs->b[4 * i + j] * y[f]; }
+        if (i < m->nactive) f += (m->edge_k[m->hinge[h].edge] / m->kref) * m->hinge[h].c * (by - rest) * (by - rest) / 2;
+        else fs->cr[i - m->nactive] = by - rest;
+    }
+    return f;
+}
+
+static elastori__r elastori__flat_start_merit(const elastori_model *m, elastori__flat_start *fs, const elastori__r *y, elastori__r mu) {
+    elastori__r L = elastori__flat_start_eval(m, fs, y);
+    int k;
+    for (k = 0; k < fs->nw; ++k) L += fs->lam[k] * fs->c[k] + mu * fs->c[k] * fs->c[k] / 2;
+    for (k = 0; k < m->nrigid; ++k) L += fs->nu[k] * fs->cr[k] + mu * fs->cr[k] * fs->cr[k] / 2;
+    return L;
+}
+
+/* Gradient g and Hessian H (upper triangle and hd) of the augmented Lagrangian at y (after
+   elastori__flat_start_eval there). */
+static void elastori__flat_start_derivatives(const elastori_model *m, elastori__flat_start *fs, const elastori__r *y, elastori__r mu) {
+    size_t nf = (size_t)fs->nf;
+    int e, i, j, k, a, bv;
+    elastori__r pinw = 0;
+    memset(fs->g, 0, nf * sizeof(elastori__r));
+    memset(fs->H, 0, nf * nf * sizeof(elastori__r));
+    for (i = 0; i < fs->nb; ++i) { /* f, and the rigid rows' penalty */
+        int h = i < m->nactive ? m->active[i] : m->rigid[i - m->nactive];
+        const int *hv = m->hinge[h].v;
+        elastori__r wgt, res;
+        if (i < m->nactive) {
+            elastori__r by = 0;
+            wgt = (m->edge_k[m->hinge[h].edge] / m->kref) * m->hinge[h].c;
+            for (j = 0; j < 4; ++j) { int f = fs->fidx[hv[j]]; if (f >= 0) by += fs->b[4 * i + j] * y[f]; }
+            res = wgt * (by - m->edge_rest[m->hinge[h].edge]);
+        } else {
+            wgt = mu;
+            res = fs->nu[i - m->nactive] + mu * fs->cr[i - m->nactive];
+        }
+        for (j = 0; j < 4; ++j) {
+            int fj = fs->fidx[hv[j]];
+            if (fj < 0) continue;
+            fs->g[fj] += res * fs->b[4 * i + j];
+            for (k = 0; k < 4; ++k) {
+                int fk = fs->fidx[hv[k]];
+                if (fk >= fj) fs->H[(size_t)fj * nf + (size_t)fk] += wgt * fs->b[4 * i + j] * fs->b[4 * i + k];
+            }
+        }
+    }
+    /* the self-stress terms: om = N (lambda + mu c) weights the stress matrix */
+    for (k = 0; k < fs->nw; ++k) fs->t[k] = fs->lam[k] + mu * fs->c[k];
+    elastori__stress_of(m, fs, fs->t, fs->om);
+    for (e = 0; e < m->ne; ++e) {
+        elastori__r dlt, wl = fs->om[e] / m->l0[e];
+        a = fs->fidx[m->edge_v[2 * e]]; bv = fs->fidx[m->edge_v[2 * e + 1]];
+        dlt = (bv >= 0 ? y[bv] : 0) - (a >= 0 ? y[a] : 0);
+        if (a >= 0) { fs->g[a] -= wl * dlt; fs->H[(size_t)a * nf + (size_t)a] += wl; }
+        if (bv >= 0) { fs->g[bv] += wl * dlt; fs->H[(size_t)bv * nf + (size_t)bv] += wl; }
+        if (a >= 0 && bv >= 0) fs->H[(size_t)(a < bv ? a : bv) * nf + (size_t)(a < bv ? bv : a)] -= wl;
+    }
+    /* mu A^T A, A's row k the gradient of c_k: the edge gradients of q combined by N's column k */
+    for (k = 0; k < fs->nw; ++k) {
+        elastori__r *Ak = fs->A + (size_t)k * nf;
+        memset(Ak, 0, nf * sizeof(elastori__r));
+        memset(fs->t, 0, (size_t)fs->nw * sizeof(elastori__r));
+        fs->t[k] = 1;
+        elastori__stress_of(m, fs, fs->t, fs->om); /* N's column k (the gradient's weights) */
+        for (e = 0; e < m->ne; ++e) {
+            elastori__r dlt, wl = fs->om[e] / m->l0[e];
+            if (wl == 0) continue;
+            a = fs->fidx[m->edge_v[2 * e]]; bv = fs->fidx[m->edge_v[2 * e + 1]];
+            dlt = (bv >= 0 ? y[bv] : 0) - (a >= 0 ? y[a] : 0);
+            if (a >= 0) Ak[a] -= wl * dlt;
+            if (bv >= 0) Ak[bv] += wl * dlt;
+        }
+    }
+    for (i = 0; i < fs->nf; ++i)
+        for (j = i; j < fs->nf; ++j) {
+            elastori__r sum = 0;
+            for (k = 0; k < fs->nw; ++k) sum += fs->A[(size_t)k * nf + (size_t)i] * fs->A[(size_t)k * nf + (size_t)j];
+            fs->H[(size_t)i * nf + (size_t)j] += mu * sum;
+        }
+    for (i = 0; i < fs->nf; ++i) if (ELASTORI_FABS(fs->H[(size_t)i * nf + (size_t)i]) > pinw) pinw = ELASTORI_FABS(fs->H[(size_t)i * nf + (size_t)i]);
+    if (!fs->held) /* the rigid motions change nothing: pinned at the Hessian's scale */
+        for (i = 0; i < fs->nf; ++i)
+            for (j = i; j < fs->nf; ++j)
+                for (k = 0; k < 3; ++k) fs->H[(size_t)i * nf + (size_t)j] += pinw * fs->pin[(size_t)k * nf + (size_t)i] * fs->pin[(size_t)k * nf + (size_t)j];
+    for (i = 0; i < fs->nf; ++i) fs->hd[i] = fs->H[(size_t)i * nf + (size_t)i];
+}
+
+/* Cholesky of H + delta I (H's upper triangle, diagonal hd) into the strict lower triangle
+   and Ld, leaving H's upper triangle as it was. Returns 0 if H + delta I is not positive. */
+static int elastori__shifted_cholesky(elastori__flat_start *fs, elastori__r delta) {
+    size_t n = (size_t)fs->nf;
+    int i, j, k;
+    for (j = 0; j < fs->nf; ++j) {
+        elastori__r d = fs->hd[j] + delta;
+        for (k = 0; k < j; ++k) d -= fs->H[(size_t)j * n + (size_t)k] * fs->H[(size_t)j * n + (size_t)k];
+        if (!(d > 0)) return 0;
+        fs->Ld[j] = ELASTORI_SQRT(d);
+        for (i = j + 1; i < fs->nf; ++i) {
+            elastori__r sum = fs->H[(size_t)j * n + (size_t)i];
+            for (k = 0; k < j; ++k) sum -= fs->H[(size_t)i * n + (size_t)k] * fs->H[(size_t)j * n + (size_t)k];
+            fs->H[(size_t)i * n + (size_t)j] = sum / fs->Ld[j];
+        }
+    }
+    return 1;
+}
+
+/* dy = -(L L^T)^-1 g */
+static void elastori__cholesky_step(elastori__flat_start *fs) {
+    size_t n = (size_t)fs->nf;
+    int i, k;
+    for (i = 0; i < fs->nf; ++i) {
+        elastori__r sum = -fs->g[i];
+        for (k = 0; k < i; ++k) sum -= fs->H[(size_t)i * n + (size_t)k] * fs->dy[k];
+        fs->dy[i] = sum / fs->Ld[i];
+    }
+    for (i = fs->nf - 1; i >= 0; --i) {
+        elastori__r sum = fs->dy[i];
+        for (k = i + 1; k < fs->nf; ++k) sum -= fs->H[(size_t)k * n + (size_t)i] * fs->dy[k];
+        fs->dy[i] = sum / fs->Ld[i];
+    }
+}
+
+#define ELASTORI__FLAT_START_OUTER 40 /* multiplier updates of the augmented Lagrangian */
+#define ELASTORI__FLAT_START_INNER 40 /* Newton steps on it per update */
+
+/* Minimizes the augmented Lagrangian for the current multipliers and mu from fs->y. */
+static void elastori__flat_start_inner(const elastori_model *m, elastori__flat_start *fs, elastori__r mu) {
+    int it, i;
+    for (it = 0; it < ELASTORI__FLAT_START_INNER; ++it) {
+        elastori__r delta = 0, L0, slope = 0, step = 1, big = 0, ybig = 0, maxd = 0;
+        elastori__flat_start_eval(m, fs, fs->y);
+        elastori__flat_start_derivatives(m, fs, fs->y, mu);
+        for (i = 0; i < fs->nf; ++i) if (ELASTORI_FABS(fs->hd[i]) > maxd) maxd = ELASTORI_FABS(fs->hd[i]);
+        while (!elastori__shifted_cholesky(fs, delta)) {
+            delta = delta > 0 ? 4 * delta : (elastori__r)1e3 * ELASTORI__EPS * (maxd > 0 ? maxd : 1);
+            if (!(delta < (elastori__r)1e30)) return;
+        }
+        elastori__cholesky_step(fs);
+        for (i = 0; i < fs->nf; ++i) slope += fs->g[i] * fs->dy[i];
+        L0 = elastori__flat_start_merit(m, fs, fs->y, mu);
+        for (;;) { /* Armijo */
+            for (i = 0; i < fs->nf; ++i) fs->yt[i] = fs->y[i] + step * fs->dy[i];
+            if (elastori__flat_start_merit(m, fs, fs->yt, mu) <= L0 + (elastori__r)1e-4 * step * slope) break;
+            step /= 2;
+            if (step < (elastori__r)1e-12) return;
+        }
+        for (i = 0; i < fs->nf; ++i) {
+            fs->y[i] = fs->yt[i];
+            if (ELASTORI_FABS(step * fs->dy[i]) > big) big = ELASTORI_FABS(step * fs->dy[i]);
+            if (ELASTORI_FABS(fs->y[i]) > ybig) ybig = ELASTORI_FABS(fs->y[i]);
+        }
+        if (big <= (elastori__r)1e2 * ELASTORI__EPS * (1 + ybig)) return;
+    }
+}
+
+/* The second-order shape y and its multipliers (see above); returns 0 if it did not converge. */
+static int elastori__flat_start_shape(const elastori_model *m, elastori__flat_start *fs) {
+    elastori__r mu = 0, viol = 0, ybig = 0;
+    int outer, k, i;
+    memset(fs->y, 0, (size_t)fs->nf * sizeof(elastori__r));
+    memset(fs->lam, 0, (size_t)fs->nw * sizeof(elastori__r));
+    memset(fs->nu, 0, (size_t)(m->nrigid > 0 ? m->nrigid : 1) * sizeof(elastori__r));
+    for (outer = 0; outer <= ELASTORI__FLAT_START_OUTER; ++outer) {
+        elastori__flat_start_inner(m, fs, mu);
+        elastori__flat_start_eval(m, fs, fs->y);
+        viol = 0; ybig = 0;
+        for (k = 0; k < fs->nw; ++k) if (ELASTORI_FABS(fs->c[k]) > viol) viol = ELASTORI_FABS(fs->c[k]);
+        for (k = 0; k < m->nrigid; ++k) if (ELASTORI_FABS(fs->cr[k]) > viol) viol = ELASTORI_FABS(fs->cr[k]);
+        for (i = 0; i < fs->nf; ++i) if (ELASTORI_FABS(fs->y[i]) > ybig) ybig = ELASTORI_FABS(fs->y[i]);
+        if (!elastori__finite(viol) || !elastori__finite(ybig)) return 0;
+        ELASTORI__TRACE(("  second-order start: mu %.3g, |N^T q| %.3e, |y| %.3e\n", (double)mu, (double)viol, (double)ybig));
+        if (viol <= (elastori__r)1e2 * ELASTORI__EPS * (1 + ybig * ybig)) {
+            for (k = 0; k < fs->nw; ++k) fs->lam[k] += mu * fs->c[k]; /* the multipliers' last estimate */
+            for (k = 0; k < m->nrigid; ++k) fs->nu[k] += mu * fs->cr[k];
+            return 1;
+        }
+        if (mu == 0) mu = 1 / viol; /* from the angles' least-squares fit */
+        else {
+            for (k = 0; k < fs->nw; ++k) fs->lam[k] += mu * fs->c[k];
+            for (k = 0; k < m->nrigid; ++k) fs->nu[k] += mu * fs->cr[k];
+            mu *= 4;
+        }
+    }
+    return 0;
+}
+
+/* Writes the start into m->z: x + y n + u (u the least-norm solution of R u = -q from R^T's QR),
+   the force densities scale N lambda / l0 and the rigid moments -scale nu. */
+static void elastori__flat_start_state(elastori_model *m, elastori__flat_start *fs) {
+    int e, i, k, u;
+    elastori__flat_start_eval(m, fs, fs->y);
+    for (e = 0; e < m->ne; ++e) fs->q[e] = -fs->q[e];
+    elastori__qr_transpose_solve(fs->RT, 2 * fs->nf, fs->r, fs->tau, fs->perm, fs->q, fs->t); /* R u = -q */
+    for (u = 0; u < m->nv; ++u) {
+        int f = fs->fidx[u];
+        if (f < 0) continue;
+        for (k = 0; k < 3; ++k) m->z[3 * u + k] += fs->y[f] * fs->nrm[k] + fs->t[2 * f] * fs->e1[k] + fs->t[2 * f + 1] * fs->e2[k];
+    }
+    elastori__stress_of(m, fs, fs->lam, fs->om);
+    for (e = 0; e < m->ne; ++e) m->z[3 * m->nv + e] = m->scale * fs->om[e] / m->l0[e];
+    for (i = 0; i < m->nrigid; ++i) m->z[3 * m->nv + m->ne + i] = -m->scale * fs->nu[i];
+    elastori__accept_angles(m);
+    m->sp_valid = 0;
+}
+
+/* Rows of X (row j at X + j stride, cols entries) from the model's frame to the start's: each
+   vertex's equilibrium rows to (e1, e2, n / sc), lengths over sc^2, anchors to (e1 / sc^2,
+   e2 / sc^2, n / sc), rigid rows over sc. */
+static void elastori__flat_start_scale_rows(const elastori_model *m, const elastori__flat_start *fs, elastori__r sc, elastori__r *X, size_t stride, int cols) {
+    int u, i, k, row, e;
+    for (u = 0; u < m->nv + m->nanchors; ++u) {
+        int r0 = u < m->nv ? fs->row_of[u] : 3 * (m->nv - m->nsupports) + m->ne + 3 * (u - m->nv);
+        elastori__r in = u < m->nv ? 1 : 1 / (sc * sc);
+        if (r0 < 0) continue;
+        for (i = 0; i < cols; ++i) {
+            elastori__r v[3];
+            for (k = 0; k < 3; ++k) v[k] = X[(size_t)(r0 + k) * stride + (size_t)i];
+            X[(size_t)r0 * stride + (size_t)i] = elastori__dot(v, fs->e1) * in;
+            X[(size_t)(r0 + 1) * stride + (size_t)i] = elastori__dot(v, fs->e2) * in;
+            X[(size_t)(r0 + 2) * stride + (size_t)i] = elastori__dot(v, fs->nrm) / sc;
+        }
+    }
+    row = 3 * (m->nv - m->nsupports);
+    for (e = 0; e < m->ne; ++e)
+        for (i = 0; i < cols; ++i) X[(size_t)(row + e) * stride + (size_t)i] /= sc * sc;
+    row += m->ne + 3 * m->nanchors;
+    for (k = 0; k < m->nrigid; ++k)
+        for (i = 0; i < cols; ++i) X[(size_t)(row + k) * stride + (size_t)i] /= sc;
+}
+
+/* Ruiz's equilibration of the rows x cols matrix whose row j is at K + j cols: row and
+   column scalings dr, dc (K becomes diag(dr) K diag(dc)) that bring every row's and column's
+   largest entry near 1. A rank decision on K then compares directions, not units: the stiff
+   slivers of a mesh make C's entries span many orders of magnitude. */
+#define ELASTORI__EQUILIBRATION_SWEEPS 10
+static void elastori__equilibrate(elastori__r *K, int cols, int rows, elastori__r *dr, elastori__r *dc) {
+    int sweep, i, j;
+    for (j = 0; j < rows; ++j) dr[j] = 1;
+    for (i = 0; i < cols; ++i) dc[i] = 1;
+    for (sweep = 0; sweep < ELASTORI__EQUILIBRATION_SWEEPS; ++sweep) {
+        for (j = 0; j < rows; ++j) {
+            elastori__r big = 0, f;
+            for (i = 0; i < cols; ++i) if (ELASTORI_FABS(K[(size_t)j * (size_t)cols + (size_t)i]) > big) big = ELASTORI_FABS(K[(size_t)j * (size_t)cols + (size_t)i]);
+            if (!(big > 0)) continue;
+            f = 1 / ELASTORI_SQRT(big);
+            dr[j] *= f;
+            for (i = 0; i < cols; ++i) K[(size_t)j * (size_t)cols + (size_t)i] *= f;
+        }
+        for (i = 0; i < cols; ++i) {
+            elastori__r big = 0, f;
+            for (j = 0; j < rows; ++j) if (ELASTORI_FABS(K[(size_t)j * (size_t)cols + (size_t)i]) > big) big = ELASTORI_FABS(K[(size_t)j * (size_t)cols + (size_t)i]);
+            if (!(big > 0)) continue;
+            f = 1 / ELASTORI_SQRT(big);
+            dc[i] *= f;
+            for (j = 0; j < rows; ++j) K[(size_t)j * (size_t)cols + (size_t)i] *= f;
+        }
+    }
+}
+
+/* |r| of the exact model at z, in the start's row scaling (into fs->kr) */
+static elastori__r elastori__flat_start_residual(elastori_model *m, elastori__flat_start *fs, const elastori__r *z, elastori__r sc) {
+    int rows = elastori__rows(m);
+    int i;
+    elastori__residual_at(m, z, fs->kr, m->d0);
+    elastori__flat_start_scale_rows(m, fs, sc, fs->kr, 1, 1);
+    for (i = 0; i < rows; ++i) fs->kr[i] *= fs->kdr[i];
+    return elastori__vnorm(fs->kr, rows);
+}
+
+/* Newton on the exact model with a dense, equilibrated C (in the start's scratch). From the
+   second-order start, in its scaling: positions in the frame (e1, e2, n), in-plane in units of
+   sc^2 and normal in units of sc (sc the largest rest angle), equilibrium rows' normal part
+   over sc, lengths over sc^2: the orders of the expansion, so that the scaled C tends to the
+   expansion's regular Jacobian as sc -> 0, where C itself has singular values of order sc^2.
+   Then Ruiz's equilibration, so that the rank decision compares directions, not the units of
+   stiff slivers. (sc = 1 with the coordinate axes as the frame: only the equilibration.)
+   Converged as elastori__converged says. */
+static elastori_status elastori__equilibrated_newton(elastori_model *m, elastori__flat_start *fs, elastori__r sc, const elastori_settings *st,
+                                                    elastori_info *info) {
+    int rows = elastori__rows(m), n = m->n, it, u, i, j, k, rank, r = 0, slow = 0;
+    elastori__r rn;
+    for (u = 0; u < m->nv; ++u) { fs->row_of[u] = m->support[u] ? -1 : r; if (!m->support[u]) r += 3; }
+    for (it = 0;; ++it) {
+        elastori__r t = 1, trial = 0;
+        int tries;
+        elastori__residual_at(m, m->z, m->r, m->d0);
+        if (!elastori__all_finite(m->r, rows)) return ELASTORI_STATUS_NON_FINITE;
+        elastori__measure(m, m->r, info);
+        if (elastori__converged(m, info, st->tolerance)) return ELASTORI_STATUS_CONVERGED;
+        if (it >= st->max_newton || slow >= 3) return ELASTORI_STATUS_BUDGET_SPENT;
+        elastori__jacobian_blocks(m, m->z);
+        elastori__dense_from_blocks(m, fs->K, fs->row_of);
+        for (j = 0; j < rows; ++j) /* columns: positions to the start's frame and units */
+            for (u = 0; u < m->nv; ++u) {
+                elastori__r *c = fs->K + (size_t)j * (size_t)n + 3 * (size_t)u, v[3];
+                v[0] = c[0]; v[1] = c[1]; v[2] = c[2];
+                c[0] = elastori__dot(v, fs->e1) * sc * sc; c[1] = elastori__dot(v, fs->e2) * sc * sc; c[2] = elastori__dot(v, fs->nrm) * sc;
+            }
+        elastori__flat_start_scale_rows(m, fs, sc, fs->K, (size_t)n, n);
+        elastori__equilibrate(fs->K, n, rows, fs->kdr, fs->kdc);
+        rn = elastori__flat_start_residual(m, fs, m->z, sc);
+        rank = elastori__pivoted_qr(fs->K, n, rows, st->rank_tolerance, fs->ktau, fs->kperm, fs->kwork);
+        info->rank = rank; info->nullity = n - rank;
+        info->newton_iterations++;
+        m->factor_count++;
+        for (i = 0; i < rows; ++i) fs->kr[i] = -fs->kr[i];
+        elastori__qr_transpose_solve(fs->K, n, rank, fs->ktau, fs->kperm, fs->kr, fs->kd);
+        for (i = 0; i < n; ++i) fs->kd[i] *= fs->kdc[i];
+        for (u = 0; u < m->nv; ++u) { /* back to the model's frame and units */
+            elastori__r a = fs->kd[3 * u] * sc * sc, b = fs->kd[3 * u + 1] * sc * sc, c = fs->kd[3 * u + 2] * sc;
+            for (k = 0; k < 3; ++k) m->dz[3 * u + k] = a * fs->e1[k] + b * fs->e2[k] + c * fs->nrm[k];
+        }
+        for (i = 3 * m->nv; i < n; ++i) m->dz[i] = fs->kd[i];
+        if (!elastori__all_finite(m->dz, n)) return ELASTORI_STATUS_NON_FINITE;
+        for (tries = 0; tries < 12; ++tries, t /= 2) {
+            for (i = 0; i < n; ++i) m->z_trial[i] = m->z[i] + t * m->dz[i];
+            trial = elastori__flat_start_residual(m, fs, m->z_trial, sc);
+            if (trial < rn) break;
+        }
+        ELASTORI__TRACE(("    equilibrated newton %d: |r| %.3e -> %.3e, t %.3g, rank %d\n", it, (double)rn, (double)trial, (double)t, rank));
+        if (!(trial < rn)) return ELASTORI_STATUS_BUDGET_SPENT;
+        slow = trial > (elastori__r)0.5 * rn ? slow + 1 : 0; /* far from a root: this is not Newton's regime */
+        memcpy(m->z, m->z_trial, (size_t)n * sizeof(elastori__r));
+        elastori__accept_angles(m);
+    }
+}
+
+/* The two states a fold off the flat sheet keeps: 0 the flat one, 1 the start's equilibrium. */
+static elastori__r *elastori__flat_start_keep(const elastori_model *m, int which) {
+    size_t V = (size_t)m->nv, E = (size_t)m->ne;
+    return m->fs + 2 * V * E + V * V + E * V + (size_t)which * (size_t)m->n;
+}
+
+/* From the flat state: the second-order start, then Newton on the exact model. On failure the
+   flat state is put back. */
+static elastori_status elastori__second_order_start(elastori_model *m, const elastori_settings *s, elastori_info *info) {
+    elastori__flat_start fs;
+    elastori_status st = ELASTORI_STATUS_BUDGET_SPENT;
+    int ok;
+    memcpy(elastori__flat_start_keep(m, 0), m->z, (size_t)m->n * sizeof(elastori__r));
+    elastori__release_supports(m, 1);
+    ok = elastori__flat_start_setup(m, &fs) && elastori__flat_start_shape(m, &fs);
+    if (ok) elastori__flat_start_state(m, &fs);
+    elastori__release_supports(m, 0);
+    if (ok) {
+        elastori__residual_at(m, m->z, m->r, m->d0);
+        ELASTORI__TRACE(("second-order start: largest residual row %.3e\n", (double)elastori__soft_residual(m, m->r)));
+        elastori__r sc = 0;
+        int i;
+        for (i = 0; i < m->nactive + m->nrigid; ++i) {
+            int h = i < m->nactive ? m->active[i] : m->rigid[i - m->nactive];
+            if (ELASTORI_FABS(m->edge_rest[m->hinge[h].edge]) > sc) sc = ELASTORI_FABS(m->edge_rest[m->hinge[h].edge]);
+        }
+        st = sc > 0 ? elastori__equilibrated_newton(m, &fs, sc, s, info) : ELASTORI_STATUS_BUDGET_SPENT;
+        m->sp_valid = 0;
+    }
+    ELASTORI__TRACE(("second-order start: %s, %s (equilibrium %.3e, lengths %.3e)\n", ok ? "shape found" : "no shape", elastori_status_string(st), (double)info->equilibrium_residual, (double)info->length_residual));
+    if (st != ELASTORI_STATUS_CONVERGED) {
+        memcpy(m->z, elastori__flat_start_keep(m, 0), (size_t)m->n * sizeof(elastori__r));
+        elastori__accept_angles(m);
+        m->sp_valid = 0;
+    }
+    return st;
+}
+
+/* The equilibrated Newton (elastori__equilibrated_newton) in the coordinate axes from the current
+   state; when it neither converges nor overflows, that state is put back. */
+static elastori_status elastori__try_equilibrated(elastori_model *m, const elastori_settings *s, elastori_info *info) {
+    elastori__flat_start fs;
+    elastori_status st;
+    int k;
+    elastori__flat_start_layout(m, &fs);
+    for (k = 0; k < 3; ++k) fs.e1[k] = fs.e2[k] = fs.nrm[k] = 0;
+    fs.e1[0] = fs.e2[1] = fs.nrm[2] = 1;
+    memcpy(m->z_backup, m->z, (size_t)m->n * sizeof(elastori__r));
+    st = elastori__equilibrated_newton(m, &fs, 1, s, info);
+    ELASTORI__TRACE(("  equilibrated: %s\n", elastori_status_string(st)));
+    if (st != ELASTORI_STATUS_CONVERGED && st != ELASTORI_STATUS_NON_FINITE) {
+        memcpy(m->z, m->z_backup, (size_t)m->n * sizeof(elastori__r));
+        elastori__accept_angles(m);
+    }
+    m->sp_valid = 0;
+    return st;
+}
+
+/* Creases turned against their rest angle (a mountain folded as a valley or back). */
+static int elastori__wrong_signs(const elastori_model *m) {
+    int i, count = 0;
+    for (i = 0; i < m->nactive; ++i) {
+        int h = m->active[i];
+        elastori__r rest = m->edge_rest[m->hinge[h].edge];
+        if (m->edge_kind[m->hinge[h].edge] == ELASTORI_EDGE_CREASE && ELASTORI_FABS(rest) > (elastori__r)1e-9 && m->rho[h] * rest < 0) count++;
+    }
+    return count;
+}
+
+/* The stages of stiff bars from the current state, trying the exact model after each stage
+   from ELASTORI__KAPPA_EXACT on: CONVERGED once the exact model has converged. */
+static elastori_status elastori__descend_stages(elastori_model *m, const elastori_settings *s, elastori_info *info) {
     elastori__r kappa, stage_tol = (elastori__r)1e-2 * ELASTORI_SQRT(s->tolerance);
     elastori_status st = ELASTORI_STATUS_BUDGET_SPENT;
-    if (!elastori__is_flat(m)) { /* (from a flat sheet it cannot converge) */
-        st = elastori__try_exact(m, s, info);
-        if (st == ELASTORI_STATUS_CONVERGED || st == ELASTORI_STATUS_NON_FINITE) return st;
-    }
     if (stage_tol < s->tolerance) stage_tol = s->tolerance;
     for (kappa = ELASTORI__KAPPA_FIRST; kappa <= ELASTORI__KAPPA_LAST; kappa *= 10) {
         elastori__release_supports(m, 1);
@@ -5027,6 +5745,50 @@ static elastori_status elastori__descend(elastori_model *m, const elastori_setti
         }
     }
     return st == ELASTORI_STATUS_CONVERGED ? ELASTORI_STATUS_BUDGET_SPENT : st;
+}
+
+/* Equilibrium of the current rest angles. From a folded state, Newton on the exact model first
+   (it converges from a state a small step away). From the flat sheet, the second-order start
+   (when its scratch is reserved): kept if every crease turns the way its rest angle asks.
+   Otherwise the stages of stiff bars, from the state before; of the two equilibria the one
+   with fewer creases on the wrong side is kept. */
+static elastori_status elastori__descend(elastori_model *m, const elastori_settings *s, elastori_info *info) {
+    elastori_status st;
+    int start_wrong = -1; /* creases on the wrong side at the second-order start's equilibrium; -1: none */
+    if (!elastori__is_flat(m)) {
+        /* the back-end's Newton first, unless the last step needed the equilibrated one */
+        if (m->fs && m->fs_prefer) {
+            st = elastori__try_equilibrated(m, s, info);
+            if (st == ELASTORI_STATUS_CONVERGED || st == ELASTORI_STATUS_NON_FINITE) return st;
+        }
+        st = elastori__try_exact(m, s, info);
+        if (st == ELASTORI_STATUS_CONVERGED || st == ELASTORI_STATUS_NON_FINITE) { m->fs_prefer = 0; return st; }
+        if (m->fs && !m->fs_prefer) {
+            st = elastori__try_equilibrated(m, s, info);
+            m->fs_prefer = st == ELASTORI_STATUS_CONVERGED;
+            if (st == ELASTORI_STATUS_CONVERGED || st == ELASTORI_STATUS_NON_FINITE) return st;
+        }
+    } else if (m->fs) {
+        st = elastori__second_order_start(m, s, info);
+        if (st == ELASTORI_STATUS_CONVERGED) {
+            start_wrong = elastori__wrong_signs(m);
+            if (start_wrong == 0) return st;
+            memcpy(elastori__flat_start_keep(m, 1), m->z, (size_t)m->n * sizeof(elastori__r));
+            memcpy(m->z, elastori__flat_start_keep(m, 0), (size_t)m->n * sizeof(elastori__r));
+            elastori__accept_angles(m);
+            m->sp_valid = 0;
+        }
+    }
+    st = elastori__descend_stages(m, s, info);
+    if (start_wrong >= 0 && (st != ELASTORI_STATUS_CONVERGED || elastori__wrong_signs(m) > start_wrong)) {
+        memcpy(m->z, elastori__flat_start_keep(m, 1), (size_t)m->n * sizeof(elastori__r));
+        elastori__accept_angles(m);
+        m->sp_valid = 0;
+        elastori__residual_at(m, m->z, m->r, m->d0);
+        elastori__measure(m, m->r, info);
+        st = ELASTORI_STATUS_CONVERGED;
+    }
+    return st;
 }
 
 /* The largest change of a hinge's angle from state z_from to the current one (radians). A
@@ -5074,6 +5836,7 @@ ELASTORI_DEF elastori_result elastori_actuate(elastori_model *m, const elastori_
     if (reached_percent) *reached_percent = p;
     memcpy(m->z_keep, m->z, (size_t)m->n * sizeof(elastori__r));
     m->prox_next = ELASTORI__PROX_START * m->scale;
+    m->fs_prefer = 0;
     info->status = ELASTORI_STATUS_CONVERGED;
     while ((to_percent - p) * dir > 0) {
         elastori__r next = p + dir * step;
@@ -5273,7 +6036,7 @@ ELASTORI_DEF elastori_result elastori_jacobian_dense(elastori_model *m, const el
         return elastori__model_fail(m, ELASTORI_ERROR_INVALID_ARGUMENT, "jacobian_dense: needs the dense back-end's storage");
     rows = elastori__rows(m);
     elastori__jacobian_blocks(m, z ? z : m->z);
-    elastori__dense_from_blocks(m, m->CT);
+    elastori__dense_from_blocks(m, m->CT, m->qr_perm);
     for (j = 0; j < rows; ++j)
         for (i = 0; i < m->n; ++i) C[(size_t)i * (size_t)rows + (size_t)j] = m->CT[(size_t)j * (size_t)m->n + (size_t)i];
     return ELASTORI_OK;
@@ -6169,10 +6932,11 @@ ELASTORI_DEF elastori_result elastori_fold_desc(elastori_fold *fold, elastori_re
                                     : (fold->edge_kind[e] == ELASTORI_EDGE_BENDING || fold->edge_kind[e] == ELASTORI_EDGE_RIGID) ? bending_stiffness : 0;
     {
         elastori_solver solver = desc->solver; /* the caller's choices that the file does not make */
-        int max_anchors = desc->max_anchors;
+        int max_anchors = desc->max_anchors, flat_start = desc->flat_start;
         memset(desc, 0, sizeof *desc);
         desc->solver = solver;
         desc->max_anchors = max_anchors;
+        desc->flat_start = flat_start;
     }
     desc->vertex_count = fold->vertex_count; desc->dim = 3; desc->coords = fold->coords;
     desc->face_count = fold->face_count; desc->face_sizes = fold->face_sizes; desc->face_vertices = fold->face_vertices;

@@ -610,7 +610,7 @@ static void test_dense_blocked_qr(void) {
     for (i = 0; i < n; ++i) d0[i] = (elastori__r)rnd();
     elastori__jacobian_blocks(m, m->z);
     for (k = 0; k < 2; ++k) {
-        elastori__dense_from_blocks(m, m->CT);
+        elastori__dense_from_blocks(m, m->CT, m->qr_perm);
         rank[k] = k ? elastori__qr_factor(m, rows, tol) : elastori__qr_factor_blocked(m, rows, tol);
         memcpy(b, rhs, sizeof *b * (size_t)rows);
         elastori__dense_min_norm(m, b, x[k]);
@@ -633,7 +633,7 @@ static void test_dense_blocked_qr(void) {
         for (k = 0; k < 3; ++k) {
             elastori__r *panels = m->qr_blk;
             if (k == 2) m->qr_blk = NULL;
-            elastori__dense_from_blocks(m, m->CT);
+            elastori__dense_from_blocks(m, m->CT, m->qr_perm);
             memcpy(m->CT + (size_t)dep * (size_t)n, m->CT, sizeof(elastori__r) * (size_t)n);
             rank[k] = k ? elastori__qr_factor(m, rows, tol_rank) : elastori__qr_factor_blocked(m, rows, tol_rank);
             memcpy(b, rhs, sizeof *b * (size_t)rows);
@@ -661,15 +661,15 @@ static void test_dense_blocked_qr(void) {
     {
         elastori__r *last = m->CT + (size_t)(rows - 1) * (size_t)n, dist, cmax = 0, sc = 1;
         double ex = 0;
-        elastori__dense_from_blocks(m, m->CT);
+        elastori__dense_from_blocks(m, m->CT, m->qr_perm);
         for (i = 0; i < n; ++i) { elastori__r t = last[i]; last[i] = m->CT[(size_t)5 * (size_t)n + (size_t)i]; m->CT[(size_t)5 * (size_t)n + (size_t)i] = t; }
         CHECK_EQ_INT(elastori__qr_factor(m, rows, 0), rows);
         dist = (elastori__r)fabs((double)last[rows - 1]);
-        elastori__dense_from_blocks(m, m->CT);
+        elastori__dense_from_blocks(m, m->CT, m->qr_perm);
         for (k = 0; k < rows; ++k) { elastori__r c = (elastori__r)vnorm(m->CT + (size_t)k * (size_t)n, n); if (c > cmax) cmax = c; }
         sc = 3 * tol * cmax / dist;
         for (k = 0; k < 2; ++k) {
-            elastori__dense_from_blocks(m, m->CT);
+            elastori__dense_from_blocks(m, m->CT, m->qr_perm);
             for (i = 0; i < n; ++i) m->CT[(size_t)5 * (size_t)n + (size_t)i] *= sc;
             rank[k] = k ? elastori__qr_factor(m, rows, tol) : elastori__qr_factor_blocked(m, rows, tol);
             memcpy(b, rhs, sizeof *b * (size_t)rows);
@@ -780,6 +780,113 @@ static void test_inertia_counts(void) {
     CHECK_EQ_INT(bad, 0);
 }
 
+/* The second-order start of a fold off the flat sheet (docs/DESIGN.md, folding): a flat Miura
+   3x3 (16 vertices, 4 interior) with random rest angles, once with bending and once with rigid
+   diagonals. The self-stresses of the flat bars number the interior vertices (E - (2V - 3)); the
+   augmented Lagrangian's gradient and Hessian match central differences of its value; at the
+   shape it finds the constraints hold and the Lagrangian is stationary; and the start is a
+   second-order one: the largest residual row of the state it builds shrinks about fourfold
+   when the rest angles halve, where the flat sheet's own shrinks twofold. */
+static void rigid_diagonals(elastori_model_desc *d, void *ctx) { (void)ctx; d->diagonal_kind = ELASTORI_EDGE_RIGID; }
+
+static double flat_start_residual(elastori_model *m, const real *theta, double s, int predict) {
+    elastori__flat_start fs;
+    int e, rows;
+    double big = 0;
+    for (e = 0; e < m->ne; ++e) m->edge_rest[e] = (elastori__r)(s * theta[e]);
+    memset(m->z + 3 * m->nv, 0, (size_t)(m->n - 3 * m->nv) * sizeof(elastori__r));
+    if (predict) {
+        CHECK(elastori__flat_start_setup(m, &fs) && elastori__flat_start_shape(m, &fs));
+        elastori__flat_start_state(m, &fs);
+    }
+    rows = elastori__rows(m);
+    elastori__residual_at(m, m->z, m->r, m->d0);
+    for (e = 0; e < rows; ++e) if (fabs((double)m->r[e]) > big) big = fabs((double)m->r[e]);
+    return big;
+}
+
+static void test_flat_start(void) {
+    int pass;
+    for (pass = 0; pass < 2; ++pass) {
+        scene sc;
+        elastori_scene_params p = scene_params(ELASTORI_SCENE_MIURA, 3, 3);
+        elastori__flat_start fs;
+        elastori_model *m;
+        static real theta[256], z0[1024];
+        static double g0[64], H0[64 * 64];
+        double gerr = 0, herr = 0, gbig = 0, hbig = 0, h = sizeof(real) == 4 ? 3e-3 : 1e-6, mu = 3, stat = 0, viol = 0, r1, r2, f1, f2;
+        int e, i, j, k, nf, interior = 4;
+        p.flat = 1;
+        CHECK(scene_make(&sc, &p, pass ? rigid_diagonals : NULL, NULL));
+        m = sc.m;
+        CHECK(m->fs != NULL);
+        for (e = 0; e < m->ne; ++e) {
+            if (m->edge_kind[e] == ELASTORI_EDGE_CREASE) elastori_set_stiffness(m, e, 1);
+            theta[e] = m->edge_kind[e] == ELASTORI_EDGE_BOUNDARY ? 0 : (real)(0.6 * (rnd() - 0.5));
+            if (m->edge_kind[e] == ELASTORI_EDGE_RIGID) theta[e] = 0;
+            m->edge_rest[e] = theta[e];
+        }
+        memcpy(z0, m->z, sizeof(real) * (size_t)m->n);
+        CHECK(elastori__flat_start_setup(m, &fs));
+        CHECK_EQ_INT(fs.nw, m->ne - (2 * m->nv - 3));
+        CHECK_EQ_INT(fs.nw, interior);
+        nf = fs.nf;
+        fs.held = 1; /* no pin of the rigid motions: it is not part of the value */
+        for (i = 0; i < nf; ++i) fs.y[i] = (elastori__r)(rnd() - 0.5);
+        for (k = 0; k < fs.nw; ++k) fs.lam[k] = (elastori__r)(rnd() - 0.5);
+        for (k = 0; k < m->nrigid; ++k) fs.nu[k] = (elastori__r)(rnd() - 0.5);
+        elastori__flat_start_eval(m, &fs, fs.y);
+        elastori__flat_start_derivatives(m, &fs, fs.y, (elastori__r)mu);
+        for (i = 0; i < nf; ++i) { g0[i] = fs.g[i]; for (j = i; j < nf; ++j) H0[i * nf + j] = fs.H[(size_t)i * (size_t)nf + (size_t)j]; }
+        for (i = 0; i < nf; ++i) {
+            double lp, lm, yi = fs.y[i];
+            static double gp[64];
+            fs.y[i] = (elastori__r)(yi + h); lp = elastori__flat_start_merit(m, &fs, fs.y, (elastori__r)mu);
+            elastori__flat_start_eval(m, &fs, fs.y); elastori__flat_start_derivatives(m, &fs, fs.y, (elastori__r)mu);
+            for (j = 0; j < nf; ++j) gp[j] = fs.g[j];
+            fs.y[i] = (elastori__r)(yi - h); lm = elastori__flat_start_merit(m, &fs, fs.y, (elastori__r)mu);
+            elastori__flat_start_eval(m, &fs, fs.y); elastori__flat_start_derivatives(m, &fs, fs.y, (elastori__r)mu);
+            fs.y[i] = (elastori__r)yi;
+            if (fabs((lp - lm) / (2 * h) - g0[i]) > gerr) gerr = fabs((lp - lm) / (2 * h) - g0[i]);
+            if (fabs(g0[i]) > gbig) gbig = fabs(g0[i]);
+            for (j = 0; j < nf; ++j) {
+                double fd = (gp[j] - fs.g[j]) / (2 * h), an = H0[(i < j ? i : j) * nf + (i < j ? j : i)];
+                if (fabs(fd - an) > herr) herr = fabs(fd - an);
+                if (fabs(an) > hbig) hbig = fabs(an);
+            }
+        }
+        printf("    %s diagonals: %d self-stresses, gradient error %.1e of %.1e, Hessian error %.1e of %.1e\n", pass ? "rigid" : "bending",
+               fs.nw, gerr, gbig, herr, hbig);
+        CHECK_LE(gerr, (sizeof(real) == 4 ? 1e-2 : 1e-7) * gbig);
+        CHECK_LE(herr, (sizeof(real) == 4 ? 1e-2 : 1e-6) * hbig);
+        /* the shape: constraints hold, grad f + A^T lambda + B_rigid^T nu = 0 */
+        CHECK(elastori__flat_start_setup(m, &fs) && elastori__flat_start_shape(m, &fs));
+        fs.held = 1;
+        elastori__flat_start_eval(m, &fs, fs.y);
+        for (k = 0; k < fs.nw; ++k) if (fabs((double)fs.c[k]) > viol) viol = fabs((double)fs.c[k]);
+        for (k = 0; k < m->nrigid; ++k) if (fabs((double)fs.cr[k]) > viol) viol = fabs((double)fs.cr[k]);
+        elastori__flat_start_derivatives(m, &fs, fs.y, 0);
+        for (i = 0; i < nf; ++i) if (fabs((double)fs.g[i]) > stat) stat = fabs((double)fs.g[i]);
+        printf("    shape: constraints %.1e, Lagrangian gradient %.1e\n", viol, stat);
+        CHECK_LE(viol, sizeof(real) == 4 ? 1e-4 : 1e-11);
+        CHECK_LE(stat, sizeof(real) == 4 ? 1e-3 : 1e-8);
+        /* second order: residual of the start against the flat sheet's, at s and s / 2 */
+        memcpy(m->z, z0, sizeof(real) * (size_t)m->n); elastori__accept_angles(m);
+        f1 = flat_start_residual(m, theta, 0.1, 0);
+        f2 = flat_start_residual(m, theta, 0.05, 0);
+        r1 = flat_start_residual(m, theta, 0.1, 1);
+        memcpy(m->z, z0, sizeof(real) * (size_t)m->n); elastori__accept_angles(m);
+        r2 = flat_start_residual(m, theta, 0.05, 1);
+        memcpy(m->z, z0, sizeof(real) * (size_t)m->n); elastori__accept_angles(m);
+        printf("    largest residual row, rest angles x 0.1 / x 0.05: flat %.2e / %.2e (ratio %.2f), start %.2e / %.2e (ratio %.2f)\n", f1,
+               f2, f1 / f2, r1, r2, r1 / r2);
+        CHECK_NEAR(f1 / f2, 2, 0.2);
+        CHECK(r1 / r2 > 3.5);
+        CHECK(r1 < 0.2 * f1);
+        scene_free(&sc);
+    }
+}
+
 int main(void) {
     printf("elastori core tests (%s)\n", sizeof(real) == 4 ? "float" : "double");
     RUN(test_bending_forces_are_energy_gradient);
@@ -801,5 +908,6 @@ int main(void) {
     RUN(test_fold_angles_extremes);
     RUN(test_jacobian_triplets);
     RUN(test_inertia_counts);
+    RUN(test_flat_start);
     return HARNESS_REPORT();
 }

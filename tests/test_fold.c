@@ -477,6 +477,104 @@ static void test_fold_from_flat(void) {
     }
 }
 
+/* A hyperbolic paraboloid built here: a centre vertex and 7 concentric squares (corners only, 29
+   vertices), the squares' sides alternately valleys and mountains (targets +-90 degrees at 100 %),
+   the radial lines through the corners and one diagonal of each trapezoid between squares as
+   panel bends (target 0). It is not rigidly foldable: its creases fold only as far as bending
+   the panels pays. From the exact flat sheet (the second-order start) to 25, 50 and 100 %: an
+   equilibrium to the tolerance, every crease on its target's side, stable on the dense
+   back-end, the sparse back-end on the same path (fold angles within 1e-6 degrees), and energy
+   below the flat sheet's at the same rest angles. */
+static elastori_model *hypar_model(elastori_solver solver, real *targets) {
+    static real x[29 * 3];
+    static int tri[8 * 7 * 3], ev[2 * 28], keep[28];
+    static elastori_edge_kind kinds[28];
+    elastori_model_desc d;
+    elastori_model *m = NULL;
+    elastori_error err;
+    int r, c, t = 0, ne, e, side = 0;
+    x[0] = x[1] = x[2] = 0;
+    for (r = 1; r <= 7; ++r)
+        for (c = 0; c < 4; ++c) { /* corner c of square r: (+-r, +-r), counter-clockwise from (r, r) */
+            int v = 1 + 4 * (r - 1) + c;
+            x[3 * v] = (real)(c == 0 || c == 3 ? r : -r);
+            x[3 * v + 1] = (real)(c < 2 ? r : -r);
+            x[3 * v + 2] = 0;
+        }
+    for (c = 0; c < 4; ++c) { tri[t++] = 0; tri[t++] = 1 + c; tri[t++] = 1 + (c + 1) % 4; }
+    for (r = 1; r < 7; ++r)
+        for (c = 0; c < 4; ++c) { /* trapezoid a b (inner) B A (outer), split along a-B */
+            int a = 1 + 4 * (r - 1) + c, b = 1 + 4 * (r - 1) + (c + 1) % 4, A = a + 4, B = b + 4;
+            tri[t++] = a; tri[t++] = A; tri[t++] = B;
+            tri[t++] = a; tri[t++] = B; tri[t++] = b;
+        }
+    for (r = 1; r <= 6; ++r) /* the squares' sides are creases; every other interior edge bends */
+        for (c = 0; c < 4; ++c) {
+            ev[2 * side] = 1 + 4 * (r - 1) + c; ev[2 * side + 1] = 1 + 4 * (r - 1) + (c + 1) % 4;
+            kinds[side] = ELASTORI_EDGE_CREASE; keep[side] = r; side++;
+        }
+    memset(&d, 0, sizeof d);
+    d.vertex_count = 29; d.dim = 3; d.coords = x; d.face_count = t / 3; d.face_vertices = tri;
+    d.crease_stiffness = 1; d.bending_stiffness = 1; d.diagonal_kind = ELASTORI_EDGE_BENDING; d.solver = solver;
+    d.edge_count = side; d.edge_vertices = ev; d.edge_kinds = kinds;
+    CHECK_EQ_INT(elastori_model_create(&d, NULL, &m, &err), ELASTORI_OK);
+    if (!m) return NULL;
+    ne = elastori_edge_count(m);
+    for (e = 0; e < ne; ++e) {
+        int u, v, k;
+        targets[e] = 0;
+        elastori_edge_info(m, e, &u, &v, NULL, NULL, NULL);
+        for (k = 0; k < side; ++k)
+            if ((ev[2 * k] == u && ev[2 * k + 1] == v) || (ev[2 * k] == v && ev[2 * k + 1] == u)) targets[e] = keep[k] % 2 ? 90 : -90;
+    }
+    return m;
+}
+
+static void test_hypar_from_flat(void) {
+    static const double percents[3] = {25, 50, 100};
+    real targets[128], ad[128], as[128];
+    int k;
+    for (k = 0; k < 3; ++k) {
+        elastori_model *md = hypar_model(ELASTORI_SOLVER_DENSE, targets), *ms = hypar_model(ELASTORI_SOLVER_SPARSE, targets);
+        elastori_info info;
+        real reached = -1;
+        double worst = 0, flat_energy = 0;
+        int e, ne, wrong = 0, creases = 0, neg = -2;
+        CHECK(md && ms);
+        if (!md || !ms) return;
+        ne = elastori_edge_count(md);
+        for (e = 0; e < ne; ++e) elastori_set_rest_angle(md, e, targets[e] * (real)percents[k] / 100);
+        flat_energy = elastori_bending_energy(md); /* the flat sheet at the final rest angles */
+        CHECK_EQ_INT(elastori_actuate(md, targets, NULL, 0, (real)percents[k], 0, NULL, &reached, &info), ELASTORI_OK);
+        CHECK_NEAR(reached, percents[k], 0);
+        CHECK_EQ_INT(info.status, ELASTORI_STATUS_CONVERGED);
+        CHECK_LE(info.equilibrium_residual, TOL);
+        CHECK_LE(info.length_residual, TOL);
+        CHECK_EQ_INT(elastori_stability(md, NULL, &neg), ELASTORI_OK);
+        CHECK_EQ_INT(neg, 0);
+        elastori_get_fold_angles(md, ad);
+        for (e = 0; e < ne; ++e) {
+            if (targets[e] == 0) continue;
+            creases++;
+            if (targets[e] * ad[e] <= 0) wrong++;
+        }
+        CHECK_EQ_INT(creases, 24);
+        CHECK_EQ_INT(wrong, 0);
+        CHECK(elastori_bending_energy(md) < flat_energy);
+        CHECK_EQ_INT(elastori_actuate(ms, targets, NULL, 0, (real)percents[k], 0, NULL, &reached, &info), ELASTORI_OK);
+        CHECK_NEAR(reached, percents[k], 0);
+        CHECK_EQ_INT(info.status, ELASTORI_STATUS_CONVERGED);
+        elastori_get_fold_angles(ms, as);
+        for (e = 0; e < ne; ++e) if (fabs((double)(as[e] - ad[e])) > worst) worst = fabs((double)(as[e] - ad[e]));
+        CHECK_LE(worst, sizeof(real) == 4 ? 1e-1 : 1e-6);
+        printf("    hypar (29 vertices) from flat to %.0f%%: %d creases on their side, energy %.4g (flat %.4g), equilibrium %.1e, "
+               "stable, sparse within %.1e degrees\n", percents[k], creases - wrong, (double)elastori_bending_energy(md), flat_energy,
+               (double)info.equilibrium_residual, worst);
+        elastori_model_destroy(md);
+        elastori_model_destroy(ms);
+    }
+}
+
 /* Rigid loop closure of targets: the fold angles of a rigid folded Miura close at every interior
    vertex (to rounding) and at 0 percent; a single crease moved by 2 degrees opens the loops at
    its interior ends only; files from ../shared/fold whose targets are a rigid state close, one
@@ -609,6 +707,7 @@ int main(void) {
     RUN(test_bad_input);
     RUN(test_actuation);
     RUN(test_fold_from_flat);
+    RUN(test_hypar_from_flat);
     RUN(test_target_closure);
     RUN(test_reader_allocation_failures);
     return HARNESS_REPORT();
