@@ -1285,7 +1285,7 @@ static void elastori__layout(elastori_model *m, elastori__arena *a, int nv, int 
    most E x V), two saved states (n each), vectors, and C transposed for its Newton (n x m_max). */
 static size_t elastori__flat_start_reals(int nv, int ne, int n, int m_max) {
     size_t V = (size_t)nv, E = (size_t)ne, N = (size_t)n, M = (size_t)m_max;
-    return 2 * V * E + V * V + E * V + 12 * V + 12 * E + N * M + 4 * M + 5 * N + 16;
+    return 2 * V * E + V * V + E * V + 12 * V + 12 * E + N * M + 6 * M + 5 * N + 16;
 }
 
 /* The solvers' workspace: vectors over the unknowns and the rows, and each back-end's storage
@@ -5126,28 +5126,31 @@ typedef struct elastori__flat_start {
     elastori__r *tau, *lam, *c, *q, *om, *nu, *cr;
     elastori__r *K, *ktau, *kr, *kd, *kwork; /* its Newton: C^T (n x rows), tau, scaled residual and step, QR work */
     elastori__r *kdr, *kdc;                  /* the equilibration of the scaled C: rows, columns */
+    elastori__r *knorm;                      /* its QR's column norms */
     int *kperm, *row_of;
 } elastori__flat_start;
 
 /* Householder QR with column pivoting of A (rows x cols, column-major, ld = rows), in place:
    A P = Q T, the reflectors below T's diagonal, tau, perm the columns of P. Stops at the first
-   |T_kk| <= tol |T_00| and returns that rank. work: rows + cols (BLAS builds). */
-static int elastori__pivoted_qr(elastori__r *A, int rows, int cols, elastori__r tol, elastori__r *tau, int *perm, elastori__r *work) {
+   |T_kk| <= tol |T_00| and returns that rank. The remaining columns' norms are downdated after
+   each reflector and recomputed where that cancels (as LAPACK's dgeqp3). work: rows + cols
+   (BLAS builds); norms: 2 cols. */
+static int elastori__pivoted_qr(elastori__r *A, int rows, int cols, elastori__r tol, elastori__r *tau, int *perm, elastori__r *work,
+                                elastori__r *norms) {
     size_t ld = (size_t)rows;
     int k, j, i, kmax = rows < cols ? rows : cols;
-    elastori__r t00 = 0;
-    for (j = 0; j < cols; ++j) perm[j] = j;
+    elastori__r t00 = 0, *vn1 = norms, *vn2 = norms + cols;
+    for (j = 0; j < cols; ++j) { perm[j] = j; vn1[j] = vn2[j] = elastori__vnorm(A + (size_t)j * ld, rows); }
     for (k = 0; k < kmax; ++k) {
         int p = k;
-        elastori__r best = -1, beta;
-        for (j = k; j < cols; ++j) {
-            elastori__r nn = elastori__vnorm(A + (size_t)j * ld + k, rows - k);
-            if (nn > best) { best = nn; p = j; }
-        }
+        elastori__r beta;
+        for (j = k + 1; j < cols; ++j) if (vn1[j] > vn1[p]) p = j;
         if (p != k) {
             elastori__r *a = A + (size_t)k * ld, *o = A + (size_t)p * ld, tmp;
             int ti = perm[p]; perm[p] = perm[k]; perm[k] = ti;
             for (i = 0; i < rows; ++i) { tmp = a[i]; a[i] = o[i]; o[i] = tmp; }
+            tmp = vn1[p]; vn1[p] = vn1[k]; vn1[k] = tmp;
+            tmp = vn2[p]; vn2[p] = vn2[k]; vn2[k] = tmp;
         }
         beta = elastori__householder(A + (size_t)k * ld + k, rows - k, 1, &tau[k]);
         if (k == 0) t00 = ELASTORI_FABS(beta);
@@ -5155,6 +5158,16 @@ static int elastori__pivoted_qr(elastori__r *A, int rows, int cols, elastori__r 
         A[(size_t)k * ld + k] = 1;
         elastori__apply_left(A, ld, k, rows - k, tau[k], A + (size_t)k * ld + k, k + 1, cols, work);
         A[(size_t)k * ld + k] = beta;
+        for (j = k + 1; j < cols; ++j) {
+            elastori__r t, t2;
+            if (vn1[j] == 0) continue;
+            t = ELASTORI_FABS(A[(size_t)j * ld + k]) / vn1[j];
+            t = 1 - t * t;
+            if (t < 0) t = 0;
+            t2 = t * (vn1[j] / vn2[j]) * (vn1[j] / vn2[j]);
+            if (t2 <= ELASTORI_SQRT(ELASTORI__EPS)) vn1[j] = vn2[j] = elastori__vnorm(A + (size_t)j * ld + k + 1, rows - k - 1);
+            else vn1[j] *= ELASTORI_SQRT(t);
+        }
     }
     return kmax;
 }
@@ -5228,7 +5241,8 @@ static void elastori__flat_start_layout(const elastori_model *m, elastori__flat_
     fs->K = p; p += (size_t)m->n * (size_t)m->m_max;
     fs->ktau = p; p += (size_t)m->m_max; fs->kr = p; p += (size_t)m->m_max; fs->kd = p; p += (size_t)m->n;
     fs->kwork = p; p += (size_t)m->n + (size_t)m->m_max;
-    fs->kdr = p; p += (size_t)m->m_max; fs->kdc = p;
+    fs->kdr = p; p += (size_t)m->m_max; fs->kdc = p; p += (size_t)m->n;
+    fs->knorm = p; /* 2 m_max */
     fs->kperm = m->fs_int + m->ne + m->nv; fs->row_of = fs->kperm + m->m_max;
 }
 
@@ -5258,7 +5272,8 @@ static int elastori__flat_start_setup(elastori_model *m, elastori__flat_start *f
         if (fs->fidx[a] >= 0) { fs->RT[(size_t)e * ld + 2 * (size_t)fs->fidx[a]] = -d1; fs->RT[(size_t)e * ld + 2 * (size_t)fs->fidx[a] + 1] = -d2; }
         if (fs->fidx[bv] >= 0) { fs->RT[(size_t)e * ld + 2 * (size_t)fs->fidx[bv]] = d1; fs->RT[(size_t)e * ld + 2 * (size_t)fs->fidx[bv] + 1] = d2; }
     }
-    fs->r = elastori__pivoted_qr(fs->RT, 2 * nf, m->ne, (elastori__r)1e3 * ELASTORI__EPS * (elastori__r)(2 * nf + m->ne), fs->tau, fs->perm, fs->t);
+    fs->r = elastori__pivoted_qr(fs->RT, 2 * nf, m->ne, (elastori__r)1e3 * ELASTORI__EPS * (elastori__r)(2 * nf + m->ne), fs->tau, fs->perm, fs->K,
+                                 fs->kwork); /* (K, kwork: free until the Newton) */
     fs->nw = m->ne - fs->r;
     for (j = fs->r; j < m->ne; ++j) { /* X = T11^-1 T12, column by column */
         elastori__r *x = fs->RT + (size_t)j * ld;
@@ -5627,7 +5642,7 @@ static elastori_status elastori__equilibrated_newton(elastori_model *m, elastori
         elastori__flat_start_scale_rows(m, fs, sc, fs->K, (size_t)n, n);
         elastori__equilibrate(fs->K, n, rows, fs->kdr, fs->kdc);
         rn = elastori__flat_start_residual(m, fs, m->z, sc);
-        rank = elastori__pivoted_qr(fs->K, n, rows, st->rank_tolerance, fs->ktau, fs->kperm, fs->kwork);
+        rank = elastori__pivoted_qr(fs->K, n, rows, st->rank_tolerance, fs->ktau, fs->kperm, fs->kwork, fs->knorm);
         info->rank = rank; info->nullity = n - rank;
         info->newton_iterations++;
         m->factor_count++;
