@@ -285,7 +285,7 @@ typedef struct elastori_allocator {
    solver              DENSE
    flat_start          0             the dense scratch of folding off a flat sheet (about
                                      11 V^2 reals, see elastori_actuate): 0 reserves it when the
-                                     coords are planar and V <= 256, 1 always, -1 never          */
+                                     coords are planar and V <= 128, 1 always, -1 never          */
 typedef struct elastori_model_desc {
     int vertex_count;
     int dim;
@@ -309,7 +309,10 @@ typedef struct elastori_model_desc {
 /* Per-frame settings. Zero-initialize (or pass NULL) for the defaults.
    field                 default (double / float)   meaning
    tolerance             1e-12 / 2e-5    relative residual: equilibrium over kref/lbar, lengths and
-                                         anchors over lbar, rigid angles in radians
+                                         anchors over lbar, rigid angles in radians; the equilibrium
+                                         one may instead reach the rounding floor of its forces (16
+                                         eps times their largest sum of magnitudes at a vertex),
+                                         where slivers put that above the tolerance
    max_newton            20              Newton iterations per sub-step
    sub_steps             1               a frame's drag is split into this many projected steps
    max_step              0.1             largest drag displacement per frame, in mean edge lengths
@@ -1348,7 +1351,7 @@ typedef struct elastori__half {
 
 static int elastori__max_anchors(const elastori_model_desc *d) { return d->max_anchors > 0 ? d->max_anchors : 16; }
 
-#define ELASTORI__FLAT_START_VERTICES 256 /* flat_start 0: the largest sheet that reserves the start's scratch */
+#define ELASTORI__FLAT_START_VERTICES 128 /* flat_start 0: the largest sheet that reserves the start's scratch */
 
 /* flat_start 0: the coords lie in a plane (within 1e-9 of their extent) and V is small enough */
 static int elastori__flat_start_wanted(const elastori_model_desc *d) {

@@ -575,6 +575,67 @@ static void test_hypar_from_flat(void) {
     }
 }
 
+/* ../shared/fold's flat hypar (slivers in its outer ring: the equilibrium residual's rounding
+   floor is above 1e-12 there) and waterbomb, folded from flat to 100 % as the CLI does (sparse
+   back-end, creases k = 1): every crease on its side, an equilibrium (lengths to the tolerance,
+   forces to the tolerance or their floor: CONVERGED), and stable (a dense twin counts). */
+static void test_shared_flat_folds(void) {
+    const char *files[2] = {"ethsim_hypar", "ethsim_waterbomb"};
+    int i;
+    for (i = 0; i < 2; ++i) {
+        char path[256];
+        size_t len;
+        char *t;
+        elastori_fold f, f2;
+        elastori_error err;
+        elastori_model *m, *md;
+        elastori_info info;
+        real *tg, *ang, reached = -1;
+        unsigned char *has;
+        int e, ne, wrong = 0, driven = 0, neg = -2;
+        snprintf(path, sizeof path, "%s/%s.fold", FOLD_DIR, files[i]);
+        t = slurp(path, &len);
+        if (!t) { SKIP("../shared/fold is absent"); }
+        m = model_from_text(t, len, 0, ELASTORI_SOLVER_SPARSE, &f, &err);
+        md = model_from_text(t, len, 0, ELASTORI_SOLVER_DENSE, &f2, &err);
+        free(t);
+        CHECK(m != NULL && md != NULL);
+        if (!m || !md) continue;
+        ne = elastori_edge_count(m);
+        tg = (real *)malloc(sizeof(real) * (size_t)ne);
+        ang = (real *)malloc(sizeof(real) * (size_t)ne);
+        has = (unsigned char *)malloc((size_t)ne);
+        elastori_fold_targets(m, &f, tg, has);
+        CHECK_EQ_INT(elastori_actuate(m, tg, has, 0, 100, 0, NULL, &reached, &info), ELASTORI_OK);
+        CHECK_NEAR(reached, 100, 0);
+        CHECK_EQ_INT(info.status, ELASTORI_STATUS_CONVERGED);
+        CHECK_LE(info.length_residual, TOL);
+        CHECK_LE(info.equilibrium_residual, sizeof(real) == 4 ? 1e-3 : 1e-10);
+        elastori_get_fold_angles(m, ang);
+        for (e = 0; e < ne; ++e) {
+            if (!has[e] || fabs((double)tg[e]) < 1e-6) continue;
+            driven++;
+            if (tg[e] * ang[e] <= 0) wrong++;
+        }
+        CHECK(driven > 0);
+        CHECK_EQ_INT(wrong, 0);
+        {
+            real *z = (real *)malloc(sizeof(real) * (size_t)elastori_unknown_count(m));
+            elastori_get_z(m, z);
+            CHECK_EQ_INT(elastori_set_z(md, z), ELASTORI_OK);
+            for (e = 0; e < ne; ++e) { real rest = 0; elastori_edge_info(m, e, NULL, NULL, NULL, NULL, &rest); elastori_set_rest_angle(md, e, rest); }
+            CHECK_EQ_INT(elastori_stability(md, NULL, &neg), ELASTORI_OK);
+            CHECK_EQ_INT(neg, 0);
+            free(z);
+        }
+        printf("    %s from flat to 100%%: %d creases on their side, equilibrium %.1e, lengths %.1e, %d negative directions\n", files[i],
+               driven - wrong, (double)info.equilibrium_residual, (double)info.length_residual, neg);
+        free(tg); free(ang); free(has);
+        elastori_model_destroy(m); elastori_model_destroy(md);
+        elastori_fold_free(&f); elastori_fold_free(&f2);
+    }
+}
+
 /* Rigid loop closure of targets: the fold angles of a rigid folded Miura close at every interior
    vertex (to rounding) and at 0 percent; a single crease moved by 2 degrees opens the loops at
    its interior ends only; files from ../shared/fold whose targets are a rigid state close, one
@@ -708,6 +769,7 @@ int main(void) {
     RUN(test_actuation);
     RUN(test_fold_from_flat);
     RUN(test_hypar_from_flat);
+    RUN(test_shared_flat_folds);
     RUN(test_target_closure);
     RUN(test_reader_allocation_failures);
     return HARNESS_REPORT();
