@@ -1,4 +1,4 @@
-/* elastori.h - interactive form finding of elastic origami - v0.2.0
+/* elastori.h - interactive form finding of elastic origami - v0.3.0
    Single-file C99 library (libc and libm only; CBLAS optional). MIT licence at the end.
 
    WHAT IT DOES
@@ -86,6 +86,8 @@
      change, so the sheet follows the drag more closely (paper section 6).
 
    REVISION HISTORY
+     0.3.0  folding off the flat sheet from a second-order start; convergence down to the
+            rounding floor of the forces; desc flat_start.
      0.2.0  folding from the flat sheet by energy descent; stability counts; fixed pins; rest
             angles from the start state; locale-independent FOLD output; NULL-safe API; linear
             mesh checks; float and double in one program.
@@ -5579,27 +5581,24 @@ static void elastori__flat_start_scale_rows(const elastori_model *m, const elast
    largest entry near 1. A rank decision on K then compares directions, not units: the stiff
    slivers of a mesh make C's entries span many orders of magnitude. */
 #define ELASTORI__EQUILIBRATION_SWEEPS 10
+/* v[0], v[stride], ... (len entries) times 1 / sqrt(their largest magnitude) (one Ruiz step), the factor into *d */
+static void elastori__ruiz_scale(elastori__r *v, int len, size_t stride, elastori__r *d) {
+    elastori__r big = 0, f;
+    int i;
+    for (i = 0; i < len; ++i) if (ELASTORI_FABS(v[(size_t)i * stride]) > big) big = ELASTORI_FABS(v[(size_t)i * stride]);
+    if (!(big > 0)) return;
+    f = 1 / ELASTORI_SQRT(big);
+    *d *= f;
+    for (i = 0; i < len; ++i) v[(size_t)i * stride] *= f;
+}
+
 static void elastori__equilibrate(elastori__r *K, int cols, int rows, elastori__r *dr, elastori__r *dc) {
     int sweep, i, j;
     for (j = 0; j < rows; ++j) dr[j] = 1;
     for (i = 0; i < cols; ++i) dc[i] = 1;
     for (sweep = 0; sweep < ELASTORI__EQUILIBRATION_SWEEPS; ++sweep) {
-        for (j = 0; j < rows; ++j) {
-            elastori__r big = 0, f;
-            for (i = 0; i < cols; ++i) if (ELASTORI_FABS(K[(size_t)j * (size_t)cols + (size_t)i]) > big) big = ELASTORI_FABS(K[(size_t)j * (size_t)cols + (size_t)i]);
-            if (!(big > 0)) continue;
-            f = 1 / ELASTORI_SQRT(big);
-            dr[j] *= f;
-            for (i = 0; i < cols; ++i) K[(size_t)j * (size_t)cols + (size_t)i] *= f;
-        }
-        for (i = 0; i < cols; ++i) {
-            elastori__r big = 0, f;
-            for (j = 0; j < rows; ++j) if (ELASTORI_FABS(K[(size_t)j * (size_t)cols + (size_t)i]) > big) big = ELASTORI_FABS(K[(size_t)j * (size_t)cols + (size_t)i]);
-            if (!(big > 0)) continue;
-            f = 1 / ELASTORI_SQRT(big);
-            dc[i] *= f;
-            for (j = 0; j < rows; ++j) K[(size_t)j * (size_t)cols + (size_t)i] *= f;
-        }
+        for (j = 0; j < rows; ++j) elastori__ruiz_scale(K + (size_t)j * (size_t)cols, cols, 1, &dr[j]);
+        for (i = 0; i < cols; ++i) elastori__ruiz_scale(K + i, rows, (size_t)cols, &dc[i]);
     }
 }
 
