@@ -227,11 +227,12 @@ $(B)/sparse_peer: bench/peers/sparse_peer.c bench/peers/peer_util.h bench/peers/
 # multigrid) on the peers' projection problems: bench/PRECOND.md. See bench/peers/precond_study.py.
 PRECOND_SECONDS ?= 60
 # the README's FOLD table: every file of FOLD_DIR with edges_foldAngle folded from flat to 25/50/75/100 %
-# (one CLI run each; FOLD_TIMEOUT seconds at most per run); the full table in bench/fold/RESULTS.md
+# (one CLI run each; FOLD_TIMEOUT seconds at most per run); the full table in bench/fold/RESULTS.md; the plot
+# of time and energy along the fold of the hypar and the waterbomb in docs/fold_hypar.svg
 FOLD_TIMEOUT ?= 60
 bench-fold: $(B)/elastori
-	python3 bench/fold/table.py $(B)/elastori $(FOLD_DIR) --timeout $(FOLD_TIMEOUT) > bench/fold/RESULTS.md
-	python3 bench/fold/table.py $(B)/elastori $(FOLD_DIR) --timeout $(FOLD_TIMEOUT) --compact
+	python3 bench/fold/table.py $(B)/elastori $(FOLD_DIR) --timeout $(FOLD_TIMEOUT) --compact --full bench/fold/RESULTS.md
+	python3 bench/fold/plot.py $(B)/elastori $(FOLD_DIR) docs/fold_hypar.svg ethsim_hypar ethsim_waterbomb --timeout $(FOLD_TIMEOUT)
 
 bench-precond: | $(B)
 	@if [ "$(HAVE_SPQR)" = yes ] && [ "$(HAVE_SCIPY)" = yes ]; then \
