@@ -3,7 +3,7 @@
 and draws, per file, the time each run took against the percent asked (how far a fold gets in
 how long) and the bending energy against the percent reached, as one SVG.
 usage: bench/fold/plot.py BUILD/elastori FOLD_DIR OUT.svg NAME [NAME ...] [--timeout S]"""
-import json, os, subprocess, sys
+import json, math, os, subprocess, sys
 
 COLORS = ["#1f5fa8", "#c0392b", "#2e8b57", "#8e44ad"]
 
@@ -21,21 +21,28 @@ def runs(cli, path, timeout):
     return out
 
 
-def panel(x0, y0, w, h, series, xlabel, ylabel, title):
-    """series: [(name, color, [(x, y)])]; linear axes from 0 to the largest value."""
+def panel(x0, y0, w, h, series, xlabel, ylabel, title, log_y=False):
+    """series: [(name, color, [(x, y)])]; x linear from 0, y linear from 0 or (log_y) by decades."""
     pts = [pt for _, _, s in series for pt in s]
     xmax = max([p[0] for p in pts] + [1e-9]) * 1.05
-    ymax = max([p[1] for p in pts] + [1e-9]) * 1.05
     sx = lambda v: x0 + v / xmax * w
-    sy = lambda v: y0 + h - v / ymax * h
+    if log_y:
+        pos = [p[1] for p in pts if p[1] > 0] or [1.0]
+        lo, hi = math.floor(math.log10(min(pos))), math.ceil(math.log10(max(pos)))
+        hi = hi if hi > lo else lo + 1
+        sy = lambda v: y0 + h - (math.log10(max(v, 10.0 ** lo)) - lo) / (hi - lo) * h
+    else:
+        ymax = max([p[1] for p in pts] + [1e-9]) * 1.05
+        sy = lambda v: y0 + h - v / ymax * h
     g = ['<rect x="%g" y="%g" width="%g" height="%g" fill="none" stroke="#444"/>' % (x0, y0, w, h),
          '<text x="%g" y="%g" font-size="13" text-anchor="middle">%s</text>' % (x0 + w / 2, y0 - 8, title),
          '<text x="%g" y="%g" font-size="11" text-anchor="middle">%s</text>' % (x0 + w / 2, y0 + h + 30, xlabel),
          '<text x="%g" y="%g" font-size="11" text-anchor="middle" transform="rotate(-90 %g %g)">%s</text>' %
          (x0 - 42, y0 + h / 2, x0 - 42, y0 + h / 2, ylabel)]
     for k in range(5):
-        xv, yv = xmax / 1.05 * k / 4, ymax / 1.05 * k / 4
+        xv = xmax / 1.05 * k / 4
         g.append('<text x="%g" y="%g" font-size="10" text-anchor="middle">%.3g</text>' % (sx(xv), y0 + h + 14, xv))
+    for yv in ([10.0 ** d for d in range(lo, hi + 1)] if log_y else [ymax / 1.05 * k / 4 for k in range(5)]):
         g.append('<text x="%g" y="%g" font-size="10" text-anchor="end">%.3g</text>' % (x0 - 4, sy(yv) + 3, yv))
     for name, color, s in series:
         if not s: continue
@@ -69,7 +76,7 @@ def main():
     g = ['<svg xmlns="http://www.w3.org/2000/svg" width="%d" height="%d" font-family="sans-serif">' % (W, H),
          '<rect width="100%" height="100%" fill="white"/>']
     g += panel(70, 40, 280, 200, time_series, "seconds (one CLI run from flat)", "percent folded", "time to fold from flat")
-    g += panel(450, 40, 280, 200, energy_series, "percent folded", "bending energy", "energy along the fold")
+    g += panel(450, 40, 280, 200, energy_series, "percent folded", "bending energy (log scale)", "energy along the fold", log_y=True)
     for k, (n, c, text) in enumerate(legend):
         g.append('<rect x="70" y="%d" width="12" height="12" fill="%s"/>' % (285 + 18 * k, c))
         g.append('<text x="88" y="%d" font-size="12">%s: %s</text>' % (295 + 18 * k, n, text))
