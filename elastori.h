@@ -474,7 +474,9 @@ ELASTORI_API int elastori_is_anchor(const elastori_model *m, int v);
    One frame: for each sub-step, the drags (clamped to max_step) are projected onto the tangent
    space (eq. 17), the state moves by the projected step, and minimum-norm Newton-Raphson
    corrects it to equilibrium. A sub-step that starts far from equilibrium (residual above
-   sqrt(tolerance)) only corrects. A NON_FINITE frame is undone entirely. */
+   sqrt(tolerance)) only corrects. A NON_FINITE frame is undone entirely. A model that keeps
+   the scratch of folding off the flat sheet (desc flat_start) retries a correction that did not
+   converge with its equilibrated dense Newton (not under a time budget). */
 ELASTORI_API elastori_result elastori_step(elastori_model *m, const elastori_settings *s, elastori_info *info);
 ELASTORI_API elastori_settings elastori_default_settings(void);
 /* Folds to targets: drives the rest angle of every edge e with has_target[e] from
@@ -4829,6 +4831,7 @@ static elastori_result elastori__check_settings(elastori_model *m, const elastor
 
 /* One sub-step: (with drag) the drag's share of this sub-step projected (eq. 17) and the step
    t d taken, then the correction. */
+static elastori_status elastori__try_equilibrated(elastori_model *m, const elastori_settings *s, elastori_info *info);
 static elastori_status elastori__drag_and_correct(elastori_model *m, const elastori_settings *s, int drag, elastori_info *info) {
     int n = m->n, i;
     elastori__r share = s->max_step / (elastori__r)s->sub_steps;
@@ -4845,7 +4848,12 @@ static elastori_status elastori__drag_and_correct(elastori_model *m, const elast
         info->drag_projected += t * elastori__vnorm(m->dz, n);
         elastori__accept_angles(m);
     }
-    return elastori__all_finite(m->z, n) ? elastori__correct(m, s, info) : ELASTORI_STATUS_NON_FINITE;
+    if (!elastori__all_finite(m->z, n)) return ELASTORI_STATUS_NON_FINITE;
+    {
+        elastori_status st = elastori__correct(m, s, info);
+        if (st == ELASTORI_STATUS_BUDGET_SPENT && m->fs && !m->clock) st = elastori__try_equilibrated(m, s, info);
+        return st;
+    }
 }
 
 ELASTORI_DEF elastori_result elastori_step(elastori_model *m, const elastori_settings *settings, elastori_info *info) {
@@ -5717,11 +5725,11 @@ static elastori_status elastori__try_equilibrated(elastori_model *m, const elast
     elastori__flat_start_layout(m, &fs);
     for (k = 0; k < 3; ++k) fs.e1[k] = fs.e2[k] = fs.nrm[k] = 0;
     fs.e1[0] = fs.e2[1] = fs.nrm[2] = 1;
-    memcpy(m->z_backup, m->z, (size_t)m->n * sizeof(elastori__r));
+    memcpy(elastori__flat_start_keep(m, 1), m->z, (size_t)m->n * sizeof(elastori__r)); /* (z_backup is the frame's undo) */
     st = elastori__equilibrated_newton(m, &fs, 1, s, info);
     ELASTORI__TRACE(("  equilibrated: %s\n", elastori_status_string(st)));
     if (st != ELASTORI_STATUS_CONVERGED && st != ELASTORI_STATUS_NON_FINITE) {
-        memcpy(m->z, m->z_backup, (size_t)m->n * sizeof(elastori__r));
+        memcpy(m->z, elastori__flat_start_keep(m, 1), (size_t)m->n * sizeof(elastori__r));
         elastori__accept_angles(m);
     }
     m->sp_valid = 0;
