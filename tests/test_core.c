@@ -814,6 +814,9 @@ static void test_flat_start(void) {
         elastori_model *m;
         static real theta[256], z0[1024];
         static double g0[64], H0[64 * 64];
+        /* (float: the start is as accurate as its rounding, about 1e-5 of the shape, so the ratios
+           are measured at larger angles, where the O(s^2) residual is well above that) */
+        double s1 = sizeof(real) == 4 ? 0.4 : 0.1;
         double gerr = 0, herr = 0, gbig = 0, hbig = 0, h = sizeof(real) == 4 ? 3e-3 : 1e-6, mu = 3, stat = 0, viol = 0, r1, r2, f1, f2;
         int e, i, j, k, nf, interior = 4;
         p.flat = 1;
@@ -869,17 +872,17 @@ static void test_flat_start(void) {
         for (i = 0; i < nf; ++i) if (fabs((double)fs.g[i]) > stat) stat = fabs((double)fs.g[i]);
         printf("    shape: constraints %.1e, Lagrangian gradient %.1e\n", viol, stat);
         CHECK_LE(viol, sizeof(real) == 4 ? 1e-4 : 1e-11);
-        CHECK_LE(stat, sizeof(real) == 4 ? 1e-3 : 1e-8);
+        CHECK_LE(stat, (sizeof(real) == 4 ? 1e-4 : 1e-10) * gbig);
         /* second order: residual of the start against the flat sheet's, at s and s / 2 */
         memcpy(m->z, z0, sizeof(real) * (size_t)m->n); elastori__accept_angles(m);
-        f1 = flat_start_residual(m, theta, 0.1, 0);
-        f2 = flat_start_residual(m, theta, 0.05, 0);
-        r1 = flat_start_residual(m, theta, 0.1, 1);
+        f1 = flat_start_residual(m, theta, s1, 0);
+        f2 = flat_start_residual(m, theta, s1 / 2, 0);
+        r1 = flat_start_residual(m, theta, s1, 1);
         memcpy(m->z, z0, sizeof(real) * (size_t)m->n); elastori__accept_angles(m);
-        r2 = flat_start_residual(m, theta, 0.05, 1);
+        r2 = flat_start_residual(m, theta, s1 / 2, 1);
         memcpy(m->z, z0, sizeof(real) * (size_t)m->n); elastori__accept_angles(m);
-        printf("    largest residual row, rest angles x 0.1 / x 0.05: flat %.2e / %.2e (ratio %.2f), start %.2e / %.2e (ratio %.2f)\n", f1,
-               f2, f1 / f2, r1, r2, r1 / r2);
+        printf("    largest residual row, rest angles x %g / x %g: flat %.2e / %.2e (ratio %.2f), start %.2e / %.2e (ratio %.2f)\n", s1, s1 / 2,
+               f1, f2, f1 / f2, r1, r2, r1 / r2);
         CHECK_NEAR(f1 / f2, 2, 0.2);
         CHECK(r1 / r2 > 3.5);
         CHECK(r1 < 0.2 * f1);
