@@ -5122,9 +5122,10 @@ static int elastori__is_flat(const elastori_model *m) {
    with multipliers lambda and w0 = scale N lambda / l0: the out-of-plane shape that best
    matches the rest angles among those the bars allow to second order (the mountain and valley
    signs enter through theta). That problem is small and dense; an augmented Lagrangian solves
-   it from the least-squares fit of the angles. With u from the lengths, the state is O(s^3)
-   from equilibrium, and Newton on the exact model converges from it. y, u and w0 scale with s,
-   so the problem is posed in the rest angles themselves. */
+   it from the least-squares fit of the angles. With u from the lengths, the state's residual
+   is O(s^2) where the flat sheet's is O(s), and Newton on the exact model converges from it
+   (in the expansion's units: elastori__equilibrated_newton). y, u and w0 scale with s, so the
+   problem is posed in the rest angles themselves. */
 
 typedef struct elastori__flat_start {
     int nf, nw, r, nb;        /* free vertices, self-stresses, rank of R, hinges in f and the rigid rows */
