@@ -5641,7 +5641,11 @@ static elastori_status elastori__equilibrated_newton(elastori_model *m, elastori
         if (!elastori__all_finite(m->r, rows)) return ELASTORI_STATUS_NON_FINITE;
         elastori__measure(m, m->r, info);
         if (elastori__converged(m, info, st->tolerance)) return ELASTORI_STATUS_CONVERGED;
-        if (it >= st->max_newton || slow >= 3) return ELASTORI_STATUS_BUDGET_SPENT;
+        /* three slow steps far from the solution: not Newton's regime (near it, slow steps are a
+           nearly singular C, and they still gain) */
+        if (it >= st->max_newton || (slow >= 3 && !(info->equilibrium_residual <= ELASTORI_SQRT(st->tolerance) &&
+                                                    info->length_residual <= ELASTORI_SQRT(st->tolerance))))
+            return ELASTORI_STATUS_BUDGET_SPENT;
         elastori__jacobian_blocks(m, m->z);
         elastori__dense_from_blocks(m, fs->K, fs->row_of);
         for (j = 0; j < rows; ++j) /* columns: positions to the start's frame and units */
@@ -5673,7 +5677,7 @@ static elastori_status elastori__equilibrated_newton(elastori_model *m, elastori
         }
         ELASTORI__TRACE(("    equilibrated newton %d: |r| %.3e -> %.3e, t %.3g, rank %d\n", it, (double)rn, (double)trial, (double)t, rank));
         if (!(trial < rn)) return ELASTORI_STATUS_BUDGET_SPENT;
-        slow = trial > (elastori__r)0.5 * rn ? slow + 1 : 0; /* far from a root: this is not Newton's regime */
+        slow = trial > (elastori__r)0.5 * rn ? slow + 1 : 0;
         memcpy(m->z, m->z_trial, (size_t)n * sizeof(elastori__r));
         elastori__accept_angles(m);
     }

@@ -530,6 +530,35 @@ static elastori_model *hypar_model(elastori_solver solver, real *targets) {
     return m;
 }
 
+/* Drags on the flat hypar (no rest angle: the flat sheet is an equilibrium, and a bifurcation
+   point): a corner pulled out of the plane over 8 frames, each frame converged, on both
+   back-ends, and the corner off the plane at the end. */
+static void test_hypar_flat_drag(void) {
+    int k;
+    for (k = 0; k < 2; ++k) {
+        real targets[128], x[29 * 3], goal[3];
+        elastori_model *m = hypar_model(k ? ELASTORI_SOLVER_SPARSE : ELASTORI_SOLVER_DENSE, targets);
+        elastori_info info;
+        int f, converged = 0, e, v = 28; /* a corner of the outer square */
+        if (!m) return;
+        for (e = 0; e < elastori_edge_count(m); ++e) elastori_set_stiffness(m, e, 1);
+        elastori_set_support(m, 0, 1); elastori_set_support(m, 1, 1); elastori_set_support(m, 3, 1);
+        elastori_get_positions(m, x);
+        goal[0] = x[3 * v]; goal[1] = x[3 * v + 1]; goal[2] = 2;
+        CHECK_EQ_INT(elastori_set_drag(m, v, goal), ELASTORI_OK);
+        for (f = 0; f < 8; ++f) {
+            CHECK_EQ_INT(elastori_step(m, NULL, &info), ELASTORI_OK);
+            converged += info.status == ELASTORI_STATUS_CONVERGED;
+        }
+        elastori_get_positions(m, x);
+        printf("    flat hypar, corner dragged out of plane (%s): %d of 8 frames converged, corner at height %.3g, equilibrium %.1e\n",
+               k ? "sparse" : "dense", converged, (double)x[3 * v + 2], (double)info.equilibrium_residual);
+        CHECK_EQ_INT(converged, 8);
+        CHECK(fabs((double)x[3 * v + 2]) > 0.1);
+        elastori_model_destroy(m);
+    }
+}
+
 static void test_hypar_from_flat(void) {
     static const double percents[3] = {25, 50, 100};
     real targets[128], ad[128], as[128];
@@ -769,6 +798,7 @@ int main(void) {
     RUN(test_actuation);
     RUN(test_fold_from_flat);
     RUN(test_hypar_from_flat);
+    RUN(test_hypar_flat_drag);
     RUN(test_shared_flat_folds);
     RUN(test_target_closure);
     RUN(test_reader_allocation_failures);

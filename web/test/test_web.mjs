@@ -174,6 +174,27 @@ async function main() {
     skipped++;
     console.log(`skip: the non-rigid fold (no ${bombFile || 'FOLD_DIR'})`);
   }
+  // 5. the pleated hypar (not rigidly foldable; slivers in its outer ring) folds from the exact
+  // flat sheet through the second-order start: 50 %, status converged (its equilibrium
+  // residual stops at the rounding floor of its forces, near 1e-11, above the 1e-12 tolerance)
+  const hyparFile = foldDir && path.join(foldDir, 'ethsim_hypar.fold');
+  if (hyparFile && fs.existsSync(hyparFile)) {
+    await page.setInputFiles('#file', hyparFile);
+    await page.waitForFunction(() => window.elastoriDemo.vertexCount() === 64, null, { timeout: 20000 });
+    await page.$eval('#percent', (e) => { e.value = '50'; e.dispatchEvent(new Event('input')); });
+    await page.click('#foldbtn');
+    const reached = await shownNumber(page, '#reached');
+    const residual = await shownNumber(page, '#residual');
+    const status = await page.textContent('#status');
+    check('the pleated hypar folds from flat to 50 %', Math.abs(reached - 50) < 1e-9, `reached ${reached} %`);
+    check('in equilibrium: status converged, residual near its rounding floor', status.startsWith('converged') && residual <= 1e-10,
+          `status ${status}, residual ${residual}`);
+    const hp = await page.evaluate(() => window.elastoriDemo.positions());
+    check('the hypar left its plane', maxAbs(hp.filter((_, i) => i % 3 === 2)) > 0.01);
+  } else {
+    skipped++;
+    console.log(`skip: the hypar (no ${hyparFile || 'FOLD_DIR'})`);
+  }
   check('no script error on the page', errors.length === 0, errors.join('; '));
   await browser.close();
   server.close();
