@@ -1094,7 +1094,7 @@ static void elastori__grid_quads(int m, int n, int *sizes, int *fv) {
 
 ELASTORI_DEF elastori_result elastori_scene_generate(const elastori_scene_params *p, elastori_real *x, int *sizes,
                                                      int *fv, elastori_model_desc *desc, elastori_error *err) {
-    int nv, nf, ni, i, j, m, n;
+    int nv = 0, nf = 0, ni = 0, i, j, m, n;
     elastori_result res = elastori_scene_counts(p, &nv, &nf, &ni, err);
     if (res != ELASTORI_OK) return res;
     if (!x || !sizes || !fv || !desc) return elastori__fail(err, ELASTORI_ERROR_INVALID_ARGUMENT, "scene: NULL buffer");
