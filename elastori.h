@@ -5166,20 +5166,20 @@ static int elastori__pivoted_qr(elastori__r *A, int rows, int cols, elastori__r 
             tmp = vn1[p]; vn1[p] = vn1[k]; vn1[k] = tmp;
             tmp = vn2[p]; vn2[p] = vn2[k]; vn2[k] = tmp;
         }
-        beta = elastori__householder(A + (size_t)k * ld + k, rows - k, 1, &tau[k]);
+        beta = elastori__householder(A + (size_t)k * ld + (size_t)k, rows - k, 1, &tau[k]);
         if (k == 0) t00 = ELASTORI_FABS(beta);
         if (!(ELASTORI_FABS(beta) > tol * t00)) return k;
-        A[(size_t)k * ld + k] = 1;
-        elastori__apply_left(A, ld, k, rows - k, tau[k], A + (size_t)k * ld + k, k + 1, cols, work);
-        A[(size_t)k * ld + k] = beta;
+        A[(size_t)k * ld + (size_t)k] = 1;
+        elastori__apply_left(A, ld, k, rows - k, tau[k], A + (size_t)k * ld + (size_t)k, k + 1, cols, work);
+        A[(size_t)k * ld + (size_t)k] = beta;
         for (j = k + 1; j < cols; ++j) {
             elastori__r t, t2;
             if (vn1[j] == 0) continue;
-            t = ELASTORI_FABS(A[(size_t)j * ld + k]) / vn1[j];
+            t = ELASTORI_FABS(A[(size_t)j * ld + (size_t)k]) / vn1[j];
             t = 1 - t * t;
             if (t < 0) t = 0;
             t2 = t * (vn1[j] / vn2[j]) * (vn1[j] / vn2[j]);
-            if (t2 <= ELASTORI_SQRT(ELASTORI__EPS)) vn1[j] = vn2[j] = elastori__vnorm(A + (size_t)j * ld + k + 1, rows - k - 1);
+            if (t2 <= ELASTORI_SQRT(ELASTORI__EPS)) vn1[j] = vn2[j] = elastori__vnorm(A + (size_t)j * ld + (size_t)k + 1, rows - k - 1);
             else vn1[j] *= ELASTORI_SQRT(t);
         }
     }
@@ -5355,7 +5355,7 @@ static elastori__r elastori__flat_start_eval(const elastori_model *m, elastori__
     for (i = 0; i < fs->nb; ++i) {
         int h = i < m->nactive ? m->active[i] : m->rigid[i - m->nactive];
         elastori__r by = 0, rest = m->edge_rest[m->hinge[h].edge];
-        for (j = 0; j < 4; ++j) { int f = fs->fidx[m->hinge[h].v[j]]; if (f >= 0) by += fs->b[4 * i + j] * y[f]; }
+        for (j = 0; j < 4; ++j) { int fj = fs->fidx[m->hinge[h].v[j]]; if (fj >= 0) by += fs->b[4 * i + j] * y[fj]; }
         if (i < m->nactive) f += (m->edge_k[m->hinge[h].edge] / m->kref) * m->hinge[h].c * (by - rest) * (by - rest) / 2;
         else fs->cr[i - m->nactive] = by - rest;
     }
