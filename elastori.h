@@ -5701,8 +5701,6 @@ static elastori_status elastori__second_order_start(elastori_model *m, const ela
     if (ok) elastori__flat_start_state(m, &fs);
     elastori__release_supports(m, 0);
     if (ok) {
-        elastori__residual_at(m, m->z, m->r, m->d0);
-        ELASTORI__TRACE(("second-order start: largest residual row %.3e\n", (double)elastori__soft_residual(m, m->r)));
         elastori__r sc = 0;
         int i;
         for (i = 0; i < m->nactive + m->nrigid; ++i) {
