@@ -286,8 +286,8 @@ typedef struct elastori_allocator {
    max_anchors         16            anchors that may be set at one time
    solver              DENSE
    flat_start          0             the dense scratch of folding off a flat sheet (about
-                                     11 V^2 reals, see elastori_actuate): 0 reserves it when the
-                                     coords are planar and V <= 128, 1 always, -1 never          */
+                                     (3V + E)^2 + 11 V^2 reals, see elastori_actuate): 0 reserves
+                                     it when the coords are planar and V <= 128, 1 always, -1 never */
 typedef struct elastori_model_desc {
     int vertex_count;
     int dim;
@@ -5324,7 +5324,7 @@ static int elastori__flat_start_setup(elastori_model *m, elastori__flat_start *f
 }
 
 /* om = N v over the edges (N = P [-X; I]) */
-static void elastori__stress_of(const elastori_model *m, const elastori__flat_start *fs, const elastori__r *v, elastori__r *om) {
+static void elastori__stress_of(const elastori__flat_start *fs, const elastori__r *v, elastori__r *om) {
     size_t ld = (size_t)(2 * fs->nf);
     int i, k;
     for (i = 0; i < fs->r; ++i) {
@@ -5333,7 +5333,6 @@ static void elastori__stress_of(const elastori_model *m, const elastori__flat_st
         om[fs->perm[i]] = sum;
     }
     for (k = 0; k < fs->nw; ++k) om[fs->perm[fs->r + k]] = v[k];
-    (void)m;
 }
 
 /* q(y) over the edges, c = N^T q and the rigid rows cr = b . y - rest; returns f(y) */
@@ -5403,7 +5402,7 @@ static void elastori__flat_start_derivatives(const elastori_model *m, elastori__
     }
     /* the self-stress terms: om = N (lambda + mu c) weights the stress matrix */
     for (k = 0; k < fs->nw; ++k) fs->t[k] = fs->lam[k] + mu * fs->c[k];
-    elastori__stress_of(m, fs, fs->t, fs->om);
+    elastori__stress_of(fs, fs->t, fs->om);
     for (e = 0; e < m->ne; ++e) {
         elastori__r dlt, wl = fs->om[e] / m->l0[e];
         a = fs->fidx[m->edge_v[2 * e]]; bv = fs->fidx[m->edge_v[2 * e + 1]];
@@ -5418,7 +5417,7 @@ static void elastori__flat_start_derivatives(const elastori_model *m, elastori__
         memset(Ak, 0, nf * sizeof(elastori__r));
         memset(fs->t, 0, (size_t)fs->nw * sizeof(elastori__r));
         fs->t[k] = 1;
-        elastori__stress_of(m, fs, fs->t, fs->om); /* N's column k (the gradient's weights) */
+        elastori__stress_of(fs, fs->t, fs->om); /* N's column k (the gradient's weights) */
         for (e = 0; e < m->ne; ++e) {
             elastori__r dlt, wl = fs->om[e] / m->l0[e];
             if (wl == 0) continue;
@@ -5553,7 +5552,7 @@ static void elastori__flat_start_state(elastori_model *m, elastori__flat_start *
         if (f < 0) continue;
         for (k = 0; k < 3; ++k) m->z[3 * u + k] += fs->y[f] * fs->nrm[k] + fs->t[2 * f] * fs->e1[k] + fs->t[2 * f + 1] * fs->e2[k];
     }
-    elastori__stress_of(m, fs, fs->lam, fs->om);
+    elastori__stress_of(fs, fs->lam, fs->om);
     for (e = 0; e < m->ne; ++e) m->z[3 * m->nv + e] = m->scale * fs->om[e] / m->l0[e];
     for (i = 0; i < m->nrigid; ++i) m->z[3 * m->nv + m->ne + i] = -m->scale * fs->nu[i];
     elastori__accept_angles(m);
