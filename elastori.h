@@ -113,6 +113,7 @@
 #define elastori__out elastorif__out
 #define elastori__pattern_ctx elastorif__pattern_ctx
 #define elastori__triplets elastorif__triplets
+#define elastori__vchol elastorif__vchol
 #define elastori__vec elastorif__vec
 #define elastori_active_hinge_count elastorif_active_hinge_count
 #define elastori_actuate elastorif_actuate
@@ -872,6 +873,23 @@ typedef struct elastori__hinge {
     elastori__r c;   /* l / hbar at rest: moment = -k c (rho - rho0) */
 } elastori__hinge;
 
+/* The folding solver's Cholesky factor of the energy's Hessian on the vertex graph (sparse
+   back-end, flat sheets; see "Sparse back-end: the energy's Newton step"). Blocks are 3 x 3,
+   row-major; vertex k of the elimination order is order[k]. */
+typedef struct elastori__vchol {
+    int *order, *pinv;       /* V: the vertices in elimination order (nested dissection), its inverse */
+    int *parent;             /* V: elimination tree */
+    int *Lp, *Li;            /* the blocks of L below the diagonal, by block column: V + 1 starts, block rows */
+    int *next, *flag, *stack; /* V each: the factorization's fill positions, marks and row pattern */
+    elastori__r *Lx, *D;     /* 9 per block of L; 9 per vertex: the diagonal blocks' Cholesky factors */
+    elastori__r *S;          /* 9 per neighbour entry (nb): the block (row u, column nb[p]) of S */
+    elastori__r *acc;        /* 9 V: a row's accumulator */
+    elastori__r *b;          /* 3 V: right-hand side and solution */
+    elastori__r *rho, *rfull, *acc_rows, *dz; /* full rows (3), n: refinement's residual, the step's, the pins'
+                                                 coupling, a correction */
+    int nblocks;
+} elastori__vchol;
+
 struct elastori_model {
     int nv, ne, nt, nh;      /* vertices, edges, triangles, hinges (interior edges) */
     int nrigid, nactive;     /* rigid hinges; hinges with k > 0 (not rigid) */
@@ -931,6 +949,8 @@ struct elastori_model {
     int *fs_int;                        /* its integers: edge pivots, free-vertex numbers */
     int fs_wanted;                      /* reserve it (elastori__flat_start_wanted of the desc) */
     int fs_prefer;                      /* a fold's last step converged with the equilibrated Newton only */
+    elastori__vchol vc;                 /* the energy's Cholesky (vc.S NULL: not reserved) */
+    int vc_wanted;                      /* reserve it (elastori__vchol_wanted of the desc) */
     /* CG back-end: dual (warm start), Krylov vectors over the rows and the unknowns, row scaling */
     elastori__r *cg_y, *cg_r, *cg_p, *cg_q, *cg_scale, *cg_v, *cg_w, *cg_t; /* cg_scale: 1 / |row of C| */
     int cg_iterations_cap;
@@ -1357,13 +1377,11 @@ static int elastori__max_anchors(const elastori_model_desc *d) { return d->max_a
 
 #define ELASTORI__FLAT_START_VERTICES 128 /* flat_start 0: the largest sheet that reserves the start's scratch */
 
-/* flat_start 0: the coords lie in a plane (within 1e-9 of their extent) and V is small enough */
-static int elastori__flat_start_wanted(const elastori_model_desc *d) {
+/* The coords lie in a plane (within 1e-9 of their extent). */
+static int elastori__planar_coords(const elastori_model_desc *d) {
     const elastori_real *x = d->coords;
     elastori__r far = 0, off = 0, e1[3], e2[3], nrm[3], ext;
     int i, k, a = 0, b = 0;
-    if (d->flat_start) return d->flat_start > 0;
-    if (d->vertex_count > ELASTORI__FLAT_START_VERTICES) return 0;
     if (d->dim == 2) return 1;
     for (i = 1; i < d->vertex_count; ++i) { /* the farthest vertex from the first, then from their line */
         elastori__r dd = 0;
@@ -1392,6 +1410,20 @@ static int elastori__flat_start_wanted(const elastori_model_desc *d) {
         if (ELASTORI_FABS(h) > (elastori__r)1e-9 * ext) return 0;
     }
     return 1;
+}
+
+/* flat_start 0: planar coords and V small enough for the dense start */
+static int elastori__flat_start_wanted(const elastori_model_desc *d) {
+    if (d->flat_start) return d->flat_start > 0;
+    return d->vertex_count <= ELASTORI__FLAT_START_VERTICES && elastori__planar_coords(d);
+}
+
+/* The sparse back-end's energy Cholesky: for every sheet that may fold off the flat state
+   (flat_start 0: planar coords, any size; 1: always; -1: never) */
+static int elastori__vchol_wanted(const elastori_model_desc *d) {
+    if (d->solver != ELASTORI_SOLVER_SPARSE) return 0;
+    if (d->flat_start) return d->flat_start > 0;
+    return elastori__planar_coords(d);
 }
 
 static elastori_result elastori__size_bound(const elastori_model_desc *desc, size_t *bytes, elastori_error *err) {
@@ -1463,6 +1495,7 @@ static elastori__r elastori__fold_angle(const elastori__r *x, const int *v, elas
 static elastori_result elastori__build_blocks(elastori_model *m, elastori__arena *a);
 static int elastori__hinge_has_blocks(const elastori_model *m, int h);
 static elastori_result elastori__sparse_analyse(elastori_model *m, elastori__arena *a);
+static elastori_result elastori__vchol_analyse(elastori_model *m, elastori__arena *a, const int *order);
 
 /* Builds the model into the arena; on failure returns the error and the arena content is junk. */
 /* Edge numbers of the half-edges, bucketed by their lower vertex (positions bucket_start[lo]
@@ -1723,6 +1756,7 @@ static elastori_result elastori__build(const elastori_model_desc *d, elastori_mo
     m->error[0] = 0;
     {
         elastori_result res = elastori__build_blocks(m, a);
+        m->vc_wanted = elastori__vchol_wanted(d);
         if (res == ELASTORI_OK && m->solver == ELASTORI_SOLVER_SPARSE) res = elastori__sparse_analyse(m, a);
         if (res == ELASTORI_ERROR_BUFFER_TOO_SMALL)
             return elastori__fail(err, res, "model: buffer of %lu bytes is too small", (unsigned long)a->size);
@@ -3589,6 +3623,7 @@ static elastori_result elastori__sparse_analyse(elastori_model *m, elastori__are
     nd.pos = pos; nd.adj_start = adj_start; nd.adj = adj; nd.nout = 0;
     elastori__nested_dissection(&nd, idx, V);
     ELASTORI_ASSERT(nd.nout == V);
+    if (m->vc_wanted && elastori__vchol_analyse(m, a, nd.out) != ELASTORI_OK) return a->overflow ? ELASTORI_ERROR_BUFFER_TOO_SMALL : ELASTORI_ERROR_INVALID_MESH;
     m->sp_perm = (int *)elastori__take(a, (size_t)N, sizeof(int));
     m->sp_pinv = (int *)elastori__take(a, (size_t)N, sizeof(int));
     if (a->overflow) return ELASTORI_ERROR_BUFFER_TOO_SMALL;
@@ -3987,6 +4022,327 @@ static int elastori__kkt_solve(elastori_model *m, const elastori__r *b, elastori
     return it;
 }
 
+
+/* ---------------------------------------------------------------------------------------- */
+/* Sparse back-end: the energy's Newton step (block Cholesky on the vertex graph)             */
+/*   Folding descends the bending energy (elastori__descend), where C is square: its Newton   */
+/*   step solves C dz = rho, that is A dx + B_w dw + B_mu dmu = rho_eq (A = dF/dx, B_w =       */
+/*   -l0 G^T with G the length rows' gradients), G dx - soft dw = rho_len, dx_u = rho_anc on   */
+/*   anchored vertices, g_i.dx = rho_rig. With c = soft on the length rows (a small reg when  */
+/*   the bars are exact) and reg on the rigid rows, dw = (G dx - rho_len) / c and dmu =        */
+/*   (rho_rig - g.dx) / reg leave                                                             */
+/*      S dx = -rho_eq + sum_e (l0 / c) G_e^T rho_len_e + sum_i g_i rho_rig_i / reg,          */
+/*      S = -A + sum_e (l0 / c) G_e^T G_e + sum_i g_i g_i^T / reg:                             */
+/*   the Hessian of the penalty function E + sum_e (l0 / c) (g_e / l0)^2 / 2 (with the         */
+/*   proximal shift of -A), symmetric, with the pattern of the vertex graph in 3 x 3 blocks,  */
+/*   and positive definite exactly when the step descends: a failed Cholesky is the inertia   */
+/*   test on which the caller shifts. Iterative refinement on C removes reg and the anchored  */
+/*   vertices' coupling. Against the KKT factor: 3 unknowns a vertex instead of 6 and no      */
+/*   edge groups, and a direct solve where the minimum-norm one refines against eps /         */
+/*   sigma_min(C)^2, which a flat sheet's tiny sigma_min makes slow.                           */
+/* ---------------------------------------------------------------------------------------- */
+
+/* the regularization of the exact rows, as a bar stiffness in units of the force-density scale */
+#ifdef ELASTORI_FLOAT
+#define ELASTORI__KAPPA_REG 1e4f
+#else
+#define ELASTORI__KAPPA_REG 1e8
+#endif
+
+/* Symbolic analysis in the given vertex order: elimination tree, and the blocks of each column
+   of L (the walk up the tree from each earlier neighbour of k visits row k's pattern). */
+static elastori_result elastori__vchol_analyse(elastori_model *m, elastori__arena *a, const int *order) {
+    elastori__vchol *c = &m->vc;
+    int V = m->nv, k, p, total = 0;
+    c->order = (int *)elastori__take(a, (size_t)V, sizeof(int));
+    c->pinv = (int *)elastori__take(a, (size_t)V, sizeof(int));
+    c->parent = (int *)elastori__take(a, (size_t)V, sizeof(int));
+    c->Lp = (int *)elastori__take(a, (size_t)V + 1, sizeof(int));
+    c->next = (int *)elastori__take(a, (size_t)V, sizeof(int));
+    c->flag = (int *)elastori__take(a, (size_t)V, sizeof(int));
+    c->stack = (int *)elastori__take(a, (size_t)V, sizeof(int));
+    if (a->overflow) return ELASTORI_ERROR_BUFFER_TOO_SMALL;
+    for (k = 0; k < V; ++k) { c->order[k] = order[k]; c->pinv[order[k]] = k; }
+    for (k = 0; k < V; ++k) {
+        int u = c->order[k];
+        c->parent[k] = -1; c->flag[k] = k; c->next[k] = 0;
+        for (p = m->nb_start[u]; p < m->nb_start[u + 1]; ++p) {
+            int r = c->pinv[m->nb[p]];
+            if (r >= k) continue;
+            for (; c->flag[r] != k; r = c->parent[r]) {
+                if (c->parent[r] == -1) c->parent[r] = k;
+                c->next[r]++;
+                c->flag[r] = k;
+            }
+        }
+    }
+    c->Lp[0] = 0;
+    for (k = 0; k < V; ++k) {
+        if (c->next[k] > 0x7fffffff / 9 - total) return ELASTORI_ERROR_INVALID_MESH;
+        total += c->next[k];
+        c->Lp[k + 1] = total;
+    }
+    c->nblocks = total;
+    c->Li = (int *)elastori__take(a, (size_t)total + 1, sizeof(int));
+    c->Lx = (elastori__r *)elastori__take(a, (size_t)9 * (size_t)total + 1, sizeof(elastori__r));
+    c->D = (elastori__r *)elastori__take(a, (size_t)9 * (size_t)V, sizeof(elastori__r));
+    c->S = (elastori__r *)elastori__take(a, (size_t)9 * (size_t)m->nnb, sizeof(elastori__r));
+    c->acc = (elastori__r *)elastori__take(a, (size_t)9 * (size_t)V, sizeof(elastori__r));
+    c->b = (elastori__r *)elastori__take(a, (size_t)3 * (size_t)V, sizeof(elastori__r));
+    c->rho = (elastori__r *)elastori__take(a, (size_t)elastori__full_rows(m), sizeof(elastori__r));
+    c->rfull = (elastori__r *)elastori__take(a, (size_t)elastori__full_rows(m), sizeof(elastori__r));
+    c->acc_rows = (elastori__r *)elastori__take(a, (size_t)elastori__full_rows(m), sizeof(elastori__r));
+    c->dz = (elastori__r *)elastori__take(a, (size_t)m->n, sizeof(elastori__r));
+    return a->overflow ? ELASTORI_ERROR_BUFFER_TOO_SMALL : ELASTORI_OK;
+}
+
+/* S from the current blocks (elastori__jacobian_blocks at the state, with the proximal shift);
+   an anchored vertex's block row and column are the identity's (its step is known). */
+static void elastori__vchol_assemble(elastori_model *m, elastori__r reg, elastori__r delta) {
+    elastori__r *S = m->vc.S, c_len = m->soft > 0 ? m->soft : reg;
+    int u, p, k, l, e, i, q, t;
+    for (u = 0; u < m->nv; ++u)
+        for (p = m->nb_start[u]; p < m->nb_start[u + 1]; ++p)
+            for (k = 0; k < 3; ++k)
+                for (l = 0; l < 3; ++l) S[9 * p + 3 * k + l] = -elastori__block_entry(m, p, k, l);
+    for (e = 0; e < m->ne; ++e) {
+        int a = m->edge_v[2 * e], b = m->edge_v[2 * e + 1];
+        elastori__r *saa = S + 9 * m->nb_start[a], *sbb = S + 9 * m->nb_start[b];
+        elastori__r *sab = S + 9 * elastori__block_index(m, a, b), *sba = S + 9 * elastori__block_index(m, b, a);
+        elastori__r lv[3], coef = m->l0[e] / c_len;
+        elastori__length_gradient(m, e, lv);
+        for (k = 0; k < 3; ++k)
+            for (l = 0; l < 3; ++l) {
+                elastori__r v = coef * lv[k] * lv[l];
+                saa[3 * k + l] += v; sbb[3 * k + l] += v;
+                sab[3 * k + l] -= v; sba[3 * k + l] -= v;
+            }
+    }
+    for (i = 0; i < m->nrigid; ++i) {
+        const int *hv = m->hinge[m->rigid[i]].v;
+        const elastori__r *g = m->gvec + 12 * i;
+        for (q = 0; q < 4; ++q)
+            for (t = 0; t < 4; ++t) {
+                elastori__r *blk = S + 9 * elastori__block_index(m, hv[q], hv[t]);
+                for (k = 0; k < 3; ++k)
+                    for (l = 0; l < 3; ++l) blk[3 * k + l] += g[3 * q + k] * g[3 * t + l] / reg;
+            }
+    }
+    for (u = 0; u < m->nv; ++u) {
+        if (!m->support[u]) continue;
+        for (p = m->nb_start[u]; p < m->nb_start[u + 1]; ++p) {
+            memset(S + 9 * p, 0, 9 * sizeof(elastori__r));
+            memset(S + 9 * elastori__block_index(m, m->nb[p], u), 0, 9 * sizeof(elastori__r));
+        }
+        S[9 * m->nb_start[u]] = S[9 * m->nb_start[u] + 4] = S[9 * m->nb_start[u] + 8] = 1;
+    }
+    for (u = 0; u < m->nv; ++u)
+        if (!m->support[u]) for (k = 0; k < 3; ++k) S[9 * m->nb_start[u] + 4 * k] += delta;
+}
+
+/* The lower Cholesky factor of the symmetric 3 x 3 block d, in place; 0 if it is not
+   positive definite. */
+static int elastori__chol3(elastori__r *d) {
+    elastori__r l00, l10, l20, l11, l21, l22, t;
+    if (!(d[0] > 0)) return 0;
+    l00 = ELASTORI_SQRT(d[0]); l10 = d[3] / l00; l20 = d[6] / l00;
+    t = d[4] - l10 * l10;
+    if (!(t > 0)) return 0;
+    l11 = ELASTORI_SQRT(t); l21 = (d[7] - l20 * l10) / l11;
+    t = d[8] - l20 * l20 - l21 * l21;
+    if (!(t > 0)) return 0;
+    l22 = ELASTORI_SQRT(t);
+    d[0] = l00; d[1] = 0; d[2] = 0; d[3] = l10; d[4] = l11; d[5] = 0; d[6] = l20; d[7] = l21; d[8] = l22;
+    return 1;
+}
+
+/* y = L^-1 x for the 3 columns of x (L lower, 3 x 3) */
+static void elastori__lower_solve3(const elastori__r *L, const elastori__r *x, elastori__r *y) {
+    int j;
+    for (j = 0; j < 3; ++j) {
+        elastori__r y0 = x[j] / L[0], y1 = (x[3 + j] - L[3] * y0) / L[4];
+        y[j] = y0; y[3 + j] = y1;
+        y[6 + j] = (x[6 + j] - L[6] * y0 - L[7] * y1) / L[8];
+    }
+}
+
+/* Up-looking block Cholesky S = L L^T in the analysed order (row k: a sparse triangular solve
+   with the rows above it over its pattern, then the diagonal block's factor). 0 if S is not
+   positive definite. */
+static int elastori__vchol_factor(elastori_model *m) {
+    elastori__vchol *c = &m->vc;
+    int V = m->nv, k, p, q, j, l, top;
+    for (k = 0; k < V; ++k) { c->flag[k] = -1; c->next[k] = c->Lp[k]; }
+    memset(c->acc, 0, (size_t)9 * (size_t)V * sizeof(elastori__r));
+    for (k = 0; k < V; ++k) {
+        int u = c->order[k];
+        elastori__r d[9];
+        top = V;
+        c->flag[k] = k;
+        for (p = m->nb_start[u]; p < m->nb_start[u + 1]; ++p) {
+            int r = c->pinv[m->nb[p]], len = 0;
+            const elastori__r *s = c->S + 9 * p; /* block (u, nb[p]); column k holds its transpose */
+            if (r > k) continue;
+            if (r == k) { memcpy(d, s, sizeof d); continue; }
+            for (j = 0; j < 3; ++j) for (l = 0; l < 3; ++l) c->acc[9 * r + 3 * j + l] = s[3 * l + j];
+            for (; c->flag[r] != k; r = c->parent[r]) { c->stack[len++] = r; c->flag[r] = k; }
+            while (len > 0) c->stack[--top] = c->stack[--len];
+        }
+        for (; top < V; ++top) {
+            int i = c->stack[top];
+            elastori__r *x = c->acc + 9 * i, y[9], *lk;
+            elastori__lower_solve3(c->D + 9 * i, x, y);
+            memset(x, 0, 9 * sizeof(elastori__r));
+            for (q = c->Lp[i]; q < c->next[i]; ++q) { /* acc(row) -= L(row, i) y */
+                const elastori__r *L = c->Lx + 9 * (size_t)q;
+                elastori__r *t = c->acc + 9 * c->Li[q];
+                for (j = 0; j < 3; ++j)
+                    for (l = 0; l < 3; ++l) t[3 * j + l] -= L[3 * j] * y[l] + L[3 * j + 1] * y[3 + l] + L[3 * j + 2] * y[6 + l];
+            }
+            for (j = 0; j < 3; ++j)
+                for (l = 0; l < 3; ++l) d[3 * j + l] -= y[j] * y[l] + y[3 + j] * y[3 + l] + y[6 + j] * y[6 + l];
+            q = c->next[i]++;
+            c->Li[q] = k;
+            lk = c->Lx + 9 * (size_t)q; /* L(k, i) = y^T */
+            for (j = 0; j < 3; ++j) for (l = 0; l < 3; ++l) lk[3 * j + l] = y[3 * l + j];
+        }
+        if (!elastori__chol3(d)) return 0;
+        memcpy(c->D + 9 * k, d, sizeof d);
+    }
+    return 1;
+}
+
+/* b = S^-1 b, b in the elimination order (3 per vertex) */
+static void elastori__vchol_solve(const elastori_model *m, elastori__r *b) {
+    const elastori__vchol *c = &m->vc;
+    int V = m->nv, k, q;
+    for (k = 0; k < V; ++k) {
+        const elastori__r *D = c->D + 9 * k;
+        elastori__r *bk = b + 3 * k, b0, b1, b2;
+        b0 = bk[0] / D[0]; b1 = (bk[1] - D[3] * b0) / D[4]; b2 = (bk[2] - D[6] * b0 - D[7] * b1) / D[8];
+        bk[0] = b0; bk[1] = b1; bk[2] = b2;
+        for (q = c->Lp[k]; q < c->Lp[k + 1]; ++q) {
+            const elastori__r *L = c->Lx + 9 * (size_t)q;
+            elastori__r *t = b + 3 * c->Li[q];
+            t[0] -= L[0] * b0 + L[1] * b1 + L[2] * b2;
+            t[1] -= L[3] * b0 + L[4] * b1 + L[5] * b2;
+            t[2] -= L[6] * b0 + L[7] * b1 + L[8] * b2;
+        }
+    }
+    for (k = V - 1; k >= 0; --k) {
+        const elastori__r *D = c->D + 9 * k;
+        elastori__r *bk = b + 3 * k, b0 = bk[0], b1 = bk[1], b2 = bk[2];
+        for (q = c->Lp[k]; q < c->Lp[k + 1]; ++q) {
+            const elastori__r *L = c->Lx + 9 * (size_t)q, *t = b + 3 * c->Li[q];
+            b0 -= L[0] * t[0] + L[3] * t[1] + L[6] * t[2];
+            b1 -= L[1] * t[0] + L[4] * t[1] + L[7] * t[2];
+            b2 -= L[2] * t[0] + L[5] * t[1] + L[8] * t[2];
+        }
+        b2 /= D[8]; b1 = (b1 - D[7] * b2) / D[4]; b0 = (b0 - D[3] * b1 - D[6] * b2) / D[0];
+        bk[0] = b0; bk[1] = b1; bk[2] = b2;
+    }
+}
+
+/* dz with the regularized rows: C_reg dz = rho (full rows), through the factor of S. The pins'
+   steps are their anchor rows; their coupling to the other vertices, S's columns of the pins
+   times those steps, is the right-hand side's formula applied to C times them (rho_eff). */
+static void elastori__vchol_correction(elastori_model *m, elastori__r reg, const elastori__r *rho, elastori__r *dz) {
+    const elastori__vchol *c = &m->vc;
+    const elastori__r *rlen, *rrig, *reff = rho;
+    elastori__r c_len = m->soft > 0 ? m->soft : reg, *dx = dz, *b = c->b;
+    int u, e, i, q, k, mr = elastori__full_rows(m);
+    if (m->nsupports > 0) {
+        memset(dz, 0, (size_t)m->n * sizeof(elastori__r));
+        for (u = 0; u < m->nv; ++u)
+            if (m->support[u]) for (k = 0; k < 3; ++k) dx[3 * u + k] = rho[elastori__anchor_row(m, u) + k];
+        elastori__apply_C(m, dz, c->acc_rows);
+        for (i = 0; i < mr; ++i) c->acc_rows[i] = rho[i] - c->acc_rows[i];
+        reff = c->acc_rows;
+    }
+    rlen = reff + 3 * m->nv; rrig = reff + elastori__rigid_row0(m);
+    for (u = 0; u < m->nv; ++u)
+        if (!m->support[u]) for (k = 0; k < 3; ++k) dx[3 * u + k] = -reff[3 * u + k];
+    for (e = 0; e < m->ne; ++e) {
+        int a = m->edge_v[2 * e], bv = m->edge_v[2 * e + 1];
+        elastori__r lv[3], coef = m->l0[e] / c_len * rlen[e];
+        elastori__length_gradient(m, e, lv);
+        for (k = 0; k < 3; ++k) {
+            if (!m->support[a]) dx[3 * a + k] -= coef * lv[k];
+            if (!m->support[bv]) dx[3 * bv + k] += coef * lv[k];
+        }
+    }
+    for (i = 0; i < m->nrigid; ++i) {
+        const int *hv = m->hinge[m->rigid[i]].v;
+        const elastori__r *g = m->gvec + 12 * i;
+        for (q = 0; q < 4; ++q)
+            if (!m->support[hv[q]]) for (k = 0; k < 3; ++k) dx[3 * hv[q] + k] += g[3 * q + k] * rrig[i] / reg;
+    }
+    for (k = 0; k < m->nv; ++k) memcpy(b + 3 * k, dx + 3 * c->order[k], 3 * sizeof(elastori__r));
+    elastori__vchol_solve(m, b);
+    for (k = 0; k < m->nv; ++k) if (!m->support[c->order[k]]) memcpy(dx + 3 * c->order[k], b + 3 * k, 3 * sizeof(elastori__r));
+    rlen = rho + 3 * m->nv; rrig = rho + elastori__rigid_row0(m);
+    for (e = 0; e < m->ne; ++e) {
+        int a = m->edge_v[2 * e], bv = m->edge_v[2 * e + 1];
+        elastori__r lv[3], gdx = 0;
+        elastori__length_gradient(m, e, lv);
+        for (k = 0; k < 3; ++k) gdx += lv[k] * (dx[3 * bv + k] - dx[3 * a + k]);
+        dz[3 * m->nv + e] = (gdx - rlen[e]) / c_len;
+    }
+    for (i = 0; i < m->nrigid; ++i) {
+        const int *hv = m->hinge[m->rigid[i]].v;
+        const elastori__r *g = m->gvec + 12 * i;
+        elastori__r gdx = 0;
+        for (q = 0; q < 4; ++q) for (k = 0; k < 3; ++k) gdx += g[3 * q + k] * dx[3 * hv[q] + k];
+        dz[3 * m->nv + m->ne + i] = (rrig[i] - gdx) / reg;
+    }
+}
+
+/* The energy's Cholesky applies: reserved, and C square vertex by vertex, every support a
+   fixed pin (a support without an anchor has an unknown position and no equilibrium rows; an
+   anchor off a support has both its equilibrium and its anchor rows). */
+static int elastori__vchol_usable(const elastori_model *m) {
+    int u;
+    if (!m->vc.S) return 0;
+    for (u = 0; u < m->nv; ++u) if (!m->support[u] != (m->anchor_of[u] < 0)) return 0;
+    return 1;
+}
+
+/* delta of elastori__energy_step: ten rounding units of S's stiffest rows (the bars') */
+static elastori__r elastori__rigid_shift(const elastori_model *m) {
+    elastori__r kappa = m->soft > 0 ? 1 / m->soft : ELASTORI__KAPPA_REG * m->scale;
+    return 10 * ELASTORI__EPS * kappa;
+}
+
+/* The energy's Newton step: dz solving C dz = -r (r in compact rows, C of the current blocks)
+   to tol of |r|, by the factor of S + delta I and iterative refinement. A free sheet's rigid
+   motions are zero-energy directions of S (rounding gives them either sign): a small delta
+   keeps the factor; refinement removes it (the residual has no rigid component). Returns
+   |r + C dz| / |r|, or -1 when S + delta I is not positive definite. */
+static elastori__r elastori__energy_step(elastori_model *m, const elastori__r *r, elastori__r *dz, elastori__r tol, elastori__r delta,
+                                         elastori_info *info) {
+    elastori__vchol *c = &m->vc;
+    int n = m->n, mr = elastori__full_rows(m), i, it;
+    elastori__r reg = 1 / (ELASTORI__KAPPA_REG * m->scale), rn, on = 0, prev = 0;
+    elastori__vchol_assemble(m, reg, delta);
+    m->factor_count++;
+    if (!elastori__vchol_factor(m)) return -1;
+    elastori__rows_to_full(m, r, c->rfull);
+    for (i = 0; i < mr; ++i) c->rho[i] = -c->rfull[i];
+    rn = elastori__vnorm(c->rho, mr);
+    memset(dz, 0, (size_t)n * sizeof(elastori__r));
+    if (!(rn > 0)) return 0;
+    for (it = 0; it < 8; ++it) {
+        elastori__vchol_correction(m, reg, c->rho, c->dz);
+        for (i = 0; i < n; ++i) dz[i] += c->dz[i];
+        if (info) info->refinements++;
+        elastori__apply_C(m, dz, c->rho);
+        for (i = 0; i < mr; ++i) c->rho[i] = -c->rfull[i] - c->rho[i];
+        on = elastori__vnorm(c->rho, mr);
+        if (!(on > tol * rn) || (it > 0 && !(on < (elastori__r)0.5 * prev))) break;
+        prev = on;
+    }
+    return elastori__all_finite(dz, n) ? on / rn : -1;
+}
 
 /* ---------------------------------------------------------------------------------------- */
 /* Matrix-free back-end: products with the blocks only                                       */
@@ -5038,10 +5394,22 @@ static elastori_status elastori__descend_soft(elastori_model *m, const elastori_
         if (it >= budget) return ELASTORI_STATUS_BUDGET_SPENT;
         phi0 = elastori__soft_energy(m, m->z, m->r);
         m->prox = m->prox_next;
-        info->rank = elastori__factor(m, m->z, ELASTORI__RANK_TOL_FLOOR);
-        if (info->rank != -2) {
-            memcpy(m->r_trial, m->r, (size_t)rows * sizeof(elastori__r));
-            elastori__min_norm(m, m->r_trial, m->dz, elastori__newton_forcing(info, s), s->linear_tolerance, info);
+        if (elastori__vchol_usable(m)) {
+            elastori__jacobian_blocks(m, m->z);
+            info->rank = -1;
+            if (elastori__energy_step(m, m->r, m->dz, elastori__newton_forcing(info, s), elastori__rigid_shift(m), info) < 0) {
+                /* S is not positive definite: a direction of negative curvature; shift further */
+                m->prox = 0;
+                m->prox_next = m->prox_next > 0 ? m->prox_next * 10 : ELASTORI__PROX_START * m->scale;
+                if (m->prox_next > (elastori__r)1e12 * m->scale) return ELASTORI_STATUS_BUDGET_SPENT;
+                continue;
+            }
+        } else {
+            info->rank = elastori__factor(m, m->z, ELASTORI__RANK_TOL_FLOOR);
+            if (info->rank != -2) {
+                memcpy(m->r_trial, m->r, (size_t)rows * sizeof(elastori__r));
+                elastori__min_norm(m, m->r_trial, m->dz, elastori__newton_forcing(info, s), s->linear_tolerance, info);
+            }
         }
         m->prox = 0;
         m->sp_valid = 0; /* the kept sparse factor is of the shifted C */
@@ -5094,6 +5462,63 @@ static elastori_status elastori__try_exact(elastori_model *m, const elastori_set
         elastori__accept_angles(m);
     }
     return st;
+}
+
+/* Newton on the exact model through the energy's Cholesky (elastori__energy_step), from a
+   state near an equilibrium, backtracking on |r|. Where S is not positive definite the energy
+   curves down along the constraints (not yet near a stable equilibrium): the step is shifted
+   (delta I on -A, growing tenfold until the factor exists). CONVERGED, NON_FINITE, or
+   BUDGET_SPENT with the state it started from put back. */
+#define ELASTORI__ENERGY_NEWTON_STEPS 30
+static elastori_status elastori__energy_newton(elastori_model *m, const elastori_settings *s, elastori_info *info) {
+    size_t bytes = (size_t)m->n * sizeof(elastori__r);
+    int it, i, rows, n = m->n, damped = 0;
+    elastori__r *F = m->d0, last_shift = 0;
+    m->soft = 0;
+    m->sp_valid = 0;
+    rows = elastori__rows(m);
+    memcpy(m->z_backup, m->z, bytes);
+    for (it = 0; it <= ELASTORI__ENERGY_NEWTON_STEPS; ++it) {
+        elastori__r rn, shift = last_shift / 10, t = 1;
+        int tries;
+        elastori__residual_at(m, m->z, m->r, F);
+        if (!elastori__all_finite(m->r, rows)) return ELASTORI_STATUS_NON_FINITE;
+        elastori__measure(m, m->r, info);
+        if (elastori__converged(m, info, s->tolerance)) return ELASTORI_STATUS_CONVERGED;
+        if (it == ELASTORI__ENERGY_NEWTON_STEPS) break;
+        rn = elastori__vnorm(m->r, rows);
+        for (;;) {
+            elastori__r ratio;
+            m->prox = shift;
+            elastori__jacobian_blocks(m, m->z);
+            ratio = elastori__energy_step(m, m->r, m->dz, elastori__newton_forcing(info, s), elastori__rigid_shift(m), info);
+            m->prox = 0;
+            if (ratio >= 0) break;
+            shift = shift > 0 ? shift * 10 : (elastori__r)1e-6 * m->scale;
+            if (shift > (elastori__r)1e6 * m->scale) { it = ELASTORI__ENERGY_NEWTON_STEPS; break; }
+        }
+        last_shift = shift < (elastori__r)1e-6 * m->scale ? 0 : shift; /* the next step tries a tenth of it first */
+        if (it == ELASTORI__ENERGY_NEWTON_STEPS) break;
+        info->newton_iterations++;
+        for (tries = 0; tries < 8; ++tries, t /= 2) {
+            for (i = 0; i < n; ++i) m->z_trial[i] = m->z[i] + t * m->dz[i];
+            elastori__residual_at(m, m->z_trial, m->r_trial, F);
+            if (elastori__vnorm(m->r_trial, rows) < (1 - (elastori__r)1e-4 * t) * rn) break;
+        }
+        ELASTORI__TRACE(("  energy newton %d: |r| %.3e, t %.3g, shift %.3g\n", it, (double)rn, (double)t, (double)shift));
+        if (tries == 8) break;
+        if (tries > 0 && ++damped >= 3) break; /* too far for Newton: the next stage starts closer */
+        memcpy(m->z, m->z_trial, bytes);
+        elastori__accept_angles(m);
+    }
+    memcpy(m->z, m->z_backup, bytes);
+    elastori__accept_angles(m);
+    return ELASTORI_STATUS_BUDGET_SPENT;
+}
+
+/* Newton on the exact model for a fold's step: the energy's where it applies. */
+static elastori_status elastori__try_exact_fold(elastori_model *m, const elastori_settings *s, elastori_info *info) {
+    return elastori__vchol_usable(m) ? elastori__energy_newton(m, s, info) : elastori__try_exact(m, s, info);
 }
 
 static int elastori__is_flat(const elastori_model *m) {
@@ -5766,7 +6191,7 @@ static elastori_status elastori__descend_stages(elastori_model *m, const elastor
         ELASTORI__TRACE(("stage kappa %.0e: %s, energy %.6e\n", (double)kappa, elastori_status_string(st), (double)elastori_bending_energy(m)));
         if (st != ELASTORI_STATUS_CONVERGED) break;
         if (kappa >= ELASTORI__KAPPA_EXACT) {
-            st = elastori__try_exact(m, s, info);
+            st = elastori__try_exact_fold(m, s, info);
             ELASTORI__TRACE(("  exact from kappa %.0e: %s\n", (double)kappa, elastori_status_string(st)));
             if (st == ELASTORI_STATUS_CONVERGED || st == ELASTORI_STATUS_NON_FINITE) return st;
         }
@@ -5788,7 +6213,8 @@ static elastori_status elastori__descend(elastori_model *m, const elastori_setti
             st = elastori__try_equilibrated(m, s, info);
             if (st == ELASTORI_STATUS_CONVERGED || st == ELASTORI_STATUS_NON_FINITE) return st;
         }
-        st = elastori__try_exact(m, s, info);
+        st = elastori__try_exact_fold(m, s, info);
+        if (st == ELASTORI_STATUS_BUDGET_SPENT && elastori__vchol_usable(m)) st = elastori__try_exact(m, s, info); /* an unstable branch */
         if (st == ELASTORI_STATUS_CONVERGED || st == ELASTORI_STATUS_NON_FINITE) { m->fs_prefer = 0; return st; }
         if (m->fs && !m->fs_prefer) {
             st = elastori__try_equilibrated(m, s, info);

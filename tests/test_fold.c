@@ -485,16 +485,18 @@ static void test_fold_from_flat(void) {
    equilibrium to the tolerance, every crease on its target's side, stable on the dense
    back-end, the sparse back-end on the same path (fold angles within 1e-6 degrees), and energy
    below the flat sheet's at the same rest angles. */
-static elastori_model *hypar_model(elastori_solver solver, real *targets) {
-    static real x[29 * 3];
-    static int tri[8 * 7 * 3], ev[2 * 28], keep[28];
-    static elastori_edge_kind kinds[28];
+#define HYPAR_RINGS_MAX 7
+static elastori_model *hypar_rings(elastori_solver solver, int rings, int flat_start, real *targets) {
+    static real x[(1 + 4 * HYPAR_RINGS_MAX) * 3];
+    static int tri[8 * HYPAR_RINGS_MAX * 3], ev[2 * 4 * HYPAR_RINGS_MAX], keep[4 * HYPAR_RINGS_MAX];
+    static elastori_edge_kind kinds[4 * HYPAR_RINGS_MAX];
     elastori_model_desc d;
     elastori_model *m = NULL;
     elastori_error err;
     int r, c, t = 0, ne, e, side = 0;
+    if (rings > HYPAR_RINGS_MAX) return NULL;
     x[0] = x[1] = x[2] = 0;
-    for (r = 1; r <= 7; ++r)
+    for (r = 1; r <= rings; ++r)
         for (c = 0; c < 4; ++c) { /* corner c of square r: (+-r, +-r), counter-clockwise from (r, r) */
             int v = 1 + 4 * (r - 1) + c;
             x[3 * v] = (real)(c == 0 || c == 3 ? r : -r);
@@ -502,21 +504,21 @@ static elastori_model *hypar_model(elastori_solver solver, real *targets) {
             x[3 * v + 2] = 0;
         }
     for (c = 0; c < 4; ++c) { tri[t++] = 0; tri[t++] = 1 + c; tri[t++] = 1 + (c + 1) % 4; }
-    for (r = 1; r < 7; ++r)
+    for (r = 1; r < rings; ++r)
         for (c = 0; c < 4; ++c) { /* trapezoid a b (inner) B A (outer), split along a-B */
             int a = 1 + 4 * (r - 1) + c, b = 1 + 4 * (r - 1) + (c + 1) % 4, A = a + 4, B = b + 4;
             tri[t++] = a; tri[t++] = A; tri[t++] = B;
             tri[t++] = a; tri[t++] = B; tri[t++] = b;
         }
-    for (r = 1; r <= 6; ++r) /* the squares' sides are creases; every other interior edge bends */
+    for (r = 1; r < rings; ++r) /* the squares' sides are creases; every other interior edge bends */
         for (c = 0; c < 4; ++c) {
             ev[2 * side] = 1 + 4 * (r - 1) + c; ev[2 * side + 1] = 1 + 4 * (r - 1) + (c + 1) % 4;
             kinds[side] = ELASTORI_EDGE_CREASE; keep[side] = r; side++;
         }
     memset(&d, 0, sizeof d);
-    d.vertex_count = 29; d.dim = 3; d.coords = x; d.face_count = t / 3; d.face_vertices = tri;
+    d.vertex_count = 1 + 4 * rings; d.dim = 3; d.coords = x; d.face_count = t / 3; d.face_vertices = tri;
     d.crease_stiffness = 1; d.bending_stiffness = 1; d.diagonal_kind = ELASTORI_EDGE_BENDING; d.solver = solver;
-    d.edge_count = side; d.edge_vertices = ev; d.edge_kinds = kinds;
+    d.edge_count = side; d.edge_vertices = ev; d.edge_kinds = kinds; d.flat_start = flat_start;
     CHECK_EQ_INT(elastori_model_create(&d, NULL, &m, &err), ELASTORI_OK);
     if (!m) return NULL;
     ne = elastori_edge_count(m);
@@ -529,6 +531,7 @@ static elastori_model *hypar_model(elastori_solver solver, real *targets) {
     }
     return m;
 }
+static elastori_model *hypar_model(elastori_solver solver, real *targets) { return hypar_rings(solver, 7, 0, targets); }
 
 /* Drags on the flat hypar (no rest angle: the flat sheet is an equilibrium, and a bifurcation
    point): a corner pulled out of the plane over 8 frames, each frame converged, on both
@@ -601,6 +604,78 @@ static void test_hypar_from_flat(void) {
                (double)info.equilibrium_residual, worst);
         elastori_model_destroy(md);
         elastori_model_destroy(ms);
+    }
+}
+
+/* The sparse back-end's folding solver (the energy's Cholesky on the vertex graph, reserved for
+   flat sheets) against the minimum-norm KKT path it replaces there (flat_start -1 reserves
+   neither it nor the dense start): a flat Miura-ori 12x12 (169 vertices: above the dense
+   start's size; creases k = 1, targets its rigid angles at tilt 45) folded to 25 % and 50 %,
+   both CONVERGED to an equilibrium within the tolerance on the same state (fold angles within
+   1e-6 degrees), every crease on its side, and stable (a dense twin set to the state counts). */
+typedef struct fold_desc_edit { elastori_solver solver; int flat_start; } fold_desc_edit;
+static void edit_fold_desc(elastori_model_desc *d, void *ctx) {
+    const fold_desc_edit *e = (const fold_desc_edit *)ctx;
+    d->solver = e->solver;
+    d->flat_start = e->flat_start;
+    d->crease_stiffness = 1; /* (the sparse pattern holds the hinges that have a stiffness at creation) */
+}
+static void test_sparse_fold_solvers_agree(void) {
+    static const double percents[2] = {25, 50};
+    static const fold_desc_edit with_cholesky = {ELASTORI_SOLVER_SPARSE, 0}, with_kkt = {ELASTORI_SOLVER_SPARSE, -1},
+                                dense = {ELASTORI_SOLVER_DENSE, -1};
+    int k;
+    for (k = 0; k < 2; ++k) {
+        scene folded, sc, sk, sd;
+        elastori_scene_params p = scene_params(ELASTORI_SCENE_MIURA, 12, 12);
+        elastori_info ic, ik;
+        real reached = -1, *targets, *ac, *ak, *x;
+        double worst = 0;
+        int e, ne, wrong = 0, creases = 0, neg = -2;
+        p.tilt_deg = 45;
+        scene_make(&folded, &p, NULL, NULL);
+        ne = elastori_edge_count(folded.m);
+        targets = (real *)malloc(sizeof(real) * (size_t)ne); ac = (real *)malloc(sizeof(real) * (size_t)ne);
+        ak = (real *)malloc(sizeof(real) * (size_t)ne);
+        elastori_get_fold_angles(folded.m, targets);
+        p.flat = 1;
+        scene_make(&sc, &p, edit_fold_desc, (void *)&with_cholesky);
+        scene_make(&sk, &p, edit_fold_desc, (void *)&with_kkt);
+        scene_make(&sd, &p, edit_fold_desc, (void *)&dense);
+        CHECK(sc.m->vc.S != NULL && sc.m->fs == NULL);
+        CHECK(sk.m->vc.S == NULL && sk.m->fs == NULL);
+        CHECK_EQ_INT(elastori_actuate(sc.m, targets, NULL, 0, (real)percents[k], 0, NULL, &reached, &ic), ELASTORI_OK);
+        CHECK_NEAR(reached, percents[k], 0);
+        CHECK_EQ_INT(ic.status, ELASTORI_STATUS_CONVERGED);
+        CHECK_LE(ic.equilibrium_residual, TOL);
+        CHECK_LE(ic.length_residual, TOL);
+        CHECK_EQ_INT(elastori_actuate(sk.m, targets, NULL, 0, (real)percents[k], 0, NULL, &reached, &ik), ELASTORI_OK);
+        CHECK_NEAR(reached, percents[k], 0);
+        CHECK_EQ_INT(ik.status, ELASTORI_STATUS_CONVERGED);
+        elastori_get_fold_angles(sc.m, ac);
+        elastori_get_fold_angles(sk.m, ak);
+        for (e = 0; e < ne; ++e) {
+            elastori_edge_kind kind = ELASTORI_EDGE_DEFAULT;
+            if (fabs((double)(ac[e] - ak[e])) > worst) worst = fabs((double)(ac[e] - ak[e]));
+            elastori_edge_info(sc.m, e, NULL, NULL, &kind, NULL, NULL);
+            if (kind != ELASTORI_EDGE_CREASE || fabs((double)targets[e]) < 1e-6) continue;
+            creases++;
+            if (targets[e] * ac[e] <= 0) wrong++;
+        }
+        CHECK(creases > 200);
+        CHECK_EQ_INT(wrong, 0);
+        CHECK_LE(worst, sizeof(real) == 4 ? 1e-1 : 1e-6);
+        x = (real *)malloc(sizeof(real) * (size_t)elastori_unknown_count(sc.m));
+        elastori_get_z(sc.m, x); /* positions and force densities: the Hessian's w terms */
+        CHECK_EQ_INT(elastori_set_z(sd.m, x), ELASTORI_OK);
+        for (e = 0; e < ne; ++e) { real rest = 0; elastori_edge_info(sc.m, e, NULL, NULL, NULL, NULL, &rest); elastori_set_rest_angle(sd.m, e, rest); }
+        CHECK_EQ_INT(elastori_stability(sd.m, NULL, &neg), ELASTORI_OK);
+        CHECK_EQ_INT(neg, 0);
+        printf("    flat Miura 12x12 to %.0f%%: Cholesky path %d Newton / %d factorizations, KKT path %d / %d; angles within %.1e "
+               "degrees, %d creases on their side, stable\n", percents[k], ic.newton_iterations, ic.factorizations, ik.newton_iterations,
+               ik.factorizations, worst, creases - wrong);
+        free(targets); free(ac); free(ak); free(x);
+        scene_free(&folded); scene_free(&sc); scene_free(&sk); scene_free(&sd);
     }
 }
 
@@ -799,6 +874,7 @@ int main(void) {
     RUN(test_fold_from_flat);
     RUN(test_hypar_from_flat);
     RUN(test_hypar_flat_drag);
+    RUN(test_sparse_fold_solvers_agree);
     RUN(test_shared_flat_folds);
     RUN(test_target_closure);
     RUN(test_reader_allocation_failures);

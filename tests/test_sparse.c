@@ -239,6 +239,118 @@ static void test_factor_reproduces_kkt(void) {
     CHECK_LE(worst, 1e4 * (double)ELASTORI__EPS);
 }
 
+/* The folding solver's linear algebra (the energy's Cholesky on the vertex graph): on folded
+   scenes with force densities, fixed pins and rigid hinges, the step solves C dz = -r (r = -C z
+   for a random z) to 1e-9 of |r| (exact rows: the regularization and the anchors' coupling refined away), and with soft
+   bars (the soft rows eliminated exactly); the factor reproduces S (|S x - b| against |S||x|);
+   and S with its Hessian shifted far negative is refused (the inertia test). */
+static void edit_sparse_vchol(elastori_model_desc *d, void *ctx) {
+    d->solver = ELASTORI_SOLVER_SPARSE;
+    d->flat_start = 1;
+    if (ctx) d->diagonal_kind = ELASTORI_EDGE_RIGID;
+}
+static void full_to_rows(const elastori_model *m, const elastori__r *y, elastori__r *r) {
+    int u, i, k, row = 0;
+    for (u = 0; u < m->nv; ++u) if (!m->support[u]) for (k = 0; k < 3; ++k) r[row++] = y[3 * u + k];
+    for (i = 0; i < m->ne; ++i) r[row++] = y[3 * m->nv + i];
+    for (i = 0; i < m->nanchors; ++i) for (k = 0; k < 3; ++k) r[row++] = y[elastori__anchor_row(m, m->anchor_vertex[i]) + k];
+    for (i = 0; i < m->nrigid; ++i) r[row++] = y[elastori__rigid_row0(m) + i];
+}
+static void test_energy_cholesky(void) {
+    static const struct { elastori_scene_kind kind; int m, n, rigid; } cases[] = {
+        {ELASTORI_SCENE_MIURA, 8, 8, 0}, {ELASTORI_SCENE_EGGBOX, 6, 6, 0}, {ELASTORI_SCENE_MIURA, 5, 5, 1}};
+    int c;
+    double worst_step = 0, worst_soft = 0, worst_fac = 0;
+    for (c = 0; c < (int)(sizeof cases / sizeof cases[0]); ++c) {
+        scene s;
+        elastori_scene_params p = scene_params(cases[c].kind, cases[c].m, cases[c].n);
+        int rigid_flag = 1, nv, rows, mr, i, k, u, q;
+        elastori_info info;
+        real *pos, t[3];
+        elastori__r *r, *dz, *cdz, *b, *x, *full, ratio, big = 0;
+        double rn = 0, on = 0, sxb = 0, bn = 0, xn = 0, e_exact = 0, e_soft = 0;
+        unsigned seed = 777u;
+        scene_make(&s, &p, edit_sparse_vchol, cases[c].rigid ? &rigid_flag : NULL);
+        nv = elastori_vertex_count(s.m);
+        CHECK(s.m->vc.S != NULL);
+        pos = (real *)malloc(sizeof(real) * 3 * (size_t)nv);
+        elastori_get_positions(s.m, pos);
+        elastori_set_fixed_pin(s.m, 0);
+        elastori_set_fixed_pin(s.m, 1);
+        elastori_set_fixed_pin(s.m, nv - 1);
+        t[0] = pos[3 * (nv / 2)] + (real)0.05; t[1] = pos[3 * (nv / 2) + 1]; t[2] = pos[3 * (nv / 2) + 2] + (real)0.1;
+        elastori_set_drag(s.m, nv / 2, t);
+        elastori_step(s.m, NULL, &info);
+        elastori_clear_drags(s.m);
+        CHECK(elastori__vchol_usable(s.m));
+        rows = elastori__rows(s.m); mr = elastori__full_rows(s.m);
+        r = (elastori__r *)malloc(sizeof(elastori__r) * (size_t)rows);
+        full = (elastori__r *)malloc(sizeof(elastori__r) * (size_t)mr);
+        cdz = (elastori__r *)malloc(sizeof(elastori__r) * (size_t)mr);
+        dz = (elastori__r *)malloc(sizeof(elastori__r) * (size_t)s.m->n);
+        for (k = 0; k < 2; ++k) { /* exact rows, then soft bars */
+            s.m->soft = k ? (elastori__r)1e-3 / s.m->scale : 0;
+            /* a consistent right-hand side, r = -C z for a random z (C may be singular) */
+            elastori__jacobian_blocks(s.m, s.m->z);
+            for (i = 0; i < s.m->n; ++i) { seed = seed * 1103515245u + 12345u; dz[i] = (elastori__r)((double)(seed >> 8) / 16777216.0 - 0.5); }
+            elastori__apply_C(s.m, dz, cdz);
+            full_to_rows(s.m, cdz, r);
+            for (i = 0; i < rows; ++i) r[i] = -r[i];
+            ratio = elastori__energy_step(s.m, r, dz, (elastori__r)1e-12, elastori__rigid_shift(s.m), NULL);
+            CHECK(ratio >= 0);
+            elastori__apply_C(s.m, dz, cdz);
+            elastori__rows_to_full(s.m, r, full);
+            rn = on = 0;
+            for (i = 0; i < mr; ++i) { rn += (double)full[i] * full[i]; on += ((double)cdz[i] + full[i]) * ((double)cdz[i] + full[i]); }
+            on = sqrt(on / rn);
+            if (k) e_soft = on; else e_exact = on;
+            if (k) { if (on > worst_soft) worst_soft = on; } else if (on > worst_step) worst_step = on;
+        }
+        /* the factor against S itself (the last one: soft bars) */
+        b = (elastori__r *)malloc(sizeof(elastori__r) * 3 * (size_t)nv);
+        x = (elastori__r *)malloc(sizeof(elastori__r) * 3 * (size_t)nv);
+        for (i = 0; i < 3 * nv; ++i) { seed = seed * 1103515245u + 12345u; b[i] = (elastori__r)((double)(seed >> 8) / 16777216.0 - 0.5); }
+        for (k = 0; k < nv; ++k) memcpy(x + 3 * k, b + 3 * s.m->vc.order[k], 3 * sizeof(elastori__r));
+        elastori__vchol_solve(s.m, x);
+        {
+            elastori__r *xv = (elastori__r *)malloc(sizeof(elastori__r) * 3 * (size_t)nv);
+            for (k = 0; k < nv; ++k) memcpy(xv + 3 * s.m->vc.order[k], x + 3 * k, 3 * sizeof(elastori__r));
+            for (u = 0; u < nv; ++u)
+                for (i = 0; i < 3; ++i) {
+                    double acc = 0;
+                    for (q = s.m->nb_start[u]; q < s.m->nb_start[u + 1]; ++q)
+                        for (k = 0; k < 3; ++k) {
+                            elastori__r v = s.m->vc.S[9 * q + 3 * i + k];
+                            acc += (double)v * xv[3 * s.m->nb[q] + k];
+                            if (fabs((double)v) > big) big = (elastori__r)fabs((double)v);
+                        }
+                    sxb += (acc - b[3 * u + i]) * (acc - b[3 * u + i]);
+                    bn += (double)b[3 * u + i] * b[3 * u + i];
+                    xn += (double)xv[3 * u + i] * xv[3 * u + i];
+                }
+            free(xv);
+        }
+        sxb = sqrt(sxb) / (sqrt(bn) + 60.0 * (double)big * sqrt(xn));
+        if (sxb > worst_fac) worst_fac = sxb;
+        /* inertia: with soft bars (kappa 1e3) and the Hessian shifted by -1e6 (force-density
+           scale), S is indefinite */
+        s.m->soft = (elastori__r)1e-3 / s.m->scale;
+        s.m->prox = -(elastori__r)1e6 * s.m->scale;
+        elastori__jacobian_blocks(s.m, s.m->z);
+        CHECK(elastori__energy_step(s.m, r, dz, (elastori__r)1e-12, elastori__rigid_shift(s.m), NULL) < 0);
+        s.m->prox = 0;
+        s.m->soft = 0;
+        printf("    %s %dx%d%s: %d blocks in L; |C dz + r| / |r| %.1e (exact rows), %.1e (soft bars); |S x - b| / (|b| + |S||x|) %.1e\n",
+               cases[c].kind == ELASTORI_SCENE_MIURA ? "Miura" : "eggbox", cases[c].m, cases[c].n, cases[c].rigid ? " rigid panels" : "",
+               s.m->vc.nblocks, e_exact, e_soft, sxb);
+        free(pos); free(r); free(full); free(cdz); free(dz); free(b); free(x);
+        scene_free(&s);
+    }
+    CHECK_LE(worst_step, sizeof(real) == 4 ? 1e-2 : 1e-9);
+    CHECK_LE(worst_soft, sizeof(real) == 4 ? 1e-3 : 1e-9);
+    CHECK_LE(worst_fac, 1e4 * (double)ELASTORI__EPS);
+}
+
 /* Where the dense back-end cannot go: a 16x16 Miura-ori (1667 unknowns). */
 static void test_large_miura(void) {
     scene s;
@@ -431,6 +543,7 @@ int main(void) {
     RUN(test_agreement_with_dense);
     RUN(test_same_linear_algebra);
     RUN(test_factor_reproduces_kkt);
+    RUN(test_energy_cholesky);
     RUN(test_large_miura);
     RUN(test_infeasible_anchors_sparse);
     RUN(test_pattern_is_fixed);
