@@ -1,4 +1,4 @@
-/* elastori.h - interactive form finding of elastic origami - v0.3.0
+/* elastori.h - interactive form finding of elastic origami - v0.4.0
    Single-file C99 library (libc and libm only; CBLAS optional). MIT licence at the end.
 
    WHAT IT DOES
@@ -86,6 +86,8 @@
      change, so the sheet follows the drag more closely (paper section 6).
 
    REVISION HISTORY
+     0.4.0  folding on the sparse back-end by a Cholesky of the energy's Hessian on the vertex
+            graph (flat sheets of any size).
      0.3.0  folding off the flat sheet from a second-order start; convergence down to the
             rounding floor of the forces; desc flat_start.
      0.2.0  folding from the flat sheet by energy descent; stability counts; fixed pins; rest
@@ -113,6 +115,7 @@
 #define elastori__out elastorif__out
 #define elastori__pattern_ctx elastorif__pattern_ctx
 #define elastori__triplets elastorif__triplets
+#define elastori__sparse_start elastorif__sparse_start
 #define elastori__vchol elastorif__vchol
 #define elastori__vec elastorif__vec
 #define elastori_active_hinge_count elastorif_active_hinge_count
@@ -286,9 +289,11 @@ typedef struct elastori_allocator {
                        sign; an entry NaN: that edge's angle in coords
    max_anchors         16            anchors that may be set at one time
    solver              DENSE
-   flat_start          0             the dense scratch of folding off a flat sheet (about
-                                     (3V + E)^2 + 11 V^2 reals, see elastori_actuate): 0 reserves
-                                     it when the coords are planar and V <= 128, 1 always, -1 never */
+   flat_start          0             the scratch of folding off a flat sheet (see elastori_actuate):
+                                     the dense second-order start (about (3V + E)^2 + 11 V^2
+                                     reals) when the coords are planar and V <= 128, and with the
+                                     sparse back-end the energy's Cholesky (a fraction of the KKT
+                                     factor) when they are planar; 1: both always, -1: neither */
 typedef struct elastori_model_desc {
     int vertex_count;
     int dim;
@@ -887,6 +892,8 @@ typedef struct elastori__vchol {
     elastori__r *b;          /* 3 V: right-hand side and solution */
     elastori__r *rho, *rfull, *acc_rows, *dz; /* full rows (3), n: refinement's residual, the step's, the pins'
                                                  coupling, a correction */
+    elastori__r *hb;         /* 4 per hinge: the sparse second-order start's hinge gradients along the normal */
+    elastori__r *keep;       /* 2 n: the flat state and the sparse start's equilibrium (elastori__descend) */
     int nblocks;
 } elastori__vchol;
 
@@ -4046,7 +4053,7 @@ static int elastori__kkt_solve(elastori_model *m, const elastori__r *b, elastori
 #ifdef ELASTORI_FLOAT
 #define ELASTORI__KAPPA_REG 1e4f
 #else
-#define ELASTORI__KAPPA_REG 1e8
+#define ELASTORI__KAPPA_REG 1e10
 #endif
 
 /* Symbolic analysis in the given vertex order: elimination tree, and the blocks of each column
@@ -4093,6 +4100,8 @@ static elastori_result elastori__vchol_analyse(elastori_model *m, elastori__aren
     c->rfull = (elastori__r *)elastori__take(a, (size_t)elastori__full_rows(m), sizeof(elastori__r));
     c->acc_rows = (elastori__r *)elastori__take(a, (size_t)elastori__full_rows(m), sizeof(elastori__r));
     c->dz = (elastori__r *)elastori__take(a, (size_t)m->n, sizeof(elastori__r));
+    c->hb = (elastori__r *)elastori__take(a, (size_t)4 * (size_t)m->nh + 1, sizeof(elastori__r));
+    c->keep = (elastori__r *)elastori__take(a, (size_t)2 * (size_t)m->n, sizeof(elastori__r));
     return a->overflow ? ELASTORI_ERROR_BUFFER_TOO_SMALL : ELASTORI_OK;
 }
 
@@ -6163,6 +6172,216 @@ static elastori_status elastori__try_equilibrated(elastori_model *m, const elast
     return st;
 }
 
+/* The second-order start in sparse form (sheets without the dense start's scratch, on the
+   sparse back-end): the same problem with the in-plane second-order displacements u as
+   unknowns beside y, the E length rows R u + q(y) = 0 as the constraints (their multipliers
+   are then a self-stress: stationarity in u is R^T lambda = 0), so that no null-space basis N
+   is needed and the augmented Lagrangian's Hessian in (u1, u2, y) per vertex has the vertex
+   graph's 3 x 3 block pattern, factored by the energy's Cholesky (elastori__vchol_factor).
+   Unknowns X: 3 per vertex (u along e1, e2; y along the normal), 0 on the pinned vertices. */
+typedef struct elastori__sparse_start {
+    elastori__r nrm[3], e1[3], e2[3];
+    elastori__r *X, *T, *G, *P; /* the state, a trial, the gradient, the step (3 V each) */
+    elastori__r *lam, *c;       /* E: multipliers and constraint values */
+    elastori__r *nu, *cr;       /* R: the rigid rows' multipliers and values */
+    elastori__r *b;             /* 4 per active and rigid hinge: its angle's gradient along the normal */
+} elastori__sparse_start;
+
+/* The augmented Lagrangian at X (c and cr filled). */
+static elastori__r elastori__sparse_start_merit(const elastori_model *m, elastori__sparse_start *ss, const elastori__r *X, elastori__r mu) {
+    elastori__r L = 0;
+    int e, i, j;
+    for (e = 0; e < m->ne; ++e) {
+        int a = m->edge_v[2 * e], bv = m->edge_v[2 * e + 1];
+        elastori__r d[3], d1, d2, dy, c;
+        elastori__sub(d, m->z + 3 * bv, m->z + 3 * a);
+        d1 = elastori__dot(d, ss->e1) / m->l0[e]; d2 = elastori__dot(d, ss->e2) / m->l0[e];
+        dy = X[3 * bv + 2] - X[3 * a + 2];
+        c = d1 * (X[3 * bv] - X[3 * a]) + d2 * (X[3 * bv + 1] - X[3 * a + 1]) + dy * dy / (2 * m->l0[e]);
+        ss->c[e] = c;
+        L += ss->lam[e] * c + mu * c * c / 2;
+    }
+    for (i = 0; i < m->nactive + m->nrigid; ++i) {
+        int h = i < m->nactive ? m->active[i] : m->rigid[i - m->nactive];
+        elastori__r by = -m->edge_rest[m->hinge[h].edge];
+        for (j = 0; j < 4; ++j) by += ss->b[4 * i + j] * X[3 * m->hinge[h].v[j] + 2];
+        if (i < m->nactive) L += (m->edge_k[m->hinge[h].edge] / m->kref) * m->hinge[h].c * by * by / 2;
+        else { ss->cr[i - m->nactive] = by; L += ss->nu[i - m->nactive] * by + mu * by * by / 2; }
+    }
+    return L;
+}
+
+/* Adds w g_p g_q^T to S over the entries (vertex vx[p], component cp[p]) of a term's gradient g. */
+static void elastori__sparse_start_outer(elastori_model *m, int cnt, const int *vx, const int *cp, const elastori__r *g, elastori__r w) {
+    int p, q;
+    for (p = 0; p < cnt; ++p) {
+        if (m->support[vx[p]] || g[p] == 0) continue;
+        for (q = 0; q < cnt; ++q) {
+            if (m->support[vx[q]]) continue;
+            m->vc.S[9 * elastori__block_index(m, vx[p], vx[q]) + 3 * cp[p] + cp[q]] += w * g[p] * g[q];
+        }
+    }
+}
+
+/* Gradient ss->G and Hessian (into the energy Cholesky's S) of the augmented Lagrangian at ss->X
+   (after elastori__sparse_start_merit there); pinned vertices get identity rows. */
+static void elastori__sparse_start_derivatives(elastori_model *m, elastori__sparse_start *ss, elastori__r mu) {
+    int e, i, j, u, k, p;
+    const elastori__r *X = ss->X;
+    memset(ss->G, 0, (size_t)3 * (size_t)m->nv * sizeof(elastori__r));
+    memset(m->vc.S, 0, (size_t)9 * (size_t)m->nnb * sizeof(elastori__r));
+    for (e = 0; e < m->ne; ++e) {
+        int a = m->edge_v[2 * e], bv = m->edge_v[2 * e + 1], vx[6], cp[6];
+        elastori__r d[3], g[6], sig, dy;
+        elastori__sub(d, m->z + 3 * bv, m->z + 3 * a);
+        dy = X[3 * bv + 2] - X[3 * a + 2];
+        g[3] = elastori__dot(d, ss->e1) / m->l0[e]; g[4] = elastori__dot(d, ss->e2) / m->l0[e]; g[5] = dy / m->l0[e];
+        g[0] = -g[3]; g[1] = -g[4]; g[2] = -g[5];
+        for (k = 0; k < 6; ++k) { vx[k] = k < 3 ? a : bv; cp[k] = k % 3; }
+        sig = ss->lam[e] + mu * ss->c[e];
+        for (k = 0; k < 6; ++k) if (!m->support[vx[k]]) ss->G[3 * vx[k] + cp[k]] += sig * g[k];
+        elastori__sparse_start_outer(m, 6, vx, cp, g, mu);
+        { /* sig times the Hessian of q: (1/l0) [1 -1; -1 1] on (y_a, y_b) */
+            elastori__r gy[2]; int vy[2], cy[2];
+            gy[0] = -1; gy[1] = 1; vy[0] = a; vy[1] = bv; cy[0] = cy[1] = 2;
+            elastori__sparse_start_outer(m, 2, vy, cy, gy, sig / m->l0[e]);
+        }
+    }
+    for (i = 0; i < m->nactive + m->nrigid; ++i) {
+        int h = i < m->nactive ? m->active[i] : m->rigid[i - m->nactive], cp[4];
+        const int *hv = m->hinge[h].v;
+        elastori__r by = -m->edge_rest[m->hinge[h].edge], wgt, res;
+        for (j = 0; j < 4; ++j) { by += ss->b[4 * i + j] * X[3 * hv[j] + 2]; cp[j] = 2; }
+        if (i < m->nactive) { wgt = (m->edge_k[m->hinge[h].edge] / m->kref) * m->hinge[h].c; res = wgt * by; }
+        else { wgt = mu; res = ss->nu[i - m->nactive] + mu * by; }
+        for (j = 0; j < 4; ++j) if (!m->support[hv[j]]) ss->G[3 * hv[j] + 2] += res * ss->b[4 * i + j];
+        elastori__sparse_start_outer(m, 4, hv, cp, ss->b + 4 * i, wgt);
+    }
+    for (u = 0; u < m->nv; ++u) {
+        if (!m->support[u]) continue;
+        for (p = m->nb_start[u]; p < m->nb_start[u + 1]; ++p) memset(m->vc.S + 9 * p, 0, 9 * sizeof(elastori__r));
+        for (k = 0; k < 3; ++k) m->vc.S[9 * m->nb_start[u] + 4 * k] = 1;
+    }
+}
+
+/* Minimizes the augmented Lagrangian for the current multipliers and mu from ss->X: Newton with
+   the block Cholesky of the Hessian shifted until it factors, and an Armijo search. */
+static void elastori__sparse_start_inner(elastori_model *m, elastori__sparse_start *ss, elastori__r mu) {
+    int it, i, k, V = m->nv, n3 = 3 * m->nv;
+    for (it = 0; it < ELASTORI__FLAT_START_INNER; ++it) {
+        elastori__r delta = 0, applied = 0, L0, slope = 0, step = 1, big = 0, xbig = 0, maxd = 0;
+        L0 = elastori__sparse_start_merit(m, ss, ss->X, mu);
+        elastori__sparse_start_derivatives(m, ss, mu);
+        for (i = 0; i < V; ++i) for (k = 0; k < 3; ++k) if (ELASTORI_FABS(m->vc.S[9 * m->nb_start[i] + 4 * k]) > maxd) maxd = ELASTORI_FABS(m->vc.S[9 * m->nb_start[i] + 4 * k]);
+        for (;;) { /* the shift that makes the factor exist (S keeps the shift applied so far) */
+            if (delta > applied) {
+                for (i = 0; i < V; ++i) if (!m->support[i]) for (k = 0; k < 3; ++k) m->vc.S[9 * m->nb_start[i] + 4 * k] += delta - applied;
+                applied = delta;
+            }
+            if (elastori__vchol_factor(m)) break;
+            delta = delta > 0 ? 4 * delta : (elastori__r)1e3 * ELASTORI__EPS * (maxd > 0 ? maxd : 1);
+            if (!(delta < (elastori__r)1e30 * (maxd > 0 ? maxd : 1))) return;
+        }
+        for (k = 0; k < V; ++k) for (i = 0; i < 3; ++i) m->vc.b[3 * k + i] = -ss->G[3 * m->vc.order[k] + i];
+        elastori__vchol_solve(m, m->vc.b);
+        for (k = 0; k < V; ++k) for (i = 0; i < 3; ++i) ss->P[3 * m->vc.order[k] + i] = m->support[m->vc.order[k]] ? 0 : m->vc.b[3 * k + i];
+        for (i = 0; i < n3; ++i) slope += ss->G[i] * ss->P[i];
+        for (;;) { /* Armijo */
+            for (i = 0; i < n3; ++i) ss->T[i] = ss->X[i] + step * ss->P[i];
+            if (elastori__sparse_start_merit(m, ss, ss->T, mu) <= L0 + (elastori__r)1e-4 * step * slope) break;
+            step /= 2;
+            if (step < (elastori__r)1e-12) { elastori__sparse_start_merit(m, ss, ss->X, mu); return; }
+        }
+        for (i = 0; i < n3; ++i) {
+            if (ELASTORI_FABS(step * ss->P[i]) > big) big = ELASTORI_FABS(step * ss->P[i]);
+            ss->X[i] = ss->T[i];
+            if (ELASTORI_FABS(ss->X[i]) > xbig) xbig = ELASTORI_FABS(ss->X[i]);
+        }
+        if (big <= (elastori__r)1e2 * ELASTORI__EPS * (1 + xbig)) break;
+    }
+    elastori__sparse_start_merit(m, ss, ss->X, mu);
+}
+
+/* The second-order shape and its multipliers by the augmented Lagrangian (as the dense start's
+   elastori__flat_start_shape); 0 if it did not converge. */
+static int elastori__sparse_start_shape(elastori_model *m, elastori__sparse_start *ss) {
+    elastori__r mu = 0, viol = 0, xbig = 0;
+    int outer, k, i;
+    memset(ss->X, 0, (size_t)3 * (size_t)m->nv * sizeof(elastori__r));
+    memset(ss->lam, 0, (size_t)m->ne * sizeof(elastori__r));
+    if (m->nrigid > 0) memset(ss->nu, 0, (size_t)m->nrigid * sizeof(elastori__r));
+    for (outer = 0; outer <= ELASTORI__FLAT_START_OUTER; ++outer) {
+        elastori__sparse_start_inner(m, ss, mu);
+        viol = 0; xbig = 0;
+        for (k = 0; k < m->ne; ++k) if (ELASTORI_FABS(ss->c[k]) > viol) viol = ELASTORI_FABS(ss->c[k]);
+        for (k = 0; k < m->nrigid; ++k) if (ELASTORI_FABS(ss->cr[k]) > viol) viol = ELASTORI_FABS(ss->cr[k]);
+        for (i = 0; i < m->nv; ++i) if (ELASTORI_FABS(ss->X[3 * i + 2]) > xbig) xbig = ELASTORI_FABS(ss->X[3 * i + 2]);
+        if (!elastori__finite(viol) || !elastori__finite(xbig)) return 0;
+        ELASTORI__TRACE(("  sparse second-order start: mu %.3g, |R u + q| %.3e, |y| %.3e\n", (double)mu, (double)viol, (double)xbig));
+        if (viol <= (elastori__r)1e2 * ELASTORI__EPS * (1 + xbig * xbig)) {
+            for (k = 0; k < m->ne; ++k) ss->lam[k] += mu * ss->c[k];
+            for (k = 0; k < m->nrigid; ++k) ss->nu[k] += mu * ss->cr[k];
+            return 1;
+        }
+        if (mu == 0) mu = 1 / viol;
+        else {
+            for (k = 0; k < m->ne; ++k) ss->lam[k] += mu * ss->c[k];
+            for (k = 0; k < m->nrigid; ++k) ss->nu[k] += mu * ss->cr[k];
+            mu *= 4;
+        }
+    }
+    return 0;
+}
+
+/* From the flat sheet: the sparse second-order shape, written into m->z as the dense start's
+   state is (x + u + y n, w = scale lambda / l0, rigid moments -scale nu), then the energy's
+   Newton. Scratch: the vectors of the stepping loop and of the energy Cholesky. CONVERGED, or
+   the flat state put back. */
+static elastori_status elastori__sparse_second_order_start(elastori_model *m, const elastori_settings *s, elastori_info *info) {
+    elastori__sparse_start ss;
+    elastori_status st = ELASTORI_STATUS_BUDGET_SPENT;
+    int ok = 1, i, j, u, k, e;
+    memcpy(m->vc.keep, m->z, (size_t)m->n * sizeof(elastori__r));
+    ss.X = m->vc.dz; ss.G = m->z_trial; ss.T = m->d0; ss.P = m->dz;
+    ss.lam = m->vc.rho; ss.c = m->vc.rfull; ss.nu = m->vc.acc_rows; ss.cr = m->vc.acc_rows + m->nrigid;
+    ss.b = m->vc.hb;
+    elastori__release_supports(m, 1);
+    for (u = 0; u < m->nv; ++u) if ((m->support[u] != 0) != (m->anchor_of[u] >= 0)) ok = 0;
+    ok = ok && elastori__sheet_plane(m, ss.nrm, ss.e1, ss.e2);
+    if (ok) {
+        for (i = 0; i < m->nactive + m->nrigid; ++i) {
+            int h = i < m->nactive ? m->active[i] : m->rigid[i - m->nactive];
+            elastori__r gr[12];
+            elastori__hinge_derivatives(m->z, m->hinge[h].v, gr, NULL);
+            for (j = 0; j < 4; ++j) ss.b[4 * i + j] = elastori__dot(gr + 3 * j, ss.nrm);
+        }
+        ok = elastori__sparse_start_shape(m, &ss);
+    }
+    if (ok) {
+        for (u = 0; u < m->nv; ++u)
+            if (!m->support[u])
+                for (k = 0; k < 3; ++k) m->z[3 * u + k] += ss.X[3 * u] * ss.e1[k] + ss.X[3 * u + 1] * ss.e2[k] + ss.X[3 * u + 2] * ss.nrm[k];
+        for (e = 0; e < m->ne; ++e) m->z[3 * m->nv + e] = m->scale * ss.lam[e] / m->l0[e];
+        for (i = 0; i < m->nrigid; ++i) m->z[3 * m->nv + m->ne + i] = -m->scale * ss.nu[i];
+        elastori__accept_angles(m);
+    }
+    elastori__release_supports(m, 0);
+    if (ok) st = elastori__energy_newton(m, s, info);
+    ELASTORI__TRACE(("sparse second-order start: %s, %s\n", ok ? "shape found" : "no shape", elastori_status_string(st)));
+    if (st != ELASTORI_STATUS_CONVERGED) {
+        memcpy(m->z, m->vc.keep, (size_t)m->n * sizeof(elastori__r));
+        elastori__accept_angles(m);
+    }
+    m->sp_valid = 0;
+    return st;
+}
+
+/* The flat state (slot 0) and a start's equilibrium (slot 1), in the dense start's scratch or
+   the energy Cholesky's. */
+static elastori__r *elastori__start_keep(elastori_model *m, int slot) {
+    return m->fs ? elastori__flat_start_keep(m, slot) : m->vc.keep + (size_t)slot * (size_t)m->n;
+}
+
 /* Creases turned against their rest angle (a mountain folded as a valley or back). */
 static int elastori__wrong_signs(const elastori_model *m) {
     int i, count = 0;
@@ -6221,20 +6440,20 @@ static elastori_status elastori__descend(elastori_model *m, const elastori_setti
             m->fs_prefer = st == ELASTORI_STATUS_CONVERGED;
             if (st == ELASTORI_STATUS_CONVERGED || st == ELASTORI_STATUS_NON_FINITE) return st;
         }
-    } else if (m->fs) {
-        st = elastori__second_order_start(m, s, info);
+    } else if (m->fs || elastori__vchol_usable(m)) {
+        st = m->fs ? elastori__second_order_start(m, s, info) : elastori__sparse_second_order_start(m, s, info);
         if (st == ELASTORI_STATUS_CONVERGED) {
             start_wrong = elastori__wrong_signs(m);
             if (start_wrong == 0) return st;
-            memcpy(elastori__flat_start_keep(m, 1), m->z, (size_t)m->n * sizeof(elastori__r));
-            memcpy(m->z, elastori__flat_start_keep(m, 0), (size_t)m->n * sizeof(elastori__r));
+            memcpy(elastori__start_keep(m, 1), m->z, (size_t)m->n * sizeof(elastori__r));
+            memcpy(m->z, elastori__start_keep(m, 0), (size_t)m->n * sizeof(elastori__r));
             elastori__accept_angles(m);
             m->sp_valid = 0;
         }
     }
     st = elastori__descend_stages(m, s, info);
     if (start_wrong >= 0 && (st != ELASTORI_STATUS_CONVERGED || elastori__wrong_signs(m) > start_wrong)) {
-        memcpy(m->z, elastori__flat_start_keep(m, 1), (size_t)m->n * sizeof(elastori__r));
+        memcpy(m->z, elastori__start_keep(m, 1), (size_t)m->n * sizeof(elastori__r));
         elastori__accept_angles(m);
         m->sp_valid = 0;
         elastori__residual_at(m, m->z, m->r, m->d0);
