@@ -87,7 +87,7 @@
 
    REVISION HISTORY
      0.4.0  folding on the sparse back-end by a Cholesky of the energy's Hessian on the vertex
-            graph (flat sheets of any size).
+            graph, and the second-order start in sparse form (flat sheets of any size).
      0.3.0  folding off the flat sheet from a second-order start; convergence down to the
             rounding floor of the forces; desc flat_start.
      0.2.0  folding from the flat sheet by energy descent; stability counts; fixed pins; rest
@@ -6264,12 +6264,14 @@ static void elastori__sparse_start_derivatives(elastori_model *m, elastori__spar
     }
 }
 
-/* Minimizes the augmented Lagrangian for the current multipliers and mu from ss->X: Newton with
-   the block Cholesky of the Hessian shifted until it factors, and an Armijo search. */
-static void elastori__sparse_start_inner(elastori_model *m, elastori__sparse_start *ss, elastori__r mu) {
+/* Minimizes the augmented Lagrangian for the current multipliers and mu from ss->X, until a
+   step is below tol relative to X: Newton with the block Cholesky of the Hessian shifted until
+   it factors, and an Armijo search. */
+static void elastori__sparse_start_inner(elastori_model *m, elastori__sparse_start *ss, elastori__r mu, elastori__r tol) {
     int it, i, k, V = m->nv, n3 = 3 * m->nv;
+    elastori__r last = 0; /* the last step's shift: the next tries a quarter of it first */
     for (it = 0; it < ELASTORI__FLAT_START_INNER; ++it) {
-        elastori__r delta = 0, applied = 0, L0, slope = 0, step = 1, big = 0, xbig = 0, maxd = 0;
+        elastori__r delta = last / 4, applied = 0, L0, slope = 0, step = 1, big = 0, xbig = 0, maxd = 0;
         L0 = elastori__sparse_start_merit(m, ss, ss->X, mu);
         elastori__sparse_start_derivatives(m, ss, mu);
         for (i = 0; i < V; ++i) for (k = 0; k < 3; ++k) if (ELASTORI_FABS(m->vc.S[9 * m->nb_start[i] + 4 * k]) > maxd) maxd = ELASTORI_FABS(m->vc.S[9 * m->nb_start[i] + 4 * k]);
@@ -6282,6 +6284,7 @@ static void elastori__sparse_start_inner(elastori_model *m, elastori__sparse_sta
             delta = delta > 0 ? 4 * delta : (elastori__r)1e3 * ELASTORI__EPS * (maxd > 0 ? maxd : 1);
             if (!(delta < (elastori__r)1e30 * (maxd > 0 ? maxd : 1))) return;
         }
+        last = delta;
         for (k = 0; k < V; ++k) for (i = 0; i < 3; ++i) m->vc.b[3 * k + i] = -ss->G[3 * m->vc.order[k] + i];
         elastori__vchol_solve(m, m->vc.b);
         for (k = 0; k < V; ++k) for (i = 0; i < 3; ++i) ss->P[3 * m->vc.order[k] + i] = m->support[m->vc.order[k]] ? 0 : m->vc.b[3 * k + i];
@@ -6297,7 +6300,7 @@ static void elastori__sparse_start_inner(elastori_model *m, elastori__sparse_sta
             ss->X[i] = ss->T[i];
             if (ELASTORI_FABS(ss->X[i]) > xbig) xbig = ELASTORI_FABS(ss->X[i]);
         }
-        if (big <= (elastori__r)1e2 * ELASTORI__EPS * (1 + xbig)) break;
+        if (big <= tol * (1 + xbig)) break;
     }
     elastori__sparse_start_merit(m, ss, ss->X, mu);
 }
@@ -6311,7 +6314,12 @@ static int elastori__sparse_start_shape(elastori_model *m, elastori__sparse_star
     memset(ss->lam, 0, (size_t)m->ne * sizeof(elastori__r));
     if (m->nrigid > 0) memset(ss->nu, 0, (size_t)m->nrigid * sizeof(elastori__r));
     for (outer = 0; outer <= ELASTORI__FLAT_START_OUTER; ++outer) {
-        elastori__sparse_start_inner(m, ss, mu);
+        /* the inner minimizations as accurate as the multipliers are (the last violation), down
+           to rounding at the end */
+        elastori__r tol = outer == 0 ? (elastori__r)1e-2 : viol;
+        if (tol > (elastori__r)1e-2) tol = (elastori__r)1e-2;
+        if (tol < (elastori__r)1e2 * ELASTORI__EPS) tol = (elastori__r)1e2 * ELASTORI__EPS;
+        elastori__sparse_start_inner(m, ss, mu, tol);
         viol = 0; xbig = 0;
         for (k = 0; k < m->ne; ++k) if (ELASTORI_FABS(ss->c[k]) > viol) viol = ELASTORI_FABS(ss->c[k]);
         for (k = 0; k < m->nrigid; ++k) if (ELASTORI_FABS(ss->cr[k]) > viol) viol = ELASTORI_FABS(ss->cr[k]);

@@ -679,6 +679,48 @@ static void test_sparse_fold_solvers_agree(void) {
     }
 }
 
+/* The second-order start in its two forms: dense (the self-stress basis N from a pivoted QR,
+   y alone as unknowns) and sparse ((u, y) per vertex, the E length rows as constraints, the
+   vertex-graph Cholesky), on the 29-vertex hypar from flat to 25, 50 and 100 %: the same
+   equilibrium (fold angles within 1e-6 degrees), every crease on its side. The sparse model
+   is made to take the sparse form by dropping its dense scratch (an internal field). */
+static void test_sparse_second_order_start(void) {
+    static const double percents[3] = {25, 50, 100};
+    real targets[128], ad[128], as[128];
+    int k;
+    for (k = 0; k < 3; ++k) {
+        elastori_model *md = hypar_model(ELASTORI_SOLVER_DENSE, targets), *ms = hypar_model(ELASTORI_SOLVER_SPARSE, targets);
+        elastori_info id, is;
+        real reached = -1;
+        double worst = 0;
+        int e, ne, wrong = 0;
+        CHECK(md && ms);
+        if (!md || !ms) return;
+        CHECK(ms->fs != NULL && ms->vc.S != NULL);
+        ms->fs = NULL;
+        ne = elastori_edge_count(md);
+        CHECK_EQ_INT(elastori_actuate(md, targets, NULL, 0, (real)percents[k], 0, NULL, &reached, &id), ELASTORI_OK);
+        CHECK_NEAR(reached, percents[k], 0);
+        CHECK_EQ_INT(elastori_actuate(ms, targets, NULL, 0, (real)percents[k], 0, NULL, &reached, &is), ELASTORI_OK);
+        CHECK_NEAR(reached, percents[k], 0);
+        CHECK_EQ_INT(is.status, ELASTORI_STATUS_CONVERGED);
+        CHECK_LE(is.equilibrium_residual, TOL);
+        CHECK_LE(is.length_residual, TOL);
+        elastori_get_fold_angles(md, ad);
+        elastori_get_fold_angles(ms, as);
+        for (e = 0; e < ne; ++e) {
+            if (fabs((double)(as[e] - ad[e])) > worst) worst = fabs((double)(as[e] - ad[e]));
+            if (targets[e] != 0 && targets[e] * as[e] <= 0) wrong++;
+        }
+        CHECK_EQ_INT(wrong, 0);
+        CHECK_LE(worst, sizeof(real) == 4 ? 1e-1 : 1e-6);
+        printf("    hypar to %.0f%%: sparse start %d Newton / %d factorizations, dense start %d / %d; angles within %.1e degrees\n",
+               percents[k], is.newton_iterations, is.factorizations, id.newton_iterations, id.factorizations, worst);
+        elastori_model_destroy(md);
+        elastori_model_destroy(ms);
+    }
+}
+
 /* ../shared/fold's flat hypar (slivers in its outer ring: the equilibrium residual's rounding
    floor is above 1e-12 there) and waterbomb, folded from flat to 100 % as the CLI does (sparse
    back-end, creases k = 1): every crease on its side, an equilibrium (lengths to the tolerance,
@@ -875,6 +917,7 @@ int main(void) {
     RUN(test_hypar_from_flat);
     RUN(test_hypar_flat_drag);
     RUN(test_sparse_fold_solvers_agree);
+    RUN(test_sparse_second_order_start);
     RUN(test_shared_flat_folds);
     RUN(test_target_closure);
     RUN(test_reader_allocation_failures);
