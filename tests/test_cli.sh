@@ -98,7 +98,9 @@ $bin solve --miura 3x3 --support 0,3,12 --drag 5:1,1,1 --frames 1 --max-newton 1
 # every option the usage text lists is accepted (a value is given to each; errors about the
 # value, or a flag's stray '1', are fine; the option itself refused is not)
 for opt in $($bin --help | grep -o -- '--[a-z][a-z-]*' | sort -u); do
-    err=$($bin solve --miura 2x2 $opt 1 --frames 0 2>&1 >/dev/null)
+    val=1
+    case "$opt" in --out|--obj) val="$tmp/option_value";; esac # (files go to the scratch folder)
+    err=$($bin solve --miura 2x2 $opt "$val" --frames 0 2>&1 >/dev/null)
     case "$err" in *"elastori: $opt: unknown option"*) no "usage lists $opt, but the CLI refuses it: $err";; *) ok;; esac
 done
 $bin --help | grep -q '%%' && no "usage prints a doubled %" || ok
