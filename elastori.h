@@ -6429,8 +6429,8 @@ static elastori_status elastori__descend_stages(elastori_model *m, const elastor
 /* Equilibrium of the current rest angles. From a folded state, Newton on the exact model first
    (it converges from a state a small step away). From the flat sheet, the second-order start
    (when its scratch is reserved): kept if every crease turns the way its rest angle asks.
-   Otherwise the stages of stiff bars, from the state before; of the two equilibria the one
-   with fewer creases on the wrong side is kept. */
+   Otherwise (dense start) the stages of stiff bars, from the state before; of the two
+   equilibria the one with fewer creases on the wrong side is kept. */
 static elastori_status elastori__descend(elastori_model *m, const elastori_settings *s, elastori_info *info) {
     elastori_status st;
     int start_wrong = -1; /* creases on the wrong side at the second-order start's equilibrium; -1: none */
@@ -6452,7 +6452,10 @@ static elastori_status elastori__descend(elastori_model *m, const elastori_setti
         st = m->fs ? elastori__second_order_start(m, s, info) : elastori__sparse_second_order_start(m, s, info);
         if (st == ELASTORI_STATUS_CONVERGED) {
             start_wrong = elastori__wrong_signs(m);
-            if (start_wrong == 0) return st;
+            /* the descent from flat, for fewer creases on the wrong side: on the small sheets of
+               the dense start only (on the box pleats it cost 35 s a first step and converged
+               in none) */
+            if (start_wrong == 0 || !m->fs) return st;
             memcpy(elastori__start_keep(m, 1), m->z, (size_t)m->n * sizeof(elastori__r));
             memcpy(m->z, elastori__start_keep(m, 0), (size_t)m->n * sizeof(elastori__r));
             elastori__accept_angles(m);
