@@ -956,6 +956,7 @@ struct elastori_model {
     int *fs_int;                        /* its integers: edge pivots, free-vertex numbers */
     int fs_wanted;                      /* reserve it (elastori__flat_start_wanted of the desc) */
     int fs_prefer;                      /* a fold's last step converged with the equilibrated Newton only */
+    int fold_may_halve;                 /* the fold's continuation step can still be halved */
     elastori__vchol vc;                 /* the energy's Cholesky (vc.S NULL: not reserved) */
     int vc_wanted;                      /* reserve it (elastori__vchol_wanted of the desc) */
     /* CG back-end: dual (warm start), Krylov vectors over the rows and the unknowns, row scaling */
@@ -6441,13 +6442,18 @@ static elastori_status elastori__descend(elastori_model *m, const elastori_setti
             if (st == ELASTORI_STATUS_CONVERGED || st == ELASTORI_STATUS_NON_FINITE) return st;
         }
         st = elastori__try_exact_fold(m, s, info);
-        if (st == ELASTORI_STATUS_BUDGET_SPENT && elastori__vchol_usable(m)) st = elastori__try_exact(m, s, info); /* an unstable branch */
+        if (st == ELASTORI_STATUS_BUDGET_SPENT && elastori__vchol_usable(m) && !m->fold_may_halve)
+            st = elastori__try_exact(m, s, info); /* an unstable branch, at the smallest step */
         if (st == ELASTORI_STATUS_CONVERGED || st == ELASTORI_STATUS_NON_FINITE) { m->fs_prefer = 0; return st; }
         if (m->fs && !m->fs_prefer) {
             st = elastori__try_equilibrated(m, s, info);
             m->fs_prefer = st == ELASTORI_STATUS_CONVERGED;
             if (st == ELASTORI_STATUS_CONVERGED || st == ELASTORI_STATUS_NON_FINITE) return st;
         }
+        /* with the energy Cholesky (large sheets): a smaller continuation step before the stages,
+           which cost tens of Newton steps (BoxPleatPyramid: 187 for a failed step, where the
+           halved one took 4) */
+        if (m->fold_may_halve && elastori__vchol_usable(m)) return ELASTORI_STATUS_BUDGET_SPENT;
     } else if (m->fs || elastori__vchol_usable(m)) {
         st = m->fs ? elastori__second_order_start(m, s, info) : elastori__sparse_second_order_start(m, s, info);
         if (st == ELASTORI_STATUS_CONVERGED) {
@@ -6530,7 +6536,9 @@ ELASTORI_DEF elastori_result elastori_actuate(elastori_model *m, const elastori_
             for (i = 0; i < m->n; ++i) m->z[i] = m->z_keep[i] + f * (m->z_keep[i] - m->z_prev[i]);
             elastori__accept_angles(m);
         }
+        m->fold_may_halve = step / 2 >= maxstep / 64;
         info->status = elastori__descend(m, &s, info);
+        m->fold_may_halve = 0;
         if (info->status == ELASTORI_STATUS_CONVERGED) {
             elastori__r moved = 0;
             for (e = 0; e < m->ne; ++e)
