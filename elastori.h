@@ -6442,7 +6442,7 @@ static elastori_status elastori__descend(elastori_model *m, const elastori_setti
             if (st == ELASTORI_STATUS_CONVERGED || st == ELASTORI_STATUS_NON_FINITE) return st;
         }
         st = elastori__try_exact_fold(m, s, info);
-        if (st == ELASTORI_STATUS_BUDGET_SPENT && elastori__vchol_usable(m) && !m->fold_may_halve)
+        if (st == ELASTORI_STATUS_BUDGET_SPENT && elastori__vchol_usable(m) && !(m->fold_may_halve && !m->fs))
             st = elastori__try_exact(m, s, info); /* an unstable branch, at the smallest step */
         if (st == ELASTORI_STATUS_CONVERGED || st == ELASTORI_STATUS_NON_FINITE) { m->fs_prefer = 0; return st; }
         if (m->fs && !m->fs_prefer) {
@@ -6450,10 +6450,11 @@ static elastori_status elastori__descend(elastori_model *m, const elastori_setti
             m->fs_prefer = st == ELASTORI_STATUS_CONVERGED;
             if (st == ELASTORI_STATUS_CONVERGED || st == ELASTORI_STATUS_NON_FINITE) return st;
         }
-        /* with the energy Cholesky (large sheets): a smaller continuation step before the stages,
-           which cost tens of Newton steps (BoxPleatPyramid: 187 for a failed step, where the
-           halved one took 4) */
-        if (m->fold_may_halve && elastori__vchol_usable(m)) return ELASTORI_STATUS_BUDGET_SPENT;
+        /* large sheets (the energy Cholesky, no dense start): a smaller continuation step before
+           the stages, which cost tens of Newton steps (BoxPleatPyramid: 187 for a failed step,
+           where the halved one took 4). (On small sheets the stages find the stable branch:
+           MIT_snowflake halved instead ends unstable.) */
+        if (m->fold_may_halve && !m->fs && elastori__vchol_usable(m)) return ELASTORI_STATUS_BUDGET_SPENT;
     } else if (m->fs || elastori__vchol_usable(m)) {
         st = m->fs ? elastori__second_order_start(m, s, info) : elastori__sparse_second_order_start(m, s, info);
         if (st == ELASTORI_STATUS_CONVERGED) {
