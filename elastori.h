@@ -5913,6 +5913,13 @@ static void elastori__cholesky_step(elastori__flat_start *fs) {
 
 #define ELASTORI__FLAT_START_OUTER 40 /* multiplier updates of the augmented Lagrangian */
 #define ELASTORI__FLAT_START_INNER 40 /* Newton steps on it per update */
+#define ELASTORI__FLAT_START_KKT 15 /* Newton steps on the sparse start's KKT conditions (4x once they contract) */
+/* the sparse start's KKT solve: the penalty of its factored S relative to the Hessian's diagonal */
+#ifdef ELASTORI_FLOAT
+#define ELASTORI__START_REG 1e3f
+#else
+#define ELASTORI__START_REG 1e8
+#endif
 
 /* Minimizes the augmented Lagrangian for the current multipliers and mu from fs->y. */
 static void elastori__flat_start_inner(const elastori_model *m, elastori__flat_start *fs, elastori__r mu) {
@@ -6182,14 +6189,20 @@ static elastori_status elastori__try_equilibrated(elastori_model *m, const elast
    Unknowns X: 3 per vertex (u along e1, e2; y along the normal), 0 on the pinned vertices. */
 typedef struct elastori__sparse_start {
     elastori__r nrm[3], e1[3], e2[3];
-    elastori__r *X, *T, *G, *P; /* the state, a trial, the gradient, the step (3 V each) */
-    elastori__r *lam, *c;       /* E: multipliers and constraint values */
-    elastori__r *nu, *cr;       /* R: the rigid rows' multipliers and values */
+    int nx, nc;                 /* 3 V unknowns; E + R constraints */
+    elastori__r *X, *T, *G, *P; /* n each: (X, lambda, nu) now and on trial; gradient; step */
+    elastori__r *P2;            /* n: the KKT step's second-order correction */
+    elastori__r *lam, *nu;      /* X + 3 V: the length rows' multipliers, then the rigid rows' */
+    elastori__r *c, *cr;        /* E + R: the constraint values, the rigid rows' at c + E */
+    elastori__r *s, *d;         /* n each: the KKT solve's residual and correction */
+    elastori__r *wx;            /* n: a product's result */
+    elastori__r *keep;          /* n: (X, lambda, nu) before a KKT Newton that may fail */
     elastori__r *b;             /* 4 per active and rigid hinge: its angle's gradient along the normal */
 } elastori__sparse_start;
 
-/* The augmented Lagrangian at X (c and cr filled). */
-static elastori__r elastori__sparse_start_merit(const elastori_model *m, elastori__sparse_start *ss, const elastori__r *X, elastori__r mu) {
+/* The augmented Lagrangian f + lambda^T c + mu |c|^2 / 2 at Z = (X, lambda, nu) (c filled). */
+static elastori__r elastori__sparse_start_merit(const elastori_model *m, elastori__sparse_start *ss, const elastori__r *Z, elastori__r mu) {
+    const elastori__r *lam = Z + ss->nx, *nu = lam + m->ne;
     elastori__r L = 0;
     int e, i, j;
     for (e = 0; e < m->ne; ++e) {
@@ -6197,19 +6210,30 @@ static elastori__r elastori__sparse_start_merit(const elastori_model *m, elastor
         elastori__r d[3], d1, d2, dy, c;
         elastori__sub(d, m->z + 3 * bv, m->z + 3 * a);
         d1 = elastori__dot(d, ss->e1) / m->l0[e]; d2 = elastori__dot(d, ss->e2) / m->l0[e];
-        dy = X[3 * bv + 2] - X[3 * a + 2];
-        c = d1 * (X[3 * bv] - X[3 * a]) + d2 * (X[3 * bv + 1] - X[3 * a + 1]) + dy * dy / (2 * m->l0[e]);
+        dy = Z[3 * bv + 2] - Z[3 * a + 2];
+        c = d1 * (Z[3 * bv] - Z[3 * a]) + d2 * (Z[3 * bv + 1] - Z[3 * a + 1]) + dy * dy / (2 * m->l0[e]);
         ss->c[e] = c;
-        L += ss->lam[e] * c + mu * c * c / 2;
+        L += lam[e] * c + mu * c * c / 2;
     }
     for (i = 0; i < m->nactive + m->nrigid; ++i) {
         int h = i < m->nactive ? m->active[i] : m->rigid[i - m->nactive];
         elastori__r by = -m->edge_rest[m->hinge[h].edge];
-        for (j = 0; j < 4; ++j) by += ss->b[4 * i + j] * X[3 * m->hinge[h].v[j] + 2];
+        for (j = 0; j < 4; ++j) by += ss->b[4 * i + j] * Z[3 * m->hinge[h].v[j] + 2];
         if (i < m->nactive) L += (m->edge_k[m->hinge[h].edge] / m->kref) * m->hinge[h].c * by * by / 2;
-        else { ss->cr[i - m->nactive] = by; L += ss->nu[i - m->nactive] * by + mu * by * by / 2; }
+        else { ss->cr[i - m->nactive] = by; L += nu[i - m->nactive] * by + mu * by * by / 2; }
     }
     return L;
+}
+
+/* A length row's gradient at X: g over (u1, u2, y) of its two vertices vx. */
+static void elastori__sparse_start_row(const elastori_model *m, const elastori__sparse_start *ss, const elastori__r *X, int e, elastori__r *g, int *vx, int *cp) {
+    int a = m->edge_v[2 * e], bv = m->edge_v[2 * e + 1], k;
+    elastori__r d[3];
+    elastori__sub(d, m->z + 3 * bv, m->z + 3 * a);
+    g[3] = elastori__dot(d, ss->e1) / m->l0[e]; g[4] = elastori__dot(d, ss->e2) / m->l0[e];
+    g[5] = (X[3 * bv + 2] - X[3 * a + 2]) / m->l0[e];
+    g[0] = -g[3]; g[1] = -g[4]; g[2] = -g[5];
+    for (k = 0; k < 6; ++k) { vx[k] = k < 3 ? a : bv; cp[k] = k % 3; }
 }
 
 /* Adds w g_p g_q^T to S over the entries (vertex vx[p], component cp[p]) of a term's gradient g. */
@@ -6224,27 +6248,24 @@ static void elastori__sparse_start_outer(elastori_model *m, int cnt, const int *
     }
 }
 
-/* Gradient ss->G and Hessian (into the energy Cholesky's S) of the augmented Lagrangian at ss->X
-   (after elastori__sparse_start_merit there); pinned vertices get identity rows. */
-static void elastori__sparse_start_derivatives(elastori_model *m, elastori__sparse_start *ss, elastori__r mu) {
+/* At ss->X (after elastori__sparse_start_merit there): the gradient ss->G of f + sigma^T c and,
+   into the energy Cholesky's S, the Hessian of that plus mu_h J^T J, where sigma = multipliers
+   + mu_s c. The augmented Lagrangian's derivatives are mu_h = mu_s = mu; the KKT step's are
+   mu_s = 0 (the Lagrangian's) with a large mu_h. Pinned vertices get identity rows. */
+static void elastori__sparse_start_derivatives(elastori_model *m, elastori__sparse_start *ss, elastori__r mu_h, elastori__r mu_s) {
     int e, i, j, u, k, p;
     const elastori__r *X = ss->X;
-    memset(ss->G, 0, (size_t)3 * (size_t)m->nv * sizeof(elastori__r));
+    memset(ss->G, 0, (size_t)ss->nx * sizeof(elastori__r));
     memset(m->vc.S, 0, (size_t)9 * (size_t)m->nnb * sizeof(elastori__r));
     for (e = 0; e < m->ne; ++e) {
-        int a = m->edge_v[2 * e], bv = m->edge_v[2 * e + 1], vx[6], cp[6];
-        elastori__r d[3], g[6], sig, dy;
-        elastori__sub(d, m->z + 3 * bv, m->z + 3 * a);
-        dy = X[3 * bv + 2] - X[3 * a + 2];
-        g[3] = elastori__dot(d, ss->e1) / m->l0[e]; g[4] = elastori__dot(d, ss->e2) / m->l0[e]; g[5] = dy / m->l0[e];
-        g[0] = -g[3]; g[1] = -g[4]; g[2] = -g[5];
-        for (k = 0; k < 6; ++k) { vx[k] = k < 3 ? a : bv; cp[k] = k % 3; }
-        sig = ss->lam[e] + mu * ss->c[e];
+        int vx[6], cp[6];
+        elastori__r g[6], sig = ss->lam[e] + mu_s * ss->c[e];
+        elastori__sparse_start_row(m, ss, X, e, g, vx, cp);
         for (k = 0; k < 6; ++k) if (!m->support[vx[k]]) ss->G[3 * vx[k] + cp[k]] += sig * g[k];
-        elastori__sparse_start_outer(m, 6, vx, cp, g, mu);
+        elastori__sparse_start_outer(m, 6, vx, cp, g, mu_h);
         { /* sig times the Hessian of q: (1/l0) [1 -1; -1 1] on (y_a, y_b) */
             elastori__r gy[2]; int vy[2], cy[2];
-            gy[0] = -1; gy[1] = 1; vy[0] = a; vy[1] = bv; cy[0] = cy[1] = 2;
+            gy[0] = -1; gy[1] = 1; vy[0] = vx[0]; vy[1] = vx[3]; cy[0] = cy[1] = 2;
             elastori__sparse_start_outer(m, 2, vy, cy, gy, sig / m->l0[e]);
         }
     }
@@ -6254,7 +6275,7 @@ static void elastori__sparse_start_derivatives(elastori_model *m, elastori__spar
         elastori__r by = -m->edge_rest[m->hinge[h].edge], wgt, res;
         for (j = 0; j < 4; ++j) { by += ss->b[4 * i + j] * X[3 * hv[j] + 2]; cp[j] = 2; }
         if (i < m->nactive) { wgt = (m->edge_k[m->hinge[h].edge] / m->kref) * m->hinge[h].c; res = wgt * by; }
-        else { wgt = mu; res = ss->nu[i - m->nactive] + mu * by; }
+        else { wgt = mu_h; res = ss->nu[i - m->nactive] + mu_s * by; }
         for (j = 0; j < 4; ++j) if (!m->support[hv[j]]) ss->G[3 * hv[j] + 2] += res * ss->b[4 * i + j];
         elastori__sparse_start_outer(m, 4, hv, cp, ss->b + 4 * i, wgt);
     }
@@ -6265,30 +6286,187 @@ static void elastori__sparse_start_derivatives(elastori_model *m, elastori__spar
     }
 }
 
+/* The largest diagonal entry of S over the free vertices' components. */
+static elastori__r elastori__sparse_start_maxdiag(const elastori_model *m) {
+    elastori__r maxd = 0;
+    int i, k;
+    for (i = 0; i < m->nv; ++i)
+        if (!m->support[i])
+            for (k = 0; k < 3; ++k) if (ELASTORI_FABS(m->vc.S[9 * m->nb_start[i] + 4 * k]) > maxd) maxd = ELASTORI_FABS(m->vc.S[9 * m->nb_start[i] + 4 * k]);
+    return maxd > 0 ? maxd : 1;
+}
+
+/* Factors S + delta I (free vertices), growing delta from a quarter of *last until the factor
+   exists (the inertia correction: S is then positive definite); the delta used in *last. 0 if
+   no shift up to 1e30 |S| makes it factor. */
+static int elastori__sparse_start_factor(elastori_model *m, elastori__r *last) {
+    elastori__r maxd = elastori__sparse_start_maxdiag(m), delta = *last / 4, applied = 0;
+    int i, k;
+    for (;;) {
+        if (delta > applied) {
+            for (i = 0; i < m->nv; ++i) if (!m->support[i]) for (k = 0; k < 3; ++k) m->vc.S[9 * m->nb_start[i] + 4 * k] += delta - applied;
+            applied = delta;
+        }
+        if (elastori__vchol_factor(m)) { *last = delta; return 1; }
+        delta = delta > 0 ? 4 * delta : (elastori__r)1e3 * ELASTORI__EPS * maxd;
+        if (!(delta < (elastori__r)1e30 * maxd)) return 0;
+    }
+}
+
+/* x = S^-1 rhs with the factor of elastori__sparse_start_factor (pinned components 0). */
+static void elastori__sparse_start_solve(elastori_model *m, const elastori__r *rhs, elastori__r *x) {
+    int V = m->nv, k, i;
+    for (k = 0; k < V; ++k) for (i = 0; i < 3; ++i) m->vc.b[3 * k + i] = rhs[3 * m->vc.order[k] + i];
+    elastori__vchol_solve(m, m->vc.b);
+    for (k = 0; k < V; ++k) for (i = 0; i < 3; ++i) x[3 * m->vc.order[k] + i] = m->support[m->vc.order[k]] ? 0 : m->vc.b[3 * k + i];
+}
+
+/* out = [W + delta I, J^T; J, 0] v at ss->X, v = (x, multipliers) (n each): W the Lagrangian's
+   Hessian (f's and lambda times q's; the rigid rows are linear), J the constraints' Jacobian.
+   Pinned vertices' components are 0 in and out. */
+static void elastori__sparse_start_kkt_apply(const elastori_model *m, const elastori__sparse_start *ss, elastori__r delta, const elastori__r *v, elastori__r *out) {
+    int nx = ss->nx, e, i, j, k, u;
+    memset(out, 0, (size_t)(nx + ss->nc) * sizeof(elastori__r));
+    for (e = 0; e < m->ne; ++e) {
+        int vx[6], cp[6];
+        elastori__r g[6], jv = 0, t;
+        elastori__sparse_start_row(m, ss, ss->X, e, g, vx, cp);
+        for (k = 0; k < 6; ++k) if (!m->support[vx[k]]) { jv += g[k] * v[3 * vx[k] + cp[k]]; out[3 * vx[k] + cp[k]] += g[k] * v[nx + e]; }
+        out[nx + e] = jv;
+        t = ss->lam[e] / m->l0[e] * (v[3 * vx[3] + 2] - v[3 * vx[0] + 2]);
+        if (!m->support[vx[3]]) out[3 * vx[3] + 2] += t;
+        if (!m->support[vx[0]]) out[3 * vx[0] + 2] -= t;
+    }
+    for (i = 0; i < m->nactive + m->nrigid; ++i) {
+        int h = i < m->nactive ? m->active[i] : m->rigid[i - m->nactive];
+        const int *hv = m->hinge[h].v;
+        elastori__r bv = 0, w;
+        for (j = 0; j < 4; ++j) if (!m->support[hv[j]]) bv += ss->b[4 * i + j] * v[3 * hv[j] + 2];
+        if (i < m->nactive) w = (m->edge_k[m->hinge[h].edge] / m->kref) * m->hinge[h].c * bv;
+        else { w = v[nx + m->ne + i - m->nactive]; out[nx + m->ne + i - m->nactive] = bv; }
+        for (j = 0; j < 4; ++j) if (!m->support[hv[j]]) out[3 * hv[j] + 2] += w * ss->b[4 * i + j];
+    }
+    for (u = 0; u < m->nv; ++u) for (k = 0; k < 3; ++k) out[3 * u + k] = m->support[u] ? 0 : out[3 * u + k] + delta * v[3 * u + k];
+}
+
+/* The solution out of [W + delta I, J^T; J, 0] out = -(gx, gc) (gx NULL: 0), with S = W +
+   delta I + mu J^T J factored: S solves the system with -I / mu in the corner, iterative
+   refinement removes it, to rounding. Returns the residual relative to the right-hand side's
+   (2 if not finite). */
+static elastori__r elastori__sparse_start_kkt_solve(elastori_model *m, elastori__sparse_start *ss, elastori__r delta, elastori__r mu, const elastori__r *gx, const elastori__r *gc, elastori__r *out) {
+    int nx = ss->nx, n = nx + ss->nc, i, k;
+    elastori__r r0 = 0, rn = 0, prev = 0;
+    for (i = 0; i < n; ++i) {
+        ss->s[i] = i < nx ? (gx ? -gx[i] : 0) : -gc[i - nx];
+        if (ELASTORI_FABS(ss->s[i]) > r0) r0 = ELASTORI_FABS(ss->s[i]);
+    }
+    memset(out, 0, (size_t)n * sizeof(elastori__r));
+    for (k = 0; k < 20; ++k) {
+        memset(ss->d, 0, (size_t)nx * sizeof(elastori__r));
+        memcpy(ss->d + nx, ss->s + nx, (size_t)ss->nc * sizeof(elastori__r));
+        elastori__sparse_start_kkt_apply(m, ss, 0, ss->d, ss->wx); /* J^T s_c */
+        for (i = 0; i < nx; ++i) ss->d[i] = ss->s[i] + mu * ss->wx[i];
+        elastori__sparse_start_solve(m, ss->d, ss->d);
+        for (i = 0; i < ss->nc; ++i) ss->d[nx + i] = 0;
+        elastori__sparse_start_kkt_apply(m, ss, 0, ss->d, ss->wx); /* J d_x */
+        for (i = 0; i < ss->nc; ++i) ss->d[nx + i] = mu * (ss->wx[nx + i] - ss->s[nx + i]);
+        for (i = 0; i < n; ++i) out[i] += ss->d[i];
+        elastori__sparse_start_kkt_apply(m, ss, delta, out, ss->wx);
+        rn = 0;
+        for (i = 0; i < n; ++i) {
+            ss->s[i] = (i < nx ? (gx ? -gx[i] : 0) : -gc[i - nx]) - ss->wx[i];
+            if (ELASTORI_FABS(ss->s[i]) > rn) rn = ELASTORI_FABS(ss->s[i]);
+        }
+        if (!elastori__finite(rn)) return 2;
+        if (rn <= (elastori__r)1e-12 * r0 || (k > 1 && rn > prev / 2)) break;
+        prev = rn;
+    }
+    return r0 > 0 ? rn / r0 : 0;
+}
+
+/* The second-order shape by Newton on its KKT conditions, from the augmented Lagrangian's
+   iterate (elastori__sparse_start_shape): each step the KKT step with the Lagrangian's Hessian
+   shifted until S factors (the inertia correction), then either a full step where the steps
+   contract (Newton's region) or a curvilinear Armijo search along (dx, dmultipliers) with a
+   second-order correction on the augmented Lagrangian, its penalty rho raised until the step
+   descends. Converges quadratically where the augmented Lagrangian's inner minimizations crawl
+   (several multiplier updates of 40 steps each on the box pleats). 1 when converged, 0 (the
+   iterate then undefined) when a search fails or the steps stay short. */
+static int elastori__sparse_start_kkt(elastori_model *m, elastori__sparse_start *ss, elastori__r rho) {
+    int nx = ss->nx, n = nx + ss->nc, it, i, short_steps = 0, local = 1;
+    elastori__r last = 0, mu, prev_big = 0, tolx = ELASTORI_SQRT(ELASTORI__EPS);
+    elastori__sparse_start_merit(m, ss, ss->X, 0);
+    elastori__sparse_start_derivatives(m, ss, 0, 0);
+    mu = ELASTORI__START_REG * elastori__sparse_start_maxdiag(m);
+    for (it = 0; it < (prev_big > 0 ? 4 : 1) * ELASTORI__FLAT_START_KKT; ++it) {
+        elastori__r phi0, viol = 0, ybig = 0, cc = 0, A = 0, big = 0, step = 1, refine;
+        int soc;
+        phi0 = elastori__sparse_start_merit(m, ss, ss->X, rho);
+        for (i = 0; i < ss->nc; ++i) { cc += ss->c[i] * ss->c[i]; if (ELASTORI_FABS(ss->c[i]) > viol) viol = ELASTORI_FABS(ss->c[i]); }
+        for (i = 0; i < m->nv; ++i) if (ELASTORI_FABS(ss->X[3 * i + 2]) > ybig) ybig = ELASTORI_FABS(ss->X[3 * i + 2]);
+        if (!elastori__finite(phi0)) return 0;
+        elastori__sparse_start_derivatives(m, ss, mu, 0);
+        if (!elastori__sparse_start_factor(m, &last)) return 0;
+        refine = elastori__sparse_start_kkt_solve(m, ss, last, mu, ss->G, ss->c, ss->P);
+        /* a step the solve does not resolve: converged as far as it resolves if the steps
+           were contracting */
+        if (!(refine < (elastori__r)1e-3)) return prev_big > 0 && viol <= tolx * (1 + ybig * ybig);
+        for (i = 0; i < nx; ++i) if (ELASTORI_FABS(ss->P[i]) > big) big = ELASTORI_FABS(ss->P[i]);
+        if (viol <= (elastori__r)1e2 * ELASTORI__EPS * (1 + ybig * ybig) && big <= tolx * (1 + ybig)) {
+            for (i = 0; i < n; ++i) ss->X[i] += ss->P[i]; /* the error after it is below rounding */
+            elastori__sparse_start_merit(m, ss, ss->X, 0);
+            return 1;
+        }
+        if (local && big <= (elastori__r)1e-3 * (1 + ybig) && (prev_big == 0 || big <= prev_big / 2)) {
+            /* Newton's region: full steps (which the merit function's rounding would refuse
+               at this size) as long as they halve */
+            for (i = 0; i < n; ++i) ss->X[i] += ss->P[i];
+            prev_big = big;
+            ELASTORI__TRACE(("    kkt %d: |c| %.3e, full step %.3e\n", it, (double)viol, (double)big));
+            continue;
+        }
+        if (prev_big > 0) local = 0;
+        /* the merit's slope along P is A - rho |c|^2 (J dx = -c): rho at least 4 A / |c|^2 */
+        for (i = 0; i < nx; ++i) A += ss->G[i] * ss->P[i];
+        for (i = 0; i < ss->nc; ++i) A += ss->c[i] * ss->P[nx + i];
+        if (A > rho * cc / 2) {
+            if (!(cc > 0)) return 0;
+            rho = 4 * A / cc > 2 * rho ? 4 * A / cc : 2 * rho;
+            phi0 = elastori__sparse_start_merit(m, ss, ss->X, rho);
+        }
+        /* the second-order correction P2: c(X + P), the constraints' curvature along the step,
+           taken out by the same KKT matrix; the search is along X + t P + t^2 P2 */
+        for (i = 0; i < n; ++i) ss->T[i] = ss->X[i] + ss->P[i];
+        elastori__sparse_start_merit(m, ss, ss->T, rho);
+        soc = elastori__sparse_start_kkt_solve(m, ss, last, mu, NULL, ss->c, ss->P2) < (elastori__r)1e-3;
+        for (;;) {
+            for (i = 0; i < n; ++i) ss->T[i] = ss->X[i] + step * ss->P[i] + (soc && i < nx ? step * step * ss->P2[i] : 0);
+            if (elastori__sparse_start_merit(m, ss, ss->T, rho) <= phi0 + (elastori__r)1e-4 * step * (A - rho * cc)) break;
+            step /= 2;
+            if (step < (elastori__r)1e-3) return 0;
+        }
+        short_steps = step < (elastori__r)0.25 ? short_steps + 1 : 0;
+        if (short_steps == 3) return 0;
+        memcpy(ss->X, ss->T, (size_t)n * sizeof(elastori__r));
+        ELASTORI__TRACE(("    kkt %d: phi %.9e, |c| %.3e, rho %.3g, step %.3g, shift %.3g, refinement %.1e\n", it, (double)phi0, (double)viol, (double)rho, (double)step, (double)last, (double)refine));
+    }
+    return 0;
+}
+
 /* Minimizes the augmented Lagrangian for the current multipliers and mu from ss->X, until a
    step is below tol relative to X: Newton with the block Cholesky of the Hessian shifted until
    it factors, and an Armijo search. */
 static void elastori__sparse_start_inner(elastori_model *m, elastori__sparse_start *ss, elastori__r mu, elastori__r tol) {
-    int it, i, k, V = m->nv, n3 = 3 * m->nv;
+    int it, i, n3 = ss->nx;
     elastori__r last = 0; /* the last step's shift: the next tries a quarter of it first */
+    memcpy(ss->T + n3, ss->X + n3, (size_t)ss->nc * sizeof(elastori__r));
     for (it = 0; it < ELASTORI__FLAT_START_INNER; ++it) {
-        elastori__r delta = last / 4, applied = 0, L0, slope = 0, step = 1, big = 0, xbig = 0, maxd = 0;
+        elastori__r L0, slope = 0, step = 1, big = 0, xbig = 0;
         L0 = elastori__sparse_start_merit(m, ss, ss->X, mu);
-        elastori__sparse_start_derivatives(m, ss, mu);
-        for (i = 0; i < V; ++i) for (k = 0; k < 3; ++k) if (ELASTORI_FABS(m->vc.S[9 * m->nb_start[i] + 4 * k]) > maxd) maxd = ELASTORI_FABS(m->vc.S[9 * m->nb_start[i] + 4 * k]);
-        for (;;) { /* the shift that makes the factor exist (S keeps the shift applied so far) */
-            if (delta > applied) {
-                for (i = 0; i < V; ++i) if (!m->support[i]) for (k = 0; k < 3; ++k) m->vc.S[9 * m->nb_start[i] + 4 * k] += delta - applied;
-                applied = delta;
-            }
-            if (elastori__vchol_factor(m)) break;
-            delta = delta > 0 ? 4 * delta : (elastori__r)1e3 * ELASTORI__EPS * (maxd > 0 ? maxd : 1);
-            if (!(delta < (elastori__r)1e30 * (maxd > 0 ? maxd : 1))) return;
-        }
-        last = delta;
-        for (k = 0; k < V; ++k) for (i = 0; i < 3; ++i) m->vc.b[3 * k + i] = -ss->G[3 * m->vc.order[k] + i];
-        elastori__vchol_solve(m, m->vc.b);
-        for (k = 0; k < V; ++k) for (i = 0; i < 3; ++i) ss->P[3 * m->vc.order[k] + i] = m->support[m->vc.order[k]] ? 0 : m->vc.b[3 * k + i];
+        elastori__sparse_start_derivatives(m, ss, mu, mu);
+        for (i = 0; i < n3; ++i) ss->wx[i] = -ss->G[i];
+        if (!elastori__sparse_start_factor(m, &last)) return;
+        elastori__sparse_start_solve(m, ss->wx, ss->P);
         for (i = 0; i < n3; ++i) slope += ss->G[i] * ss->P[i];
         for (;;) { /* Armijo */
             for (i = 0; i < n3; ++i) ss->T[i] = ss->X[i] + step * ss->P[i];
@@ -6307,13 +6485,13 @@ static void elastori__sparse_start_inner(elastori_model *m, elastori__sparse_sta
 }
 
 /* The second-order shape and its multipliers by the augmented Lagrangian (as the dense start's
-   elastori__flat_start_shape); 0 if it did not converge. */
+   elastori__flat_start_shape), finished by Newton on the KKT conditions from the first
+   multiplier update on which that converges (a failed try puts the iterate back); 0 if
+   neither converged. */
 static int elastori__sparse_start_shape(elastori_model *m, elastori__sparse_start *ss) {
     elastori__r mu = 0, viol = 0, xbig = 0;
     int outer, k, i;
-    memset(ss->X, 0, (size_t)3 * (size_t)m->nv * sizeof(elastori__r));
-    memset(ss->lam, 0, (size_t)m->ne * sizeof(elastori__r));
-    if (m->nrigid > 0) memset(ss->nu, 0, (size_t)m->nrigid * sizeof(elastori__r));
+    memset(ss->X, 0, (size_t)(ss->nx + ss->nc) * sizeof(elastori__r));
     for (outer = 0; outer <= ELASTORI__FLAT_START_OUTER; ++outer) {
         /* the inner minimizations as accurate as the multipliers are (the last violation), down
            to rounding at the end */
@@ -6322,20 +6500,21 @@ static int elastori__sparse_start_shape(elastori_model *m, elastori__sparse_star
         if (tol < (elastori__r)1e2 * ELASTORI__EPS) tol = (elastori__r)1e2 * ELASTORI__EPS;
         elastori__sparse_start_inner(m, ss, mu, tol);
         viol = 0; xbig = 0;
-        for (k = 0; k < m->ne; ++k) if (ELASTORI_FABS(ss->c[k]) > viol) viol = ELASTORI_FABS(ss->c[k]);
-        for (k = 0; k < m->nrigid; ++k) if (ELASTORI_FABS(ss->cr[k]) > viol) viol = ELASTORI_FABS(ss->cr[k]);
+        for (k = 0; k < ss->nc; ++k) if (ELASTORI_FABS(ss->c[k]) > viol) viol = ELASTORI_FABS(ss->c[k]);
         for (i = 0; i < m->nv; ++i) if (ELASTORI_FABS(ss->X[3 * i + 2]) > xbig) xbig = ELASTORI_FABS(ss->X[3 * i + 2]);
         if (!elastori__finite(viol) || !elastori__finite(xbig)) return 0;
         ELASTORI__TRACE(("  sparse second-order start: mu %.3g, |R u + q| %.3e, |y| %.3e\n", (double)mu, (double)viol, (double)xbig));
         if (viol <= (elastori__r)1e2 * ELASTORI__EPS * (1 + xbig * xbig)) {
-            for (k = 0; k < m->ne; ++k) ss->lam[k] += mu * ss->c[k];
-            for (k = 0; k < m->nrigid; ++k) ss->nu[k] += mu * ss->cr[k];
+            for (k = 0; k < ss->nc; ++k) ss->lam[k] += mu * ss->c[k];
             return 1;
         }
         if (mu == 0) mu = 1 / viol;
         else {
-            for (k = 0; k < m->ne; ++k) ss->lam[k] += mu * ss->c[k];
-            for (k = 0; k < m->nrigid; ++k) ss->nu[k] += mu * ss->cr[k];
+            for (k = 0; k < ss->nc; ++k) ss->lam[k] += mu * ss->c[k];
+            memcpy(ss->keep, ss->X, (size_t)(ss->nx + ss->nc) * sizeof(elastori__r));
+            if (elastori__sparse_start_kkt(m, ss, mu)) return 1;
+            memcpy(ss->X, ss->keep, (size_t)(ss->nx + ss->nc) * sizeof(elastori__r));
+            elastori__sparse_start_merit(m, ss, ss->X, mu);
             mu *= 4;
         }
     }
@@ -6351,9 +6530,10 @@ static elastori_status elastori__sparse_second_order_start(elastori_model *m, co
     elastori_status st = ELASTORI_STATUS_BUDGET_SPENT;
     int ok = 1, i, j, u, k, e;
     memcpy(m->vc.keep, m->z, (size_t)m->n * sizeof(elastori__r));
+    ss.nx = 3 * m->nv; ss.nc = m->ne + m->nrigid;
     ss.X = m->vc.dz; ss.G = m->z_trial; ss.T = m->d0; ss.P = m->dz;
-    ss.lam = m->vc.rho; ss.c = m->vc.rfull; ss.nu = m->vc.acc_rows; ss.cr = m->vc.acc_rows + m->nrigid;
-    ss.b = m->vc.hb;
+    ss.lam = ss.X + ss.nx; ss.nu = ss.lam + m->ne; ss.c = m->vc.rfull; ss.cr = ss.c + m->ne;
+    ss.s = m->vc.rho; ss.d = m->vc.keep + m->n; ss.wx = m->vc.acc_rows; ss.keep = m->r; ss.P2 = m->r_trial; ss.b = m->vc.hb;
     elastori__release_supports(m, 1);
     for (u = 0; u < m->nv; ++u) if ((m->support[u] != 0) != (m->anchor_of[u] >= 0)) ok = 0;
     ok = ok && elastori__sheet_plane(m, ss.nrm, ss.e1, ss.e2);
