@@ -325,7 +325,9 @@ typedef struct elastori_model_desc {
    sub_steps             1               a frame's drag is split into this many projected steps
    max_step              0.1             largest drag displacement per frame, in mean edge lengths
    force_density_scale   1               metric of the projection (see UNITS above)
-   rank_tolerance        1e-10 / 1e-5    |R_kk| <= rank_tolerance |R_00| ends the rank
+   rank_tolerance        1e-10 / 1e-5    |R_kk| <= rank_tolerance |R_00| ends the dense rank; the
+                                         sparse one counts singular values above
+                                         max(rank_tolerance, 2 sqrt(eps)) sigma_max
    linear_tolerance      1e-12 / 1e-5    sparse and CG back-ends: relative accuracy of the projection's
                                          solve and the floor for the Newton steps' (each is solved
                                          to a tenth of tolerance over the residual, at most 1e-2).
@@ -528,8 +530,11 @@ ELASTORI_API elastori_result elastori_set_positions(elastori_model *m, const ela
 /* Residuals of the current state (fills the residual fields of info; status CONVERGED if all
    are below settings->tolerance). */
 ELASTORI_API elastori_result elastori_evaluate(elastori_model *m, const elastori_settings *s, elastori_info *info);
-/* Rank and nullity of C at the current state (one factorization). Dense back-end only: the
-   others return ELASTORI_ERROR_INVALID_ARGUMENT (build a dense model of the same mesh to ask). */
+/* Rank and nullity of C at the current state (one factorization). Dense: the complete
+   orthogonal decomposition, |R_kk| <= rank_tolerance |R_00| ends the rank. Sparse: the singular
+   values above max(rank_tolerance, 2 sqrt(eps)) sigma_max counted by the inertia of an LDL^T
+   (about 3e-8 sigma_max in double; the kept factor is rebuilt at the next frame). The
+   matrix-free back-end returns ELASTORI_ERROR_INVALID_ARGUMENT. */
 ELASTORI_API elastori_result elastori_rank(elastori_model *m, const elastori_settings *s, int *rank, int *nullity);
 /* Directions of negative curvature of the energy on the constraint set at the current state
    (supports held where they are): 0 for a stable equilibrium, -1 at a flat or flat-folded
@@ -4529,6 +4534,42 @@ static elastori__r elastori__cg_lsqr(elastori_model *m, const elastori__r *rhs, 
 
 static elastori__r elastori__kkt_eps(const elastori_model *m) { return m->sp_eps > 0 ? m->sp_eps : ELASTORI__KKT_EPS; }
 
+/* The rank of C by inertia: the eigenvalues of [delta I, C^T; C, delta I] are delta +- sigma_i
+   (and delta), so its negative pivots in an LDL^T count the singular values above delta. The
+   quasi-definite ordering serves (the shift keeps its pivots away from 0 up to a growth of
+   sigma_max^2 / delta); rounding then perturbs the eigenvalues by about eps sigma_max^2 / delta,
+   which is why delta is at least 2 sqrt(eps) sigma_max. sigma_max: 30 power iterations on
+   C^T C (from below, to a few digits). Overwrites the kept factor; -2 if the factorization or
+   the estimate failed. */
+static int elastori__sparse_rank(elastori_model *m, const elastori__r *z, elastori__r rank_tol, elastori__r *v, elastori__r *y) { /* v: n, y: full rows */
+    int k, it, negative = 0, inactive = 0;
+    elastori__r smax = 0, delta, floor_tol = 2 * ELASTORI_SQRT(ELASTORI__EPS);
+    elastori__jacobian_blocks(m, z);
+    for (k = 0; k < m->n; ++k) v[k] = 1 + (elastori__r)(k % 7) / 7; /* not orthogonal to the top vector in practice */
+    for (it = 0; it < 30; ++it) {
+        elastori__r nv;
+        elastori__apply_C(m, v, y);
+        elastori__apply_CT(m, y, v);
+        nv = elastori__vnorm(v, m->n);
+        if (!(nv > 0) || !elastori__finite(nv)) return nv == 0 ? 0 : -2;
+        smax = ELASTORI_SQRT(nv);
+        for (k = 0; k < m->n; ++k) v[k] /= nv;
+    }
+    delta = (rank_tol > floor_tol ? rank_tol : floor_tol) * smax;
+    elastori__sparse_values(m, 1);
+    for (k = 0; k < m->sp_N; ++k) {
+        int var = m->sp_perm[k];
+        int inact = var >= m->n && !elastori__row_active(m, var - m->n);
+        m->sp_Kx[m->sp_Kp[k]] = inact ? -1 : delta;
+        inactive += inact;
+    }
+    m->sp_valid = 0;
+    m->factor_count++;
+    if (!elastori__ldl_factor(m)) return -2;
+    for (k = 0; k < m->sp_N; ++k) negative += m->sp_D[k] < 0;
+    return negative - inactive;
+}
+
 static int elastori__sparse_refactor(elastori_model *m) {
     elastori__sparse_values(m, elastori__kkt_eps(m));
     m->factor_count++;
@@ -5120,8 +5161,8 @@ static elastori__r elastori__dense_rank_ladder(elastori_model *m, const elastori
    Returns the status; iterations and factorizations are added to info. */
 static elastori_status elastori__correct(elastori_model *m, const elastori_settings *s, elastori_info *info) {
     elastori__r *F = m->d0; /* scratch of >= 3 nv: the drag vector is not needed any more */
-    int it, rows = elastori__rows(m), n = m->n;
-    elastori__r rnorm, incons = 0;
+    int it, rows = elastori__rows(m), n = m->n, quarter = 0;
+    elastori__r rnorm, incons = 0, ratio;
     elastori__residual_at(m, m->z, m->r, F);
     m->newton_stuck = 0;
     for (it = 0;; ++it) {
@@ -5142,11 +5183,26 @@ static elastori_status elastori__correct(elastori_model *m, const elastori_setti
         memcpy(m->r_trial, m->r, (size_t)rows * sizeof(elastori__r));
         incons = elastori__min_norm(m, m->r_trial, m->dz, elastori__newton_forcing(info, s), s->linear_tolerance, info);
         if (m->solver == ELASTORI_SOLVER_DENSE) incons = elastori__dense_rank_ladder(m, s, incons, info);
+        ELASTORI__TRACE(("  newton %d: |r| %.3e eq %.2e len %.2e, incons %.3e, eps %.1e, refinements so far %d, stalled %d\n", it, (double)rnorm, (double)info->equilibrium_residual, (double)info->length_residual, (double)incons, (double)elastori__kkt_eps(m), info->refinements, m->solve_stalled));
         if (!elastori__all_finite(m->dz, n)) return ELASTORI_STATUS_NON_FINITE;
         /* the residual is (almost) orthogonal to the range of C: a least-squares stationary
            point, not a solution. The constraints contradict each other. */
         if (elastori__contradiction(m, incons, 0, info, s)) return ELASTORI_STATUS_INFEASIBLE;
-        for (tries = 0; tries < 12; ++tries, t /= 2) {
+        if (quarter >= 2) {
+            /* Newton at a singular root (below): the doubled step removes the halving error
+               along the null direction (herringbone_large's drags from flat: 13 -> 4 Newton
+               iterations a frame); kept only if it beats the plain step */
+            elastori__r plain;
+            for (i = 0; i < n; ++i) m->z_trial[i] = m->z[i] + m->dz[i];
+            elastori__residual_at(m, m->z_trial, m->r_trial, F);
+            plain = elastori__vnorm(m->r_trial, rows);
+            for (i = 0; i < n; ++i) m->z_trial[i] = m->z[i] + 2 * m->dz[i];
+            elastori__residual_at(m, m->z_trial, m->r_trial, F);
+            trial_norm = elastori__vnorm(m->r_trial, rows);
+            ELASTORI__TRACE(("    doubled step: %.3e against %.3e\n", (double)trial_norm, (double)plain));
+            if (trial_norm < plain && trial_norm < rnorm) t = 2;
+        }
+        for (tries = 0; t < 2 && tries < 12; ++tries, t /= 2) {
             for (i = 0; i < n; ++i) m->z_trial[i] = m->z[i] + t * m->dz[i];
             elastori__residual_at(m, m->z_trial, m->r_trial, F);
             trial_norm = elastori__vnorm(m->r_trial, rows);
@@ -5163,6 +5219,11 @@ static elastori_status elastori__correct(elastori_model *m, const elastori_setti
             m->newton_stuck = m->solver != ELASTORI_SOLVER_CG; /* CG: its iteration budget ran out */
             return elastori__contradiction(m, incons, 1, info, s) ? ELASTORI_STATUS_INFEASIBLE : ELASTORI_STATUS_BUDGET_SPENT;
         }
+        /* full steps that cut the residual to a quarter, twice running: Newton at a singular
+           root (C singular at the solution, as on a sheet that stays flat in places), where the
+           error along the null direction halves each step and |r| goes as its square */
+        ratio = trial_norm / rnorm;
+        quarter = t == 1 && ratio > (elastori__r)0.15 && ratio < (elastori__r)0.35 ? quarter + 1 : 0;
         memcpy(m->z, m->z_trial, (size_t)n * sizeof(elastori__r));
         memcpy(m->r, m->r_trial, (size_t)rows * sizeof(elastori__r));
         elastori__accept_angles(m);
@@ -5300,9 +5361,10 @@ ELASTORI_DEF elastori_result elastori_rank(elastori_model *m, const elastori_set
     if (elastori__check_settings(m, settings) != ELASTORI_OK) return ELASTORI_ERROR_INVALID_ARGUMENT;
     s = elastori__settings(settings);
     elastori__apply_scale(m, s.force_density_scale);
-    if (m->solver != ELASTORI_SOLVER_DENSE)
-        return elastori__model_fail(m, ELASTORI_ERROR_INVALID_ARGUMENT, "rank: only the dense back-end reveals the rank");
-    r = elastori__dense_factor_at(m, m->z, s.rank_tolerance);
+    if (m->solver == ELASTORI_SOLVER_CG)
+        return elastori__model_fail(m, ELASTORI_ERROR_INVALID_ARGUMENT, "rank: the matrix-free back-end does not reveal the rank");
+    r = m->solver == ELASTORI_SOLVER_DENSE ? elastori__dense_factor_at(m, m->z, s.rank_tolerance) : elastori__sparse_rank(m, m->z, s.rank_tolerance, m->sp_t, m->sp_s);
+    if (r < 0) return elastori__model_fail(m, ELASTORI_ERROR_NON_FINITE, "rank: the factorization of C at the current state failed");
     if (rank) *rank = r;
     if (nullity) *nullity = m->n - r;
     return ELASTORI_OK;

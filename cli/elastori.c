@@ -35,7 +35,8 @@ enum {
     EXIT_NON_FINITE = 5
 };
 
-/* info's rank needs the dense back-end; above this many vertices it is left out (null) */
+/* info's rank: the dense back-end's (complete orthogonal decomposition) up to this many
+   vertices, the sparse one's (inertia of a shifted LDL^T) above */
 #define DENSE_RANK_MAX_VERTICES 400
 
 typedef struct drag {
@@ -76,7 +77,7 @@ static void usage(FILE *f) {
           "         | --fold FILE [--frame K]   add --flat for the flat (bifurcation) state\n"
           "OPTIONS: --support I,J,...  --anchor I,J,... (pinned where they are)\n"
           "         --drag I:X,Y,Z (repeatable; a target position)  --frames N (default 10)\n"
-          "         --solver dense|sparse|cg (default: sparse; info: dense up to 400 vertices, for the rank)\n"
+          "         --solver dense|sparse|cg (default: sparse; info: dense up to 400 vertices)\n"
           "         --out FILE.fold  --obj FILE.obj  --json (stdout: exactly one JSON object; messages on stderr)\n"
           "         --preconditioner jacobi|factor (with --solver cg: jacobi, the matrix-free back-end (default);\n"
           "           factor, the kept LDL^T factor, which is the sparse back-end)\n"
@@ -417,7 +418,7 @@ int main(int argc, char **argv) {
     if (!x || !R) die_internal("out of memory");
     if (o.rigid_panels) desc.diagonal_kind = ELASTORI_EDGE_RIGID;
     /* the back-end by size: sparse is the fastest at every size measured (bench/RESULTS.md);
-       info's rank is revealed by the dense one, affordable on small models only */
+       info's rank by the dense one where it is affordable, the exact reference */
     if (!o.solver_set) o.solver = !strcmp(o.command, "info") && nv <= DENSE_RANK_MAX_VERTICES ? ELASTORI_SOLVER_DENSE : ELASTORI_SOLVER_SPARSE;
     desc.solver = o.solver;
     desc.max_anchors = o.nanchors > 16 ? o.nanchors : 0;
@@ -466,9 +467,7 @@ int main(int argc, char **argv) {
             snprintf(rs, sizeof rs, "%d", rank);
             snprintf(ns, sizeof ns, "%d", nullity);
         } else {
-            fprintf(stderr, "elastori: info: rank and nullity left out (null): the %s back-end does not reveal them%s\n",
-                    o.solver == ELASTORI_SOLVER_CG ? "matrix-free" : "sparse",
-                    o.solver_set ? " (--solver dense does)" : " and the dense one is used up to 400 vertices only");
+            fprintf(stderr, "elastori: info: rank and nullity left out (null): %s\n", elastori_model_error(m));
         }
         printf("{\"vertices\": %d, \"edges\": %d, \"triangles\": %d, \"hinges\": %d, \"active_hinges\": %d, "
                "\"supports\": %d, \"anchors\": %d, \"unknowns\": %d, \"equations\": %d, \"rank\": %s, \"nullity\": %s, "

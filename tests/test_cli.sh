@@ -18,6 +18,13 @@ out=$($bin info --eggbox 4x4 --support 0,4,20,24)
 expect "eggbox nullity" "$out" '"nullity": 12'
 out=$($bin info --miura 4x4:1,1,60,0 --support 0,2,4,20,22,24)
 expect "flat miura nullity" "$out" '"nullity": 32'
+# the sparse back-end's rank (inertia of a shifted LDL^T) agrees with the dense one's
+out=$($bin info --miura 4x4 --support 0,2,4,20,22,24 --solver sparse)
+expect "sparse info nullity" "$out" '"rank": 113, "nullity": 18, "solver": "sparse"'
+out=$($bin info --miura 4x4:1,1,60,0 --support 0,2,4,20,22,24 --solver sparse)
+expect "sparse flat miura nullity" "$out" '"nullity": 32'
+out=$($bin info --miura 4x4 --solver cg 2>/dev/null)
+expect "matrix-free info: rank unknown" "$out" '"rank": null, "nullity": null'
 
 # a per-frame time budget far too small for the matrix-free solves: the frame says so, and a
 # frame without a budget goes on from there

@@ -120,6 +120,47 @@ static void test_flat_sheet(void) {
     scene_free(&s);
 }
 
+/* A drag off the flat sheet converges to a singular root (the sheet stays flat in places, C
+   singular at the solution), where plain Newton only halves the error along the null direction
+   each step: the residual falls by a quarter a step (flat Miura 10x10, supports 0 and 2 raised
+   0.2: 17 Newton iterations in the first frame). The doubled step removes that error; measured
+   5 iterations on both back-ends. Asserted: every frame converges, the first within 8. */
+static void edit_sparse_only(elastori_model_desc *d, void *ctx) { (void)ctx; d->solver = ELASTORI_SOLVER_SPARSE; }
+static void test_singular_root_drag(void) {
+    int k;
+    for (k = 0; k < 2; ++k) {
+        scene s;
+        elastori_scene_params p = scene_params(ELASTORI_SCENE_MIURA, 10, 10);
+        int sup[6], f, converged = 0, first = 0, total = 0;
+        elastori_info info;
+        real *x;
+        p.flat = 1;
+        CHECK(scene_make(&s, &p, k ? edit_sparse_only : NULL, NULL));
+        grid_supports_even(s.m, 10, 10, 6, sup);
+        x = (real *)malloc(sizeof(real) * 3 * (size_t)s.nv);
+        for (f = 0; f < 6; ++f) {
+            real t[3];
+            int j;
+            elastori_get_positions(s.m, x);
+            for (j = 0; j <= 2; j += 2) {
+                t[0] = x[3 * sup[j]]; t[1] = x[3 * sup[j] + 1]; t[2] = x[3 * sup[j] + 2] + (real)0.2;
+                elastori_set_drag(s.m, sup[j], t);
+            }
+            CHECK_EQ_INT(elastori_step(s.m, NULL, &info), ELASTORI_OK);
+            converged += info.status == ELASTORI_STATUS_CONVERGED;
+            if (f == 0) first = info.newton_iterations;
+            total += info.newton_iterations;
+        }
+        printf("    flat Miura 10x10, two supports raised (%s): %d of 6 frames converged, %d Newton iterations in the first, %d in all\n",
+               k ? "sparse" : "dense", converged, first, total);
+        CHECK_EQ_INT(converged, 6);
+        CHECK_LE(first, 8);
+        check_honest(s.m, &info, k ? "flat Miura 10x10, supports raised (sparse)" : "flat Miura 10x10, supports raised");
+        free(x);
+        scene_free(&s);
+    }
+}
+
 /* sliver triangles: a flat strip of quads of aspect 1e-3 and 1e-6 (height / edge) split into
    slivers, one end pinned, the other lifted. Measured: neither converges in 6 frames (the
    flat strip is also a bifurcation point); the status says so and the state stays finite. The
@@ -310,6 +351,7 @@ int main(void) {
     RUN(test_stiffness_ratios);
     RUN(test_near_flat_folded);
     RUN(test_flat_sheet);
+    RUN(test_singular_root_drag);
     RUN(test_slivers);
     RUN(test_far_drag);
     RUN(test_support_counts);

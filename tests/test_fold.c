@@ -904,9 +904,61 @@ static void test_reader_allocation_failures(void) {
     CHECK_EQ_INT(failures, total);
 }
 
+/* The sparse rank on every shared file that loads: it answers at every size, and on the files
+   the dense back-end affords (up to 400 vertices) it lies between the dense ranks ten times
+   above and below its threshold (2 sqrt(eps) sigma_max), equal to the default dense rank where
+   no singular value lies in between. */
+static void test_shared_files_rank(void) {
+    DIR *dir = opendir(FOLD_DIR);
+    struct dirent *de;
+    int answered = 0, compared = 0;
+    double band = 2 * sqrt((double)ELASTORI__EPS);
+    if (!dir) SKIP("../shared/fold is absent");
+    while ((de = readdir(dir))) {
+        char path[512];
+        size_t len;
+        char *text;
+        elastori_fold fold;
+        elastori_error err;
+        elastori_model *ms, *md;
+        int rs = -1, ns = -1, rd = -1, lo = -1, hi = -1;
+        if (!strstr(de->d_name, ".fold")) continue;
+        snprintf(path, sizeof path, "%s/%s", FOLD_DIR, de->d_name);
+        text = slurp(path, &len);
+        if (!text) continue;
+        ms = model_from_text(text, len, 0, ELASTORI_SOLVER_SPARSE, &fold, &err);
+        if (!ms) { free(text); continue; }
+        elastori_fold_free(&fold);
+        CHECK_EQ_INT(elastori_rank(ms, NULL, &rs, &ns), ELASTORI_OK);
+        CHECK(rs > 0 && ns >= 0 && rs + ns == elastori_unknown_count(ms));
+        answered++;
+        if (elastori_vertex_count(ms) <= 400 && (md = model_from_text(text, len, 0, ELASTORI_SOLVER_DENSE, &fold, &err)) != NULL) {
+            elastori_settings st = elastori_default_settings();
+            elastori_fold_free(&fold);
+            st.rank_tolerance = (real)(10 * band);
+            CHECK_EQ_INT(elastori_rank(md, &st, &lo, NULL), ELASTORI_OK);
+            st.rank_tolerance = (real)(band / 10);
+            CHECK_EQ_INT(elastori_rank(md, &st, &hi, NULL), ELASTORI_OK);
+            CHECK_EQ_INT(elastori_rank(md, NULL, &rd, NULL), ELASTORI_OK);
+            CHECK(lo <= rs && rs <= hi);
+            if (lo == rd) CHECK_EQ_INT(rs, rd);
+            compared++;
+            printf("    %s: sparse rank %d of %d, dense %d (%d..%d)\n", de->d_name, rs, rs + ns, rd, lo, hi);
+            elastori_model_destroy(md);
+        } else {
+            printf("    %s: sparse rank %d of %d\n", de->d_name, rs, rs + ns);
+        }
+        elastori_model_destroy(ms);
+        free(text);
+    }
+    closedir(dir);
+    CHECK(answered > 0 && compared > 0);
+}
+
 int main(void) {
     printf("elastori FOLD tests\n");
     RUN(test_shared_files_load_or_are_refused);
+    RUN(test_shared_files_rank);
     RUN(test_round_trip);
     RUN(test_decimal_comma_locale);
     RUN(test_faces_rebuilt);

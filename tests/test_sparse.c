@@ -14,6 +14,7 @@ HARNESS_STATE
 #define TOL_AGREE 1e-9
 #define TOL_EQ 1e-10
 #endif
+#define SPARSE_RANK_TOL (2 * sqrt((double)ELASTORI__EPS)) /* relative to sigma_max (elastori__sparse_rank) */
 
 static void edit_sparse(elastori_model_desc *d, void *ctx) {
     d->solver = ELASTORI_SOLVER_SPARSE;
@@ -538,12 +539,69 @@ static void test_near_singular_drag(void) {
 #endif
 }
 
+/* The sparse rank (inertia of [delta I, C^T; C, delta I]) against the dense complete
+   orthogonal decomposition: folded and flat Miura-ori, flat and raised eggbox, rigid panels,
+   supports, an anchor, a state after a drag (the sparse twin set to the dense model's state). */
+static void test_rank_agrees_with_dense(void) {
+    static const struct { elastori_scene_kind kind; int m, n, flat, rigid, supports; } cases[] = {
+        {ELASTORI_SCENE_MIURA, 4, 4, 0, 0, 0}, {ELASTORI_SCENE_MIURA, 4, 4, 1, 0, 6}, {ELASTORI_SCENE_MIURA, 6, 5, 0, 1, 4},
+        {ELASTORI_SCENE_EGGBOX, 4, 4, 0, 0, 4}, {ELASTORI_SCENE_EGGBOX, 5, 5, 1, 0, 0}, {ELASTORI_SCENE_MIURA, 8, 8, 0, 0, 8}};
+    int c, rigid_flag = 1;
+    for (c = 0; c < (int)(sizeof cases / sizeof cases[0]); ++c) {
+        scene sd, ss;
+        elastori_scene_params p = scene_params(cases[c].kind, cases[c].m, cases[c].n);
+        int rd = -1, nd = -1, rs = -1, ns = -1, lo = -1, hi = -1, step;
+        elastori_settings st = elastori_default_settings();
+        p.flat = cases[c].flat;
+        CHECK(scene_make(&sd, &p, cases[c].rigid ? edit_dense_rigid : NULL, NULL));
+        CHECK(scene_make(&ss, &p, edit_sparse, cases[c].rigid ? &rigid_flag : NULL));
+        grid_supports_even(sd.m, p.m, p.n, cases[c].supports, NULL);
+        grid_supports_even(ss.m, p.m, p.n, cases[c].supports, NULL);
+        for (step = 0; step < 2; ++step) {
+            if (step == 1) { /* an anchor held where it is, and a drag */
+                real *x = (real *)malloc(sizeof(real) * 3 * (size_t)sd.nv), t[3];
+                elastori_info info;
+                int v = sd.nv / 2;
+                elastori_get_positions(sd.m, x);
+                elastori_set_anchor(sd.m, 1, x + 3); elastori_set_anchor(ss.m, 1, x + 3);
+                t[0] = x[3 * v]; t[1] = x[3 * v + 1]; t[2] = x[3 * v + 2] + (real)0.05;
+                free(x);
+                elastori_set_drag(sd.m, v, t);
+                elastori_step(sd.m, NULL, &info);
+                { /* the sparse twin at the dense model's state */
+                    real *z = (real *)malloc(sizeof(real) * (size_t)elastori_unknown_count(sd.m));
+                    elastori_get_z(sd.m, z);
+                    CHECK_EQ_INT(elastori_set_z(ss.m, z), ELASTORI_OK);
+                    free(z);
+                }
+            }
+            /* the sparse count's threshold is about 3e-8 sigma_max (double): it lies between the
+               dense ranks ten times above and below it, and equals the dense rank at the
+               default tolerance where no singular value lies in between */
+            st.rank_tolerance = (real)(10 * SPARSE_RANK_TOL);
+            CHECK_EQ_INT(elastori_rank(sd.m, &st, &lo, NULL), ELASTORI_OK);
+            st.rank_tolerance = (real)(SPARSE_RANK_TOL / 10);
+            CHECK_EQ_INT(elastori_rank(sd.m, &st, &hi, NULL), ELASTORI_OK);
+            CHECK_EQ_INT(elastori_rank(sd.m, NULL, &rd, &nd), ELASTORI_OK);
+            CHECK_EQ_INT(elastori_rank(ss.m, NULL, &rs, &ns), ELASTORI_OK);
+            CHECK(lo <= rs && rs <= hi);
+            CHECK_EQ_INT(rs + ns, elastori_unknown_count(ss.m));
+            if (lo == rd) CHECK_EQ_INT(rs, rd);
+            printf("    %s %dx%d%s%s, %d supports%s: sparse rank %d, dense %d (%d..%d around the sparse threshold)\n",
+                   cases[c].kind == ELASTORI_SCENE_MIURA ? "Miura" : "eggbox", p.m, p.n, p.flat ? " flat" : "", cases[c].rigid ? " rigid panels" : "",
+                   cases[c].supports, step ? ", anchor and drag" : "", rs, rd, lo, hi);
+        }
+        scene_free(&sd); scene_free(&ss);
+    }
+}
+
 int main(void) {
     printf("elastori sparse back-end tests (%s)\n", sizeof(real) == 4 ? "float" : "double");
     RUN(test_agreement_with_dense);
     RUN(test_same_linear_algebra);
     RUN(test_factor_reproduces_kkt);
     RUN(test_energy_cholesky);
+    RUN(test_rank_agrees_with_dense);
     RUN(test_large_miura);
     RUN(test_infeasible_anchors_sparse);
     RUN(test_pattern_is_fixed);
