@@ -956,6 +956,8 @@ struct elastori_model {
     int newton_stuck;                   /* the last correction ended with no step that helps (not a budget) */
     elastori__r prox;                   /* descent: delta added to the Hessian's diagonal in C (0: the true C) */
     elastori__r prox_next;              /* descent: the delta of its next step */
+    elastori__r newton_shift;           /* the energy's Newton: the shift its first step needed (the
+                                           next call, a continuation step later, tries it first) */
     elastori__r soft;                   /* descent: 1 / kappa of soft bars, length rows g/l0 - soft w (0: exact) */
     elastori__r *fs;                    /* the second-order start's dense scratch (NULL: not reserved) */
     int *fs_int;                        /* its integers: edge pivots, free-vertex numbers */
@@ -5545,7 +5547,7 @@ static elastori_status elastori__try_exact(elastori_model *m, const elastori_set
 static elastori_status elastori__energy_newton(elastori_model *m, const elastori_settings *s, elastori_info *info) {
     size_t bytes = (size_t)m->n * sizeof(elastori__r);
     int it, i, rows, n = m->n, damped = 0;
-    elastori__r *F = m->d0, last_shift = 0;
+    elastori__r *F = m->d0, last_shift = 10 * m->newton_shift; /* the loop tries a tenth of it first */
     m->soft = 0;
     m->sp_valid = 0;
     rows = elastori__rows(m);
@@ -5570,6 +5572,7 @@ static elastori_status elastori__energy_newton(elastori_model *m, const elastori
             if (shift > (elastori__r)1e6 * m->scale) { it = ELASTORI__ENERGY_NEWTON_STEPS; break; }
         }
         last_shift = shift < (elastori__r)1e-6 * m->scale ? 0 : shift; /* the next step tries a tenth of it first */
+        if (it == 0) m->newton_shift = last_shift;
         if (it == ELASTORI__ENERGY_NEWTON_STEPS) break;
         info->newton_iterations++;
         for (tries = 0; tries < 8; ++tries, t /= 2) {
@@ -6768,6 +6771,7 @@ ELASTORI_DEF elastori_result elastori_actuate(elastori_model *m, const elastori_
     if (reached_percent) *reached_percent = p;
     memcpy(m->z_keep, m->z, (size_t)m->n * sizeof(elastori__r));
     m->prox_next = ELASTORI__PROX_START * m->scale;
+    m->newton_shift = 0;
     m->fs_prefer = 0;
     info->status = ELASTORI_STATUS_CONVERGED;
     while ((to_percent - p) * dir > 0) {

@@ -100,7 +100,7 @@ static double peer_supports(const peer_scene *s, elastori_model *m, int *sup) {
         elastori_get_positions(m, x);
         lbar = 0;
         for (i = 0; i < ne; ++i) {
-            int u, v;
+            int u = 0, v = 0;
             double l2 = 0;
             elastori_edge_info(m, i, &u, &v, NULL, NULL, NULL);
             for (k = 0; k < 3; ++k) l2 += ((double)x[3 * u + k] - x[3 * v + k]) * ((double)x[3 * u + k] - x[3 * v + k]);
