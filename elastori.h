@@ -1,4 +1,4 @@
-/* elastori.h - interactive form finding of elastic origami - v0.4.0
+/* elastori.h - interactive form finding of elastic origami - v0.5.0
    Single-file C99 library (libc and libm only; CBLAS optional). MIT licence at the end.
 
    WHAT IT DOES
@@ -41,9 +41,11 @@
                           library needs only libm and memcpy/memset (microcontrollers).
 
    BACK-ENDS (elastori_model_desc.solver)
-     DENSE   complete orthogonal decomposition of C: small models, the reference, rank queries.
+     AUTO    the zero default: DENSE up to 6 vertices, SPARSE above (CG without a heap).
+     DENSE   complete orthogonal decomposition of C: tiny models, the reference, exact rank and
+             stability queries.
      SPARSE  supernodal LDL^T of the quasi-definite KKT matrix in nested-dissection order,
-             kept across frames as the refinement's preconditioner: large models.
+             kept across frames as the refinement's preconditioner: the fastest from 8 vertices.
      CG      matrix-free Krylov solves with the Jacobian's local blocks: least memory.
 
    MEMORY
@@ -86,6 +88,9 @@
      change, so the sheet follows the drag more closely (paper section 6).
 
    REVISION HISTORY
+     0.5.0  AUTO back-end as the zero default (DENSE is now 1, SPARSE 2, CG 3); the sparse
+            rank; Newton's doubled step at singular roots (flat-sheet drags converge); the sparse
+            second-order start finished by Newton on its KKT conditions.
      0.4.0  folding on the sparse back-end by a Cholesky of the energy's Hessian on the vertex
             graph, and the second-order start in sparse form (flat sheets of any size).
      0.3.0  folding off the flat sheet from a second-order start; convergence down to the
@@ -159,6 +164,7 @@
 #define elastori_model_error elastorif_model_error
 #define elastori_model_init elastorif_model_init
 #define elastori_model_memory elastorif_model_memory
+#define elastori_model_solver elastorif_model_solver
 #define elastori_model_size elastorif_model_size
 #define elastori_newton_step elastorif_newton_step
 #define elastori_project elastorif_project
@@ -251,10 +257,13 @@ typedef enum elastori_edge_kind {
 } elastori_edge_kind;
 
 typedef enum elastori_solver {
-    ELASTORI_SOLVER_DENSE = 0, /* complete orthogonal decomposition (Householder QR, pivoting):
-                                  small models, the reference, rank and null-space queries */
+    ELASTORI_SOLVER_AUTO = 0,  /* the default: DENSE up to 6 vertices, SPARSE above (measured
+                                  crossover: 6 vertices 18 / 21 us a frame, 8 vertices 44 / 29 us);
+                                  CG under ELASTORI_NO_MALLOC (no heap to size a sparse factor) */
+    ELASTORI_SOLVER_DENSE,     /* complete orthogonal decomposition (Householder QR, pivoting):
+                                  small models, the reference, rank, null-space and stability */
     ELASTORI_SOLVER_SPARSE,    /* LDL^T of the quasi-definite KKT matrix in a nested-dissection
-                                  order, with iterative refinement: large models */
+                                  order, with iterative refinement: every size from 8 vertices */
     ELASTORI_SOLVER_CG         /* matrix-free: Jacobi-preconditioned CG on C C^T for the projection,
                                   LSQR for the Newton steps; no stored factor (small memory, many
                                   iterations) */
@@ -442,6 +451,7 @@ ELASTORI_API elastori_result elastori_model_create(const elastori_model_desc *de
                                                    elastori_model **out, elastori_error *err);
 ELASTORI_API void elastori_model_destroy(elastori_model *m); /* only for elastori_model_create */
 ELASTORI_API size_t elastori_model_memory(const elastori_model *m);
+ELASTORI_API elastori_solver elastori_model_solver(const elastori_model *m); /* as chosen (AUTO resolved) */
 ELASTORI_API const char *elastori_result_string(elastori_result r);
 ELASTORI_API const char *elastori_status_string(elastori_status s);
 ELASTORI_API const char *elastori_model_error(const elastori_model *m);
@@ -1228,7 +1238,7 @@ static elastori_result elastori__check_desc(const elastori_model_desc *d, elasto
         return elastori__fail(err, ELASTORI_ERROR_INVALID_ARGUMENT, "model: diagonal_kind must be BENDING or RIGID");
     if (!elastori__finite(d->crease_stiffness) || d->crease_stiffness < 0 || !elastori__finite(d->bending_stiffness) || d->bending_stiffness < 0)
         return elastori__fail(err, ELASTORI_ERROR_INVALID_ARGUMENT, "model: crease/bending stiffness must be finite and >= 0");
-    if (!elastori__in_range((int)d->solver, ELASTORI_SOLVER_DENSE, ELASTORI_SOLVER_CG)) return elastori__fail(err, ELASTORI_ERROR_INVALID_ARGUMENT, "model: unknown solver %d", (int)d->solver);
+    if (!elastori__in_range((int)d->solver, ELASTORI_SOLVER_AUTO, ELASTORI_SOLVER_CG)) return elastori__fail(err, ELASTORI_ERROR_INVALID_ARGUMENT, "model: unknown solver %d", (int)d->solver);
     c->nt = 0; c->nrigid_max = 0;
     for (f = 0; f < d->face_count; ++f) {
         int k = d->face_sizes ? d->face_sizes[f] : 3, a;
@@ -1809,9 +1819,24 @@ static elastori_result elastori__init_in(const elastori_model_desc *desc, void *
     return ELASTORI_OK;
 }
 
-ELASTORI_DEF elastori_result elastori_model_init(const elastori_model_desc *desc, void *buffer, size_t bytes, elastori_model **out,
+/* The back-end the desc asks for, AUTO resolved (the same at sizing and at building). */
+#define ELASTORI__AUTO_DENSE_VERTICES 6
+static const elastori_model_desc *elastori__resolved_desc(const elastori_model_desc *desc, elastori_model_desc *copy) {
+    if (!desc || desc->solver != ELASTORI_SOLVER_AUTO) return desc;
+    *copy = *desc;
+#ifdef ELASTORI_NO_MALLOC
+    copy->solver = ELASTORI_SOLVER_CG;
+#else
+    copy->solver = desc->vertex_count <= ELASTORI__AUTO_DENSE_VERTICES ? ELASTORI_SOLVER_DENSE : ELASTORI_SOLVER_SPARSE;
+#endif
+    return copy;
+}
+
+ELASTORI_DEF elastori_result elastori_model_init(const elastori_model_desc *desc_in, void *buffer, size_t bytes, elastori_model **out,
                                                  elastori_error *err) {
     size_t need = 0;
+    elastori_model_desc copy;
+    const elastori_model_desc *desc = elastori__resolved_desc(desc_in, &copy);
     elastori_result res = elastori__init_in(desc, buffer, bytes, out, err);
     if (res == ELASTORI_ERROR_BUFFER_TOO_SMALL && elastori_model_size(desc, &need, NULL) == ELASTORI_OK)
         return elastori__fail(err, res, "model_init: buffer of %lu bytes is too small: elastori_model_size asks for %lu", (unsigned long)bytes,
@@ -1875,15 +1900,20 @@ ELASTORI_DEF elastori_result elastori_model_create(const elastori_model_desc *de
     if (alloc) al = *alloc;
     else { al.alloc = elastori__default_alloc; al.free = elastori__default_free; al.user = NULL; }
     if (!al.alloc || !al.free) return elastori__fail(err, ELASTORI_ERROR_INVALID_ARGUMENT, "model_create: allocator without alloc/free");
-    return elastori__create_with(desc, &al, out, err);
+    {
+        elastori_model_desc copy;
+        return elastori__create_with(elastori__resolved_desc(desc, &copy), &al, out, err);
+    }
 }
 
 /* Dense: an upper bound computed from the mesh, no memory touched. Sparse: the fill of the
    factor depends on the ordering, so the model is built once with malloc and its size read. */
-ELASTORI_DEF elastori_result elastori_model_size(const elastori_model_desc *desc, size_t *bytes, elastori_error *err) {
+ELASTORI_DEF elastori_result elastori_model_size(const elastori_model_desc *desc_in, size_t *bytes, elastori_error *err) {
     elastori_allocator al;
     elastori_model *m;
     elastori_result res;
+    elastori_model_desc copy;
+    const elastori_model_desc *desc = elastori__resolved_desc(desc_in, &copy);
     if (!bytes) return elastori__fail(err, ELASTORI_ERROR_INVALID_ARGUMENT, "model_size: bytes is NULL");
     if (!desc || desc->solver != ELASTORI_SOLVER_SPARSE) return elastori__size_bound(desc, bytes, err);
     al.alloc = elastori__default_alloc; al.free = elastori__default_free; al.user = NULL;
@@ -1902,6 +1932,7 @@ ELASTORI_DEF void elastori_model_destroy(elastori_model *m) {
 }
 
 ELASTORI_DEF size_t elastori_model_memory(const elastori_model *m) { return m ? m->memory : 0; }
+ELASTORI_DEF elastori_solver elastori_model_solver(const elastori_model *m) { return m ? (elastori_solver)m->solver : ELASTORI_SOLVER_AUTO; }
 ELASTORI_DEF const char *elastori_model_error(const elastori_model *m) { return m ? m->error : "model is NULL"; }
 ELASTORI_DEF int elastori_vertex_count(const elastori_model *m) { return m ? m->nv : 0; }
 ELASTORI_DEF int elastori_edge_count(const elastori_model *m) { return m ? m->ne : 0; }
@@ -4375,9 +4406,9 @@ static int elastori__out_of_time(const elastori_model *m) { return m->clock && !
 
 /* The row scaling s = diag(C C^T)^-1/2: one over the norm of every row (1 for inactive rows,
    which stay zero). Jacobi preconditioning of C C^T is s^2; LSQR solves with diag(s) C. */
-static void elastori__cg_row_scaling(elastori_model *m) {
+/* The squared norms of C's rows (full row numbering; anchor rows 1). */
+static void elastori__row_norms2(const elastori_model *m, elastori__r *d) {
     int nv = m->nv, u, p, k, l, e, i, q, R = elastori__full_rows(m);
-    elastori__r *d = m->cg_scale;
     memset(d, 0, (size_t)R * sizeof(elastori__r));
     for (u = 0; u < nv; ++u)
         for (p = m->nb_start[u]; p < m->nb_start[u + 1]; ++p)
@@ -4395,6 +4426,12 @@ static void elastori__cg_row_scaling(elastori_model *m) {
         for (q = 0; q < 4; ++q)
             for (k = 0; k < 3; ++k) { d[3 * hv[q] + k] += g[3 * q + k] * g[3 * q + k]; d[elastori__rigid_row0(m) + i] += g[3 * q + k] * g[3 * q + k]; }
     }
+}
+
+static void elastori__cg_row_scaling(elastori_model *m) {
+    int i, R = elastori__full_rows(m);
+    elastori__r *d = m->cg_scale;
+    elastori__row_norms2(m, d);
     for (i = 0; i < R; ++i) d[i] = d[i] > 0 ? 1 / ELASTORI_SQRT(d[i]) : 1;
 }
 
@@ -4536,21 +4573,26 @@ static elastori__r elastori__cg_lsqr(elastori_model *m, const elastori__r *rhs, 
 
 static elastori__r elastori__kkt_eps(const elastori_model *m) { return m->sp_eps > 0 ? m->sp_eps : ELASTORI__KKT_EPS; }
 
-/* The rank of C by inertia: the eigenvalues of [delta I, C^T; C, delta I] are delta +- sigma_i
-   (and delta), so its negative pivots in an LDL^T count the singular values above delta. The
-   quasi-definite ordering serves (the shift keeps its pivots away from 0 up to a growth of
-   sigma_max^2 / delta); rounding then perturbs the eigenvalues by about eps sigma_max^2 / delta,
-   which is why delta is at least 2 sqrt(eps) sigma_max. sigma_max: 30 power iterations on
-   C^T C (from below, to a few digits). Overwrites the kept factor; -2 if the factorization or
-   the estimate failed. */
-static int elastori__sparse_rank(elastori_model *m, const elastori__r *z, elastori__r rank_tol, elastori__r *v, elastori__r *y) { /* v: n, y: full rows */
-    int k, it, negative = 0, inactive = 0;
+/* The rank of C by inertia: the eigenvalues of [delta I, (D C)^T; D C, delta I] are delta +-
+   sigma_i(D C) (and delta), so its negative pivots in an LDL^T count the singular values of the
+   row-equilibrated D C (D = 1 / row norms; rank(D C) = rank(C), and a sliver's rows, 1 / h^2
+   larger than the others, no longer set the scale) above delta. It is congruent to [delta I,
+   C^T; C, delta D^-2], which the KKT factor's own pattern and order hold (the shift keeps its
+   pivots from 0 up to a growth of sigma_max^2 / delta). Rounding perturbs the eigenvalues by
+   about eps sigma_max^2 / delta, hence delta = max(rank_tolerance, 2 sqrt(eps)) sigma_max,
+   sigma_max of D C from 30 power iterations (from below, to a few digits). Overwrites the kept
+   factor; -2 if the factorization or the estimate failed. */
+static int elastori__sparse_rank(elastori_model *m, const elastori__r *z, elastori__r rank_tol, elastori__r *v, elastori__r *y, elastori__r *rn2) {
+    int k, it, negative = 0, inactive = 0, rows = elastori__full_rows(m);
     elastori__r smax = 0, delta, floor_tol = 2 * ELASTORI_SQRT(ELASTORI__EPS);
     elastori__jacobian_blocks(m, z);
+    elastori__row_norms2(m, rn2);
+    for (k = 0; k < rows; ++k) if (!(rn2[k] > 0)) rn2[k] = 1;
     for (k = 0; k < m->n; ++k) v[k] = 1 + (elastori__r)(k % 7) / 7; /* not orthogonal to the top vector in practice */
     for (it = 0; it < 30; ++it) {
         elastori__r nv;
         elastori__apply_C(m, v, y);
+        for (k = 0; k < rows; ++k) y[k] /= rn2[k]; /* D^2 C v */
         elastori__apply_CT(m, y, v);
         nv = elastori__vnorm(v, m->n);
         if (!(nv > 0) || !elastori__finite(nv)) return nv == 0 ? 0 : -2;
@@ -4560,9 +4602,9 @@ static int elastori__sparse_rank(elastori_model *m, const elastori__r *z, elasto
     delta = (rank_tol > floor_tol ? rank_tol : floor_tol) * smax;
     elastori__sparse_values(m, 1);
     for (k = 0; k < m->sp_N; ++k) {
-        int var = m->sp_perm[k];
-        int inact = var >= m->n && !elastori__row_active(m, var - m->n);
-        m->sp_Kx[m->sp_Kp[k]] = inact ? -1 : delta;
+        int var = m->sp_perm[k], row = var - m->n;
+        int inact = row >= 0 && !elastori__row_active(m, row);
+        m->sp_Kx[m->sp_Kp[k]] = inact ? -1 : row >= 0 ? delta * rn2[row] : delta;
         inactive += inact;
     }
     m->sp_valid = 0;
@@ -5365,7 +5407,7 @@ ELASTORI_DEF elastori_result elastori_rank(elastori_model *m, const elastori_set
     elastori__apply_scale(m, s.force_density_scale);
     if (m->solver == ELASTORI_SOLVER_CG)
         return elastori__model_fail(m, ELASTORI_ERROR_INVALID_ARGUMENT, "rank: the matrix-free back-end does not reveal the rank");
-    r = m->solver == ELASTORI_SOLVER_DENSE ? elastori__dense_factor_at(m, m->z, s.rank_tolerance) : elastori__sparse_rank(m, m->z, s.rank_tolerance, m->sp_t, m->sp_s);
+    r = m->solver == ELASTORI_SOLVER_DENSE ? elastori__dense_factor_at(m, m->z, s.rank_tolerance) : elastori__sparse_rank(m, m->z, s.rank_tolerance, m->sp_t, m->sp_s, m->sp_full);
     if (r < 0) return elastori__model_fail(m, ELASTORI_ERROR_NON_FINITE, "rank: the factorization of C at the current state failed");
     if (rank) *rank = r;
     if (nullity) *nullity = m->n - r;

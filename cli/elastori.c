@@ -557,7 +557,7 @@ int main(int argc, char **argv) {
         FILE *fp;
         errno = 0;
         if (!(fp = fopen(o.out, "wb"))) die_file("--out", o.out, "open for writing");
-        if (elastori_write_fold(m, write_file, fp, "elastori 0.4.0") != ELASTORI_OK || fclose(fp) != 0) die_file("--out", o.out, "write");
+        if (elastori_write_fold(m, write_file, fp, "elastori 0.5.0") != ELASTORI_OK || fclose(fp) != 0) die_file("--out", o.out, "write");
     }
     if (o.obj) {
         FILE *fp;

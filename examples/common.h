@@ -28,6 +28,7 @@ static inline elastori_model *example_scene(example *ex, elastori_scene_params p
     ex->sizes = (int *)realloc(ex->sizes, sizeof(int) * (size_t)nf);
     ex->fv = (int *)realloc(ex->fv, sizeof(int) * (size_t)ni);
     if (elastori_scene_generate(&p, ex->coords, ex->sizes, ex->fv, &d, &err)) { fprintf(stderr, "%s\n", err.message); exit(1); }
+    d.solver = ELASTORI_SOLVER_DENSE; /* the figures print the paper's nullities: the dense rank's */
     if (edit) edit(&d);
     if (elastori_model_create(&d, NULL, &m, &err)) { fprintf(stderr, "%s\n", err.message); exit(1); }
     return m;

@@ -29,11 +29,15 @@ int main(void) {
         {4, {0.8, 0, 0}, "push the middle of one side inwards"},
         {5, {-0.8, 0, -0.5}, "and the other: an anticlastic saddle"}};
     double sum[3], mom[3], scale;
+    elastori_result res;
 
     memset(&sp, 0, sizeof sp);
     sp.kind = ELASTORI_SCENE_MIURA; sp.m = M; sp.n = N;
-    if (elastori_scene_counts(&sp, &nv, &nf, &ni, &err) || elastori_scene_generate(&sp, coords, sizes, fv, &desc, &err) ||
-        elastori_model_create(&desc, NULL, &m, &err)) {
+    res = elastori_scene_counts(&sp, &nv, &nf, &ni, &err);
+    if (res == ELASTORI_OK) res = elastori_scene_generate(&sp, coords, sizes, fv, &desc, &err);
+    desc.solver = ELASTORI_SOLVER_DENSE; /* the reference: it reports each frame's nullity */
+    if (res == ELASTORI_OK) res = elastori_model_create(&desc, NULL, &m, &err);
+    if (res != ELASTORI_OK) {
         fprintf(stderr, "demo: %s\n", err.message);
         return 1;
     }

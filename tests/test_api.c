@@ -579,6 +579,43 @@ static void test_strings(void) {
         CHECK(strcmp(elastori_status_string((elastori_status)r), "unknown status") != 0);
 }
 
+/* The zero solver is AUTO: dense up to 6 vertices, sparse above; sizing and building agree. */
+static void test_auto_backend(void) {
+    static const struct { elastori_scene_kind kind; int m, n; elastori_solver want; } cases[] = {
+        {ELASTORI_SCENE_MIURA, 1, 2, ELASTORI_SOLVER_DENSE}, {ELASTORI_SCENE_MIURA, 1, 3, ELASTORI_SOLVER_SPARSE},
+        {ELASTORI_SCENE_MIURA, 3, 3, ELASTORI_SOLVER_SPARSE}};
+    int c;
+    elastori_model_desc d = quad_desc();
+    elastori_model *m = NULL;
+    elastori_error err;
+    CHECK_EQ_INT(ELASTORI_SOLVER_AUTO, 0);
+    CHECK_EQ_INT(elastori_model_create(&d, NULL, &m, &err), ELASTORI_OK);
+    CHECK_EQ_INT(elastori_model_solver(m), ELASTORI_SOLVER_DENSE); /* 4 vertices */
+    elastori_model_destroy(m);
+    CHECK_EQ_INT(elastori_model_solver(NULL), ELASTORI_SOLVER_AUTO);
+    for (c = 0; c < 3; ++c) {
+        elastori_scene_params p;
+        real x[3 * 64];
+        int sizes[32], fv[128];
+        size_t auto_bytes = 0, explicit_bytes = 0;
+        void *buf;
+        memset(&p, 0, sizeof p);
+        p.kind = cases[c].kind; p.m = cases[c].m; p.n = cases[c].n;
+        CHECK_EQ_INT(elastori_scene_generate(&p, x, sizes, fv, &d, &err), ELASTORI_OK);
+        CHECK_EQ_INT(d.solver, ELASTORI_SOLVER_AUTO);
+        CHECK_EQ_INT(elastori_model_size(&d, &auto_bytes, &err), ELASTORI_OK);
+        buf = malloc(auto_bytes);
+        CHECK_EQ_INT(elastori_model_init(&d, buf, auto_bytes, &m, &err), ELASTORI_OK);
+        CHECK_EQ_INT(elastori_model_solver(m), cases[c].want);
+        d.solver = cases[c].want;
+        CHECK_EQ_INT(elastori_model_size(&d, &explicit_bytes, &err), ELASTORI_OK);
+        CHECK(auto_bytes == explicit_bytes);
+        printf("    Miura %dx%d (%d vertices): AUTO picks %s, %lu bytes as the explicit choice\n", p.m, p.n, d.vertex_count,
+               cases[c].want == ELASTORI_SOLVER_DENSE ? "dense" : "sparse", (unsigned long)auto_bytes);
+        free(buf);
+    }
+}
+
 int main(void) {
     printf("elastori API tests (%s)\n", sizeof(real) == 4 ? "float" : "double");
     RUN(test_bad_meshes);
@@ -593,5 +630,6 @@ int main(void) {
     RUN(test_null_everywhere);
     RUN(test_fixed_pins_and_rest_from_start);
     RUN(test_mesh_checks);
+    RUN(test_auto_backend);
     return HARNESS_REPORT();
 }

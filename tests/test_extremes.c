@@ -179,6 +179,7 @@ static void test_slivers(void) {
         elastori_info info;
         char name[64];
         memset(&d, 0, sizeof d);
+        d.solver = ELASTORI_SOLVER_DENSE;
         for (i = 0; i < 6; ++i) {
             X[3 * i] = (real)i; X[3 * i + 1] = 0; X[3 * i + 2] = 0;
             X[3 * (6 + i)] = (real)i; X[3 * (6 + i) + 1] = (real)aspects[k]; X[3 * (6 + i) + 2] = 0;

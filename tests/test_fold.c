@@ -463,6 +463,7 @@ static void test_fold_from_flat(void) {
         int e;
         memset(&d, 0, sizeof d);
         d.vertex_count = 9; d.dim = 3; d.coords = wx; d.face_count = 8; d.face_vertices = wt; d.crease_stiffness = 1;
+        d.solver = ELASTORI_SOLVER_DENSE;
         CHECK_EQ_INT(elastori_model_create(&d, NULL, &m, &err), ELASTORI_OK);
         if (!m) return;
         for (e = 0; e < elastori_edge_count(m); ++e) {

@@ -33,6 +33,7 @@ static inline int scene_make(scene *s, const elastori_scene_params *p, void (*ed
     s->sizes = (int *)malloc(sizeof(int) * (size_t)nf);
     s->fv = (int *)malloc(sizeof(int) * (size_t)ni);
     if (elastori_scene_generate(p, s->coords, s->sizes, s->fv, &s->desc, &err) != ELASTORI_OK) return 0;
+    s->desc.solver = ELASTORI_SOLVER_DENSE; /* the tests' reference unless an edit says otherwise */
     if (edit) edit(&s->desc, ctx);
     if (elastori_model_create(&s->desc, NULL, &s->m, &err) != ELASTORI_OK) {
         printf("    scene_make: %s\n", err.message);

@@ -65,7 +65,7 @@ function adoptModel() {
   frameCamera();
   $('foldrow').hidden = !lib.web_has_targets();
   $('reached').textContent = '0';
-  $('backend').textContent = lib.web_solver() === 0 ? 'dense' : 'sparse';
+  $('backend').textContent = lib.web_solver() === 1 ? 'dense' : 'sparse'; // elastori_solver: 1 DENSE, 2 SPARSE
   $('counts').textContent = `${model.nv} / ${model.ne} / ${model.nt}`;
   $('message').textContent = '';
   updatePanel();
