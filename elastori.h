@@ -967,7 +967,9 @@ struct elastori_model {
     elastori__r prox;                   /* descent: delta added to the Hessian's diagonal in C (0: the true C) */
     elastori__r prox_next;              /* descent: the delta of its next step */
     elastori__r newton_shift;           /* the energy's Newton: the shift its first step needed (the
-                                           next call, a continuation step later, tries it first) */
+                                           next call, a continuation step later, tries a tenth of
+                                           it first: the shift itself, over-damping that step, led
+                                           MIT_snowflake to other, unstable equilibria) */
     elastori__r soft;                   /* descent: 1 / kappa of soft bars, length rows g/l0 - soft w (0: exact) */
     elastori__r *fs;                    /* the second-order start's dense scratch (NULL: not reserved) */
     int *fs_int;                        /* its integers: edge pivots, free-vertex numbers */
@@ -5234,8 +5236,7 @@ static elastori_status elastori__correct(elastori_model *m, const elastori_setti
         if (elastori__contradiction(m, incons, 0, info, s)) return ELASTORI_STATUS_INFEASIBLE;
         if (quarter >= 2) {
             /* Newton at a singular root (below): the doubled step removes the halving error
-               along the null direction (herringbone_large's drags from flat: 13 -> 4 Newton
-               iterations a frame); kept only if it beats the plain step */
+               along the null direction; kept only if it beats the plain step */
             elastori__r plain;
             for (i = 0; i < n; ++i) m->z_trial[i] = m->z[i] + m->dz[i];
             elastori__residual_at(m, m->z_trial, m->r_trial, F);
@@ -5589,7 +5590,7 @@ static elastori_status elastori__try_exact(elastori_model *m, const elastori_set
 static elastori_status elastori__energy_newton(elastori_model *m, const elastori_settings *s, elastori_info *info) {
     size_t bytes = (size_t)m->n * sizeof(elastori__r);
     int it, i, rows, n = m->n, damped = 0;
-    elastori__r *F = m->d0, last_shift = 10 * m->newton_shift; /* the loop tries a tenth of it first */
+    elastori__r *F = m->d0, last_shift = m->newton_shift;
     m->soft = 0;
     m->sp_valid = 0;
     rows = elastori__rows(m);

@@ -62,21 +62,32 @@ static elastori_model *model_from_text(const char *text, size_t len, int frame, 
     return m;
 }
 
-static void test_shared_files_load_or_are_refused(void) {
-    DIR *dir = opendir(FOLD_DIR);
+/* The next .fold file of the shared folder: 1 with its name and text (NULL if unreadable), 0 at
+   the end. */
+static int next_shared_file(DIR *dir, const char **name, char **text, size_t *len) {
     struct dirent *de;
-    int loaded = 0, refused = 0;
-    if (!dir) SKIP("../shared/fold is absent");
     while ((de = readdir(dir))) {
         char path[512];
-        size_t len;
-        char *text;
+        if (!strstr(de->d_name, ".fold")) continue;
+        snprintf(path, sizeof path, "%s/%s", FOLD_DIR, de->d_name);
+        *name = de->d_name;
+        *text = slurp(path, len);
+        return 1;
+    }
+    return 0;
+}
+
+static void test_shared_files_load_or_are_refused(void) {
+    DIR *dir = opendir(FOLD_DIR);
+    const char *name;
+    char *text;
+    size_t len;
+    int loaded = 0, refused = 0;
+    if (!dir) SKIP("../shared/fold is absent");
+    while (next_shared_file(dir, &name, &text, &len)) {
         elastori_fold fold;
         elastori_error err;
         elastori_model *m;
-        if (!strstr(de->d_name, ".fold")) continue;
-        snprintf(path, sizeof path, "%s/%s", FOLD_DIR, de->d_name);
-        text = slurp(path, &len);
         CHECK(text != NULL);
         if (!text) continue;
         err.message[0] = 0;
@@ -92,7 +103,7 @@ static void test_shared_files_load_or_are_refused(void) {
             elastori_fold_free(&fold);
         } else {
             refused++;
-            printf("    %s refused: %s\n", de->d_name, err.message);
+            printf("    %s refused: %s\n", name, err.message);
             CHECK(strlen(err.message) > 10);
         }
         free(text);
@@ -911,21 +922,17 @@ static void test_reader_allocation_failures(void) {
    no singular value lies in between. */
 static void test_shared_files_rank(void) {
     DIR *dir = opendir(FOLD_DIR);
-    struct dirent *de;
+    const char *name;
+    char *text;
+    size_t len;
     int answered = 0, compared = 0;
     double band = 2 * sqrt((double)ELASTORI__EPS);
     if (!dir) SKIP("../shared/fold is absent");
-    while ((de = readdir(dir))) {
-        char path[512];
-        size_t len;
-        char *text;
+    while (next_shared_file(dir, &name, &text, &len)) {
         elastori_fold fold;
         elastori_error err;
         elastori_model *ms, *md;
         int rs = -1, ns = -1, rd = -1, lo = -1, hi = -1;
-        if (!strstr(de->d_name, ".fold")) continue;
-        snprintf(path, sizeof path, "%s/%s", FOLD_DIR, de->d_name);
-        text = slurp(path, &len);
         if (!text) continue;
         ms = model_from_text(text, len, 0, ELASTORI_SOLVER_SPARSE, &fold, &err);
         if (!ms) { free(text); continue; }
@@ -944,10 +951,10 @@ static void test_shared_files_rank(void) {
             CHECK(lo <= rs && rs <= hi);
             if (lo == rd) CHECK_EQ_INT(rs, rd);
             compared++;
-            printf("    %s: sparse rank %d of %d, dense %d (%d..%d)\n", de->d_name, rs, rs + ns, rd, lo, hi);
+            printf("    %s: sparse rank %d of %d, dense %d (%d..%d)\n", name, rs, rs + ns, rd, lo, hi);
             elastori_model_destroy(md);
         } else {
-            printf("    %s: sparse rank %d of %d\n", de->d_name, rs, rs + ns);
+            printf("    %s: sparse rank %d of %d\n", name, rs, rs + ns);
         }
         elastori_model_destroy(ms);
         free(text);
