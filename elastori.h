@@ -1912,7 +1912,7 @@ ELASTORI_DEF elastori_result elastori_model_create(const elastori_model_desc *de
    factor depends on the ordering, so the model is built once with malloc and its size read. */
 ELASTORI_DEF elastori_result elastori_model_size(const elastori_model_desc *desc_in, size_t *bytes, elastori_error *err) {
     elastori_allocator al;
-    elastori_model *m;
+    elastori_model *m = NULL;
     elastori_result res;
     elastori_model_desc copy;
     const elastori_model_desc *desc = elastori__resolved_desc(desc_in, &copy);
