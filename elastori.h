@@ -335,8 +335,8 @@ typedef struct elastori_model_desc {
    max_step              0.1             largest drag displacement per frame, in mean edge lengths
    force_density_scale   1               metric of the projection (see UNITS above)
    rank_tolerance        1e-10 / 1e-5    |R_kk| <= rank_tolerance |R_00| ends the dense rank; the
-                                         sparse one counts singular values above
-                                         max(rank_tolerance, 2 sqrt(eps)) sigma_max
+                                         sparse one counts singular values (rows scaled to
+                                         unit norm) above max(rank_tolerance, 2 sqrt(eps)) sigma_max
    linear_tolerance      1e-12 / 1e-5    sparse and CG back-ends: relative accuracy of the projection's
                                          solve and the floor for the Newton steps' (each is solved
                                          to a tenth of tolerance over the residual, at most 1e-2).
@@ -542,8 +542,9 @@ ELASTORI_API elastori_result elastori_set_positions(elastori_model *m, const ela
 ELASTORI_API elastori_result elastori_evaluate(elastori_model *m, const elastori_settings *s, elastori_info *info);
 /* Rank and nullity of C at the current state (one factorization). Dense: the complete
    orthogonal decomposition, |R_kk| <= rank_tolerance |R_00| ends the rank. Sparse: the singular
-   values above max(rank_tolerance, 2 sqrt(eps)) sigma_max counted by the inertia of an LDL^T
-   (about 3e-8 sigma_max in double; the kept factor is rebuilt at the next frame). The
+   values of C with its rows scaled to unit norm above max(rank_tolerance, 2 sqrt(eps)) sigma_max,
+   counted by the inertia of an LDL^T (about 3e-8 sigma_max in double; the kept factor is rebuilt
+   at the next frame). The
    matrix-free back-end returns ELASTORI_ERROR_INVALID_ARGUMENT. */
 ELASTORI_API elastori_result elastori_rank(elastori_model *m, const elastori_settings *s, int *rank, int *nullity);
 /* Directions of negative curvature of the energy on the constraint set at the current state
@@ -4406,8 +4407,6 @@ static elastori__r elastori__energy_step(elastori_model *m, const elastori__r *r
 /* settings.time_budget: the frame's deadline passed (only inside elastori_step) */
 static int elastori__out_of_time(const elastori_model *m) { return m->clock && !(m->clock(m->clock_user) < m->deadline); }
 
-/* The row scaling s = diag(C C^T)^-1/2: one over the norm of every row (1 for inactive rows,
-   which stay zero). Jacobi preconditioning of C C^T is s^2; LSQR solves with diag(s) C. */
 /* The squared norms of C's rows (full row numbering; anchor rows 1). */
 static void elastori__row_norms2(const elastori_model *m, elastori__r *d) {
     int nv = m->nv, u, p, k, l, e, i, q, R = elastori__full_rows(m);
@@ -4430,6 +4429,8 @@ static void elastori__row_norms2(const elastori_model *m, elastori__r *d) {
     }
 }
 
+/* The row scaling s = diag(C C^T)^-1/2: one over the norm of every row (1 for inactive rows,
+   which stay zero). Jacobi preconditioning of C C^T is s^2; LSQR solves with diag(s) C. */
 static void elastori__cg_row_scaling(elastori_model *m) {
     int i, R = elastori__full_rows(m);
     elastori__r *d = m->cg_scale;
@@ -5229,7 +5230,9 @@ static elastori_status elastori__correct(elastori_model *m, const elastori_setti
         memcpy(m->r_trial, m->r, (size_t)rows * sizeof(elastori__r));
         incons = elastori__min_norm(m, m->r_trial, m->dz, elastori__newton_forcing(info, s), s->linear_tolerance, info);
         if (m->solver == ELASTORI_SOLVER_DENSE) incons = elastori__dense_rank_ladder(m, s, incons, info);
-        ELASTORI__TRACE(("  newton %d: |r| %.3e eq %.2e len %.2e, incons %.3e, eps %.1e, refinements so far %d, stalled %d\n", it, (double)rnorm, (double)info->equilibrium_residual, (double)info->length_residual, (double)incons, (double)elastori__kkt_eps(m), info->refinements, m->solve_stalled));
+        ELASTORI__TRACE(("  newton %d: |r| %.3e eq %.2e len %.2e, incons %.3e, eps %.1e, refinements so far %d, stalled %d\n", it,
+                         (double)rnorm, (double)info->equilibrium_residual, (double)info->length_residual, (double)incons,
+                         (double)elastori__kkt_eps(m), info->refinements, m->solve_stalled));
         if (!elastori__all_finite(m->dz, n)) return ELASTORI_STATUS_NON_FINITE;
         /* the residual is (almost) orthogonal to the range of C: a least-squares stationary
            point, not a solution. The constraints contradict each other. */
