@@ -4982,14 +4982,15 @@ static int elastori__is_planar(const elastori_model *m) {
 static int elastori__negative_curvature(elastori_model *m) {
     elastori__r kappa;
     int i;
-    if (m->solver != ELASTORI_SOLVER_DENSE || !m->CT) return -1;
     /* every spring at rest: E = 0 is the energy's least value, a stable state whatever
-       self-stress the force densities carry (their second-order terms would say otherwise) */
+       self-stress the force densities carry (their second-order terms would say otherwise);
+       this needs no factor, so every back-end can tell */
     for (i = 0; i < m->nactive; ++i) {
         const elastori__hinge *hg = &m->hinge[m->active[i]];
         if (ELASTORI_FABS(m->rho[m->active[i]] - m->edge_rest[hg->edge]) > ELASTORI_SQRT(ELASTORI__EPS)) break;
     }
     if (i == m->nactive) return 0;
+    if (m->solver != ELASTORI_SOLVER_DENSE || !m->CT) return -1;
     if (elastori__is_planar(m)) return -1;
     kappa = elastori__stiffened_hessian(m, m->CT); /* CT is scratch: every solve factors C anew */
     return elastori__negative_pivots(m->CT, 3 * m->nv, 1e3f * ELASTORI__EPS * kappa);
@@ -6772,6 +6773,110 @@ static elastori_status elastori__descend(elastori_model *m, const elastori_setti
     return st;
 }
 
+/* ---------------------------------------------------------------------------------------- */
+/* Folding: the rigid state of targets that close                                           */
+/* ---------------------------------------------------------------------------------------- */
+
+/* Places the wing d of hinge (a, b, c, d) from a, b, c so that the hinge's fold angle is rho:
+   with e the unit edge, p the unit in-plane direction from the edge towards c and n = e x p,
+   d = a + alpha e + beta (-cos(rho) p + sin(rho) n), (alpha, beta) d's flat coordinates from
+   the rest lengths. (elastori__fold_angle of the result is rho: its n1 is along n and its n2
+   along cos(rho) n + sin(rho) p.) */
+static void elastori__place_wing(const elastori__r *a, const elastori__r *b, const elastori__r *c, elastori__r lab, elastori__r lad,
+                                 elastori__r lbd, elastori__r rho, elastori__r *d) {
+    elastori__r e[3], p[3], n[3], el, pe, pl, alpha, beta2, beta, cr = ELASTORI_COS(rho), sr = ELASTORI_SIN(rho);
+    int k;
+    elastori__sub(e, b, a);
+    el = elastori__norm3(e);
+    for (k = 0; k < 3; ++k) e[k] /= el;
+    elastori__sub(p, c, a);
+    pe = elastori__dot(p, e);
+    for (k = 0; k < 3; ++k) p[k] -= pe * e[k];
+    pl = elastori__norm3(p);
+    for (k = 0; k < 3; ++k) p[k] /= pl;
+    elastori__cross(n, e, p);
+    alpha = (lad * lad - lbd * lbd + lab * lab) / (2 * lab);
+    beta2 = lad * lad - alpha * alpha;
+    beta = beta2 > 0 ? ELASTORI_SQRT(beta2) : 0;
+    for (k = 0; k < 3; ++k) d[k] = a[k] + alpha * e[k] + beta * (-cr * p[k] + sr * n[k]);
+}
+
+/* When every hinge can sit at its rest angle at once (the targets close at every vertex, as a
+   FOLD file's fully folded angles do), that state has zero energy: the global minimum, and the
+   end of every folding path that reaches the targets. It is built triangle by triangle across
+   the hinges from the triangle nearest the centroid, which keeps its current place, into z_out
+   (n reals; force densities, reactions and moments 0). Returns 0 when some vertex is out of
+   reach of the hinges. */
+#define ELASTORI__UNPLACED ((elastori__r)1e30) /* a vertex not placed yet (internal coordinates are O(1)) */
+static int elastori__rigid_state(const elastori_model *m, elastori__r *z_out) {
+    elastori__r centre[3] = {0, 0, 0}, best = -1;
+    int v, h, h0 = -1, k, grew;
+    if (m->nh == 0) return 0;
+    for (v = 0; v < m->nv; ++v)
+        for (k = 0; k < 3; ++k) centre[k] += m->z[3 * v + k] / (elastori__r)m->nv;
+    for (h = 0; h < m->nh; ++h) {
+        const int *hv = m->hinge[h].v;
+        elastori__r d2 = 0;
+        for (k = 0; k < 3; ++k) {
+            elastori__r c = (m->z[3 * hv[0] + k] + m->z[3 * hv[1] + k] + m->z[3 * hv[2] + k]) / 3 - centre[k];
+            d2 += c * c;
+        }
+        if (best < 0 || d2 < best) { best = d2; h0 = h; }
+    }
+    for (v = 0; v < 3 * m->nv; ++v) z_out[v] = ELASTORI__UNPLACED;
+    memset(z_out + 3 * m->nv, 0, (size_t)(m->n - 3 * m->nv) * sizeof(elastori__r));
+    for (k = 0; k < 3; ++k) memcpy(z_out + 3 * m->hinge[h0].v[k], m->z + 3 * m->hinge[h0].v[k], 3 * sizeof(elastori__r));
+    /* sweeps over the hinges until none places a new wing (a grid needs about its diameter) */
+    do {
+        grew = 0;
+        for (h = 0; h < m->nh; ++h) {
+            const int *hv = m->hinge[h].v;
+            int e = m->hinge[h].edge, a = hv[0], b = hv[1], c = hv[2], d = hv[3];
+            elastori__r rho = m->edge_rest[e];
+            int have_c = z_out[3 * c] != ELASTORI__UNPLACED, have_d = z_out[3 * d] != ELASTORI__UNPLACED;
+            if (have_c == have_d || z_out[3 * a] == ELASTORI__UNPLACED || z_out[3 * b] == ELASTORI__UNPLACED) continue;
+            if (have_c)
+                elastori__place_wing(z_out + 3 * a, z_out + 3 * b, z_out + 3 * c, m->l0[e], m->l0[elastori_find_edge(m, a, d)],
+                                     m->l0[elastori_find_edge(m, b, d)], rho, z_out + 3 * d);
+            else /* the hinge seen from d's side, (b, a, d, c), has the same fold angle */
+                elastori__place_wing(z_out + 3 * b, z_out + 3 * a, z_out + 3 * d, m->l0[e], m->l0[elastori_find_edge(m, b, c)],
+                                     m->l0[elastori_find_edge(m, a, c)], rho, z_out + 3 * c);
+            grew = 1;
+        }
+    } while (grew);
+    for (v = 0; v < m->nv; ++v)
+        if (z_out[3 * v] == ELASTORI__UNPLACED) return 0;
+    return 1;
+}
+
+/* Makes the rigid state of the current rest angles the model's state when it is an
+   equilibrium to the tolerance (every length, anchor and hinge where it belongs); otherwise
+   puts back the state, which z_keep holds, and returns 0. Scratch: z_trial (the candidate),
+   r_trial, z_prev (the angles' references). */
+static int elastori__try_rigid_state(elastori_model *m, const elastori_settings *s, elastori_info *info) {
+    int e, i, h;
+    if (!elastori__rigid_state(m, m->z_trial)) return 0;
+    for (e = 0; e < m->ne; ++e) { /* lengths first: a gap in the closure shows there, cheaply */
+        elastori__r dv[3], len;
+        elastori__sub(dv, m->z_trial + 3 * m->edge_v[2 * e + 1], m->z_trial + 3 * m->edge_v[2 * e]);
+        len = elastori__norm3(dv);
+        if (!(ELASTORI_FABS(len - m->l0[e]) <= s->tolerance * m->l0[e])) return 0;
+    }
+    for (h = 0; h < m->nh; ++h) m->z_prev[h] = m->rho[h];
+    memcpy(m->z, m->z_trial, (size_t)m->n * sizeof(elastori__r));
+    for (i = 0; i < m->nactive + m->nrigid; ++i) {
+        h = i < m->nactive ? m->active[i] : m->rigid[i - m->nactive];
+        m->rho[h] = elastori__fold_angle(m->z, m->hinge[h].v, m->edge_rest[m->hinge[h].edge]);
+    }
+    m->sp_valid = 0;
+    elastori__residual_at(m, m->z, m->r, m->d0);
+    elastori__measure(m, m->r, info);
+    if (elastori__converged(m, info, s->tolerance)) return 1;
+    memcpy(m->z, m->z_keep, (size_t)m->n * sizeof(elastori__r));
+    for (h = 0; h < m->nh; ++h) m->rho[h] = m->z_prev[h];
+    return 0;
+}
+
 /* The largest change of a hinge's angle from state z_from to the current one (radians). A
    continuation step that turns a hinge much further than its rest angle moved has jumped to
    another branch (through a bifurcation, often through the sheet itself). */
@@ -6820,6 +6925,15 @@ ELASTORI_DEF elastori_result elastori_actuate(elastori_model *m, const elastori_
     m->newton_shift = 0;
     m->fs_prefer = 0;
     info->status = ELASTORI_STATUS_CONVERGED;
+    if (to_percent != from_percent) { /* targets that close: their rigid state, directly */
+        elastori__set_rest_fraction(m, target_deg, has_target, to_percent);
+        if (elastori__try_rigid_state(m, &s, info)) {
+            p = to_percent;
+            if (reached_percent) *reached_percent = p;
+        } else {
+            elastori__set_rest_fraction(m, target_deg, has_target, p);
+        }
+    }
     while ((to_percent - p) * dir > 0) {
         elastori__r next = p + dir * step;
         if ((to_percent - next) * dir < 0) next = to_percent;

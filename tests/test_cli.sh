@@ -111,12 +111,16 @@ for opt in $($bin --help | grep -o -- '--[a-z][a-z-]*' | sort -u); do
     case "$err" in *"elastori: $opt: unknown option"*) no "usage lists $opt, but the CLI refuses it: $err";; *) ok;; esac
 done
 $bin --help | grep -q '%%' && no "usage prints a doubled %" || ok
-# a fold that stops short of its percent exits 3 (../shared/fold's flat-folded diagonal, when
-# there: its one crease already at 180 degrees cannot be driven from 0 %)
+# a fold that stops short of its percent exits 3 (../shared/fold's hypar, when there, allowed
+# one Newton iteration a continuation step); the flat-folded diagonal's one crease, at 180
+# degrees in the file, is its own rigid state at 100 %: exit 0
 fold_dir=${2:-}
-if [ -n "$fold_dir" ] && [ -f "$fold_dir/edemaine_diagonal-folded.fold" ]; then
-    $bin solve --fold "$fold_dir/edemaine_diagonal-folded.fold" --fold-percent 100 >/dev/null 2>&1; code=$?
+if [ -n "$fold_dir" ] && [ -f "$fold_dir/ethsim_hypar.fold" ]; then
+    $bin solve --fold "$fold_dir/ethsim_hypar.fold" --fold-percent 100 --max-newton 1 >/dev/null 2>&1; code=$?
     [ $code -eq 3 ] && ok || no "a fold that stops short exits 3, got $code"
+    out=$($bin solve --fold "$fold_dir/edemaine_diagonal-folded.fold" --fold-percent 100 --json 2>/dev/null); code=$?
+    [ $code -eq 0 ] && ok || no "the flat-folded diagonal folds to 100 %, exit $code"
+    expect "the flat-folded diagonal reaches 100 %" "$out" '"fold_percent_reached": 100,'
 else
     echo "    skipped: the stopped-fold exit status (no ethsim_hypar.fold in '$fold_dir')"
 fi

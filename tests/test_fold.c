@@ -870,6 +870,133 @@ static void test_target_closure(void) {
     }
 }
 
+/* The rigid state of targets that close: a Miura-ori 4x4 (tilt 45) asked for its own rigid fold
+   angles is built directly from the flat sheet (no Newton iteration, no factorization) on both
+   back-ends: every distance between two vertices is the folded scene's, every hinge at its
+   target, 0 directions of negative curvature (E = 0). With one crease's target moved by 2
+   degrees the loops open and the fold goes along the path (Newton iterations, energy > 0).
+   The box pleats of ../shared/fold whose flat-folded targets close (BoxPleatPyramid,
+   BoxPleatInOutWave) reach 100 % with every crease on its side. */
+static void check_rigid_miura(elastori_solver solver, int open_one) {
+    scene folded, flat;
+    elastori_scene_params p = scene_params(ELASTORI_SCENE_MIURA, 4, 4);
+    real *targets, *ang, *xf, *x, reached = -1;
+    elastori_info info;
+    fold_desc_edit ed;
+    int e, ne, nv, i, j;
+    double worst = 0, worst_dist = 0, size = 0;
+    p.tilt_deg = 45;
+    scene_make(&folded, &p, NULL, NULL);
+    ne = elastori_edge_count(folded.m);
+    nv = elastori_vertex_count(folded.m);
+    targets = (real *)malloc(sizeof(real) * (size_t)ne); ang = (real *)malloc(sizeof(real) * (size_t)ne);
+    xf = (real *)malloc(sizeof(real) * 3 * (size_t)nv); x = (real *)malloc(sizeof(real) * 3 * (size_t)nv);
+    elastori_get_fold_angles(folded.m, targets);
+    elastori_get_positions(folded.m, xf);
+    p.flat = 1;
+    ed.solver = solver;
+    ed.flat_start = 0;
+    scene_make(&flat, &p, edit_fold_desc, &ed);
+    for (e = 0; e < ne; ++e) {
+        elastori_edge_kind k = ELASTORI_EDGE_DEFAULT;
+        int u, v;
+        elastori_edge_info(flat.m, e, &u, &v, &k, NULL, NULL);
+        if (k == ELASTORI_EDGE_CREASE) elastori_set_stiffness(flat.m, e, 1);
+        if (open_one && k == ELASTORI_EDGE_CREASE && u == 6 && (v == 7 || v == 11) && open_one++ == 1) targets[e] += 2;
+    }
+    CHECK_EQ_INT(elastori_actuate(flat.m, targets, NULL, 0, 100, 0, NULL, &reached, &info), ELASTORI_OK);
+    CHECK_NEAR(reached, 100, 0);
+    CHECK_EQ_INT(info.status, ELASTORI_STATUS_CONVERGED);
+    CHECK_LE(info.equilibrium_residual, TOL);
+    CHECK_LE(info.length_residual, TOL);
+    elastori_get_fold_angles(flat.m, ang);
+    elastori_get_positions(flat.m, x);
+    for (e = 0; e < ne; ++e) if (fabs(ang[e] - targets[e]) > worst) worst = fabs(ang[e] - targets[e]);
+    for (i = 0; i < nv; ++i)
+        for (j = i + 1; j < nv; ++j) {
+            double a = 0, b = 0;
+            int k;
+            for (k = 0; k < 3; ++k) {
+                a += (x[3 * i + k] - x[3 * j + k]) * (x[3 * i + k] - x[3 * j + k]);
+                b += (xf[3 * i + k] - xf[3 * j + k]) * (xf[3 * i + k] - xf[3 * j + k]);
+            }
+            if (fabs(sqrt(a) - sqrt(b)) > worst_dist) worst_dist = fabs(sqrt(a) - sqrt(b));
+            if (sqrt(b) > size) size = sqrt(b);
+        }
+    printf("    Miura 4x4 (tilt 45, %s)%s to 100%%: %d Newton iterations, %d factorizations, worst angle error %.1e degrees, "
+           "distances %.1e of %.2f, energy %.1e, %d negative directions\n",
+           solver == ELASTORI_SOLVER_DENSE ? "dense" : "sparse", open_one ? ", one target 2 degrees off," : "",
+           info.newton_iterations, info.factorizations, worst, worst_dist, size, (double)elastori_bending_energy(flat.m),
+           info.negative_curvature);
+    if (!open_one) {
+        CHECK_EQ_INT(info.newton_iterations, 0);
+        CHECK_EQ_INT(info.factorizations, 0);
+        CHECK_LE(worst, sizeof(real) == 4 ? 1e-3 : 1e-9);
+        CHECK_LE(worst_dist, (sizeof(real) == 4 ? 1e-4 : 1e-11) * size);
+        CHECK_EQ_INT(info.negative_curvature, 0);
+    } else {
+        CHECK(info.newton_iterations > 0);
+        CHECK(elastori_bending_energy(flat.m) > 1e-8);
+        CHECK(worst > 1e-3);
+    }
+    free(targets); free(ang); free(xf); free(x);
+    scene_free(&folded); scene_free(&flat);
+}
+
+static void test_rigid_state(void) {
+    const char *files[2] = {"origamisim_BoxPleatPyramid", "origamisim_BoxPleatInOutWave"};
+    int i;
+    check_rigid_miura(ELASTORI_SOLVER_DENSE, 0);
+    check_rigid_miura(ELASTORI_SOLVER_SPARSE, 0);
+    check_rigid_miura(ELASTORI_SOLVER_DENSE, 1);
+    for (i = 0; i < 2; ++i) {
+        char path[256];
+        size_t len;
+        char *t;
+        elastori_fold f;
+        elastori_error err;
+        elastori_model *m;
+        elastori_info info;
+        real *tg, *ang, reached = -1;
+        unsigned char *has;
+        int e, ne, wrong = 0, driven = 0;
+        double worst = 0;
+        snprintf(path, sizeof path, "%s/%s.fold", FOLD_DIR, files[i]);
+        t = slurp(path, &len);
+        if (!t) { SKIP("../shared/fold is absent"); }
+        m = model_from_text(t, len, 0, ELASTORI_SOLVER_SPARSE, &f, &err);
+        free(t);
+        CHECK(m != NULL);
+        if (!m) continue;
+        ne = elastori_edge_count(m);
+        tg = (real *)malloc(sizeof(real) * (size_t)ne); ang = (real *)malloc(sizeof(real) * (size_t)ne);
+        has = (unsigned char *)malloc((size_t)ne);
+        elastori_fold_targets(m, &f, tg, has);
+        CHECK_EQ_INT(elastori_actuate(m, tg, has, 0, 100, 0, NULL, &reached, &info), ELASTORI_OK);
+        CHECK_NEAR(reached, 100, 0);
+        CHECK_EQ_INT(info.status, ELASTORI_STATUS_CONVERGED);
+        CHECK_LE(info.length_residual, TOL);
+        CHECK_LE(info.equilibrium_residual, TOL);
+        elastori_get_fold_angles(m, ang);
+        for (e = 0; e < ne; ++e) {
+            if (!has[e]) continue;
+            if (fabs(ang[e] - tg[e]) > worst) worst = fabs(ang[e] - tg[e]);
+            if (fabs((double)tg[e]) < 1e-6) continue;
+            driven++;
+            if (tg[e] * ang[e] <= 0) wrong++;
+        }
+        printf("    %s to 100%%: %d creases, %d on the wrong side, worst angle error %.1e degrees, lengths %.1e, %d negative directions\n",
+               files[i], driven, wrong, worst, (double)info.length_residual, info.negative_curvature);
+        CHECK(driven > 3000);
+        CHECK_EQ_INT(wrong, 0);
+        CHECK_LE(worst, 0.1);
+        CHECK_EQ_INT(info.negative_curvature, 0);
+        free(tg); free(ang); free(has);
+        elastori_model_destroy(m);
+        elastori_fold_free(&f);
+    }
+}
+
 /* Every allocation of the reader made to fail in turn: a clean error each time, nothing leaked. */
 typedef struct counting {
     int calls, fail_at;
@@ -980,6 +1107,7 @@ int main(void) {
     RUN(test_sparse_second_order_start);
     RUN(test_shared_flat_folds);
     RUN(test_target_closure);
+    RUN(test_rigid_state);
     RUN(test_reader_allocation_failures);
     return HARNESS_REPORT();
 }
