@@ -1,4 +1,4 @@
-/* elastori.h - interactive form finding of elastic origami - v0.5.0
+/* elastori.h - interactive form finding of elastic origami - v0.6.0
    Single-file C99 library (libc and libm only; CBLAS optional). MIT licence at the end.
 
    WHAT IT DOES
@@ -63,8 +63,8 @@
      with a message naming the input and position at fault; later calls leave their message
      in elastori_model_error(). The library never aborts and never prints. A failed call
      leaves the model (or your buffer) as it was, or hands back nothing.
-     The outcome of a frame (converged, budget spent, infeasible, non-finite) is not an error:
-     it is elastori_info.status.
+     The outcome of a frame (converged; a limit reached: max Newton, max iterations, time;
+     stalled; undone; infeasible; non-finite) is not an error: it is elastori_info.status.
 
    MODEL, CONVENTIONS AND UNITS
      Vertices (2D or 3D), faces (polygons, counter-clockwise seen from their normal side).
@@ -88,6 +88,9 @@
      change, so the sheet follows the drag more closely (paper section 6).
 
    REVISION HISTORY
+     0.6.0  statuses: BUDGET_SPENT split into MAX_NEWTON, MAX_ITERATIONS, TIME_LIMIT, STALLED
+            and UNDONE (values from 1 on; INFEASIBLE is now 6, NON_FINITE 7); actuate builds
+            the rigid state of targets that close.
      0.5.0  AUTO back-end as the zero default (DENSE is now 1, SPARSE 2, CG 3); the sparse
             rank; Newton's doubled step at singular roots (flat-sheet drags converge); the sparse
             second-order start finished by Newton on its KKT conditions.
@@ -233,19 +236,26 @@ typedef enum elastori_result {
 } elastori_result;
 
 typedef enum elastori_status {
-    ELASTORI_STATUS_CONVERGED = 0,   /* every residual below the tolerance */
-    ELASTORI_STATUS_BUDGET_SPENT,    /* a budget ran out first (max_newton, max_iterations,
-                                        time_budget): the next frame goes on from there (and,
-                                        from a state far from equilibrium, corrects it before
-                                        applying any drag); or no Newton step helped, or the
-                                        linear solves were too inaccurate to go on: then, if
-                                        that left the state far from equilibrium (a residual
-                                        above sqrt(tolerance)) and the frame had started near
-                                        it, the frame was undone */
-    ELASTORI_STATUS_INFEASIBLE,      /* the constraints contradict each other (e.g. anchors vs.
-                                        lengths), as shown by an accurate least-squares step:
-                                        the state is the least-squares nearest one */
-    ELASTORI_STATUS_NON_FINITE       /* a non-finite value appeared; the frame was undone */
+    ELASTORI_STATUS_CONVERGED = 0,  /* every residual below the tolerance */
+    ELASTORI_STATUS_MAX_NEWTON,     /* settings.max_newton iterations were not enough; the next
+                                       frame goes on from there (from a state far from
+                                       equilibrium it corrects before applying any drag) */
+    ELASTORI_STATUS_MAX_ITERATIONS, /* matrix-free: a solve's settings.max_iterations Krylov
+                                       steps ran out before Newton had a step that pays; the
+                                       next frame goes on from there */
+    ELASTORI_STATUS_TIME_LIMIT,     /* settings.time_budget ran out; the next frame goes on */
+    ELASTORI_STATUS_STALLED,        /* no Newton step lowered the residual (the rounding floor
+                                       of a nearly singular C, or solves too inaccurate to go
+                                       on), near equilibrium or from a frame that began far
+                                       from it: the state is kept. A fold: no continuation step
+                                       converged from the percent reached */
+    ELASTORI_STATUS_UNDONE,         /* stalled far from equilibrium (a residual above
+                                       sqrt(tolerance)) in a frame that began near it: the frame
+                                       was undone, the state is the previous frame's */
+    ELASTORI_STATUS_INFEASIBLE,     /* the constraints contradict each other (e.g. anchors vs.
+                                       lengths), as shown by an accurate least-squares step:
+                                       the state is the least-squares nearest one */
+    ELASTORI_STATUS_NON_FINITE      /* a non-finite value appeared; the frame was undone */
 } elastori_status;
 
 typedef enum elastori_edge_kind {
@@ -344,12 +354,12 @@ typedef struct elastori_model_desc {
                                          manifold by about linear_tolerance x the step per frame
                                          (so it no longer matches the dense back-end exactly).
    max_iterations        20000           CG back-end: Krylov iterations per linear solve (the
-                                         frame ends with BUDGET_SPENT when they run out)
+                                         frame ends MAX_ITERATIONS when they run out)
    clock, clock_user     NULL            a host clock: clock(clock_user) returns seconds (any origin,
                                          non-decreasing). With time_budget it bounds a frame's time.
    time_budget           0 (none)        seconds per elastori_step call: checked before every Newton
                                          iteration and every 64 Krylov iterations; when it is spent
-                                         the frame ends with BUDGET_SPENT (the state is kept, the
+                                         the frame ends TIME_LIMIT (the state is kept, the
                                          next frame goes on from there)
    stability             0               1: each converged frame also counts info.negative_curvature
                                          (dense back-end; one symmetric factorization of 3V rows;
@@ -503,9 +513,13 @@ ELASTORI_API elastori_settings elastori_default_settings(void);
    elastori_step (drags are ignored: clear them first). A step that does not converge is undone
    and halved, down to 1/64 of the largest step; there the pattern cannot go on (a lock, a
    bifurcation or an infeasible target) and the call stops. *reached_percent is the last
-   percent at which the state was in equilibrium; info is that of the last step tried. Only
-   hinges with a positive stiffness are driven. Whether the targets are a rigid state at all
-   (else only an elastic compromise exists): elastori_check_target_closure. */
+   percent at which the state was in equilibrium; info is that of the last step tried (its
+   status says why it stopped). Only hinges with a positive stiffness are driven.
+   Targets that close (every hinge can sit at its rest angle at once, as the angles of a
+   folded state do: elastori_check_target_closure) have a state of zero energy, the end of
+   every path that reaches them; it is built directly, in one pass over the hinges (from the
+   triangle nearest the centroid, which keeps its place), when it is an equilibrium to the
+   tolerance: info.newton_iterations 0. */
 ELASTORI_API elastori_result elastori_actuate(elastori_model *m, const elastori_real *target_deg, const unsigned char *has_target,
                                               elastori_real from_percent, elastori_real to_percent, elastori_real max_step_percent,
                                               const elastori_settings *s, elastori_real *reached_percent, elastori_info *info);
@@ -538,7 +552,7 @@ ELASTORI_API void elastori_get_fold_angles(const elastori_model *m, elastori_rea
 ELASTORI_API elastori_real elastori_bending_energy(const elastori_model *m);
 ELASTORI_API elastori_result elastori_set_positions(elastori_model *m, const elastori_real *xyz);
 /* Residuals of the current state (fills the residual fields of info; status CONVERGED if all
-   are below settings->tolerance). */
+   are below settings->tolerance, MAX_NEWTON otherwise: no iteration is made). */
 ELASTORI_API elastori_result elastori_evaluate(elastori_model *m, const elastori_settings *s, elastori_info *info);
 /* Rank and nullity of C at the current state (one factorization). Dense: the complete
    orthogonal decomposition, |R_kk| <= rank_tolerance |R_00| ends the rank. Sparse: the singular
@@ -964,7 +978,6 @@ struct elastori_model {
     elastori__r sp_eps;                 /* regularization of the kept factor (0: the default) */
     int solve_stalled;                  /* the last minimum-norm solve stopped short of its tolerance */
     elastori__r sp_contradiction;       /* sparse: a proven lower bound of the last solve's |r + C dz| / |r| */
-    int newton_stuck;                   /* the last correction ended with no step that helps (not a budget) */
     elastori__r prox;                   /* descent: delta added to the Hessian's diagonal in C (0: the true C) */
     elastori__r prox_next;              /* descent: the delta of its next step */
     elastori__r newton_shift;           /* the energy's Newton: the shift its first step needed (the
@@ -1075,7 +1088,11 @@ ELASTORI_DEF const char *elastori_result_string(elastori_result r) {
 ELASTORI_DEF const char *elastori_status_string(elastori_status s) {
     switch (s) {
     case ELASTORI_STATUS_CONVERGED: return "converged";
-    case ELASTORI_STATUS_BUDGET_SPENT: return "budget spent";
+    case ELASTORI_STATUS_MAX_NEWTON: return "max newton";
+    case ELASTORI_STATUS_MAX_ITERATIONS: return "max iterations";
+    case ELASTORI_STATUS_TIME_LIMIT: return "time limit";
+    case ELASTORI_STATUS_STALLED: return "stalled";
+    case ELASTORI_STATUS_UNDONE: return "undone";
     case ELASTORI_STATUS_INFEASIBLE: return "infeasible";
     case ELASTORI_STATUS_NON_FINITE: return "non-finite";
     }
@@ -5063,6 +5080,13 @@ static elastori__r elastori__force_floor(elastori_model *m) {
 
 /* Every residual at most tol; the equilibrium one may instead be at most its rounding floor
    (checked only when it is within 1e4 tol: a residual far above that is not rounding). */
+/* A correction that ended short of equilibrium without a verdict on the model: a limit
+   reached or no step that helps (another method may still get there). */
+static int elastori__unfinished(elastori_status st) {
+    return st == ELASTORI_STATUS_MAX_NEWTON || st == ELASTORI_STATUS_MAX_ITERATIONS || st == ELASTORI_STATUS_TIME_LIMIT ||
+           st == ELASTORI_STATUS_STALLED;
+}
+
 static int elastori__converged(elastori_model *m, const elastori_info *info, elastori__r tol) {
     if (!(info->length_residual <= tol && info->anchor_residual <= tol && info->rigid_residual <= tol)) return 0;
     if (info->equilibrium_residual <= tol) return 1;
@@ -5155,7 +5179,7 @@ static int elastori__dense_contradiction_holds(elastori_model *m, elastori__r sh
 /* The constraints contradict each other when the residual stays far above the tolerance and
    the least-squares step leaves unexplained more than half of it where the correction stopped
    (at_exit), or all but a thousandth of it at any iteration. That share is measured when the
-   linear solve reached its own tolerance; an inaccurate solve proves nothing (BUDGET_SPENT
+   linear solve reached its own tolerance; an inaccurate solve proves nothing (STALLED
    then) unless the sparse back-end proved a lower bound from its row part (sp_contradiction).
    A proven bound underestimates the share: at an exit a tenth suffices (a tenth of a residual
    above sqrt(tolerance) is no rounding; stuck feasible scenes prove 0, contradicting anchors
@@ -5212,17 +5236,16 @@ static elastori_status elastori__correct(elastori_model *m, const elastori_setti
     int it, rows = elastori__rows(m), n = m->n, quarter = 0;
     elastori__r rnorm, incons = 0, ratio;
     elastori__residual_at(m, m->z, m->r, F);
-    m->newton_stuck = 0;
     for (it = 0;; ++it) {
         elastori__r trial_norm = 0, t = 1;
         int tries, i;
         if (!elastori__all_finite(m->r, rows)) return ELASTORI_STATUS_NON_FINITE;
         elastori__measure(m, m->r, info);
         if (elastori__converged(m, info, s->tolerance)) return ELASTORI_STATUS_CONVERGED;
-        if (elastori__out_of_time(m)) return ELASTORI_STATUS_BUDGET_SPENT;
+        if (elastori__out_of_time(m)) return ELASTORI_STATUS_TIME_LIMIT;
         /* contradicting constraints leave a residual far above the tolerance; a tiny one that
            will not go away is the rounding floor of a nearly singular C (a flat sheet) */
-        if (it >= s->max_newton) return elastori__contradiction(m, incons, 1, info, s) ? ELASTORI_STATUS_INFEASIBLE : ELASTORI_STATUS_BUDGET_SPENT;
+        if (it >= s->max_newton) return elastori__contradiction(m, incons, 1, info, s) ? ELASTORI_STATUS_INFEASIBLE : ELASTORI_STATUS_MAX_NEWTON;
         rnorm = elastori__vnorm(m->r, rows);
         info->rank = elastori__factor(m, m->z, s->rank_tolerance);
         if (info->rank == -2) return ELASTORI_STATUS_NON_FINITE;
@@ -5259,14 +5282,13 @@ static elastori_status elastori__correct(elastori_model *m, const elastori_setti
         }
         if (!(trial_norm < rnorm)) {
             /* no decrease along the Newton direction: rounding floor or a contradiction */
-            m->newton_stuck = 1;
-            return elastori__contradiction(m, incons, 1, info, s) ? ELASTORI_STATUS_INFEASIBLE : ELASTORI_STATUS_BUDGET_SPENT;
+            return elastori__contradiction(m, incons, 1, info, s) ? ELASTORI_STATUS_INFEASIBLE : ELASTORI_STATUS_STALLED;
         }
         /* an inaccurate solve (stalled refinement or Krylov budget) is not minimum-norm: its
            step may carry a large null-space part, so it is taken only when it pays well */
         if (m->solve_stalled && !(trial_norm < (elastori__r)0.5 * rnorm)) {
-            m->newton_stuck = m->solver != ELASTORI_SOLVER_CG; /* CG: its iteration budget ran out */
-            return elastori__contradiction(m, incons, 1, info, s) ? ELASTORI_STATUS_INFEASIBLE : ELASTORI_STATUS_BUDGET_SPENT;
+            if (elastori__contradiction(m, incons, 1, info, s)) return ELASTORI_STATUS_INFEASIBLE;
+            return m->solver == ELASTORI_SOLVER_CG ? ELASTORI_STATUS_MAX_ITERATIONS : ELASTORI_STATUS_STALLED; /* CG: its budget ran out */
         }
         /* full steps that cut the residual to a quarter, twice running: Newton at a singular
            root (C singular at the solution, as on a sheet that stays flat in places), where the
@@ -5326,8 +5348,12 @@ static elastori_status elastori__drag_and_correct(elastori_model *m, const elast
     }
     if (!elastori__all_finite(m->z, n)) return ELASTORI_STATUS_NON_FINITE;
     {
-        elastori_status st = elastori__correct(m, s, info);
-        if (st == ELASTORI_STATUS_BUDGET_SPENT && m->fs && !m->clock) st = elastori__try_equilibrated(m, s, info);
+        elastori_status st = elastori__correct(m, s, info), st2;
+        if (!elastori__unfinished(st) || !m->fs || m->clock) return st;
+        st2 = elastori__try_equilibrated(m, s, info);
+        if (st2 == ELASTORI_STATUS_CONVERGED || st2 == ELASTORI_STATUS_NON_FINITE) return st2;
+        elastori__residual_at(m, m->z, m->r, m->d0); /* its state, put back; the correction's reason stands */
+        elastori__measure(m, m->r, info);
         return st;
     }
 }
@@ -5352,7 +5378,6 @@ ELASTORI_DEF elastori_result elastori_step(elastori_model *m, const elastori_set
     if (m->clock) m->deadline = m->clock(m->clock_user) + (double)s.time_budget;
     memcpy(m->z_backup, m->z, (size_t)n * sizeof(elastori__r));
     factors0 = m->factor_count;
-    m->newton_stuck = 0;
     info->status = ELASTORI_STATUS_CONVERGED;
     for (sub = 0; sub < s.sub_steps && info->status != ELASTORI_STATUS_NON_FINITE; ++sub) {
         /* a state far from equilibrium (an earlier frame spent its budget there) is corrected
@@ -5370,15 +5395,19 @@ ELASTORI_DEF elastori_result elastori_step(elastori_model *m, const elastori_set
        no Newton step helped, or the sparse or dense solves were too inaccurate to take one) is
        undone too: a drag it cannot follow leaves the last good state, not a state running away
        (float, Miura 64x64: the first dragged frame ended at 6e4 and no later frame recovered).
-       Not when a budget ran out (max_newton, max_iterations, time_budget): the next frame goes
-       on from there. The stuck exits leave info measured at the state they stop in. */
-    far_end = info->status == ELASTORI_STATUS_BUDGET_SPENT && m->newton_stuck && !far_start && elastori__stuck_far(info, s.tolerance);
+       Not when a limit was reached (max_newton, max_iterations, time_budget): the next frame
+       goes on from there. The stuck exits leave info measured at the state they stop in. */
+    far_end = info->status == ELASTORI_STATUS_STALLED && !far_start && elastori__stuck_far(info, s.tolerance);
     if (info->status == ELASTORI_STATUS_NON_FINITE || far_end) {
         /* undo the frame: the caller keeps the last good state */
         memcpy(m->z, m->z_backup, (size_t)n * sizeof(elastori__r));
         elastori__accept_angles(m);
         m->sp_valid = 0;
-        if (far_end) { elastori__residual_at(m, m->z, m->r, m->d0); elastori__measure(m, m->r, info); }
+        if (far_end) {
+            elastori__residual_at(m, m->z, m->r, m->d0);
+            elastori__measure(m, m->r, info);
+            info->status = ELASTORI_STATUS_UNDONE;
+        }
     }
     if (s.stability && info->status == ELASTORI_STATUS_CONVERGED) info->negative_curvature = elastori__negative_curvature(m);
     info->factorizations = m->factor_count - factors0;
@@ -5399,7 +5428,7 @@ ELASTORI_DEF elastori_result elastori_evaluate(elastori_model *m, const elastori
     elastori__residual_at(m, m->z, m->r, m->d0);
     if (!elastori__all_finite(m->r, elastori__rows(m))) { info->status = ELASTORI_STATUS_NON_FINITE; return ELASTORI_OK; }
     elastori__measure(m, m->r, info);
-    info->status = elastori__converged(m, info, s.tolerance) ? ELASTORI_STATUS_CONVERGED : ELASTORI_STATUS_BUDGET_SPENT;
+    info->status = elastori__converged(m, info, s.tolerance) ? ELASTORI_STATUS_CONVERGED : ELASTORI_STATUS_MAX_NEWTON;
     return ELASTORI_OK;
 }
 
@@ -5512,7 +5541,7 @@ static elastori_status elastori__descend_soft(elastori_model *m, const elastori_
         if (!elastori__all_finite(m->r, rows)) return ELASTORI_STATUS_NON_FINITE;
         res = elastori__soft_residual(m, m->r);
         if (res <= tol) return ELASTORI_STATUS_CONVERGED;
-        if (it >= budget) return ELASTORI_STATUS_BUDGET_SPENT;
+        if (it >= budget) return ELASTORI_STATUS_STALLED;
         phi0 = elastori__soft_energy(m, m->z, m->r);
         m->prox = m->prox_next;
         if (elastori__vchol_usable(m)) {
@@ -5522,7 +5551,7 @@ static elastori_status elastori__descend_soft(elastori_model *m, const elastori_
                 /* S is not positive definite: a direction of negative curvature; shift further */
                 m->prox = 0;
                 m->prox_next = m->prox_next > 0 ? m->prox_next * 10 : ELASTORI__PROX_START * m->scale;
-                if (m->prox_next > (elastori__r)1e12 * m->scale) return ELASTORI_STATUS_BUDGET_SPENT;
+                if (m->prox_next > (elastori__r)1e12 * m->scale) return ELASTORI_STATUS_STALLED;
                 continue;
             }
         } else {
@@ -5546,7 +5575,7 @@ static elastori_status elastori__descend_soft(elastori_model *m, const elastori_
                          (double)res, (double)phi0, (double)trial, tries, accepted ? "" : " REJECT"));
         if (!accepted) {
             m->prox_next = m->prox_next > 0 ? m->prox_next * 10 : ELASTORI__PROX_START * m->scale;
-            if (m->prox_next > (elastori__r)1e12 * m->scale) return ELASTORI_STATUS_BUDGET_SPENT; /* no descent at all */
+            if (m->prox_next > (elastori__r)1e12 * m->scale) return ELASTORI_STATUS_STALLED; /* no descent at all */
             continue;
         }
         memcpy(m->z, m->z_trial, (size_t)n * sizeof(elastori__r));
@@ -5576,7 +5605,6 @@ static elastori_status elastori__try_exact(elastori_model *m, const elastori_set
     memcpy(m->z_backup, m->z, bytes);
     m->soft = 0;
     m->sp_valid = 0;
-    m->newton_stuck = 0;
     st = elastori__correct(m, s, info);
     if (st != ELASTORI_STATUS_CONVERGED && st != ELASTORI_STATUS_NON_FINITE) {
         memcpy(m->z, m->z_backup, bytes);
@@ -5589,7 +5617,7 @@ static elastori_status elastori__try_exact(elastori_model *m, const elastori_set
    state near an equilibrium, backtracking on |r|. Where S is not positive definite the energy
    curves down along the constraints (not yet near a stable equilibrium): the step is shifted
    (delta I on -A, growing tenfold until the factor exists). CONVERGED, NON_FINITE, or
-   BUDGET_SPENT with the state it started from put back. */
+   STALLED with the state it started from put back. */
 #define ELASTORI__ENERGY_NEWTON_STEPS 30
 static elastori_status elastori__energy_newton(elastori_model *m, const elastori_settings *s, elastori_info *info) {
     size_t bytes = (size_t)m->n * sizeof(elastori__r);
@@ -5635,7 +5663,7 @@ static elastori_status elastori__energy_newton(elastori_model *m, const elastori
     }
     memcpy(m->z, m->z_backup, bytes);
     elastori__accept_angles(m);
-    return ELASTORI_STATUS_BUDGET_SPENT;
+    return ELASTORI_STATUS_STALLED;
 }
 
 /* Newton on the exact model for a fold's step: the energy's where it applies. */
@@ -6198,7 +6226,7 @@ static elastori_status elastori__equilibrated_newton(elastori_model *m, elastori
            nearly singular C, and they still gain) */
         if (it >= st->max_newton || (slow >= 3 && !(info->equilibrium_residual <= ELASTORI_SQRT(st->tolerance) &&
                                                     info->length_residual <= ELASTORI_SQRT(st->tolerance))))
-            return ELASTORI_STATUS_BUDGET_SPENT;
+            return it >= st->max_newton ? ELASTORI_STATUS_MAX_NEWTON : ELASTORI_STATUS_STALLED;
         elastori__jacobian_blocks(m, m->z);
         elastori__dense_from_blocks(m, fs->K, fs->row_of);
         for (j = 0; j < rows; ++j) /* columns: positions to the start's frame and units */
@@ -6229,7 +6257,7 @@ static elastori_status elastori__equilibrated_newton(elastori_model *m, elastori
             if (trial < rn) break;
         }
         ELASTORI__TRACE(("    equilibrated newton %d: |r| %.3e -> %.3e, t %.3g, rank %d\n", it, (double)rn, (double)trial, (double)t, rank));
-        if (!(trial < rn)) return ELASTORI_STATUS_BUDGET_SPENT;
+        if (!(trial < rn)) return ELASTORI_STATUS_STALLED;
         slow = trial > (elastori__r)0.5 * rn ? slow + 1 : 0;
         memcpy(m->z, m->z_trial, (size_t)n * sizeof(elastori__r));
         elastori__accept_angles(m);
@@ -6246,7 +6274,7 @@ static elastori__r *elastori__flat_start_keep(const elastori_model *m, int which
    flat state is put back. */
 static elastori_status elastori__second_order_start(elastori_model *m, const elastori_settings *s, elastori_info *info) {
     elastori__flat_start fs;
-    elastori_status st = ELASTORI_STATUS_BUDGET_SPENT;
+    elastori_status st = ELASTORI_STATUS_STALLED;
     int ok;
     memcpy(elastori__flat_start_keep(m, 0), m->z, (size_t)m->n * sizeof(elastori__r));
     elastori__release_supports(m, 1);
@@ -6260,7 +6288,7 @@ static elastori_status elastori__second_order_start(elastori_model *m, const ela
             int h = i < m->nactive ? m->active[i] : m->rigid[i - m->nactive];
             if (ELASTORI_FABS(m->edge_rest[m->hinge[h].edge]) > sc) sc = ELASTORI_FABS(m->edge_rest[m->hinge[h].edge]);
         }
-        st = sc > 0 ? elastori__equilibrated_newton(m, &fs, sc, s, info) : ELASTORI_STATUS_BUDGET_SPENT;
+        st = sc > 0 ? elastori__equilibrated_newton(m, &fs, sc, s, info) : ELASTORI_STATUS_STALLED;
         m->sp_valid = 0;
     }
     ELASTORI__TRACE(("second-order start: %s, %s (equilibrium %.3e, lengths %.3e)\n", ok ? "shape found" : "no shape", elastori_status_string(st), (double)info->equilibrium_residual, (double)info->length_residual));
@@ -6639,7 +6667,7 @@ static int elastori__sparse_start_shape(elastori_model *m, elastori__sparse_star
    the flat state put back. */
 static elastori_status elastori__sparse_second_order_start(elastori_model *m, const elastori_settings *s, elastori_info *info) {
     elastori__sparse_start ss;
-    elastori_status st = ELASTORI_STATUS_BUDGET_SPENT;
+    elastori_status st = ELASTORI_STATUS_STALLED;
     int ok = 1, i, j, u, k, e;
     memcpy(m->vc.keep, m->z, (size_t)m->n * sizeof(elastori__r));
     ss.nx = 3 * m->nv; ss.nc = m->ne + m->nrigid;
@@ -6698,7 +6726,7 @@ static int elastori__wrong_signs(const elastori_model *m) {
    from ELASTORI__KAPPA_EXACT on: CONVERGED once the exact model has converged. */
 static elastori_status elastori__descend_stages(elastori_model *m, const elastori_settings *s, elastori_info *info) {
     elastori__r kappa, stage_tol = (elastori__r)1e-2 * ELASTORI_SQRT(s->tolerance);
-    elastori_status st = ELASTORI_STATUS_BUDGET_SPENT;
+    elastori_status st = ELASTORI_STATUS_STALLED;
     if (stage_tol < s->tolerance) stage_tol = s->tolerance;
     for (kappa = ELASTORI__KAPPA_FIRST; kappa <= ELASTORI__KAPPA_LAST; kappa *= 10) {
         elastori__release_supports(m, 1);
@@ -6716,7 +6744,7 @@ static elastori_status elastori__descend_stages(elastori_model *m, const elastor
             if (st == ELASTORI_STATUS_CONVERGED || st == ELASTORI_STATUS_NON_FINITE) return st;
         }
     }
-    return st == ELASTORI_STATUS_CONVERGED ? ELASTORI_STATUS_BUDGET_SPENT : st;
+    return st == ELASTORI_STATUS_CONVERGED ? ELASTORI_STATUS_STALLED : st;
 }
 
 /* Equilibrium of the current rest angles. From a folded state, Newton on the exact model first
@@ -6734,7 +6762,7 @@ static elastori_status elastori__descend(elastori_model *m, const elastori_setti
             if (st == ELASTORI_STATUS_CONVERGED || st == ELASTORI_STATUS_NON_FINITE) return st;
         }
         st = elastori__try_exact_fold(m, s, info);
-        if (st == ELASTORI_STATUS_BUDGET_SPENT && elastori__vchol_usable(m) && !(m->fold_may_halve && !m->fs))
+        if (elastori__unfinished(st) && elastori__vchol_usable(m) && !(m->fold_may_halve && !m->fs))
             st = elastori__try_exact(m, s, info); /* an unstable branch, at the smallest step */
         if (st == ELASTORI_STATUS_CONVERGED || st == ELASTORI_STATUS_NON_FINITE) { m->fs_prefer = 0; return st; }
         if (m->fs && !m->fs_prefer) {
@@ -6746,7 +6774,7 @@ static elastori_status elastori__descend(elastori_model *m, const elastori_setti
            the stages, which cost tens of Newton steps (BoxPleatPyramid: 187 for a failed step,
            where the halved one took 4). (On small sheets the stages find the stable branch:
            MIT_snowflake halved instead ends unstable.) */
-        if (m->fold_may_halve && !m->fs && elastori__vchol_usable(m)) return ELASTORI_STATUS_BUDGET_SPENT;
+        if (m->fold_may_halve && !m->fs && elastori__vchol_usable(m)) return ELASTORI_STATUS_STALLED;
     } else if (m->fs || elastori__vchol_usable(m)) {
         st = m->fs ? elastori__second_order_start(m, s, info) : elastori__sparse_second_order_start(m, s, info);
         if (st == ELASTORI_STATUS_CONVERGED) {
@@ -6952,7 +6980,7 @@ ELASTORI_DEF elastori_result elastori_actuate(elastori_model *m, const elastori_
                 if ((!has_target || has_target[e]) && ELASTORI_FABS(target_deg[e]) * ELASTORI_FABS(next - p) / 100 / (elastori__r)ELASTORI__DEG > moved)
                     moved = ELASTORI_FABS(target_deg[e]) * ELASTORI_FABS(next - p) / 100 / (elastori__r)ELASTORI__DEG;
             if (elastori__largest_turn(m, m->z_keep) > 2 * moved + ELASTORI__JUMP_SLACK) {
-                info->status = ELASTORI_STATUS_BUDGET_SPENT; /* undone below: a smaller step, or none */
+                info->status = ELASTORI_STATUS_STALLED; /* undone below: a smaller step, or none */
                 have_prev = 0;
             }
         }

@@ -5,7 +5,8 @@
                                     equations, rank, nullity
    With --json, stdout holds exactly one JSON document and everything for people goes to stderr.
    Exit status (see usage()): 0 converged, 1 internal error, 2 bad arguments or input, 3 stopped
-   short or a budget spent, 4 infeasible, 5 non-finite. */
+   short (a fold) or the last frame not converged (a limit reached, stalled or undone), 4
+   infeasible, 5 non-finite. */
 #define ELASTORI_IMPLEMENTATION
 #include "../elastori.h"
 #include <stdio.h>
@@ -84,14 +85,15 @@ static void usage(FILE *f) {
           "         --tolerance T  --max-newton N  --sub-steps N  --max-step S (mean edge lengths)\n"
           "         --linear-tolerance T (sparse, cg)  --max-iterations N (cg: Krylov iterations per solve)\n"
           "         --force-density-scale S  --plain-projection  --rigid-panels\n"
-          "         --time-budget MS (per frame, on the monotonic clock; a frame out of time ends BUDGET_SPENT)\n"
+          "         --time-budget MS (per frame, on the monotonic clock; a frame out of time ends TIME_LIMIT)\n"
           "         --fold-percent P (fold to P% of the targets: edges_foldAngle, or the Miura's rigid\n"
           "           angles from flat)  --fold-step P (largest continuation step, default 5)\n"
           "           --crease-stiffness K (default 0, or 1 with --fold-percent)\n"
           "           --panel-stiffness K (default 1)\n"
           "exit status: 0 converged (or folded to the asked percent), 1 internal error, 2 bad arguments\n"
-          "         or input, 3 stopped short (a fold) or a budget spent (the last frame), 4 infeasible\n"
-          "         (contradicting constraints), 5 non-finite\n",
+          "         or input, 3 stopped short (a fold) or the last frame not converged (max newton, max\n"
+          "         iterations, time limit, stalled, undone), 4 infeasible (contradicting constraints),\n"
+          "         5 non-finite\n",
           f);
 }
 
@@ -557,7 +559,7 @@ int main(int argc, char **argv) {
         FILE *fp;
         errno = 0;
         if (!(fp = fopen(o.out, "wb"))) die_file("--out", o.out, "open for writing");
-        if (elastori_write_fold(m, write_file, fp, "elastori 0.5.0") != ELASTORI_OK || fclose(fp) != 0) die_file("--out", o.out, "write");
+        if (elastori_write_fold(m, write_file, fp, "elastori 0.6.0") != ELASTORI_OK || fclose(fp) != 0) die_file("--out", o.out, "write");
     }
     if (o.obj) {
         FILE *fp;

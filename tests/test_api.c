@@ -215,7 +215,7 @@ static void test_time_budget(void) {
         CHECK_EQ_INT(elastori_step(s.m, &st, &info), ELASTORI_OK);
         printf("    %s: with half a second on a one-second-per-call clock: %s, %d Newton iterations, %d Krylov iterations, %g clock calls\n",
                k ? "CG" : "dense", elastori_status_string(info.status), info.newton_iterations, info.refinements, t);
-        CHECK_EQ_INT(info.status, ELASTORI_STATUS_BUDGET_SPENT);
+        CHECK_EQ_INT(info.status, ELASTORI_STATUS_TIME_LIMIT);
         CHECK_EQ_INT(info.newton_iterations, 0);
         if (k) CHECK(info.refinements <= 64);
         CHECK(t >= 2);

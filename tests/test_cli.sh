@@ -29,7 +29,7 @@ expect "matrix-free info: rank unknown" "$out" '"rank": null, "nullity": null'
 # a per-frame time budget far too small for the matrix-free solves: the frame says so, and a
 # frame without a budget goes on from there
 out=$($bin solve --miura 8x8 --solver cg --support 0,8,80 --drag 40:4,4,1 --frames 1 --time-budget 0.001 --json); code=$?
-expect "time budget spent" "$out" '"status": "budget spent"'
+expect "time budget spent" "$out" '"status": "time limit"'
 [ $code -eq 3 ] && ok || no "a frame that spent its budget exits 3, got $code"
 out=$($bin solve --miura 8x8 --solver cg --support 0,8,80 --drag 40:4,4,1 --frames 1 --json)
 expect "no time budget: converged" "$out" '"status": "converged"'

@@ -13,8 +13,8 @@ HARNESS_STATE
 #define TOL 1e-12
 #endif
 
-/* every output finite; a CONVERGED status backed by the residuals, a BUDGET_SPENT one near
-   equilibrium (within sqrt(TOL)) */
+/* every output finite; a CONVERGED status backed by the residuals, an unfinished one (a limit,
+   stalled or undone) near equilibrium (within sqrt(TOL)) */
 static void check_honest(elastori_model *m, const elastori_info *info, const char *name) {
     int nv = elastori_vertex_count(m), ne = elastori_edge_count(m), i, finite = 1;
     real *x = (real *)malloc(sizeof(real) * 3 * (size_t)nv), *R = (real *)malloc(sizeof(real) * 3 * (size_t)nv);
@@ -29,7 +29,7 @@ static void check_honest(elastori_model *m, const elastori_info *info, const cha
         CHECK_LE(now.equilibrium_residual, TOL);
         CHECK_LE(now.length_residual, TOL);
     }
-    if (info->status == ELASTORI_STATUS_BUDGET_SPENT) { /* every case starts in equilibrium: a frame left far is undone */
+    if (status_unfinished(info->status)) { /* every case starts in equilibrium: a frame left far is undone */
         CHECK_LE(now.equilibrium_residual, sqrt(TOL));
         CHECK_LE(now.length_residual, sqrt(TOL));
     }
@@ -48,7 +48,7 @@ static void edit_all_free(elastori_model_desc *d, void *ctx) {
 static void edit_sparse(elastori_model_desc *d, void *ctx) { (void)ctx; d->solver = ELASTORI_SOLVER_SPARSE; d->crease_stiffness = 1; }
 
 /* may_spend: float only, a case measured to end above float's tolerance (its status must then
-   say BUDGET_SPENT, and check_honest holds it to that) */
+   say so (unfinished), and check_honest holds it to that) */
 static void run_drags(elastori_model *m, int m_, int n_, const char *name, int may_spend) {
     int sup[6], it = 0;
     elastori_info info;
@@ -57,7 +57,7 @@ static void run_drags(elastori_model *m, int m_, int n_, const char *name, int m
     drag_frames(m, sup[3], 0.1, 0.1, -0.3, 5, &it, &info);
     info.newton_iterations = it;
     check_honest(m, &info, name);
-    if (may_spend && sizeof(real) == 4 && info.status == ELASTORI_STATUS_BUDGET_SPENT) return;
+    if (may_spend && sizeof(real) == 4 && status_unfinished(info.status)) return;
     CHECK_EQ_INT(info.status, ELASTORI_STATUS_CONVERGED);
 }
 
@@ -241,7 +241,7 @@ static void test_support_counts(void) {
 
 /* a ribbon meshed a hundred times finer than Fig. 9 (2400 segments: triangles of aspect 1/200),
    with the sparse back-end. Measured: it does not converge; the sparse solves stall, and the
-   frames say BUDGET_SPENT (until the second round they said INFEASIBLE, at a residual of 1e8: a
+   frames say so, unfinished (until the second round they said INFEASIBLE, at a residual of 1e8: a
    wrong label, and a state that ran away). Asserted: finite, not mislabelled, and kept near. */
 static void test_fine_ribbon(void) {
     scene s;
@@ -302,7 +302,7 @@ static void test_fine_fan(void) {
     elastori_get_positions(s.m, x);
     for (k = 0; k < 3 * nv; ++k) finite &= x[k] == x[k] && x[k] - x[k] == 0;
     CHECK(finite);
-    CHECK(info.status == ELASTORI_STATUS_CONVERGED || info.status == ELASTORI_STATUS_BUDGET_SPENT);
+    CHECK(info.status == ELASTORI_STATUS_CONVERGED || status_unfinished(info.status));
     if (info.status == ELASTORI_STATUS_CONVERGED) CHECK_LE(now.equilibrium_residual, TOL);
     CHECK_LE(now.equilibrium_residual, start.equilibrium_residual);
     printf("    | %-44s | %-12s | %8.1e | %8.1e | %3d |\n", "fan 120 x 60 from the cone (sparse, 1 frame)", elastori_status_string(info.status),
@@ -336,7 +336,7 @@ static void test_budget_goes_on(void) {
     for (i = 0; i < 75; ++i) moved |= x1[i] != x0[i];
     printf("    one Newton iteration for a drag of 4: %s at %.1e, state kept (%d); ", elastori_status_string(info.status),
            (double)now.equilibrium_residual, moved);
-    CHECK_EQ_INT(info.status, ELASTORI_STATUS_BUDGET_SPENT);
+    CHECK_EQ_INT(info.status, ELASTORI_STATUS_MAX_NEWTON);
     CHECK(now.equilibrium_residual > sqrt(TOL) || now.length_residual > sqrt(TOL)); /* far: a stuck frame would be undone */
     CHECK(moved);
     elastori_clear_drag(s.m, sup[0]);

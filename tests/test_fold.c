@@ -997,6 +997,65 @@ static void test_rigid_state(void) {
     }
 }
 
+/* The rigid state is on the folding path: ../shared/fold's square base and herringbone (both
+   flat-folded at 100 %), built at 100 % and unfolded to 75 %, reach the state that folding
+   from the flat sheet to 75 % reaches (fold angles within 1e-6 degrees), every crease on its
+   side. */
+static void test_unfold_from_flat_folded(void) {
+    const char *files[2] = {"ethsim_squarebase", "ethsim_herringbone"};
+    int i;
+    for (i = 0; i < 2; ++i) {
+        char path[256];
+        size_t len;
+        char *t;
+        elastori_fold f, f2;
+        elastori_error err;
+        elastori_model *m, *m2;
+        elastori_info info, info2;
+        real *tg, *a, *a2, reached = -1, reached2 = -1;
+        unsigned char *has;
+        int e, ne, wrong = 0;
+        double diff = 0;
+        snprintf(path, sizeof path, "%s/%s.fold", FOLD_DIR, files[i]);
+        t = slurp(path, &len);
+        if (!t) { SKIP("../shared/fold is absent"); }
+        m = model_from_text(t, len, 0, ELASTORI_SOLVER_SPARSE, &f, &err);
+        m2 = model_from_text(t, len, 0, ELASTORI_SOLVER_SPARSE, &f2, &err);
+        free(t);
+        CHECK(m != NULL && m2 != NULL);
+        if (!m || !m2) continue;
+        ne = elastori_edge_count(m);
+        tg = (real *)malloc(sizeof(real) * (size_t)ne);
+        a = (real *)malloc(sizeof(real) * (size_t)ne); a2 = (real *)malloc(sizeof(real) * (size_t)ne);
+        has = (unsigned char *)malloc((size_t)ne);
+        elastori_fold_targets(m, &f, tg, has);
+        CHECK_EQ_INT(elastori_actuate(m, tg, has, 0, 100, 0, NULL, &reached, &info), ELASTORI_OK);
+        CHECK_NEAR(reached, 100, 0);
+        CHECK_EQ_INT(info.newton_iterations, 0); /* the rigid state */
+        CHECK_EQ_INT(elastori_actuate(m, tg, has, 100, 75, 0, NULL, &reached, &info), ELASTORI_OK);
+        CHECK_EQ_INT(elastori_actuate(m2, tg, has, 0, 75, 0, NULL, &reached2, &info2), ELASTORI_OK);
+        CHECK_NEAR(reached, 75, 0);
+        CHECK_NEAR(reached2, 75, 0);
+        CHECK_EQ_INT(info.status, ELASTORI_STATUS_CONVERGED);
+        CHECK_LE(info.equilibrium_residual, TOL);
+        CHECK_LE(info.length_residual, TOL);
+        elastori_get_fold_angles(m, a);
+        elastori_get_fold_angles(m2, a2);
+        for (e = 0; e < ne; ++e) {
+            if (fabs(a[e] - a2[e]) > diff) diff = fabs(a[e] - a2[e]);
+            if (has[e] && fabs((double)tg[e]) > 1e-6 && tg[e] * a[e] <= 0) wrong++;
+        }
+        printf("    %s 100 -> 75%%: %d Newton iterations, equilibrium %.1e, %d on the wrong side, fold angles within %.1e degrees "
+               "of 0 -> 75%%\n", files[i], info.newton_iterations, (double)info.equilibrium_residual, wrong, diff);
+        CHECK(info.newton_iterations > 0);
+        CHECK_EQ_INT(wrong, 0);
+        CHECK_LE(diff, 1e-6);
+        free(tg); free(a); free(a2); free(has);
+        elastori_model_destroy(m); elastori_model_destroy(m2);
+        elastori_fold_free(&f); elastori_fold_free(&f2);
+    }
+}
+
 /* Every allocation of the reader made to fail in turn: a clean error each time, nothing leaked. */
 typedef struct counting {
     int calls, fail_at;
@@ -1108,6 +1167,7 @@ int main(void) {
     RUN(test_shared_flat_folds);
     RUN(test_target_closure);
     RUN(test_rigid_state);
+    RUN(test_unfold_from_flat_folded);
     RUN(test_reader_allocation_failures);
     return HARNESS_REPORT();
 }

@@ -407,13 +407,13 @@ static void test_infeasible_anchors_sparse(void) {
                 elastori_get_positions(s.m, x);
                 for (i = 0; i < 3 * nv; ++i) finite &= x[i] == x[i] && fabs(x[i]) < 1e30;
                 CHECK(finite);
-                CHECK(info.status == ELASTORI_STATUS_INFEASIBLE || info.status == ELASTORI_STATUS_BUDGET_SPENT);
+                CHECK(info.status == ELASTORI_STATUS_INFEASIBLE || status_unfinished(info.status));
                 infeasible += info.status == ELASTORI_STATUS_INFEASIBLE;
-                spent += info.status == ELASTORI_STATUS_BUDGET_SPENT;
+                spent += status_unfinished(info.status);
                 total++;
                 scene_free(&s);
             }
-    printf("    anchors farther apart than the sheet allows: %d of %d reported infeasible, %d budget spent\n", infeasible, total, spent);
+    printf("    anchors farther apart than the sheet allows: %d of %d reported infeasible, %d unfinished\n", infeasible, total, spent);
     CHECK_EQ_INT(infeasible, total);
 }
 
@@ -507,13 +507,13 @@ static void test_near_singular_drag(void) {
             elastori_set_drag(s.m, v, t);
             for (f = 0; f < frames[ph]; ++f) {
                 elastori_step(s.m, NULL, &last[k]);
-                spent[k] += last[k].status == ELASTORI_STATUS_BUDGET_SPENT;
-                if (last[k].status == ELASTORI_STATUS_BUDGET_SPENT) {
+                spent[k] += status_unfinished(last[k].status);
+                if (status_unfinished(last[k].status)) {
                     double r = last[k].equilibrium_residual > last[k].length_residual ? last[k].equilibrium_residual : last[k].length_residual;
                     if (r > worst_spent[k]) worst_spent[k] = r;
                     spent_far[k] += !(r <= 10 * elastori_default_settings().tolerance);
                 }
-                other[k] += last[k].status != ELASTORI_STATUS_BUDGET_SPENT && last[k].status != ELASTORI_STATUS_CONVERGED;
+                other[k] += !status_unfinished(last[k].status) && last[k].status != ELASTORI_STATUS_CONVERGED;
                 finite[k] &= last[k].equilibrium_residual < 1;
             }
             elastori_clear_drag(s.m, v);

@@ -42,6 +42,13 @@ static inline int scene_make(scene *s, const elastori_scene_params *p, void (*ed
     return 1;
 }
 
+/* A frame that ended short of equilibrium without a verdict on the model: a limit reached,
+   stalled, or undone (the statuses that 0.5.0 called BUDGET_SPENT). */
+static inline int status_unfinished(elastori_status st) {
+    return st == ELASTORI_STATUS_MAX_NEWTON || st == ELASTORI_STATUS_MAX_ITERATIONS || st == ELASTORI_STATUS_TIME_LIMIT ||
+           st == ELASTORI_STATUS_STALLED || st == ELASTORI_STATUS_UNDONE;
+}
+
 static inline void scene_free(scene *s) {
     elastori_model_destroy(s->m);
     free(s->coords); free(s->sizes); free(s->fv);

@@ -5,7 +5,7 @@
 // page against a host build of the library.
 'use strict';
 
-const STATUS = ['converged', 'budget spent', 'infeasible', 'non-finite'];
+const STATUS = ['converged', 'max newton', 'max iterations', 'time limit', 'stalled', 'undone', 'infeasible', 'non-finite'];
 const KIND = { BOUNDARY: 1, CREASE: 2, BENDING: 3, RIGID: 4 };
 const PICK_PX = 12;        // a press within this many pixels of a vertex grabs it
 const CLICK_PX = 3;        // a press released within this many pixels is a click
@@ -260,7 +260,7 @@ function tick() {
         step();
       } else fail();
       updatePanel();
-    } else if (lastStatus === 1) { // budget spent: the next frames go on from there
+    } else if (lastStatus >= 1 && lastStatus <= 4) { // a limit reached or stalled: the next frames go on from there
       step();
       updatePanel();
     }
