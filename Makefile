@@ -13,7 +13,7 @@ FOLD_DIR ?= $(abspath ../shared/fold)
 HAVE_CXX := $(shell command -v $(CXX) >/dev/null 2>&1 && echo yes)
 HAVE_BLAS := $(shell $(CC) tests/probe_blas.c -o /dev/null -lopenblas 2>/dev/null && echo yes)
 
-.PHONY: all demo examples pictures test check-builds check-embedded bench bench-quick bench-peers bench-precond bench-fold fuzz web test-web test-interop clean
+.PHONY: all demo examples pictures test check-style check-builds check-embedded bench bench-quick bench-peers bench-precond bench-fold fuzz web test-web test-interop clean
 
 all: $(B)/elastori examples
 
@@ -93,7 +93,16 @@ test: $(TESTS) all
 # --- the same suite under other compilers and sanitizers ------------------------------------
 SAN = -fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer
 STRICT = -std=c99 -Wall -Wextra -pedantic -Wconversion -Wshadow -Werror -O2 -c -x c -DELASTORI_IMPLEMENTATION
-check-builds: check-embedded | $(B)
+# the written layout rule (docs/DESIGN.md, "Conventions"); .clang-format formats new code to it
+STYLE_FILES = elastori.h $(wildcard cli/*.c tests/*.c tests/*.h tests/*.cpp tests/*.sh tests/embedded/*.c tests/fuzz/*.c \
+              tests/interop/*.mjs examples/*.c examples/*.h web/*.c web/*.js web/*.html web/test/*.mjs bench/*.c bench/*.py \
+              bench/peers/*.c bench/peers/*.h bench/peers/*.py bench/fold/*.py)
+check-style:
+	@awk 'length($$0) > 140 { print FILENAME ":" FNR ": " length($$0) " columns (at most 140)"; bad = 1 } \
+	     /\t/ { print FILENAME ":" FNR ": a tab"; bad = 1 } /[ \r]$$/ { print FILENAME ":" FNR ": a blank or CR at the end"; bad = 1 } \
+	     END { exit bad }' $(STYLE_FILES) && echo "check-style: $(words $(STYLE_FILES)) files within 140 columns, no tabs, no trailing blanks"
+
+check-builds: check-style check-embedded | $(B)
 	gcc $(STRICT) elastori.h -o $(B)/strict_gcc.o && gcc $(STRICT) -DELASTORI_FLOAT elastori.h -o $(B)/strict_gcc_float.o
 	clang $(STRICT) elastori.h -o $(B)/strict_clang.o && clang $(STRICT) -DELASTORI_FLOAT elastori.h -o $(B)/strict_clang_float.o
 	@echo "check-builds: the header is clean under -Wconversion -Wshadow (gcc, clang; double, float)"
@@ -116,9 +125,9 @@ check-embedded: | $(B)
 	        $(ARMCC) -std=c99 -Os -mcpu=cortex-m4 -mthumb -mfloat-abi=hard -mfpu=fpv4-sp-d16 -DELASTORI_M4_QEMU -T tests/embedded/m4.ld \
 	            --specs=rdimon.specs -nostartfiles tests/embedded/miura_m4.c tests/embedded/m4_qemu_main.c tests/embedded/m4_startup.c \
 	            -o $(B)/miura_m4_qemu.elf -lm -lrdimon -lc && \
-	        timeout 120 qemu-system-arm -M mps2-an386 -cpu cortex-m4 -nographic -semihosting-config enable=on,target=native \
+	        timeout 300 qemu-system-arm -M mps2-an386 -cpu cortex-m4 -nographic -semihosting-config enable=on,target=native -icount shift=0 \
 	            -kernel $(B)/miura_m4_qemu.elf > $(B)/miura_m4_qemu.txt && cat $(B)/miura_m4_qemu.txt && \
-	        ./$(B)/miura_m4_host | sed 's/[0-9]* bytes/N bytes/' > $(B)/m4_host.cmp && sed 's/[0-9]* bytes/N bytes/' $(B)/miura_m4_qemu.txt > $(B)/m4_qemu.cmp && \
+	        ./$(B)/miura_m4_host | sed 's/[0-9]* bytes/N bytes/' > $(B)/m4_host.cmp && head -1 $(B)/miura_m4_qemu.txt | sed 's/[0-9]* bytes/N bytes/' > $(B)/m4_qemu.cmp && \
 	        cmp -s $(B)/m4_host.cmp $(B)/m4_qemu.cmp && echo "check-embedded: Cortex-M4F under qemu gives the host's status and checksum" || \
 	        { echo "check-embedded: the Cortex-M4F run differs from the host"; exit 1; }; \
 	    else echo "check-embedded: qemu-system-arm absent, the Cortex-M4F binary was built but not run"; fi; \

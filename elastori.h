@@ -786,7 +786,12 @@ static void elastori__vformat(char *out, size_t cap, const char *fmt, va_list ap
         while (*fmt == '.' || (*fmt >= '0' && *fmt <= '9')) ++fmt;
         if (*fmt == 'l') { is_long = 1; ++fmt; }
         switch (*fmt) {
-        case 'd': { long v = is_long ? va_arg(ap, long) : va_arg(ap, int); neg = v < 0; u = neg ? 0ul - (unsigned long)v : (unsigned long)v; break; }
+        case 'd': {
+            long v = is_long ? va_arg(ap, long) : va_arg(ap, int);
+            neg = v < 0;
+            u = neg ? 0ul - (unsigned long)v : (unsigned long)v;
+            break;
+        }
         case 'u': u = is_long ? va_arg(ap, unsigned long) : va_arg(ap, unsigned); break;
         case 'f': case 'g': case 'e': { double v = va_arg(ap, double); neg = v < 0; u = (unsigned long)(neg ? -v : v); break; }
         case 'c': num[0] = (char)va_arg(ap, int); num[1] = 0; goto copy;
@@ -1134,7 +1139,8 @@ ELASTORI_DEF elastori_result elastori_scene_counts(const elastori_scene_params *
 
 ELASTORI_DEF int elastori_scene_boundary(const elastori_scene_params *p, int *out, int cap) {
     int c = 0, i, j, m, n;
-    if (!p || (p->kind != ELASTORI_SCENE_MIURA && p->kind != ELASTORI_SCENE_EGGBOX && p->kind != ELASTORI_SCENE_QUAD_GRID) || p->m < 1 || p->n < 1)
+    if (!p || (p->kind != ELASTORI_SCENE_MIURA && p->kind != ELASTORI_SCENE_EGGBOX && p->kind != ELASTORI_SCENE_QUAD_GRID) || p->m < 1 ||
+        p->n < 1)
         return -1;
     m = p->m; n = p->n;
 #define ELASTORI__PUT(v) do { if (out && c < cap) out[c] = (v); ++c; } while (0)
@@ -1247,18 +1253,25 @@ static elastori_result elastori__check_desc(const elastori_model_desc *d, elasto
     long long off = 0;
     int f, i;
     if (!d) return elastori__fail(err, ELASTORI_ERROR_INVALID_ARGUMENT, "model: desc is NULL");
-    if (d->vertex_count < 3) return elastori__fail(err, ELASTORI_ERROR_INVALID_MESH, "model: vertex_count = %d (need >= 3)", d->vertex_count);
-    if (d->vertex_count > 50000000) return elastori__fail(err, ELASTORI_ERROR_INVALID_MESH, "model: vertex_count = %d is too large", d->vertex_count);
+    if (d->vertex_count < 3)
+        return elastori__fail(err, ELASTORI_ERROR_INVALID_MESH, "model: vertex_count = %d (need >= 3)", d->vertex_count);
+    if (d->vertex_count > 50000000)
+        return elastori__fail(err, ELASTORI_ERROR_INVALID_MESH, "model: vertex_count = %d is too large", d->vertex_count);
     if (d->dim != 2 && d->dim != 3) return elastori__fail(err, ELASTORI_ERROR_INVALID_ARGUMENT, "model: dim = %d (need 2 or 3)", d->dim);
-    if (!d->coords || !d->face_vertices) return elastori__fail(err, ELASTORI_ERROR_INVALID_ARGUMENT, "model: coords or face_vertices is NULL");
+    if (!d->coords || !d->face_vertices)
+        return elastori__fail(err, ELASTORI_ERROR_INVALID_ARGUMENT, "model: coords or face_vertices is NULL");
     if (d->face_count < 1) return elastori__fail(err, ELASTORI_ERROR_INVALID_MESH, "model: face_count = %d (need >= 1)", d->face_count);
-    if (d->max_anchors < 0 || d->max_anchors > d->vertex_count + 16) return elastori__fail(err, ELASTORI_ERROR_INVALID_ARGUMENT, "model: max_anchors = %d out of range", d->max_anchors);
-    if (d->edge_count < 0 || (d->edge_count > 0 && !d->edge_vertices)) return elastori__fail(err, ELASTORI_ERROR_INVALID_ARGUMENT, "model: edge_count = %d without edge_vertices", d->edge_count);
+    if (d->max_anchors < 0 || d->max_anchors > d->vertex_count + 16)
+        return elastori__fail(err, ELASTORI_ERROR_INVALID_ARGUMENT, "model: max_anchors = %d out of range", d->max_anchors);
+    if (d->edge_count < 0 || (d->edge_count > 0 && !d->edge_vertices))
+        return elastori__fail(err, ELASTORI_ERROR_INVALID_ARGUMENT, "model: edge_count = %d without edge_vertices", d->edge_count);
     if (d->diagonal_kind != ELASTORI_EDGE_DEFAULT && d->diagonal_kind != ELASTORI_EDGE_BENDING && d->diagonal_kind != ELASTORI_EDGE_RIGID)
         return elastori__fail(err, ELASTORI_ERROR_INVALID_ARGUMENT, "model: diagonal_kind must be BENDING or RIGID");
-    if (!elastori__finite(d->crease_stiffness) || d->crease_stiffness < 0 || !elastori__finite(d->bending_stiffness) || d->bending_stiffness < 0)
+    if (!elastori__finite(d->crease_stiffness) || d->crease_stiffness < 0 || !elastori__finite(d->bending_stiffness) ||
+        d->bending_stiffness < 0)
         return elastori__fail(err, ELASTORI_ERROR_INVALID_ARGUMENT, "model: crease/bending stiffness must be finite and >= 0");
-    if (!elastori__in_range((int)d->solver, ELASTORI_SOLVER_AUTO, ELASTORI_SOLVER_CG)) return elastori__fail(err, ELASTORI_ERROR_INVALID_ARGUMENT, "model: unknown solver %d", (int)d->solver);
+    if (!elastori__in_range((int)d->solver, ELASTORI_SOLVER_AUTO, ELASTORI_SOLVER_CG))
+        return elastori__fail(err, ELASTORI_ERROR_INVALID_ARGUMENT, "model: unknown solver %d", (int)d->solver);
     c->nt = 0; c->nrigid_max = 0;
     for (f = 0; f < d->face_count; ++f) {
         int k = d->face_sizes ? d->face_sizes[f] : 3, a;
@@ -1266,7 +1279,8 @@ static elastori_result elastori__check_desc(const elastori_model_desc *d, elasto
         for (a = 0; a < k; ++a) {
             int v = d->face_vertices[off + a];
             if (v < 0 || v >= d->vertex_count)
-                return elastori__fail(err, ELASTORI_ERROR_INVALID_MESH, "model: face %d corner %d names vertex %d (have %d)", f, a, v, d->vertex_count);
+                return elastori__fail(err, ELASTORI_ERROR_INVALID_MESH, "model: face %d corner %d names vertex %d (have %d)", f, a, v,
+                                      d->vertex_count);
             /* (repeats further apart are found by the build, elastori__check_corners, in linear time) */
             if (a > 0 && d->face_vertices[off + a - 1] == v)
                 return elastori__fail(err, ELASTORI_ERROR_INVALID_MESH, "model: face %d names vertex %d twice", f, v);
@@ -1282,18 +1296,21 @@ static elastori_result elastori__check_desc(const elastori_model_desc *d, elasto
         if (u < 0 || v < 0 || u >= d->vertex_count || v >= d->vertex_count || u == v)
             return elastori__fail(err, ELASTORI_ERROR_INVALID_MESH, "model: edge override %d names vertices %d, %d", i, u, v);
         if (d->edge_kinds && !elastori__in_range((int)d->edge_kinds[i], ELASTORI_EDGE_DEFAULT, ELASTORI_EDGE_RIGID))
-            return elastori__fail(err, ELASTORI_ERROR_INVALID_ARGUMENT, "model: edge override %d has unknown kind %d", i, (int)d->edge_kinds[i]);
+            return elastori__fail(err, ELASTORI_ERROR_INVALID_ARGUMENT, "model: edge override %d has unknown kind %d", i,
+                                  (int)d->edge_kinds[i]);
         if (d->edge_kinds && d->edge_kinds[i] == ELASTORI_EDGE_RIGID) c->nrigid_max++;
         if (d->edge_stiffness && (!elastori__finite(d->edge_stiffness[i]) || d->edge_stiffness[i] < 0))
             return elastori__fail(err, ELASTORI_ERROR_INVALID_ARGUMENT, "model: edge override %d: stiffness must be finite and >= 0", i);
-        if (d->edge_rest_angle && d->edge_rest_angle[i] == d->edge_rest_angle[i] && (!elastori__finite(d->edge_rest_angle[i]) || ELASTORI_FABS(d->edge_rest_angle[i]) > 360))
-            return elastori__fail(err, ELASTORI_ERROR_INVALID_ARGUMENT, "model: edge override %d: rest angle must be finite, |angle| <= 360 (NaN: its angle in coords)", i);
+        if (d->edge_rest_angle && d->edge_rest_angle[i] == d->edge_rest_angle[i] &&
+            (!elastori__finite(d->edge_rest_angle[i]) || ELASTORI_FABS(d->edge_rest_angle[i]) > 360))
+            return elastori__fail(err, ELASTORI_ERROR_INVALID_ARGUMENT,
+                                  "model: edge override %d: rest angle must be finite, |angle| <= 360 (NaN: its angle in coords)", i);
     }
     /* every vertex must be a corner of some face: more vertices than corners cannot be (said
        before anything is allocated; which vertex, the build says) */
     if ((long long)d->vertex_count > off)
-        return elastori__fail(err, ELASTORI_ERROR_INVALID_MESH, "model: %d vertices but the faces have %lld corners: some vertices are in no face",
-                              d->vertex_count, off);
+        return elastori__fail(err, ELASTORI_ERROR_INVALID_MESH,
+                              "model: %d vertices but the faces have %lld corners: some vertices are in no face", d->vertex_count, off);
     for (i = 0; i < d->dim * d->vertex_count; ++i)
         if (!elastori__finite(d->coords[i]))
             return elastori__fail(err, ELASTORI_ERROR_NON_FINITE, "model: coords of vertex %d are not finite", i / d->dim);
@@ -1409,7 +1426,8 @@ static void elastori__layout_workspace(elastori_model *m, elastori__arena *a) {
 #ifdef ELASTORI__TILE
         packed = (size_t)n;
 #endif
-        m->qr_blk = (elastori__r *)elastori__take(a, (size_t)ELASTORI__QR_NB * ((size_t)ELASTORI__QR_NB + (size_t)m_max + packed), sizeof(elastori__r));
+        m->qr_blk = (elastori__r *)elastori__take(a, (size_t)ELASTORI__QR_NB * ((size_t)ELASTORI__QR_NB + (size_t)m_max + packed),
+                                                  sizeof(elastori__r));
     }
 }
 
@@ -1498,7 +1516,8 @@ static elastori_result elastori__size_bound(const elastori_model_desc *desc, siz
         scratch += (4 * V + 4 * H + 4 * E + 8) * sizeof(int) + nnb * (2 * sizeof(int) + 9 * sizeof(elastori__r)) +
                    (3 * E + 10 * H) * sizeof(int) + (3 * E + 12 * R + 12) * sizeof(elastori__r) + 64;
     }
-    if (a.overflow || a.used > ((size_t)-1) - scratch) return elastori__fail(err, ELASTORI_ERROR_INVALID_MESH, "model_size: size overflows");
+    if (a.overflow || a.used > ((size_t)-1) - scratch)
+        return elastori__fail(err, ELASTORI_ERROR_INVALID_MESH, "model_size: size overflows");
     *bytes = a.used + scratch;
     return ELASTORI_OK;
 }
@@ -1601,7 +1620,8 @@ static elastori_result elastori__build(const elastori_model_desc *d, elastori_mo
         int *tri_tmp = (int *)elastori__take_scratch(a, (size_t)3 * (size_t)nt, sizeof(int));
         int *first_edge_half; /* per edge: one half-edge, to recover its triangles */
         elastori_result corners;
-        if (a->overflow) return elastori__fail(err, ELASTORI_ERROR_BUFFER_TOO_SMALL, "model: buffer of %lu bytes is too small", (unsigned long)a->size);
+        if (a->overflow)
+            return elastori__fail(err, ELASTORI_ERROR_BUFFER_TOO_SMALL, "model: buffer of %lu bytes is too small", (unsigned long)a->size);
         corners = elastori__check_corners(d, tri_tmp, err); /* tri_tmp (3 nt >= nv ints) as the marks */
         if (corners != ELASTORI_OK) return corners;
         elastori__triangulate(d, tri_tmp, side);
@@ -1624,13 +1644,16 @@ static elastori_result elastori__build(const elastori_model_desc *d, elastori_mo
             int *order = (int *)elastori__take_scratch(a, (size_t)nhalf, sizeof(int));
             int *tmp = (int *)elastori__take_scratch(a, (size_t)nhalf, sizeof(int));
             int *count = (int *)elastori__take_scratch(a, (size_t)nv + 1, sizeof(int));
-            if (a->overflow) return elastori__fail(err, ELASTORI_ERROR_BUFFER_TOO_SMALL, "model: buffer of %lu bytes is too small", (unsigned long)a->size);
+            if (a->overflow)
+                return elastori__fail(err, ELASTORI_ERROR_BUFFER_TOO_SMALL, "model: buffer of %lu bytes is too small",
+                                      (unsigned long)a->size);
             ne = elastori__number_edges(half, bucket_start, nv, nhalf, order, tmp, count, edge_of_half);
             a->top = top_edges;
         }
         /* count triangles per edge, check manifoldness and orientation */
         first_edge_half = (int *)elastori__take_scratch(a, (size_t)ne * 2, sizeof(int));
-        if (a->overflow) return elastori__fail(err, ELASTORI_ERROR_BUFFER_TOO_SMALL, "model: buffer of %lu bytes is too small", (unsigned long)a->size);
+        if (a->overflow)
+            return elastori__fail(err, ELASTORI_ERROR_BUFFER_TOO_SMALL, "model: buffer of %lu bytes is too small", (unsigned long)a->size);
         for (e = 0; e < 2 * ne; ++e) first_edge_half[e] = -1;
         nh = 0;
         for (i = 0; i < nhalf; ++i) {
@@ -1639,9 +1662,10 @@ static elastori_result elastori__build(const elastori_model_desc *d, elastori_mo
             else if (first_edge_half[2 * q + 1] < 0) {
                 int s0 = first_edge_half[2 * q];
                 if (tri_tmp[3 * (s0 / 3) + (s0 % 3 + 2) % 3] == tri_tmp[3 * (slot / 3) + (slot % 3 + 2) % 3])
-                    return elastori__fail(err, ELASTORI_ERROR_INVALID_MESH, "model: faces %d and %d are the same triangle (%d, %d, %d) twice",
-                                          elastori__face_of_triangle(d, s0 / 3), elastori__face_of_triangle(d, slot / 3), tri_tmp[3 * (s0 / 3)],
-                                          tri_tmp[3 * (s0 / 3) + 1], tri_tmp[3 * (s0 / 3) + 2]);
+                    return elastori__fail(err, ELASTORI_ERROR_INVALID_MESH,
+                                          "model: faces %d and %d are the same triangle (%d, %d, %d) twice",
+                                          elastori__face_of_triangle(d, s0 / 3), elastori__face_of_triangle(d, slot / 3),
+                                          tri_tmp[3 * (s0 / 3)], tri_tmp[3 * (s0 / 3) + 1], tri_tmp[3 * (s0 / 3) + 2]);
                 if (tri_tmp[s0] == tri_tmp[slot])
                     return elastori__fail(err, ELASTORI_ERROR_INVALID_MESH,
                                           "model: triangles %d and %d have opposite orientation across edge %d-%d",
@@ -1649,20 +1673,24 @@ static elastori_result elastori__build(const elastori_model_desc *d, elastori_mo
                 first_edge_half[2 * q + 1] = slot;
                 nh++;
             } else
-                return elastori__fail(err, ELASTORI_ERROR_INVALID_MESH, "model: edge %d-%d is shared by more than two triangles (non-manifold)",
-                                      tri_tmp[slot], tri_tmp[3 * (slot / 3) + (slot % 3 + 1) % 3]);
+                return elastori__fail(err, ELASTORI_ERROR_INVALID_MESH,
+                                      "model: edge %d-%d is shared by more than two triangles (non-manifold)", tri_tmp[slot],
+                                      tri_tmp[3 * (slot / 3) + (slot % 3 + 1) % 3]);
         }
         {
             /* a vertex where two fans of triangles meet (a bow-tie) has more than two boundary edges */
             size_t top_bow = a->top;
             int *nbound = (int *)elastori__take_scratch(a, (size_t)nv, sizeof(int));
-            if (a->overflow) return elastori__fail(err, ELASTORI_ERROR_BUFFER_TOO_SMALL, "model: buffer of %lu bytes is too small", (unsigned long)a->size);
+            if (a->overflow)
+                return elastori__fail(err, ELASTORI_ERROR_BUFFER_TOO_SMALL, "model: buffer of %lu bytes is too small",
+                                      (unsigned long)a->size);
             memset(nbound, 0, (size_t)nv * sizeof(int));
             for (e = 0; e < ne; ++e)
                 if (first_edge_half[2 * e + 1] < 0) {
                     int s0 = first_edge_half[2 * e], u = tri_tmp[s0], w = tri_tmp[3 * (s0 / 3) + (s0 % 3 + 1) % 3];
                     if (++nbound[u] > 2 || ++nbound[w] > 2)
-                        return elastori__fail(err, ELASTORI_ERROR_INVALID_MESH, "model: vertex %d joins two fans of triangles (a bow-tie: the sheet pinches there)",
+                        return elastori__fail(err, ELASTORI_ERROR_INVALID_MESH,
+                                              "model: vertex %d joins two fans of triangles (a bow-tie: the sheet pinches there)",
                                               nbound[u] > 2 ? u : w);
                 }
             a->top = top_bow;
@@ -1673,20 +1701,26 @@ static elastori_result elastori__build(const elastori_model_desc *d, elastori_mo
             /* is an edge a polygon side? (any of its half-edges) and its kind */
             unsigned char *is_side_edge = (unsigned char *)elastori__take_scratch(a, (size_t)ne, 1);
             int *ov_kind = (int *)elastori__take_scratch(a, (size_t)ne, sizeof(int)); /* override index or -1 */
-            if (a->overflow) return elastori__fail(err, ELASTORI_ERROR_BUFFER_TOO_SMALL, "model: buffer of %lu bytes is too small", (unsigned long)a->size);
+            if (a->overflow)
+                return elastori__fail(err, ELASTORI_ERROR_BUFFER_TOO_SMALL, "model: buffer of %lu bytes is too small",
+                                      (unsigned long)a->size);
             memset(is_side_edge, 0, (size_t)ne);
             for (i = 0; i < nhalf; ++i) if (half[i].is_side) is_side_edge[edge_of_half[i]] = 1;
             for (e = 0; e < ne; ++e) ov_kind[e] = -1;
             for (i = 0; i < d->edge_count; ++i) {
                 int u = d->edge_vertices[2 * i], v = d->edge_vertices[2 * i + 1], lo = u < v ? u : v, hi = u < v ? v : u, q, found = -1;
                 for (q = bucket_start[lo]; q < bucket_start[lo + 1]; ++q) if (half[q].hi == hi) { found = edge_of_half[q]; break; }
-                if (found < 0) return elastori__fail(err, ELASTORI_ERROR_INVALID_MESH, "model: edge override %d (%d-%d) is not an edge of the faces", i, u, v);
+                if (found < 0)
+                    return elastori__fail(err, ELASTORI_ERROR_INVALID_MESH, "model: edge override %d (%d-%d) is not an edge of the faces",
+                                          i, u, v);
                 ov_kind[found] = i;
             }
             /* final kinds decide the number of rigid hinges */
             {
                 elastori_edge_kind *kind_tmp = (elastori_edge_kind *)elastori__take_scratch(a, (size_t)ne, sizeof(elastori_edge_kind));
-                if (a->overflow) return elastori__fail(err, ELASTORI_ERROR_BUFFER_TOO_SMALL, "model: buffer of %lu bytes is too small", (unsigned long)a->size);
+                if (a->overflow)
+                    return elastori__fail(err, ELASTORI_ERROR_BUFFER_TOO_SMALL, "model: buffer of %lu bytes is too small",
+                                          (unsigned long)a->size);
                 for (e = 0; e < ne; ++e) {
                     elastori_edge_kind k;
                     int interior = first_edge_half[2 * e + 1] >= 0;
@@ -1696,13 +1730,15 @@ static elastori_result elastori__build(const elastori_model_desc *d, elastori_mo
                     if (ov_kind[e] >= 0 && d->edge_kinds) {
                         elastori_edge_kind want = d->edge_kinds[ov_kind[e]];
                         if (want == ELASTORI_EDGE_RIGID && !interior)
-                            return elastori__fail(err, ELASTORI_ERROR_INVALID_MESH, "model: edge override %d asks a boundary edge to be rigid", ov_kind[e]);
+                            return elastori__fail(err, ELASTORI_ERROR_INVALID_MESH,
+                                                  "model: edge override %d asks a boundary edge to be rigid", ov_kind[e]);
                         if (interior && want != ELASTORI_EDGE_DEFAULT) {
                             if (want == ELASTORI_EDGE_BOUNDARY)
-                                return elastori__fail(err, ELASTORI_ERROR_INVALID_MESH,
-                                                      "model: edge %d-%d (override %d) is marked boundary (in FOLD: a cut, C) but two faces "
-                                                      "share it; a cut inside the sheet needs its vertices duplicated on one side",
-                                                      d->edge_vertices[2 * ov_kind[e]], d->edge_vertices[2 * ov_kind[e] + 1], ov_kind[e]);
+                                return elastori__fail(
+                                    err, ELASTORI_ERROR_INVALID_MESH,
+                                    "model: edge %d-%d (override %d) is marked boundary (in FOLD: a cut, C) but two faces "
+                                    "share it; a cut inside the sheet needs its vertices duplicated on one side",
+                                    d->edge_vertices[2 * ov_kind[e]], d->edge_vertices[2 * ov_kind[e] + 1], ov_kind[e]);
                             k = want;
                         }
                     }
@@ -1710,7 +1746,9 @@ static elastori_result elastori__build(const elastori_model_desc *d, elastori_mo
                     if (k == ELASTORI_EDGE_RIGID) nrigid++;
                 }
                 elastori__layout(m, a, nv, ne, nt, nh, nrigid, elastori__max_anchors(d), d->solver);
-                if (a->overflow) return elastori__fail(err, ELASTORI_ERROR_BUFFER_TOO_SMALL, "model: buffer of %lu bytes is too small", (unsigned long)a->size);
+                if (a->overflow)
+                    return elastori__fail(err, ELASTORI_ERROR_BUFFER_TOO_SMALL, "model: buffer of %lu bytes is too small",
+                                          (unsigned long)a->size);
                 m->nv = nv; m->ne = ne; m->nt = nt; m->nh = nh; m->nrigid = nrigid; m->max_anchors = elastori__max_anchors(d);
                 memcpy(m->tri, tri_tmp, (size_t)3 * (size_t)nt * sizeof(int));
                 for (e = 0; e < ne; ++e) {
@@ -1722,7 +1760,8 @@ static elastori_result elastori__build(const elastori_model_desc *d, elastori_mo
                     if (kind_tmp[e] == ELASTORI_EDGE_CREASE) k = d->crease_stiffness;
                     else if (kind_tmp[e] == ELASTORI_EDGE_BENDING) k = d->bending_stiffness > 0 ? d->bending_stiffness : 1;
                     if (ov_kind[e] >= 0 && d->edge_stiffness) k = d->edge_stiffness[ov_kind[e]];
-                    if (kind_tmp[e] == ELASTORI_EDGE_BOUNDARY || kind_tmp[e] == ELASTORI_EDGE_RIGID) k = kind_tmp[e] == ELASTORI_EDGE_RIGID ? k : 0;
+                    if (kind_tmp[e] == ELASTORI_EDGE_BOUNDARY || kind_tmp[e] == ELASTORI_EDGE_RIGID)
+                        k = kind_tmp[e] == ELASTORI_EDGE_RIGID ? k : 0;
                     m->edge_k[e] = k;
                     /* a rest angle not given (NaN marks one) is the angle in coords, set below */
                     m->edge_rest[e] = (ov_kind[e] >= 0 && d->edge_rest_angle) ? d->edge_rest_angle[ov_kind[e]] / ELASTORI__DEG : -1000;
@@ -1766,10 +1805,12 @@ static elastori_result elastori__build(const elastori_model_desc *d, elastori_mo
             lsum += m->l0[e];
         }
         m->lbar = lsum / (elastori__r)ne;
-        if (!(m->lbar > 0) || !elastori__finite(m->lbar)) return elastori__fail(err, ELASTORI_ERROR_INVALID_MESH, "model: all edges have zero length");
+        if (!(m->lbar > 0) || !elastori__finite(m->lbar))
+            return elastori__fail(err, ELASTORI_ERROR_INVALID_MESH, "model: all edges have zero length");
         for (e = 0; e < ne; ++e) {
             if (!(m->l0[e] > 1e3 * ELASTORI__EPS * m->lbar))
-                return elastori__fail(err, ELASTORI_ERROR_INVALID_MESH, "model: edge %d-%d has zero length (duplicated vertices?)", m->edge_v[2 * e], m->edge_v[2 * e + 1]);
+                return elastori__fail(err, ELASTORI_ERROR_INVALID_MESH, "model: edge %d-%d has zero length (duplicated vertices?)",
+                                      m->edge_v[2 * e], m->edge_v[2 * e + 1]);
             m->l0[e] /= m->lbar;
         }
         for (i = 0; i < 3 * nv; ++i) x[i] /= m->lbar;
@@ -1806,11 +1847,13 @@ static elastori_result elastori__build(const elastori_model_desc *d, elastori_mo
         if (res == ELASTORI_ERROR_BUFFER_TOO_SMALL)
             return elastori__fail(err, res, "model: buffer of %lu bytes is too small", (unsigned long)a->size);
         if (res != ELASTORI_OK)
-            return elastori__fail(err, res, "model: the sparse factor would exceed 2^31 entries (the matrix-free back-end needs no factor)");
+            return elastori__fail(err, res,
+                                  "model: the sparse factor would exceed 2^31 entries (the matrix-free back-end needs no factor)");
     }
     m->fs_wanted = elastori__flat_start_wanted(d);
     elastori__layout_workspace(m, a);
-    if (a->overflow) return elastori__fail(err, ELASTORI_ERROR_BUFFER_TOO_SMALL, "model: buffer of %lu bytes is too small", (unsigned long)a->size);
+    if (a->overflow)
+        return elastori__fail(err, ELASTORI_ERROR_BUFFER_TOO_SMALL, "model: buffer of %lu bytes is too small", (unsigned long)a->size);
     if (m->cg_y) memset(m->cg_y, 0, (size_t)elastori__full_rows(m) * sizeof(elastori__r));
     m->cg_iterations_cap = 20000;
     return ELASTORI_OK;
@@ -1826,11 +1869,13 @@ static elastori_result elastori__init_in(const elastori_model_desc *desc, void *
     *out = NULL;
     res = elastori__check_desc(desc, &c, err);
     if (res != ELASTORI_OK) return res;
-    if (!buffer || ((uintptr_t)buffer & 7u)) return elastori__fail(err, ELASTORI_ERROR_INVALID_ARGUMENT, "model_init: buffer is NULL or not 8-byte aligned");
+    if (!buffer || ((uintptr_t)buffer & 7u))
+        return elastori__fail(err, ELASTORI_ERROR_INVALID_ARGUMENT, "model_init: buffer is NULL or not 8-byte aligned");
     memset(&a, 0, sizeof a);
     a.base = (unsigned char *)buffer; a.size = bytes;
     m = (elastori_model *)elastori__take(&a, 1, sizeof(elastori_model));
-    if (!m) return elastori__fail(err, ELASTORI_ERROR_BUFFER_TOO_SMALL, "model_init: buffer of %lu bytes is too small", (unsigned long)bytes);
+    if (!m)
+        return elastori__fail(err, ELASTORI_ERROR_BUFFER_TOO_SMALL, "model_init: buffer of %lu bytes is too small", (unsigned long)bytes);
     memset(m, 0, sizeof *m);
     res = elastori__build(desc, m, &a, &c, err);
     if (res != ELASTORI_OK) return res;
@@ -1859,8 +1904,8 @@ ELASTORI_DEF elastori_result elastori_model_init(const elastori_model_desc *desc
     const elastori_model_desc *desc = elastori__resolved_desc(desc_in, &copy);
     elastori_result res = elastori__init_in(desc, buffer, bytes, out, err);
     if (res == ELASTORI_ERROR_BUFFER_TOO_SMALL && elastori_model_size(desc, &need, NULL) == ELASTORI_OK)
-        return elastori__fail(err, res, "model_init: buffer of %lu bytes is too small: elastori_model_size asks for %lu", (unsigned long)bytes,
-                              (unsigned long)need);
+        return elastori__fail(err, res, "model_init: buffer of %lu bytes is too small: elastori_model_size asks for %lu",
+                              (unsigned long)bytes, (unsigned long)need);
     return res;
 }
 
@@ -1887,11 +1932,13 @@ static elastori_result elastori__create_with(const elastori_model_desc *desc, co
     if (res != ELASTORI_OK) return res;
     for (tries = 0;; ++tries) {
         buf = al->alloc(bound, al->user);
-        if (!buf) return elastori__fail(err, ELASTORI_ERROR_OUT_OF_MEMORY, "model_create: could not allocate %lu bytes", (unsigned long)bound);
+        if (!buf)
+            return elastori__fail(err, ELASTORI_ERROR_OUT_OF_MEMORY, "model_create: could not allocate %lu bytes", (unsigned long)bound);
         res = elastori__init_in(desc, buf, bound, &m, err);
         if (res == ELASTORI_OK) break;
         al->free(buf, bound, al->user);
-        if (res != ELASTORI_ERROR_BUFFER_TOO_SMALL || desc->solver != ELASTORI_SOLVER_SPARSE || tries > 40 || bound > ((size_t)-1) / 4) return res;
+        if (res != ELASTORI_ERROR_BUFFER_TOO_SMALL || desc->solver != ELASTORI_SOLVER_SPARSE || tries > 40 || bound > ((size_t)-1) / 4)
+            return res;
         bound *= 2;
     }
     exact = m->memory;
@@ -1952,7 +1999,9 @@ ELASTORI_DEF void elastori_model_destroy(elastori_model *m) {
 }
 
 ELASTORI_DEF size_t elastori_model_memory(const elastori_model *m) { return m ? m->memory : 0; }
-ELASTORI_DEF elastori_solver elastori_model_solver(const elastori_model *m) { return m ? (elastori_solver)m->solver : ELASTORI_SOLVER_AUTO; }
+ELASTORI_DEF elastori_solver elastori_model_solver(const elastori_model *m) {
+    return m ? (elastori_solver)m->solver : ELASTORI_SOLVER_AUTO;
+}
 ELASTORI_DEF const char *elastori_model_error(const elastori_model *m) { return m ? m->error : "model is NULL"; }
 ELASTORI_DEF int elastori_vertex_count(const elastori_model *m) { return m ? m->nv : 0; }
 ELASTORI_DEF int elastori_edge_count(const elastori_model *m) { return m ? m->ne : 0; }
@@ -1998,7 +2047,8 @@ static void elastori__to_internal(const elastori_model *m, const elastori_real *
 
 ELASTORI_DEF elastori_result elastori_set_support(elastori_model *m, int v, int on) {
     if (!m) return ELASTORI_ERROR_INVALID_ARGUMENT;
-    if (v < 0 || v >= m->nv) return elastori__model_fail(m, ELASTORI_ERROR_INVALID_ARGUMENT, "set_support: vertex %d out of range [0, %d)", v, m->nv);
+    if (v < 0 || v >= m->nv)
+        return elastori__model_fail(m, ELASTORI_ERROR_INVALID_ARGUMENT, "set_support: vertex %d out of range [0, %d)", v, m->nv);
     if (!!on != !!m->support[v]) { m->nsupports += on ? 1 : -1; m->support[v] = (unsigned char)!!on; m->sp_valid = 0; }
     return ELASTORI_OK;
 }
@@ -2007,7 +2057,8 @@ ELASTORI_DEF elastori_result elastori_set_fixed_pin(elastori_model *m, int v) {
     int k;
     elastori_result res;
     if (!m) return ELASTORI_ERROR_INVALID_ARGUMENT;
-    if (v < 0 || v >= m->nv) return elastori__model_fail(m, ELASTORI_ERROR_INVALID_ARGUMENT, "set_fixed_pin: vertex %d out of range [0, %d)", v, m->nv);
+    if (v < 0 || v >= m->nv)
+        return elastori__model_fail(m, ELASTORI_ERROR_INVALID_ARGUMENT, "set_fixed_pin: vertex %d out of range [0, %d)", v, m->nv);
     for (k = 0; k < 3; ++k) p[k] = m->z[3 * v + k] * m->lbar + m->origin[k];
     res = elastori_set_anchor(m, v, p); /* first: it may fail (max_anchors), the support cannot */
     return res != ELASTORI_OK ? res : elastori_set_support(m, v, 1);
@@ -2024,15 +2075,19 @@ ELASTORI_DEF int elastori_is_anchor(const elastori_model *m, int v) { return m &
 ELASTORI_DEF elastori_result elastori_set_anchor(elastori_model *m, int v, const elastori_real p[3]) {
     int slot;
     if (!m) return ELASTORI_ERROR_INVALID_ARGUMENT;
-    if (v < 0 || v >= m->nv) return elastori__model_fail(m, ELASTORI_ERROR_INVALID_ARGUMENT, "set_anchor: vertex %d out of range [0, %d)", v, m->nv);
+    if (v < 0 || v >= m->nv)
+        return elastori__model_fail(m, ELASTORI_ERROR_INVALID_ARGUMENT, "set_anchor: vertex %d out of range [0, %d)", v, m->nv);
     if (!p) return elastori__model_fail(m, ELASTORI_ERROR_INVALID_ARGUMENT, "set_anchor: position of vertex %d is NULL", v);
-    if (!elastori__check_point(p)) return elastori__model_fail(m, ELASTORI_ERROR_NON_FINITE, "set_anchor: position of vertex %d is not finite", v);
+    if (!elastori__check_point(p))
+        return elastori__model_fail(m, ELASTORI_ERROR_NON_FINITE, "set_anchor: position of vertex %d is not finite", v);
     slot = m->anchor_of[v];
     if (slot < 0) {
         /* anchors are kept sorted by vertex so that the rows have a fixed order */
         int i;
         if (m->nanchors >= m->max_anchors)
-            return elastori__model_fail(m, ELASTORI_ERROR_CAPACITY, "set_anchor: vertex %d would be anchor %d; the model holds %d (desc.max_anchors)", v, m->nanchors + 1, m->max_anchors);
+            return elastori__model_fail(m, ELASTORI_ERROR_CAPACITY,
+                                        "set_anchor: vertex %d would be anchor %d; the model holds %d (desc.max_anchors)", v,
+                                        m->nanchors + 1, m->max_anchors);
         for (i = m->nanchors; i > 0 && m->anchor_vertex[i - 1] > v; --i) {
             m->anchor_vertex[i] = m->anchor_vertex[i - 1];
             memcpy(m->anchor_p + 3 * i, m->anchor_p + 3 * (i - 1), 3 * sizeof(elastori__r));
@@ -2049,7 +2104,8 @@ ELASTORI_DEF elastori_result elastori_set_anchor(elastori_model *m, int v, const
 ELASTORI_DEF elastori_result elastori_clear_anchor(elastori_model *m, int v) {
     int i;
     if (!m) return ELASTORI_ERROR_INVALID_ARGUMENT;
-    if (v < 0 || v >= m->nv) return elastori__model_fail(m, ELASTORI_ERROR_INVALID_ARGUMENT, "clear_anchor: vertex %d out of range [0, %d)", v, m->nv);
+    if (v < 0 || v >= m->nv)
+        return elastori__model_fail(m, ELASTORI_ERROR_INVALID_ARGUMENT, "clear_anchor: vertex %d out of range [0, %d)", v, m->nv);
     if (m->anchor_of[v] < 0) return ELASTORI_OK;
     for (i = m->anchor_of[v]; i + 1 < m->nanchors; ++i) {
         m->anchor_vertex[i] = m->anchor_vertex[i + 1];
@@ -2063,16 +2119,19 @@ ELASTORI_DEF elastori_result elastori_clear_anchor(elastori_model *m, int v) {
 
 ELASTORI_DEF elastori_result elastori_set_drag(elastori_model *m, int v, const elastori_real target[3]) {
     if (!m) return ELASTORI_ERROR_INVALID_ARGUMENT;
-    if (v < 0 || v >= m->nv) return elastori__model_fail(m, ELASTORI_ERROR_INVALID_ARGUMENT, "set_drag: vertex %d out of range [0, %d)", v, m->nv);
+    if (v < 0 || v >= m->nv)
+        return elastori__model_fail(m, ELASTORI_ERROR_INVALID_ARGUMENT, "set_drag: vertex %d out of range [0, %d)", v, m->nv);
     if (!target) return elastori__model_fail(m, ELASTORI_ERROR_INVALID_ARGUMENT, "set_drag: target of vertex %d is NULL", v);
-    if (!elastori__check_point(target)) return elastori__model_fail(m, ELASTORI_ERROR_NON_FINITE, "set_drag: target of vertex %d is not finite", v);
+    if (!elastori__check_point(target))
+        return elastori__model_fail(m, ELASTORI_ERROR_NON_FINITE, "set_drag: target of vertex %d is not finite", v);
     elastori__to_internal(m, target, m->drag_p + 3 * v);
     m->dragged[v] = 1;
     return ELASTORI_OK;
 }
 ELASTORI_DEF elastori_result elastori_clear_drag(elastori_model *m, int v) {
     if (!m) return ELASTORI_ERROR_INVALID_ARGUMENT;
-    if (v < 0 || v >= m->nv) return elastori__model_fail(m, ELASTORI_ERROR_INVALID_ARGUMENT, "clear_drag: vertex %d out of range [0, %d)", v, m->nv);
+    if (v < 0 || v >= m->nv)
+        return elastori__model_fail(m, ELASTORI_ERROR_INVALID_ARGUMENT, "clear_drag: vertex %d out of range [0, %d)", v, m->nv);
     m->dragged[v] = 0;
     return ELASTORI_OK;
 }
@@ -2080,12 +2139,17 @@ ELASTORI_DEF void elastori_clear_drags(elastori_model *m) { if (m) memset(m->dra
 
 ELASTORI_DEF elastori_result elastori_set_stiffness(elastori_model *m, int e, elastori_real k) {
     if (!m) return ELASTORI_ERROR_INVALID_ARGUMENT;
-    if (e < 0 || e >= m->ne) return elastori__model_fail(m, ELASTORI_ERROR_INVALID_ARGUMENT, "set_stiffness: edge %d out of range [0, %d)", e, m->ne);
-    if (!elastori__finite(k) || k < 0) return elastori__model_fail(m, ELASTORI_ERROR_INVALID_ARGUMENT, "set_stiffness: edge %d: stiffness must be finite and >= 0", e);
-    if (m->edge_kind[e] == ELASTORI_EDGE_BOUNDARY) return elastori__model_fail(m, ELASTORI_ERROR_INVALID_ARGUMENT, "set_stiffness: edge %d is a boundary edge", e);
+    if (e < 0 || e >= m->ne)
+        return elastori__model_fail(m, ELASTORI_ERROR_INVALID_ARGUMENT, "set_stiffness: edge %d out of range [0, %d)", e, m->ne);
+    if (!elastori__finite(k) || k < 0)
+        return elastori__model_fail(m, ELASTORI_ERROR_INVALID_ARGUMENT, "set_stiffness: edge %d: stiffness must be finite and >= 0", e);
+    if (m->edge_kind[e] == ELASTORI_EDGE_BOUNDARY)
+        return elastori__model_fail(m, ELASTORI_ERROR_INVALID_ARGUMENT, "set_stiffness: edge %d is a boundary edge", e);
     if (k > 0 && !elastori__hinge_has_blocks(m, m->edge_hinge[e]))
         return elastori__model_fail(m, ELASTORI_ERROR_CAPACITY,
-                                    "set_stiffness: edge %d was free when the sparse model was created, so its hinge has no place in the factor; create it with a positive stiffness", e);
+                                    "set_stiffness: edge %d was free when the sparse model was created, so its hinge has no place in the "
+                                    "factor; create it with a positive stiffness",
+                                    e);
     m->edge_k[e] = k;
     m->sp_valid = 0;
     elastori__refresh_active(m);
@@ -2093,9 +2157,12 @@ ELASTORI_DEF elastori_result elastori_set_stiffness(elastori_model *m, int e, el
 }
 ELASTORI_DEF elastori_result elastori_set_rest_angle(elastori_model *m, int e, elastori_real deg) {
     if (!m) return ELASTORI_ERROR_INVALID_ARGUMENT;
-    if (e < 0 || e >= m->ne) return elastori__model_fail(m, ELASTORI_ERROR_INVALID_ARGUMENT, "set_rest_angle: edge %d out of range [0, %d)", e, m->ne);
-    if (!elastori__finite(deg) || ELASTORI_FABS(deg) > 360) return elastori__model_fail(m, ELASTORI_ERROR_INVALID_ARGUMENT, "set_rest_angle: edge %d: angle must be finite, |angle| <= 360", e);
-    if (m->edge_kind[e] == ELASTORI_EDGE_BOUNDARY) return elastori__model_fail(m, ELASTORI_ERROR_INVALID_ARGUMENT, "set_rest_angle: edge %d is a boundary edge", e);
+    if (e < 0 || e >= m->ne)
+        return elastori__model_fail(m, ELASTORI_ERROR_INVALID_ARGUMENT, "set_rest_angle: edge %d out of range [0, %d)", e, m->ne);
+    if (!elastori__finite(deg) || ELASTORI_FABS(deg) > 360)
+        return elastori__model_fail(m, ELASTORI_ERROR_INVALID_ARGUMENT, "set_rest_angle: edge %d: angle must be finite, |angle| <= 360", e);
+    if (m->edge_kind[e] == ELASTORI_EDGE_BOUNDARY)
+        return elastori__model_fail(m, ELASTORI_ERROR_INVALID_ARGUMENT, "set_rest_angle: edge %d is a boundary edge", e);
     m->edge_rest[e] = deg / ELASTORI__DEG;
     return ELASTORI_OK;
 }
@@ -2686,16 +2753,23 @@ static elastori__r elastori__dot_unrolled(int len, const elastori__r *ELASTORI__
     if (len < 16) return (s0 + s1) + (s2 + s3); /* the same sum: the others are zero */
     return (((s0 + t0) + (s4 + t4)) + ((s1 + t1) + (s5 + t5))) + (((s2 + t2) + (s6 + t6)) + ((s3 + t3) + (s7 + t7)));
 }
-static void elastori__axpy_unrolled(int len, elastori__r alpha, const elastori__r *ELASTORI__RESTRICT x, elastori__r *ELASTORI__RESTRICT y) {
+static void elastori__axpy_unrolled(int len, elastori__r alpha, const elastori__r *ELASTORI__RESTRICT x,
+                                    elastori__r *ELASTORI__RESTRICT y) {
     int i = 0;
-    for (; i + 4 <= len; i += 4) { y[i] += alpha * x[i]; y[i + 1] += alpha * x[i + 1]; y[i + 2] += alpha * x[i + 2]; y[i + 3] += alpha * x[i + 3]; }
+    for (; i + 4 <= len; i += 4) {
+        y[i] += alpha * x[i];
+        y[i + 1] += alpha * x[i + 1];
+        y[i + 2] += alpha * x[i + 2];
+        y[i + 3] += alpha * x[i + 3];
+    }
     for (; i < len; ++i) y[i] += alpha * x[i];
 }
 
 /* y += a[0] x[0] + .. + a[3] x[3]: four axpys in one pass, y loaded and stored once (1.3x the
    speed of four passes with AVX-512, 1.9x with SSE2, measured at length 1700). */
 static void elastori__axpy4_unrolled(int len, const elastori__r *a, const elastori__r *const *x, elastori__r *ELASTORI__RESTRICT y) {
-    const elastori__r *ELASTORI__RESTRICT x0 = x[0], *ELASTORI__RESTRICT x1 = x[1], *ELASTORI__RESTRICT x2 = x[2], *ELASTORI__RESTRICT x3 = x[3];
+    const elastori__r *ELASTORI__RESTRICT x0 = x[0], *ELASTORI__RESTRICT x1 = x[1], *ELASTORI__RESTRICT x2 = x[2],
+                                          *ELASTORI__RESTRICT x3 = x[3];
     elastori__r a0 = a[0], a1 = a[1], a2 = a[2], a3 = a[3];
     int i = 0;
     for (; i + 2 <= len; i += 2) {
@@ -2817,14 +2891,16 @@ static void elastori__gemv_n(int rows, int cols, elastori__r alpha, const elasto
 }
 
 #ifdef ELASTORI__TILE
-/* C(0:8, 0:4) += alpha sum_l X(0:8, l) Y(l, 0:4): the register tile of the level-3 updates. X(i, l) = X[i + l ldx] (eight contiguous rows per l), Y(l, j) = Y[l yl + j yj],
-   C(i, j) = C[i ci + j cj]. The 32 sums are separate variables, which compilers keep in four to
-   eight vector registers (a column's eight rows make one or two), so that each l loads eight
+/* C(0:8, 0:4) += alpha sum_l X(0:8, l) Y(l, 0:4): the register tile of the level-3 updates.
+   X(i, l) = X[i + l ldx] (eight contiguous rows per l), Y(l, j) = Y[l yl + j yj], C(i, j) =
+   C[i ci + j cj]. The 32 sums are separate variables, which compilers keep in four to eight
+   vector registers (a column's eight rows make one or two), so that each l loads eight
    entries of X and four of Y for 32 multiply-adds (the four-axpy pass: five loads and a store
    for four). Measured at 1600 x 1600 x 32 with AVX-512: 2.3x the four-axpy pass; with clang
    as fast as OpenBLAS's dgemm. */
-static void elastori__tile_8x4(int k, elastori__r alpha, const elastori__r *ELASTORI__RESTRICT X, size_t ldx, const elastori__r *ELASTORI__RESTRICT Y,
-                               size_t yl, size_t yj, elastori__r *ELASTORI__RESTRICT C, size_t ci, size_t cj) {
+static void elastori__tile_8x4(int k, elastori__r alpha, const elastori__r *ELASTORI__RESTRICT X, size_t ldx,
+                               const elastori__r *ELASTORI__RESTRICT Y, size_t yl, size_t yj, elastori__r *ELASTORI__RESTRICT C, size_t ci,
+                               size_t cj) {
     elastori__r t[32];
     elastori__r a0 = 0, a1 = 0, a2 = 0, a3 = 0, a4 = 0, a5 = 0, a6 = 0, a7 = 0;
     elastori__r b0 = 0, b1 = 0, b2 = 0, b3 = 0, b4 = 0, b5 = 0, b6 = 0, b7 = 0;
@@ -2834,10 +2910,38 @@ static void elastori__tile_8x4(int k, elastori__r alpha, const elastori__r *ELAS
     for (l = 0; l < k; ++l) {
         const elastori__r *x = X + (size_t)l * ldx, *y = Y + (size_t)l * yl;
         elastori__r y0 = y[0], y1 = y[yj], y2 = y[2 * yj], y3 = y[3 * yj];
-        a0 += x[0] * y0; a1 += x[1] * y0; a2 += x[2] * y0; a3 += x[3] * y0; a4 += x[4] * y0; a5 += x[5] * y0; a6 += x[6] * y0; a7 += x[7] * y0;
-        b0 += x[0] * y1; b1 += x[1] * y1; b2 += x[2] * y1; b3 += x[3] * y1; b4 += x[4] * y1; b5 += x[5] * y1; b6 += x[6] * y1; b7 += x[7] * y1;
-        c0 += x[0] * y2; c1 += x[1] * y2; c2 += x[2] * y2; c3 += x[3] * y2; c4 += x[4] * y2; c5 += x[5] * y2; c6 += x[6] * y2; c7 += x[7] * y2;
-        d0 += x[0] * y3; d1 += x[1] * y3; d2 += x[2] * y3; d3 += x[3] * y3; d4 += x[4] * y3; d5 += x[5] * y3; d6 += x[6] * y3; d7 += x[7] * y3;
+        a0 += x[0] * y0;
+        a1 += x[1] * y0;
+        a2 += x[2] * y0;
+        a3 += x[3] * y0;
+        a4 += x[4] * y0;
+        a5 += x[5] * y0;
+        a6 += x[6] * y0;
+        a7 += x[7] * y0;
+        b0 += x[0] * y1;
+        b1 += x[1] * y1;
+        b2 += x[2] * y1;
+        b3 += x[3] * y1;
+        b4 += x[4] * y1;
+        b5 += x[5] * y1;
+        b6 += x[6] * y1;
+        b7 += x[7] * y1;
+        c0 += x[0] * y2;
+        c1 += x[1] * y2;
+        c2 += x[2] * y2;
+        c3 += x[3] * y2;
+        c4 += x[4] * y2;
+        c5 += x[5] * y2;
+        c6 += x[6] * y2;
+        c7 += x[7] * y2;
+        d0 += x[0] * y3;
+        d1 += x[1] * y3;
+        d2 += x[2] * y3;
+        d3 += x[3] * y3;
+        d4 += x[4] * y3;
+        d5 += x[5] * y3;
+        d6 += x[6] * y3;
+        d7 += x[7] * y3;
     }
     /* through a contiguous copy: compilers vectorize from contiguous stores */
     t[0] = a0; t[1] = a1; t[2] = a2; t[3] = a3; t[4] = a4; t[5] = a5; t[6] = a6; t[7] = a7;
@@ -2850,8 +2954,8 @@ static void elastori__tile_8x4(int k, elastori__r alpha, const elastori__r *ELAS
 
 /* C += alpha X Y (C: rows x cols, sum over k) with the layouts of elastori__tile_8x4: tiles,
    and for the last rows % 8 and cols % 4 axpys down C's columns (contiguous ones) or sums. */
-static void elastori__gemm_tiled(int rows, int cols, int k, elastori__r alpha, const elastori__r *X, size_t ldx, const elastori__r *Y, size_t yl,
-                                 size_t yj, elastori__r *C, size_t ci, size_t cj) {
+static void elastori__gemm_tiled(int rows, int cols, int k, elastori__r alpha, const elastori__r *X, size_t ldx, const elastori__r *Y,
+                                 size_t yl, size_t yj, elastori__r *C, size_t ci, size_t cj) {
     int i, j, l, full_cols = cols - cols % 4, full_rows = rows - rows % 8;
     for (j = 0; j < full_cols; j += 4)
         for (i = 0; i < full_rows; i += 8)
@@ -2860,7 +2964,8 @@ static void elastori__gemm_tiled(int rows, int cols, int k, elastori__r alpha, c
         for (j = full_cols; j < cols; ++j) {
             elastori__axpy_batch bt;
             bt.n = 0;
-            for (l = 0; l < k; ++l) elastori__batch_add(&bt, rows, alpha * Y[(size_t)l * yl + (size_t)j * yj], X + (size_t)l * ldx, C + (size_t)j * cj);
+            for (l = 0; l < k; ++l)
+                elastori__batch_add(&bt, rows, alpha * Y[(size_t)l * yl + (size_t)j * yj], X + (size_t)l * ldx, C + (size_t)j * cj);
             elastori__batch_flush(&bt, rows, C + (size_t)j * cj);
         }
     for (j = 0; j < (ci == 1 ? full_cols : cols); ++j)
@@ -2875,8 +2980,8 @@ static void elastori__gemm_tiled(int rows, int cols, int k, elastori__r alpha, c
 
 /* C += alpha X Y (C: rows x cols, leading dimension ldc; X: rows x k, leading dimension ldx;
    Y(l, j) = Y[l yl + j yj], one of yl and yj 1). */
-static void elastori__gemm_add(int rows, int cols, int k, elastori__r alpha, const elastori__r *X, size_t ldx, const elastori__r *Y, size_t yl,
-                               size_t yj, elastori__r *C, size_t ldc) {
+static void elastori__gemm_add(int rows, int cols, int k, elastori__r alpha, const elastori__r *X, size_t ldx, const elastori__r *Y,
+                               size_t yl, size_t yj, elastori__r *C, size_t ldc) {
     if (rows <= 0 || cols <= 0 || k <= 0) return;
 #ifdef ELASTORI_USE_BLAS
 #ifdef ELASTORI_FLOAT
@@ -2905,8 +3010,8 @@ static void elastori__gemm_add(int rows, int cols, int k, elastori__r alpha, con
 
 /* W += A^T V (W: cols x k, A: rows x cols, V: rows x k). The tiled builds first pack V by rows
    into P (rows x k), so that a tile's eight entries of one row are contiguous. */
-static void elastori__gemm_tn_add(int rows, int cols, int k, const elastori__r *A, size_t lda, const elastori__r *V, size_t ldv, elastori__r *W,
-                                  size_t ldw, elastori__r *P) {
+static void elastori__gemm_tn_add(int rows, int cols, int k, const elastori__r *A, size_t lda, const elastori__r *V, size_t ldv,
+                                  elastori__r *W, size_t ldw, elastori__r *P) {
     if (rows <= 0 || cols <= 0 || k <= 0) return;
 #ifdef ELASTORI_USE_BLAS
     (void)P;
@@ -2960,7 +3065,11 @@ static int elastori__qr_factor_from(elastori_model *m, int k_start, int mr, elas
                 elastori__r *cp = A + (size_t)p * ld, t;
                 int ti;
                 for (i = 0; i < n; ++i) { t = cp[i]; cp[i] = ck[i]; ck[i] = t; }
-                for (i = 0; i < jb; ++i) { t = F[(size_t)i * ldf + (size_t)p]; F[(size_t)i * ldf + (size_t)p] = F[(size_t)i * ldf + (size_t)kk]; F[(size_t)i * ldf + (size_t)kk] = t; }
+                for (i = 0; i < jb; ++i) {
+                    t = F[(size_t)i * ldf + (size_t)p];
+                    F[(size_t)i * ldf + (size_t)p] = F[(size_t)i * ldf + (size_t)kk];
+                    F[(size_t)i * ldf + (size_t)kk] = t;
+                }
                 ti = m->qr_perm[p]; m->qr_perm[p] = m->qr_perm[kk]; m->qr_perm[kk] = ti;
                 t = vn1[p]; vn1[p] = vn1[kk]; vn1[kk] = t;
                 t = vn2[p]; vn2[p] = vn2[kk]; vn2[kk] = t;
@@ -2974,7 +3083,8 @@ static int elastori__qr_factor_from(elastori_model *m, int k_start, int mr, elas
             ck[kk] = 1;
             /* F(:, jb) = tau A^T v - tau F(:, 0:jb) (V^T v), for the columns right of the pivot */
             for (c = k0; c <= kk; ++c) F[(size_t)jb * ldf + (size_t)c] = 0;
-            elastori__gemv_t(n - kk, mr - kk - 1, tau, A + (size_t)(kk + 1) * ld + kk, ld, ck + kk, F + (size_t)jb * ldf + (size_t)(kk + 1));
+            elastori__gemv_t(n - kk, mr - kk - 1, tau, A + (size_t)(kk + 1) * ld + kk, ld, ck + kk,
+                             F + (size_t)jb * ldf + (size_t)(kk + 1));
             if (jb > 0) {
                 elastori__gemv_t(n - kk, jb, -tau, A + (size_t)k0 * ld + kk, ld, ck + kk, aux);
                 elastori__gemv_n(mr - kk - 1, jb, 1, F + kk + 1, ldf, aux, 1, F + (size_t)jb * ldf + (size_t)(kk + 1), 1);
@@ -3611,7 +3721,8 @@ static void elastori__mark_supernodes(const elastori_model *m, int *start) {
     for (k = 0; k < m->sp_N; ++k) {
         int join = 0;
         if (k > 0 && m->sp_parent[k - 1] == k) {
-            double w = (double)(k - j0 + 1), stored = w * (w + 1) / 2 + w * (double)m->sp_Lnz[k], zeros = stored - (actual + m->sp_Lnz[k] + 1);
+            double w = (double)(k - j0 + 1), stored = w * (w + 1) / 2 + w * (double)m->sp_Lnz[k],
+                   zeros = stored - (actual + m->sp_Lnz[k] + 1);
             join = zeros <= (w <= 4 ? 0.8 : w <= 16 ? 0.1 : 0.05) * stored;
         }
         if (!join) { j0 = k; actual = 0; }
@@ -3689,7 +3800,8 @@ static elastori_result elastori__sparse_analyse(elastori_model *m, elastori__are
     nd.pos = pos; nd.adj_start = adj_start; nd.adj = adj; nd.nout = 0;
     elastori__nested_dissection(&nd, idx, V);
     ELASTORI_ASSERT(nd.nout == V);
-    if (m->vc_wanted && elastori__vchol_analyse(m, a, nd.out) != ELASTORI_OK) return a->overflow ? ELASTORI_ERROR_BUFFER_TOO_SMALL : ELASTORI_ERROR_INVALID_MESH;
+    if (m->vc_wanted && elastori__vchol_analyse(m, a, nd.out) != ELASTORI_OK)
+        return a->overflow ? ELASTORI_ERROR_BUFFER_TOO_SMALL : ELASTORI_ERROR_INVALID_MESH;
     m->sp_perm = (int *)elastori__take(a, (size_t)N, sizeof(int));
     m->sp_pinv = (int *)elastori__take(a, (size_t)N, sizeof(int));
     if (a->overflow) return ELASTORI_ERROR_BUFFER_TOO_SMALL;
@@ -3900,10 +4012,12 @@ static void elastori__supernode_update(elastori_model *m, int d, int p0, int p1,
             elastori__r *F = g + (size_t)len * (size_t)nc;
             for (k = 0, used = 0; k < wd; ++k) {
                 int any = 0;
-                for (j = 0; j < nc; ++j) any |= (F[(size_t)k * (size_t)nc + (size_t)j] = Dd[k] * bd[(size_t)k * (size_t)ldd + (size_t)(c0 + j)]) != 0;
+                for (j = 0; j < nc; ++j)
+                    any |= (F[(size_t)k * (size_t)nc + (size_t)j] = Dd[k] * bd[(size_t)k * (size_t)ldd + (size_t)(c0 + j)]) != 0;
                 used += any;
             }
-            if (nc < 4 || 4 * used < 3 * wd) break; /* too few for a tile, or sparse factors (a flat sheet's): the column-wise updates skip the zeros */
+            if (nc < 4 || 4 * used < 3 * wd)
+                break; /* too few for a tile, or sparse factors (a flat sheet's): the column-wise updates skip the zeros */
             memset(g, 0, (size_t)len * (size_t)nc * sizeof(elastori__r));
             elastori__gemm_tiled(len, nc, wd, 1, bd + c0, (size_t)ldd, F, (size_t)nc, 1, g, 1, (size_t)len);
             for (j = 0; j < nc; ++j) {
@@ -4442,7 +4556,10 @@ static void elastori__row_norms2(const elastori_model *m, elastori__r *d) {
         const int *hv = m->hinge[m->rigid[i]].v;
         const elastori__r *g = m->gvec + 12 * i;
         for (q = 0; q < 4; ++q)
-            for (k = 0; k < 3; ++k) { d[3 * hv[q] + k] += g[3 * q + k] * g[3 * q + k]; d[elastori__rigid_row0(m) + i] += g[3 * q + k] * g[3 * q + k]; }
+            for (k = 0; k < 3; ++k) {
+                d[3 * hv[q] + k] += g[3 * q + k] * g[3 * q + k];
+                d[elastori__rigid_row0(m) + i] += g[3 * q + k] * g[3 * q + k];
+            }
     }
 }
 
@@ -4602,7 +4719,8 @@ static elastori__r elastori__kkt_eps(const elastori_model *m) { return m->sp_eps
    about eps sigma_max^2 / delta, hence delta = max(rank_tolerance, 2 sqrt(eps)) sigma_max,
    sigma_max of D C from 30 power iterations (from below, to a few digits). Overwrites the kept
    factor; -2 if the factorization or the estimate failed. */
-static int elastori__sparse_rank(elastori_model *m, const elastori__r *z, elastori__r rank_tol, elastori__r *v, elastori__r *y, elastori__r *rn2) {
+static int elastori__sparse_rank(elastori_model *m, const elastori__r *z, elastori__r rank_tol, elastori__r *v, elastori__r *y,
+                                 elastori__r *rn2) {
     int k, it, negative = 0, inactive = 0, rows = elastori__full_rows(m);
     elastori__r smax = 0, delta, floor_tol = 2 * ELASTORI_SQRT(ELASTORI__EPS);
     elastori__jacobian_blocks(m, z);
@@ -4735,7 +4853,8 @@ static void elastori__project(elastori_model *m, const elastori__r *d0, elastori
    nothing (after a change of rounding order in the solves). It is what lets float label a
    contradiction: there the step itself carries ~1e-2 of rounding (eps = 1e-5 makes K_eps's
    condition 1e5), while u is the large, accurate part of the solve. */
-static elastori__r elastori__certificate_bound(elastori_model *m, const elastori__r *rows, const elastori__r *full, elastori__r zn, elastori__r rn) {
+static elastori__r elastori__certificate_bound(elastori_model *m, const elastori__r *rows, const elastori__r *full, elastori__r zn,
+                                               elastori__r rn) {
     int mr = elastori__full_rows(m), i;
     elastori__r *u = m->sp_rhs, un, ur = 0, cu, lb;
     for (i = 0; i < mr; ++i) {
@@ -4911,7 +5030,8 @@ static elastori__r elastori__stiffened_hessian(elastori_model *m, elastori__r *A
         for (p = m->nb_start[u]; p < m->nb_start[u + 1]; ++p)
             for (k = 0; k < 3; ++k)
                 for (l = 0; l < 3; ++l) A[(size_t)(3 * u + k) * ld + (size_t)(3 * m->nb[p] + l)] = -elastori__block_entry(m, p, k, l);
-    for (i = 0; i < 3 * m->nv; ++i) if (ELASTORI_FABS(A[(size_t)i * ld + (size_t)i]) > kappa) kappa = ELASTORI_FABS(A[(size_t)i * ld + (size_t)i]);
+    for (i = 0; i < 3 * m->nv; ++i)
+        if (ELASTORI_FABS(A[(size_t)i * ld + (size_t)i]) > kappa) kappa = ELASTORI_FABS(A[(size_t)i * ld + (size_t)i]);
     kappa *= ELASTORI__STIFF_CONSTRAINTS;
     for (e = 0; e < m->ne; ++e) {
         elastori__r lv[3];
@@ -4936,8 +5056,16 @@ static elastori__r elastori__stiffened_hessian(elastori_model *m, elastori__r *A
 
 static void elastori__swap_symmetric(elastori__r *A, size_t ld, int n, int a, int b) {
     int j;
-    for (j = 0; j < n; ++j) { elastori__r t = A[(size_t)a * ld + (size_t)j]; A[(size_t)a * ld + (size_t)j] = A[(size_t)b * ld + (size_t)j]; A[(size_t)b * ld + (size_t)j] = t; }
-    for (j = 0; j < n; ++j) { elastori__r t = A[(size_t)j * ld + (size_t)a]; A[(size_t)j * ld + (size_t)a] = A[(size_t)j * ld + (size_t)b]; A[(size_t)j * ld + (size_t)b] = t; }
+    for (j = 0; j < n; ++j) {
+        elastori__r t = A[(size_t)a * ld + (size_t)j];
+        A[(size_t)a * ld + (size_t)j] = A[(size_t)b * ld + (size_t)j];
+        A[(size_t)b * ld + (size_t)j] = t;
+    }
+    for (j = 0; j < n; ++j) {
+        elastori__r t = A[(size_t)j * ld + (size_t)a];
+        A[(size_t)j * ld + (size_t)a] = A[(size_t)j * ld + (size_t)b];
+        A[(size_t)j * ld + (size_t)b] = t;
+    }
 }
 
 /* The negative pivots of a Bunch-Kaufman LDL^T of the symmetric n x n matrix A (overwritten);
@@ -4949,10 +5077,16 @@ static int elastori__negative_pivots(elastori__r *A, int n, elastori__r zero_tol
     while (k < n) {
         elastori__r akk = ELASTORI_FABS(A[(size_t)k * ld + (size_t)k]), colmax = 0, rowmax = 0;
         int imax = k, step = 1, kp = k;
-        for (i = k + 1; i < n; ++i) if (ELASTORI_FABS(A[(size_t)i * ld + (size_t)k]) > colmax) { colmax = ELASTORI_FABS(A[(size_t)i * ld + (size_t)k]); imax = i; }
+        for (i = k + 1; i < n; ++i)
+            if (ELASTORI_FABS(A[(size_t)i * ld + (size_t)k]) > colmax) {
+                colmax = ELASTORI_FABS(A[(size_t)i * ld + (size_t)k]);
+                imax = i;
+            }
         if (!(akk > 0 || colmax > 0)) { ++k; continue; } /* a zero column: a zero pivot */
         if (akk < alpha * colmax) {
-            for (j = k; j < n; ++j) if (j != imax && ELASTORI_FABS(A[(size_t)imax * ld + (size_t)j]) > rowmax) rowmax = ELASTORI_FABS(A[(size_t)imax * ld + (size_t)j]);
+            for (j = k; j < n; ++j)
+                if (j != imax && ELASTORI_FABS(A[(size_t)imax * ld + (size_t)j]) > rowmax)
+                    rowmax = ELASTORI_FABS(A[(size_t)imax * ld + (size_t)j]);
             if (akk * rowmax >= alpha * colmax * colmax) kp = k;
             else if (ELASTORI_FABS(A[(size_t)imax * ld + (size_t)imax]) >= alpha * rowmax) kp = imax;
             else { kp = imax; step = 2; }
@@ -4977,7 +5111,8 @@ static int elastori__negative_pivots(elastori__r *A, int n, elastori__r zero_tol
             for (i = k + 2; i < n; ++i) {
                 elastori__r x = A[(size_t)i * ld + (size_t)k], y = A[(size_t)i * ld + (size_t)(k + 1)];
                 elastori__r l1 = (c * x - b * y) / det, l2 = (a * y - b * x) / det; /* [x y] D^-1 */
-                for (j = k + 2; j < n; ++j) A[(size_t)i * ld + (size_t)j] -= l1 * A[(size_t)k * ld + (size_t)j] + l2 * A[(size_t)(k + 1) * ld + (size_t)j];
+                for (j = k + 2; j < n; ++j)
+                    A[(size_t)i * ld + (size_t)j] -= l1 * A[(size_t)k * ld + (size_t)j] + l2 * A[(size_t)(k + 1) * ld + (size_t)j];
             }
         }
         k += step;
@@ -5245,7 +5380,8 @@ static elastori_status elastori__correct(elastori_model *m, const elastori_setti
         if (elastori__out_of_time(m)) return ELASTORI_STATUS_TIME_LIMIT;
         /* contradicting constraints leave a residual far above the tolerance; a tiny one that
            will not go away is the rounding floor of a nearly singular C (a flat sheet) */
-        if (it >= s->max_newton) return elastori__contradiction(m, incons, 1, info, s) ? ELASTORI_STATUS_INFEASIBLE : ELASTORI_STATUS_MAX_NEWTON;
+        if (it >= s->max_newton)
+            return elastori__contradiction(m, incons, 1, info, s) ? ELASTORI_STATUS_INFEASIBLE : ELASTORI_STATUS_MAX_NEWTON;
         rnorm = elastori__vnorm(m->r, rows);
         info->rank = elastori__factor(m, m->z, s->rank_tolerance);
         if (info->rank == -2) return ELASTORI_STATUS_NON_FINITE;
@@ -5318,8 +5454,9 @@ static elastori_result elastori__check_settings(elastori_model *m, const elastor
     ints[2].name = "sub_steps"; ints[2].v = s->sub_steps; ints[2].hi = 100000;
     for (i = 0; i < 6; ++i)
         if (!elastori__finite(reals[i].v) || reals[i].v < 0 || !(reals[i].v < reals[i].hi))
-            return elastori__model_fail(m, ELASTORI_ERROR_INVALID_ARGUMENT, "settings.%s = %g: must be finite, >= 0 and < %g (0: the default)",
-                                        reals[i].name, (double)reals[i].v, (double)reals[i].hi);
+            return elastori__model_fail(m, ELASTORI_ERROR_INVALID_ARGUMENT,
+                                        "settings.%s = %g: must be finite, >= 0 and < %g (0: the default)", reals[i].name,
+                                        (double)reals[i].v, (double)reals[i].hi);
     for (i = 0; i < 3; ++i)
         if (ints[i].v < 0 || ints[i].v > ints[i].hi)
             return elastori__model_fail(m, ELASTORI_ERROR_INVALID_ARGUMENT, "settings.%s = %d: must be in [0, %d] (0: the default)",
@@ -5441,7 +5578,8 @@ ELASTORI_DEF elastori_result elastori_rank(elastori_model *m, const elastori_set
     elastori__apply_scale(m, s.force_density_scale);
     if (m->solver == ELASTORI_SOLVER_CG)
         return elastori__model_fail(m, ELASTORI_ERROR_INVALID_ARGUMENT, "rank: the matrix-free back-end does not reveal the rank");
-    r = m->solver == ELASTORI_SOLVER_DENSE ? elastori__dense_factor_at(m, m->z, s.rank_tolerance) : elastori__sparse_rank(m, m->z, s.rank_tolerance, m->sp_t, m->sp_s, m->sp_full);
+    r = m->solver == ELASTORI_SOLVER_DENSE ? elastori__dense_factor_at(m, m->z, s.rank_tolerance)
+                                           : elastori__sparse_rank(m, m->z, s.rank_tolerance, m->sp_t, m->sp_s, m->sp_full);
     if (r < 0) return elastori__model_fail(m, ELASTORI_ERROR_NON_FINITE, "rank: the factorization of C at the current state failed");
     if (rank) *rank = r;
     if (nullity) *nullity = m->n - r;
@@ -5451,7 +5589,9 @@ ELASTORI_DEF elastori_result elastori_rank(elastori_model *m, const elastori_set
 ELASTORI_DEF elastori_result elastori_stability(elastori_model *m, const elastori_settings *settings, int *negative) {
     elastori_settings s;
     elastori_result res;
-    if (!m || !negative) return m ? elastori__model_fail(m, ELASTORI_ERROR_INVALID_ARGUMENT, "stability: negative is NULL") : ELASTORI_ERROR_INVALID_ARGUMENT;
+    if (!m || !negative)
+        return m ? elastori__model_fail(m, ELASTORI_ERROR_INVALID_ARGUMENT, "stability: negative is NULL")
+                 : ELASTORI_ERROR_INVALID_ARGUMENT;
     res = elastori__check_settings(m, settings);
     if (res != ELASTORI_OK) return res;
     s = elastori__settings(settings);
@@ -5764,8 +5904,8 @@ static int elastori__pivoted_qr(elastori__r *A, int rows, int cols, elastori__r 
 /* x = the least-norm solution of A^T x = b (A: nx x cols, cols >= rank) from its pivoted QR
    (elastori__pivoted_qr): T11^T t = (P^T b) on the rank's rows, t = 0 below, x = Q t. The
    rows of A^T x = b beyond the rank are taken as consistent. */
-static void elastori__qr_transpose_solve(const elastori__r *A, int nx, int rank, const elastori__r *tau, const int *perm, const elastori__r *b,
-                                         elastori__r *x) {
+static void elastori__qr_transpose_solve(const elastori__r *A, int nx, int rank, const elastori__r *tau, const int *perm,
+                                         const elastori__r *b, elastori__r *x) {
     size_t ld = (size_t)nx;
     int i, k;
     for (i = 0; i < rank; ++i) {
@@ -5858,11 +5998,17 @@ static int elastori__flat_start_setup(elastori_model *m, elastori__flat_start *f
         elastori__r d[3], d1, d2;
         elastori__sub(d, m->z + 3 * bv, m->z + 3 * a);
         d1 = elastori__dot(d, fs->e1) / m->l0[e]; d2 = elastori__dot(d, fs->e2) / m->l0[e];
-        if (fs->fidx[a] >= 0) { fs->RT[(size_t)e * ld + 2 * (size_t)fs->fidx[a]] = -d1; fs->RT[(size_t)e * ld + 2 * (size_t)fs->fidx[a] + 1] = -d2; }
-        if (fs->fidx[bv] >= 0) { fs->RT[(size_t)e * ld + 2 * (size_t)fs->fidx[bv]] = d1; fs->RT[(size_t)e * ld + 2 * (size_t)fs->fidx[bv] + 1] = d2; }
+        if (fs->fidx[a] >= 0) {
+            fs->RT[(size_t)e * ld + 2 * (size_t)fs->fidx[a]] = -d1;
+            fs->RT[(size_t)e * ld + 2 * (size_t)fs->fidx[a] + 1] = -d2;
+        }
+        if (fs->fidx[bv] >= 0) {
+            fs->RT[(size_t)e * ld + 2 * (size_t)fs->fidx[bv]] = d1;
+            fs->RT[(size_t)e * ld + 2 * (size_t)fs->fidx[bv] + 1] = d2;
+        }
     }
-    fs->r = elastori__pivoted_qr(fs->RT, 2 * nf, m->ne, (elastori__r)1e3 * ELASTORI__EPS * (elastori__r)(2 * nf + m->ne), fs->tau, fs->perm, fs->K,
-                                 fs->kwork); /* (K, kwork: free until the Newton) */
+    fs->r = elastori__pivoted_qr(fs->RT, 2 * nf, m->ne, (elastori__r)1e3 * ELASTORI__EPS * (elastori__r)(2 * nf + m->ne), fs->tau, fs->perm,
+                                 fs->K, fs->kwork); /* (K, kwork: free until the Newton) */
     fs->nw = m->ne - fs->r;
     for (j = fs->r; j < m->ne; ++j) { /* X = T11^-1 T12, column by column */
         elastori__r *x = fs->RT + (size_t)j * ld;
@@ -6008,11 +6154,13 @@ static void elastori__flat_start_derivatives(const elastori_model *m, elastori__
             for (k = 0; k < fs->nw; ++k) sum += fs->A[(size_t)k * nf + (size_t)i] * fs->A[(size_t)k * nf + (size_t)j];
             fs->H[(size_t)i * nf + (size_t)j] += mu * sum;
         }
-    for (i = 0; i < fs->nf; ++i) if (ELASTORI_FABS(fs->H[(size_t)i * nf + (size_t)i]) > pinw) pinw = ELASTORI_FABS(fs->H[(size_t)i * nf + (size_t)i]);
+    for (i = 0; i < fs->nf; ++i)
+        if (ELASTORI_FABS(fs->H[(size_t)i * nf + (size_t)i]) > pinw) pinw = ELASTORI_FABS(fs->H[(size_t)i * nf + (size_t)i]);
     if (!fs->held) /* the rigid motions change nothing: pinned at the Hessian's scale */
         for (i = 0; i < fs->nf; ++i)
             for (j = i; j < fs->nf; ++j)
-                for (k = 0; k < 3; ++k) fs->H[(size_t)i * nf + (size_t)j] += pinw * fs->pin[(size_t)k * nf + (size_t)i] * fs->pin[(size_t)k * nf + (size_t)j];
+                for (k = 0; k < 3; ++k)
+                    fs->H[(size_t)i * nf + (size_t)j] += pinw * fs->pin[(size_t)k * nf + (size_t)i] * fs->pin[(size_t)k * nf + (size_t)j];
     for (i = 0; i < fs->nf; ++i) fs->hd[i] = fs->H[(size_t)i * nf + (size_t)i];
 }
 
@@ -6144,7 +6292,8 @@ static void elastori__flat_start_state(elastori_model *m, elastori__flat_start *
 /* Rows of X (row j at X + j stride, cols entries) from the model's frame to the start's: each
    vertex's equilibrium rows to (e1, e2, n / sc), lengths over sc^2, anchors to (e1 / sc^2,
    e2 / sc^2, n / sc), rigid rows over sc. */
-static void elastori__flat_start_scale_rows(const elastori_model *m, const elastori__flat_start *fs, elastori__r sc, elastori__r *X, size_t stride, int cols) {
+static void elastori__flat_start_scale_rows(const elastori_model *m, const elastori__flat_start *fs, elastori__r sc, elastori__r *X,
+                                            size_t stride, int cols) {
     int u, i, k, row, e;
     for (u = 0; u < m->nv + m->nanchors; ++u) {
         int r0 = u < m->nv ? fs->row_of[u] : 3 * (m->nv - m->nsupports) + m->ne + 3 * (u - m->nv);
@@ -6210,8 +6359,8 @@ static elastori__r elastori__flat_start_residual(elastori_model *m, elastori__fl
    Then Ruiz's equilibration, so that the rank decision compares directions, not the units of
    stiff slivers. (sc = 1 with the coordinate axes as the frame: only the equilibration.)
    Converged as elastori__converged says. */
-static elastori_status elastori__equilibrated_newton(elastori_model *m, elastori__flat_start *fs, elastori__r sc, const elastori_settings *st,
-                                                    elastori_info *info) {
+static elastori_status elastori__equilibrated_newton(elastori_model *m, elastori__flat_start *fs, elastori__r sc,
+                                                     const elastori_settings *st, elastori_info *info) {
     int rows = elastori__rows(m), n = m->n, it, u, i, j, k, rank, r = 0, slow = 0;
     elastori__r rn;
     for (u = 0; u < m->nv; ++u) { fs->row_of[u] = m->support[u] ? -1 : r; if (!m->support[u]) r += 3; }
@@ -6256,7 +6405,8 @@ static elastori_status elastori__equilibrated_newton(elastori_model *m, elastori
             trial = elastori__flat_start_residual(m, fs, m->z_trial, sc);
             if (trial < rn) break;
         }
-        ELASTORI__TRACE(("    equilibrated newton %d: |r| %.3e -> %.3e, t %.3g, rank %d\n", it, (double)rn, (double)trial, (double)t, rank));
+        ELASTORI__TRACE(
+            ("    equilibrated newton %d: |r| %.3e -> %.3e, t %.3g, rank %d\n", it, (double)rn, (double)trial, (double)t, rank));
         if (!(trial < rn)) return ELASTORI_STATUS_STALLED;
         slow = trial > (elastori__r)0.5 * rn ? slow + 1 : 0;
         memcpy(m->z, m->z_trial, (size_t)n * sizeof(elastori__r));
@@ -6291,7 +6441,8 @@ static elastori_status elastori__second_order_start(elastori_model *m, const ela
         st = sc > 0 ? elastori__equilibrated_newton(m, &fs, sc, s, info) : ELASTORI_STATUS_STALLED;
         m->sp_valid = 0;
     }
-    ELASTORI__TRACE(("second-order start: %s, %s (equilibrium %.3e, lengths %.3e)\n", ok ? "shape found" : "no shape", elastori_status_string(st), (double)info->equilibrium_residual, (double)info->length_residual));
+    ELASTORI__TRACE(("second-order start: %s, %s (equilibrium %.3e, lengths %.3e)\n", ok ? "shape found" : "no shape",
+                     elastori_status_string(st), (double)info->equilibrium_residual, (double)info->length_residual));
     if (st != ELASTORI_STATUS_CONVERGED) {
         memcpy(m->z, elastori__flat_start_keep(m, 0), (size_t)m->n * sizeof(elastori__r));
         elastori__accept_angles(m);
@@ -6366,7 +6517,8 @@ static elastori__r elastori__sparse_start_merit(const elastori_model *m, elastor
 }
 
 /* A length row's gradient at X: g over (u1, u2, y) of its two vertices vx. */
-static void elastori__sparse_start_row(const elastori_model *m, const elastori__sparse_start *ss, const elastori__r *X, int e, elastori__r *g, int *vx, int *cp) {
+static void elastori__sparse_start_row(const elastori_model *m, const elastori__sparse_start *ss, const elastori__r *X, int e,
+                                       elastori__r *g, int *vx, int *cp) {
     int a = m->edge_v[2 * e], bv = m->edge_v[2 * e + 1], k;
     elastori__r d[3];
     elastori__sub(d, m->z + 3 * bv, m->z + 3 * a);
@@ -6432,7 +6584,8 @@ static elastori__r elastori__sparse_start_maxdiag(const elastori_model *m) {
     int i, k;
     for (i = 0; i < m->nv; ++i)
         if (!m->support[i])
-            for (k = 0; k < 3; ++k) if (ELASTORI_FABS(m->vc.S[9 * m->nb_start[i] + 4 * k]) > maxd) maxd = ELASTORI_FABS(m->vc.S[9 * m->nb_start[i] + 4 * k]);
+            for (k = 0; k < 3; ++k)
+                if (ELASTORI_FABS(m->vc.S[9 * m->nb_start[i] + 4 * k]) > maxd) maxd = ELASTORI_FABS(m->vc.S[9 * m->nb_start[i] + 4 * k]);
     return maxd > 0 ? maxd : 1;
 }
 
@@ -6464,7 +6617,8 @@ static void elastori__sparse_start_solve(elastori_model *m, const elastori__r *r
 /* out = [W + delta I, J^T; J, 0] v at ss->X, v = (x, multipliers) (n each): W the Lagrangian's
    Hessian (f's and lambda times q's; the rigid rows are linear), J the constraints' Jacobian.
    Pinned vertices' components are 0 in and out. */
-static void elastori__sparse_start_kkt_apply(const elastori_model *m, const elastori__sparse_start *ss, elastori__r delta, const elastori__r *v, elastori__r *out) {
+static void elastori__sparse_start_kkt_apply(const elastori_model *m, const elastori__sparse_start *ss, elastori__r delta,
+                                             const elastori__r *v, elastori__r *out) {
     int nx = ss->nx, e, i, j, k, u;
     memset(out, 0, (size_t)(nx + ss->nc) * sizeof(elastori__r));
     for (e = 0; e < m->ne; ++e) {
@@ -6493,7 +6647,8 @@ static void elastori__sparse_start_kkt_apply(const elastori_model *m, const elas
    delta I + mu J^T J factored: S solves the system with -I / mu in the corner, iterative
    refinement removes it, to rounding. Returns the residual relative to the right-hand side's
    (2 if not finite). */
-static elastori__r elastori__sparse_start_kkt_solve(elastori_model *m, elastori__sparse_start *ss, elastori__r delta, elastori__r mu, const elastori__r *gx, const elastori__r *gc, elastori__r *out) {
+static elastori__r elastori__sparse_start_kkt_solve(elastori_model *m, elastori__sparse_start *ss, elastori__r delta, elastori__r mu,
+                                                    const elastori__r *gx, const elastori__r *gc, elastori__r *out) {
     int nx = ss->nx, n = nx + ss->nc, i, k;
     elastori__r r0 = 0, rn = 0, prev = 0;
     for (i = 0; i < n; ++i) {
@@ -6588,7 +6743,8 @@ static int elastori__sparse_start_kkt(elastori_model *m, elastori__sparse_start 
         short_steps = step < (elastori__r)0.25 ? short_steps + 1 : 0;
         if (short_steps == 3) return 0;
         memcpy(ss->X, ss->T, (size_t)n * sizeof(elastori__r));
-        ELASTORI__TRACE(("    kkt %d: phi %.9e, |c| %.3e, rho %.3g, step %.3g, shift %.3g, refinement %.1e\n", it, (double)phi0, (double)viol, (double)rho, (double)step, (double)last, (double)refine));
+        ELASTORI__TRACE(("    kkt %d: phi %.9e, |c| %.3e, rho %.3g, step %.3g, shift %.3g, refinement %.1e\n", it, (double)phi0,
+                         (double)viol, (double)rho, (double)step, (double)last, (double)refine));
     }
     return 0;
 }
@@ -6689,7 +6845,8 @@ static elastori_status elastori__sparse_second_order_start(elastori_model *m, co
     if (ok) {
         for (u = 0; u < m->nv; ++u)
             if (!m->support[u])
-                for (k = 0; k < 3; ++k) m->z[3 * u + k] += ss.X[3 * u] * ss.e1[k] + ss.X[3 * u + 1] * ss.e2[k] + ss.X[3 * u + 2] * ss.nrm[k];
+                for (k = 0; k < 3; ++k)
+                    m->z[3 * u + k] += ss.X[3 * u] * ss.e1[k] + ss.X[3 * u + 1] * ss.e2[k] + ss.X[3 * u + 2] * ss.nrm[k];
         for (e = 0; e < m->ne; ++e) m->z[3 * m->nv + e] = m->scale * ss.lam[e] / m->l0[e];
         for (i = 0; i < m->nrigid; ++i) m->z[3 * m->nv + m->ne + i] = -m->scale * ss.nu[i];
         elastori__accept_angles(m);
@@ -6717,7 +6874,8 @@ static int elastori__wrong_signs(const elastori_model *m) {
     for (i = 0; i < m->nactive; ++i) {
         int h = m->active[i];
         elastori__r rest = m->edge_rest[m->hinge[h].edge];
-        if (m->edge_kind[m->hinge[h].edge] == ELASTORI_EDGE_CREASE && ELASTORI_FABS(rest) > (elastori__r)1e-9 && m->rho[h] * rest < 0) count++;
+        if (m->edge_kind[m->hinge[h].edge] == ELASTORI_EDGE_CREASE && ELASTORI_FABS(rest) > (elastori__r)1e-9 && m->rho[h] * rest < 0)
+            count++;
     }
     return count;
 }
@@ -6736,7 +6894,8 @@ static elastori_status elastori__descend_stages(elastori_model *m, const elastor
         elastori__release_supports(m, 0);
         m->soft = 0;
         m->sp_valid = 0;
-        ELASTORI__TRACE(("stage kappa %.0e: %s, energy %.6e\n", (double)kappa, elastori_status_string(st), (double)elastori_bending_energy(m)));
+        ELASTORI__TRACE(
+            ("stage kappa %.0e: %s, energy %.6e\n", (double)kappa, elastori_status_string(st), (double)elastori_bending_energy(m)));
         if (st != ELASTORI_STATUS_CONVERGED) break;
         if (kappa >= ELASTORI__KAPPA_EXACT) {
             st = elastori__try_exact_fold(m, s, info);
@@ -6929,7 +7088,9 @@ ELASTORI_DEF elastori_result elastori_actuate(elastori_model *m, const elastori_
     elastori_info local;
     int e, i, factors0, have_prev = 0;
     elastori_result res;
-    if (!m || !target_deg) return m ? elastori__model_fail(m, ELASTORI_ERROR_INVALID_ARGUMENT, "actuate: target_deg is NULL") : ELASTORI_ERROR_INVALID_ARGUMENT;
+    if (!m || !target_deg)
+        return m ? elastori__model_fail(m, ELASTORI_ERROR_INVALID_ARGUMENT, "actuate: target_deg is NULL")
+                 : ELASTORI_ERROR_INVALID_ARGUMENT;
     if (!info) info = &local;
     memset(info, 0, sizeof *info);
     info->negative_curvature = -1;
@@ -6977,7 +7138,8 @@ ELASTORI_DEF elastori_result elastori_actuate(elastori_model *m, const elastori_
         if (info->status == ELASTORI_STATUS_CONVERGED) {
             elastori__r moved = 0;
             for (e = 0; e < m->ne; ++e)
-                if ((!has_target || has_target[e]) && ELASTORI_FABS(target_deg[e]) * ELASTORI_FABS(next - p) / 100 / (elastori__r)ELASTORI__DEG > moved)
+                if ((!has_target || has_target[e]) &&
+                    ELASTORI_FABS(target_deg[e]) * ELASTORI_FABS(next - p) / 100 / (elastori__r)ELASTORI__DEG > moved)
                     moved = ELASTORI_FABS(target_deg[e]) * ELASTORI_FABS(next - p) / 100 / (elastori__r)ELASTORI__DEG;
             if (elastori__largest_turn(m, m->z_keep) > 2 * moved + ELASTORI__JUMP_SLACK) {
                 info->status = ELASTORI_STATUS_STALLED; /* undone below: a smaller step, or none */
@@ -7016,8 +7178,8 @@ ELASTORI_DEF elastori_result elastori_actuate(elastori_model *m, const elastori_
 /* The product of R_z(sector) R_x(fold) around vertex v, walking the triangles in their
    orientation; returns |product - I|, or -1 when v is on the boundary or has a crease with no
    angle. The walk uses the hinges' wings: the triangle (v, a, next) follows spoke a. */
-static elastori__r elastori__vertex_closure(const elastori_model *m, int v, const elastori_real *target_deg, const unsigned char *has_target,
-                                            elastori__r fraction) {
+static elastori__r elastori__vertex_closure(const elastori_model *m, int v, const elastori_real *target_deg,
+                                            const unsigned char *has_target, elastori__r fraction) {
     elastori__r M[9] = {1, 0, 0, 0, 1, 0, 0, 0, 1}, err = 0;
     int deg = m->vedge_start[v + 1] - m->vedge_start[v], e0, first, a, steps, i, j, k;
     if (deg < 3) return -1;
@@ -7129,7 +7291,8 @@ ELASTORI_DEF elastori_result elastori_set_positions(elastori_model *m, const ela
     if (!m) return ELASTORI_ERROR_INVALID_ARGUMENT;
     if (!xyz) return elastori__model_fail(m, ELASTORI_ERROR_INVALID_ARGUMENT, "set_positions: xyz is NULL");
     for (i = 0; i < 3 * m->nv; ++i)
-        if (!elastori__finite(xyz[i])) return elastori__model_fail(m, ELASTORI_ERROR_NON_FINITE, "set_positions: vertex %d is not finite", i / 3);
+        if (!elastori__finite(xyz[i]))
+            return elastori__model_fail(m, ELASTORI_ERROR_NON_FINITE, "set_positions: vertex %d is not finite", i / 3);
     for (i = 0; i < 3 * m->nv; ++i) m->z[i] = (xyz[i] - m->origin[i % 3]) / m->lbar;
     elastori__accept_angles(m);
     return ELASTORI_OK;
@@ -7139,7 +7302,9 @@ ELASTORI_DEF elastori_result elastori_set_positions(elastori_model *m, const ela
 /* Internal-unit access                                                                      */
 /* ---------------------------------------------------------------------------------------- */
 
-ELASTORI_DEF void elastori_get_z(const elastori_model *m, elastori_real *z) { if (m && z) memcpy(z, m->z, (size_t)m->n * sizeof(elastori__r)); }
+ELASTORI_DEF void elastori_get_z(const elastori_model *m, elastori_real *z) {
+    if (m && z) memcpy(z, m->z, (size_t)m->n * sizeof(elastori__r));
+}
 
 ELASTORI_DEF elastori_result elastori_set_z(elastori_model *m, const elastori_real *z) {
     if (!m || !z) return ELASTORI_ERROR_INVALID_ARGUMENT;
@@ -7194,7 +7359,8 @@ ELASTORI_DEF int elastori_jacobian_triplets(elastori_model *m, const elastori_re
                 for (l = 0; l < 3; ++l) elastori__emit(&t, row + k, 3 * m->nb[p] + l, elastori__block_entry(m, p, k, l));
         for (p = m->vedge_start[u]; p < m->vedge_start[u + 1]; ++p) {
             e = m->vedge[p];
-            for (k = 0; k < 3; ++k) elastori__emit(&t, row + k, 3 * m->nv + e, m->edge_v[2 * e] == u ? m->wvec[3 * e + k] : -m->wvec[3 * e + k]);
+            for (k = 0; k < 3; ++k)
+                elastori__emit(&t, row + k, 3 * m->nv + e, m->edge_v[2 * e] == u ? m->wvec[3 * e + k] : -m->wvec[3 * e + k]);
         }
         for (i = 0; i < m->nrigid; ++i) {
             const int *hv = m->hinge[m->rigid[i]].v;
@@ -7237,7 +7403,8 @@ ELASTORI_DEF elastori_result elastori_project(elastori_model *m, const elastori_
     s = elastori__settings(settings);
     elastori__apply_scale(m, s.force_density_scale);
     m->cg_iterations_cap = s.max_iterations;
-    if (elastori__factor(m, m->z, s.rank_tolerance) == -2) return elastori__model_fail(m, ELASTORI_ERROR_NON_FINITE, "project: the factorization failed");
+    if (elastori__factor(m, m->z, s.rank_tolerance) == -2)
+        return elastori__model_fail(m, ELASTORI_ERROR_NON_FINITE, "project: the factorization failed");
     elastori__project(m, d0, d, s.linear_tolerance, NULL);
     return ELASTORI_OK;
 }
@@ -7252,7 +7419,8 @@ ELASTORI_DEF elastori_result elastori_solve_min_norm(elastori_model *m, const el
     m->cg_iterations_cap = s.max_iterations;
     rows = elastori__rows(m);
     for (i = 0; i < rows; ++i) m->r_trial[i] = -b[i];
-    if (elastori__factor(m, m->z, s.rank_tolerance) == -2) return elastori__model_fail(m, ELASTORI_ERROR_NON_FINITE, "solve_min_norm: the factorization failed");
+    if (elastori__factor(m, m->z, s.rank_tolerance) == -2)
+        return elastori__model_fail(m, ELASTORI_ERROR_NON_FINITE, "solve_min_norm: the factorization failed");
     elastori__min_norm(m, m->r_trial, x, s.linear_tolerance, s.linear_tolerance, NULL);
     return ELASTORI_OK;
 }
@@ -7451,7 +7619,11 @@ static int elastori__vec_push(elastori__json *j, elastori__vec *v, const void *x
         void *p;
         if (cap > ((size_t)-1) / v->elem / 2 || cap > (size_t)1 << 31) { j->failed = ELASTORI_ERROR_INVALID_MESH; return 0; }
         p = j->al->alloc(cap * v->elem, j->al->user);
-        if (!p) { j->failed = ELASTORI_ERROR_OUT_OF_MEMORY; elastori__fail(j->err, ELASTORI_ERROR_OUT_OF_MEMORY, "fold: out of memory reading %s", j->path); return 0; }
+        if (!p) {
+            j->failed = ELASTORI_ERROR_OUT_OF_MEMORY;
+            elastori__fail(j->err, ELASTORI_ERROR_OUT_OF_MEMORY, "fold: out of memory reading %s", j->path);
+            return 0;
+        }
         if (v->p) { memcpy(p, v->p, v->n * v->elem); j->al->free(v->p, v->cap * v->elem, j->al->user); }
         v->p = p; v->cap = cap;
     }
@@ -7509,7 +7681,8 @@ static int elastori__jstring(elastori__json *j, char *buf, size_t cap) {
                 if (j->pos + 4 > j->len) break;
                 for (h = 0; h < 4; ++h) {
                     char x = j->s[j->pos + (size_t)h];
-                    if (!((x >= '0' && x <= '9') || (x >= 'a' && x <= 'f') || (x >= 'A' && x <= 'F'))) return elastori__jfail(j, "invalid \\u escape (need four hex digits)");
+                    if (!((x >= '0' && x <= '9') || (x >= 'a' && x <= 'f') || (x >= 'A' && x <= 'F')))
+                        return elastori__jfail(j, "invalid \\u escape (need four hex digits)");
                 }
                 j->pos += 4; c = '?';
             } else if (!strchr("\"\\/bfnrt", c)) return elastori__jfail(j, "invalid escape in a string");
@@ -7583,7 +7756,8 @@ static int elastori__jskip(elastori__json *j) {
         char tmp[2];
         if (!elastori__jstring(j, tmp, sizeof tmp)) return 0;
     } else if (c == 't' || c == 'f' || c == 'n') {
-        if (!elastori__jliteral(j, "true") && !elastori__jliteral(j, "false") && !elastori__jliteral(j, "null")) return elastori__jfail(j, "unknown literal");
+        if (!elastori__jliteral(j, "true") && !elastori__jliteral(j, "false") && !elastori__jliteral(j, "null"))
+            return elastori__jfail(j, "unknown literal");
     } else {
         double d;
         if (!elastori__jnumber(j, &d)) return 0;
@@ -7735,13 +7909,18 @@ static int elastori__read_frame(elastori__json *j, elastori__frame *f, int want,
         else if (!strcmp(key, "edges_foldAngle") || !strcmp(key, "edges_foldAngles")) {
             elastori__vec_free(j->al, &f->angle); elastori__vec_free(j->al, &f->angle_set);
             if (!elastori__read_numbers(j, key, &f->angle, &f->angle_set)) return 0;
-        } else if (!strcmp(key, "vertices_elastori:support")) { if (!elastori__read_bools(j, key, &f->support)) return 0; }
-        else if (!strcmp(key, "vertices_elastori:anchor")) { if (!elastori__read_rows(j, key, &f->anchor, NULL, 3, 3, &f->anchor_set, 0)) return 0; }
-        else if (!strcmp(key, "edges_elastori:stiffness")) { if (!elastori__read_numbers(j, key, &f->stiff, &f->stiff_set)) return 0; }
-        else if (!strcmp(key, "edges_elastori:restAngle")) { if (!elastori__read_numbers(j, key, &f->rest, &f->rest_set)) return 0; }
-        else if (!strcmp(key, "edges_elastori:kind")) { if (!elastori__read_strings1(j, key, &f->kinds)) return 0; }
-        else if (!strcmp(key, "frame_unit")) { if (!elastori__jstring(j, f->unit, sizeof f->unit)) return 0; }
-        else if (!strcmp(key, "frame_inherit")) {
+        } else if (!strcmp(key, "vertices_elastori:support")) { if (!elastori__read_bools(j, key, &f->support)) return 0;
+        } else if (!strcmp(key, "vertices_elastori:anchor")) {
+            if (!elastori__read_rows(j, key, &f->anchor, NULL, 3, 3, &f->anchor_set, 0)) return 0;
+        } else if (!strcmp(key, "edges_elastori:stiffness")) {
+            if (!elastori__read_numbers(j, key, &f->stiff, &f->stiff_set)) return 0;
+        } else if (!strcmp(key, "edges_elastori:restAngle")) {
+            if (!elastori__read_numbers(j, key, &f->rest, &f->rest_set)) return 0;
+        } else if (!strcmp(key, "edges_elastori:kind")) {
+            if (!elastori__read_strings1(j, key, &f->kinds)) return 0;
+        } else if (!strcmp(key, "frame_unit")) {
+            if (!elastori__jstring(j, f->unit, sizeof f->unit)) return 0;
+        } else if (!strcmp(key, "frame_inherit")) {
             f->has_inherit = 1;
             if (elastori__jliteral(j, "true")) f->inherit = 1;
             else if (!elastori__jliteral(j, "false")) return elastori__jfail(j, "expected true or false");
@@ -7759,7 +7938,8 @@ static int elastori__read_frame(elastori__json *j, elastori__frame *f, int want,
             }
             if (j->failed) return 0;
             *nframes = k;
-        } else if (!elastori__jskip(j)) return 0;
+        } else if (!elastori__jskip(j))
+            return 0;
         if (elastori__peek(j) == ',') { j->pos++; continue; }
         if (!elastori__expect(j, '}')) return 0;
         return 1;
@@ -7798,14 +7978,24 @@ static int elastori__rebuild_faces(elastori__json *j, const double *X, int nv, c
     used = (int *)al->alloc((H + 1) * sizeof(int), al->user);
     cyc = (int *)al->alloc((H + 1) * sizeof(int), al->user);
     ang = (double *)al->alloc((H + 1) * sizeof(double), al->user);
-    if (!start || !out || !used || !cyc || !ang) { ok = 0; j->failed = ELASTORI_ERROR_OUT_OF_MEMORY; elastori__fail(j->err, ELASTORI_ERROR_OUT_OF_MEMORY, "fold: out of memory rebuilding faces"); goto done; }
+    if (!start || !out || !used || !cyc || !ang) {
+        ok = 0;
+        j->failed = ELASTORI_ERROR_OUT_OF_MEMORY;
+        elastori__fail(j->err, ELASTORI_ERROR_OUT_OF_MEMORY, "fold: out of memory rebuilding faces");
+        goto done;
+    }
     /* half-edges out of each vertex (half-edge 2e: u->v, 2e+1: v->u), sorted by angle */
     for (i = 0; i <= nv; ++i) start[i] = 0;
     for (i = 0; i < ne; ++i) { start[ev[2 * i] + 1]++; start[ev[2 * i + 1] + 1]++; }
     for (i = 0; i < nv; ++i) start[i + 1] += start[i];
     {
         int *fill = (int *)al->alloc(((size_t)nv + 1) * sizeof(int), al->user);
-        if (!fill) { ok = 0; j->failed = ELASTORI_ERROR_OUT_OF_MEMORY; elastori__fail(j->err, ELASTORI_ERROR_OUT_OF_MEMORY, "fold: out of memory rebuilding faces"); goto done; }
+        if (!fill) {
+            ok = 0;
+            j->failed = ELASTORI_ERROR_OUT_OF_MEMORY;
+            elastori__fail(j->err, ELASTORI_ERROR_OUT_OF_MEMORY, "fold: out of memory rebuilding faces");
+            goto done;
+        }
         for (i = 0; i < nv; ++i) fill[i] = start[i];
         for (i = 0; i < ne; ++i) { out[fill[ev[2 * i]]++] = 2 * i; out[fill[ev[2 * i + 1]]++] = 2 * i + 1; }
         al->free(fill, ((size_t)nv + 1) * sizeof(int), al->user);
@@ -7877,17 +8067,29 @@ ELASTORI_DEF elastori_result elastori_fold_read(const char *text, size_t len, in
     memset(&rebuilt_size, 0, sizeof rebuilt_size); memset(&rebuilt_verts, 0, sizeof rebuilt_verts);
     rebuilt_size.elem = sizeof(int); rebuilt_verts.elem = sizeof(double);
     j.s = text; j.len = len; j.al = &al; j.err = err;
-    if (len >= 3 && (unsigned char)text[0] == 0xEF && (unsigned char)text[1] == 0xBB && (unsigned char)text[2] == 0xBF) j.pos = 3; /* a UTF-8 byte-order mark */
+    if (len >= 3 && (unsigned char)text[0] == 0xEF && (unsigned char)text[1] == 0xBB && (unsigned char)text[2] == 0xBF)
+        j.pos = 3; /* a UTF-8 byte-order mark */
     if (!elastori__read_frame(&j, &top, frame, &chosen, &nframes)) { res = j.failed ? j.failed : ELASTORI_ERROR_INVALID_MESH; goto fail; }
-    if (elastori__peek(&j) != -1) { j.path[0] = 0; elastori__jfail(&j, "text after the top-level object"); res = ELASTORI_ERROR_INVALID_MESH; goto fail; }
-    if (frame > nframes) { res = elastori__fail(err, ELASTORI_ERROR_INVALID_ARGUMENT, "fold: frame %d requested, the file has frames 0..%d", frame, nframes); goto fail; }
+    if (elastori__peek(&j) != -1) {
+        j.path[0] = 0;
+        elastori__jfail(&j, "text after the top-level object");
+        res = ELASTORI_ERROR_INVALID_MESH;
+        goto fail;
+    }
+    if (frame > nframes) {
+        res = elastori__fail(err, ELASTORI_ERROR_INVALID_ARGUMENT, "fold: frame %d requested, the file has frames 0..%d", frame, nframes);
+        goto fail;
+    }
     if (frame >= 1) { chosen_ok = 1; inherit = chosen.has_inherit && chosen.inherit; }
     vc = ELASTORI__PICK(coords); vdim = ELASTORI__PICK(coords_dim); ve = ELASTORI__PICK(edges); vas = ELASTORI__PICK(assign);
     van = ELASTORI__PICK(angle); vans = ELASTORI__PICK(angle_set); vfs = ELASTORI__PICK(fsize); vfv = ELASTORI__PICK(fverts);
     vsu = ELASTORI__PICK(support); vanc = ELASTORI__PICK(anchor); vancs = ELASTORI__PICK(anchor_set); vst = ELASTORI__PICK(stiff);
     vsts = ELASTORI__PICK(stiff_set); vre = ELASTORI__PICK(rest); vres = ELASTORI__PICK(rest_set);
     vkd = ELASTORI__PICK(kinds);
-    if (!vdim->n) { res = elastori__fail(err, ELASTORI_ERROR_INVALID_MESH, "fold: vertices_coords is missing or empty (frame %d)", frame); goto fail; }
+    if (!vdim->n) {
+        res = elastori__fail(err, ELASTORI_ERROR_INVALID_MESH, "fold: vertices_coords is missing or empty (frame %d)", frame);
+        goto fail;
+    }
     nv = (int)vdim->n;
     ne = (int)(ve->n / 2);
     /* coordinates, padded to 3D */
@@ -7910,16 +8112,18 @@ ELASTORI_DEF elastori_result elastori_fold_read(const char *text, size_t len, in
             }
             if (v >= nv) {
                 al.free(X, (size_t)nv * 3 * sizeof(double), al.user);
-                res = elastori__fail(err, ELASTORI_ERROR_INVALID_MESH, "fold: edges_vertices[%d][%d] = %.0f is out of range (%d vertices)", i / 2, i % 2, v, nv);
+                res = elastori__fail(err, ELASTORI_ERROR_INVALID_MESH, "fold: edges_vertices[%d][%d] = %.0f is out of range (%d vertices)",
+                                     i / 2, i % 2, v, nv);
                 goto fail;
             }
         }
-#define ELASTORI__CHECK_LEN(vec, per, name)                                                                                  \
-        if ((vec)->elem && (vec)->n != (size_t)(per)) {                                                                      \
-            al.free(X, (size_t)nv * 3 * sizeof(double), al.user);                                                              \
-            res = elastori__fail(err, ELASTORI_ERROR_INVALID_MESH, "fold: %s has %lu entries, expected %d", name, (unsigned long)(vec)->n, (int)(per)); \
-            goto fail;                                                                                                         \
-        }
+#define ELASTORI__CHECK_LEN(vec, per, name)                                                                                                \
+    if ((vec)->elem && (vec)->n != (size_t)(per)) {                                                                                        \
+        al.free(X, (size_t)nv * 3 * sizeof(double), al.user);                                                                              \
+        res = elastori__fail(err, ELASTORI_ERROR_INVALID_MESH, "fold: %s has %lu entries, expected %d", name, (unsigned long)(vec)->n,     \
+                             (int)(per));                                                                                                  \
+        goto fail;                                                                                                                         \
+    }
         ELASTORI__CHECK_LEN(vas, ne, "edges_assignment");
         ELASTORI__CHECK_LEN(vans, ne, "edges_foldAngle");
         ELASTORI__CHECK_LEN(vsts, ne, "edges_elastori:stiffness");
@@ -7930,12 +8134,18 @@ ELASTORI_DEF elastori_result elastori_fold_read(const char *text, size_t len, in
 #undef ELASTORI__CHECK_LEN
         if (!vfs->n) {
             int *ev = (int *)al.alloc((size_t)(2 * ne + 1) * sizeof(int), al.user);
-            if (!ev) { al.free(X, (size_t)nv * 3 * sizeof(double), al.user); res = elastori__fail(err, ELASTORI_ERROR_OUT_OF_MEMORY, "fold: out of memory"); goto fail; }
+            if (!ev) {
+                al.free(X, (size_t)nv * 3 * sizeof(double), al.user);
+                res = elastori__fail(err, ELASTORI_ERROR_OUT_OF_MEMORY, "fold: out of memory");
+                goto fail;
+            }
             for (i = 0; i < 2 * ne; ++i) ev[i] = (int)((double *)ve->p)[i];
             if (!ne || !elastori__rebuild_faces(&j, X, nv, ev, ne, &rebuilt_size, &rebuilt_verts) || !rebuilt_size.n) {
                 al.free(ev, (size_t)(2 * ne + 1) * sizeof(int), al.user);
                 al.free(X, (size_t)nv * 3 * sizeof(double), al.user);
-                res = j.failed ? j.failed : elastori__fail(err, ELASTORI_ERROR_INVALID_MESH, "fold: faces_vertices is missing and no face could be rebuilt from edges_vertices");
+                res = j.failed ? j.failed
+                               : elastori__fail(err, ELASTORI_ERROR_INVALID_MESH,
+                                                "fold: faces_vertices is missing and no face could be rebuilt from edges_vertices");
                 goto fail;
             }
             al.free(ev, (size_t)(2 * ne + 1) * sizeof(int), al.user);
@@ -7949,17 +8159,28 @@ ELASTORI_DEF elastori_result elastori_fold_read(const char *text, size_t len, in
                 long acc = 0;
                 while (f < nf && acc + ((int *)vfs->p)[f] <= i) acc += ((int *)vfs->p)[f++];
                 al.free(X, (size_t)nv * 3 * sizeof(double), al.user);
-                res = elastori__fail(err, ELASTORI_ERROR_INVALID_MESH, "fold: faces_vertices[%d][%ld] = %.0f is out of range (%d vertices)", f, (long)i - acc, ((double *)vfv->p)[i], nv);
+                res = elastori__fail(err, ELASTORI_ERROR_INVALID_MESH, "fold: faces_vertices[%d][%ld] = %.0f is out of range (%d vertices)",
+                                     f, (long)i - acc, ((double *)vfv->p)[i], nv);
                 goto fail;
             }
         /* one block for every output array */
-        bytes = (size_t)nv * 3 * sizeof(elastori_real) * 2 + (size_t)ne * (2 * sizeof(int) + 3 * sizeof(elastori_real) + 4 + sizeof(elastori_edge_kind)) +
-                (size_t)nf * sizeof(int) + (size_t)ni * sizeof(int) + (size_t)nv * 2 + 64;
+        bytes = (size_t)nv * 3 * sizeof(elastori_real) * 2 +
+                (size_t)ne * (2 * sizeof(int) + 3 * sizeof(elastori_real) + 4 + sizeof(elastori_edge_kind)) + (size_t)nf * sizeof(int) +
+                (size_t)ni * sizeof(int) + (size_t)nv * 2 + 64;
         fold->block = al.alloc(bytes, al.user);
-        if (!fold->block) { al.free(X, (size_t)nv * 3 * sizeof(double), al.user); res = elastori__fail(err, ELASTORI_ERROR_OUT_OF_MEMORY, "fold: out of memory"); goto fail; }
+        if (!fold->block) {
+            al.free(X, (size_t)nv * 3 * sizeof(double), al.user);
+            res = elastori__fail(err, ELASTORI_ERROR_OUT_OF_MEMORY, "fold: out of memory");
+            goto fail;
+        }
         fold->block_bytes = bytes; fold->alloc = al;
         off = 0;
-#define ELASTORI__CARVE(ptr, type, count) do { off = (off + 7u) & ~(size_t)7u; ptr = (type *)((char *)fold->block + off); off += (size_t)(count) * sizeof(type); } while (0)
+#define ELASTORI__CARVE(ptr, type, count)                                                                                                  \
+    do {                                                                                                                                   \
+        off = (off + 7u) & ~(size_t)7u;                                                                                                    \
+        ptr = (type *)((char *)fold->block + off);                                                                                         \
+        off += (size_t)(count) * sizeof(type);                                                                                             \
+    } while (0)
         ELASTORI__CARVE(fold->coords, elastori_real, 3 * nv);
         ELASTORI__CARVE(fold->vertex_anchor, elastori_real, 3 * nv);
         ELASTORI__CARVE(fold->edge_vertices, int, 2 * ne);
@@ -7993,7 +8214,8 @@ ELASTORI_DEF elastori_result elastori_fold_read(const char *text, size_t len, in
         case 'F': case 'J': kd = ELASTORI_EDGE_BENDING; break; /* a join is inside one flat face */
         case 'C': kd = ELASTORI_EDGE_BOUNDARY; break;    /* a cut: refused by the model if inside */
         default:
-            res = elastori__fail(err, ELASTORI_ERROR_INVALID_MESH, "fold: edges_assignment[%d] = \"%c\" is not one of B M V F U C J", i, a ? a : '?');
+            res = elastori__fail(err, ELASTORI_ERROR_INVALID_MESH, "fold: edges_assignment[%d] = \"%c\" is not one of B M V F U C J", i,
+                                 a ? a : '?');
             goto fail_block;
         }
         if (vkd->n) { /* elastori's own kinds win: they keep rigid hinges rigid */
@@ -8013,9 +8235,11 @@ ELASTORI_DEF elastori_result elastori_fold_read(const char *text, size_t len, in
             goto fail_block;
         }
         fold->edge_has_rest[i] = vre->n ? ((unsigned char *)vres->p)[i] : 0;
-        fold->edge_rest_angle[i] = fold->edge_has_rest[i] ? (elastori_real)((double *)vre->p)[i] : (elastori_real)NAN; /* NaN: the angle in the file's coordinates */
+        fold->edge_rest_angle[i] = fold->edge_has_rest[i] ? (elastori_real)((double *)vre->p)[i]
+                                                          : (elastori_real)NAN; /* NaN: the angle in the file's coordinates */
         if (fold->edge_has_angle[i] && ELASTORI_FABS(fold->edge_fold_angle[i]) > 180) {
-            res = elastori__fail(err, ELASTORI_ERROR_INVALID_MESH, "fold: edges_foldAngle[%d] = %g is outside [-180, 180]", i, (double)fold->edge_fold_angle[i]);
+            res = elastori__fail(err, ELASTORI_ERROR_INVALID_MESH, "fold: edges_foldAngle[%d] = %g is outside [-180, 180]", i,
+                                 (double)fold->edge_fold_angle[i]);
             goto fail_block;
         }
         if (fold->edge_has_rest[i] && ELASTORI_FABS(fold->edge_rest_angle[i]) > 360) {
@@ -8028,7 +8252,8 @@ ELASTORI_DEF elastori_result elastori_fold_read(const char *text, size_t len, in
     for (i = 0; i < nv; ++i) {
         fold->vertex_support[i] = vsu->n ? ((unsigned char *)vsu->p)[i] : 0;
         fold->vertex_has_anchor[i] = vanc->n ? ((unsigned char *)vancs->p)[i] : 0;
-        for (k = 0; k < 3; ++k) fold->vertex_anchor[3 * i + k] = fold->vertex_has_anchor[i] ? (elastori_real)((double *)vanc->p)[3 * i + k] : 0;
+        for (k = 0; k < 3; ++k)
+            fold->vertex_anchor[3 * i + k] = fold->vertex_has_anchor[i] ? (elastori_real)((double *)vanc->p)[3 * i + k] : 0;
     }
     elastori__frame_free(&al, &top); elastori__frame_free(&al, &chosen);
     elastori__vec_free(&al, &rebuilt_size); elastori__vec_free(&al, &rebuilt_verts);
@@ -8055,7 +8280,9 @@ ELASTORI_DEF elastori_result elastori_fold_desc(elastori_fold *fold, elastori_re
     for (e = 0; e < fold->edge_count; ++e)
         if (!fold->edge_has_stiffness[e])
             fold->edge_stiffness[e] = fold->edge_kind[e] == ELASTORI_EDGE_CREASE ? crease_stiffness
-                                    : (fold->edge_kind[e] == ELASTORI_EDGE_BENDING || fold->edge_kind[e] == ELASTORI_EDGE_RIGID) ? bending_stiffness : 0;
+                                      : (fold->edge_kind[e] == ELASTORI_EDGE_BENDING || fold->edge_kind[e] == ELASTORI_EDGE_RIGID)
+                                          ? bending_stiffness
+                                          : 0;
     {
         elastori_solver solver = desc->solver; /* the caller's choices that the file does not make */
         int max_anchors = desc->max_anchors, flat_start = desc->flat_start;

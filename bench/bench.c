@@ -169,8 +169,8 @@ static void bench_fold(const char *name, int frames) {
     memset(&s, 0, sizeof s);
     memset(&r, 0, sizeof r);
     scripted_drag(m, sup, unit, &s, frames, &r);
-    printf("| %s | %d | %d | %.3g | %.3g | %.2f | %.2f | %.1f | %.1e | %d of %d | %.0f |\n", name, nv, elastori_unknown_count(m), r.median_ms,
-           r.p95_ms, r.newton, r.factorizations, r.refinements, r.eq > r.len ? r.eq : r.len, r.converged, frames,
+    printf("| %s | %d | %d | %.3g | %.3g | %.2f | %.2f | %.1f | %.1e | %d of %d | %.0f |\n", name, nv, elastori_unknown_count(m),
+           r.median_ms, r.p95_ms, r.newton, r.factorizations, r.refinements, r.eq > r.len ? r.eq : r.len, r.converged, frames,
            (double)elastori_model_memory(m) / nv);
     elastori_model_destroy(m);
     peer_scene_free(&sc);
@@ -219,11 +219,13 @@ static void write_svg(const char *path, series *s, int ns) {
     fprintf(f, "<rect x='70' y='40' width='400' height='330' fill='none' stroke='black'/>\n");
     for (k = 0; k <= 16; k += 4) {
         double y = 40 + 330.0 * k / 16;
-        fprintf(f, "<text x='64' y='%.0f' text-anchor='end'>1e-%d</text><line x1='70' x2='470' y1='%.0f' y2='%.0f' stroke='#ddd'/>\n", y + 4, k, y, y);
+        fprintf(f, "<text x='64' y='%.0f' text-anchor='end'>1e-%d</text><line x1='70' x2='470' y1='%.0f' y2='%.0f' stroke='#ddd'/>\n",
+                y + 4, k, y, y);
     }
     for (k = (int)floor(log10(tmin)); k <= (int)ceil(log10(tmax)); ++k) {
         double x = 70 + 400.0 * (k - log10(tmin)) / (log10(tmax) - log10(tmin));
-        fprintf(f, "<text x='%.0f' y='388' text-anchor='middle'>1e%d ms</text><line y1='40' y2='370' x1='%.0f' x2='%.0f' stroke='#ddd'/>\n", x, k, x, x);
+        fprintf(f, "<text x='%.0f' y='388' text-anchor='middle'>1e%d ms</text><line y1='40' y2='370' x1='%.0f' x2='%.0f' stroke='#ddd'/>\n",
+                x, k, x, x);
     }
     fprintf(f, "<text x='270' y='410' text-anchor='middle'>time within the frame (ms, log)</text>\n");
     fprintf(f, "<text x='18' y='205' transform='rotate(-90 18 205)' text-anchor='middle'>relative residual (log)</text>\n");
@@ -241,7 +243,8 @@ static void write_svg(const char *path, series *s, int ns) {
             double y = 40 + 330.0 * (-log10(s[i].r.curve_r[k])) / 16;
             fprintf(f, "<circle cx='%.1f' cy='%.1f' r='3' fill='%s'/>\n", x, y > 370 ? 370 : y, c);
         }
-        fprintf(f, "<rect x='485' y='%d' width='14' height='4' fill='%s'/><text x='505' y='%d'>%s</text>\n", 52 + 18 * i, c, 57 + 18 * i, s[i].name);
+        fprintf(f, "<rect x='485' y='%d' width='14' height='4' fill='%s'/><text x='505' y='%d'>%s</text>\n", 52 + 18 * i, c, 57 + 18 * i,
+                s[i].name);
     }
     fprintf(f, "</svg>\n");
     fclose(f);
@@ -251,7 +254,9 @@ int main(int argc, char **argv) {
     const char *prec = sizeof(real) == 4 ? "float" : "double";
     if (argc == 5 && !strcmp(argv[1], "--frames")) { /* bench --frames SIZE dense|sparse|cg FRAMES: the frames only */
         run_result r;
-        elastori_solver solver = !strcmp(argv[3], "cg") ? ELASTORI_SOLVER_CG : !strcmp(argv[3], "sparse") ? ELASTORI_SOLVER_SPARSE : ELASTORI_SOLVER_DENSE;
+        elastori_solver solver = !strcmp(argv[3], "cg")       ? ELASTORI_SOLVER_CG
+                                 : !strcmp(argv[3], "sparse") ? ELASTORI_SOLVER_SPARSE
+                                                              : ELASTORI_SOLVER_DENSE;
         run_scene(ELASTORI_SCENE_MIURA, atoi(argv[2]), solver, atoi(argv[4]), 0, &r, NULL);
         printf("%d %.3g %.3g %.3g %.4g\n", r.ok, r.newton, r.factorizations, r.refinements, r.median_ms);
         return r.ok == 1 ? 0 : 1;
@@ -268,7 +273,9 @@ int main(int argc, char **argv) {
 #else
     printf("\n## %s\n\n", prec);
 #endif
-    printf("| scene | back-end | unknowns | frame median ms | p95 ms | Newton / frame | factorizations / frame | refinement (sparse) or Krylov (CG) steps / frame | worst equilibrium | worst length | to 1e-4 ms | 1e-6 | 1e-9 | 1e-12 | memory KiB | bytes / vertex |\n");
+    printf("| scene | back-end | unknowns | frame median ms | p95 ms | Newton / frame | factorizations / frame | refinement (sparse) or "
+           "Krylov (CG) steps / frame | worst equilibrium | worst length | to 1e-4 ms | 1e-6 | 1e-9 | 1e-12 | memory KiB | bytes / vertex "
+           "|\n");
     printf("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n");
     for (i = 0; i < 5; ++i) {
         int b;
@@ -288,13 +295,17 @@ int main(int argc, char **argv) {
             fprintf(stderr, "bench (%s): miura %dx%d, %s, %d frames...\n", prec, sizes[i], sizes[i], bname, frames);
             run_scene(ELASTORI_SCENE_MIURA, sizes[i], solver, frames, 0, &r, NULL);
             for (k = 0; k < 4; ++k) fmt_reach(a[k], sizeof a[k], r.reach_ms[k]);
-            printf("| miura %dx%d | %s | %d | %.3g | %.3g | %.2f | %.2f | %.1f | %.1e | %.1e | %s | %s | %s | %s | %.0f | %.0f |%s\n", sizes[i], sizes[i],
-                   bname, r.unknowns, r.median_ms, r.p95_ms, r.newton, r.factorizations, r.refinements, r.eq, r.len, a[0], a[1],
-                   a[2], a[3], r.memory / 1024.0, (double)r.memory / r.vertices, r.ok == 1 ? "" : " (not all frames converged)");
+            printf("| miura %dx%d | %s | %d | %.3g | %.3g | %.2f | %.2f | %.1f | %.1e | %.1e | %s | %s | %s | %s | %.0f | %.0f |%s\n",
+                   sizes[i], sizes[i], bname, r.unknowns, r.median_ms, r.p95_ms, r.newton, r.factorizations, r.refinements, r.eq, r.len,
+                   a[0], a[1], a[2], a[3], r.memory / 1024.0, (double)r.memory / r.vertices,
+                   r.ok == 1 ? "" : " (not all frames converged)");
             if (b == 1) { tsp[i] = r.median_ms; usp[i] = r.unknowns; }
             if (nsvg < 8 && ((b && (sizes[i] == 8 || (b == 1 && sizes[i] == 32))) || (!b && sizes[i] == 8))) {
                 static char names[8][48];
-                snprintf(names[nsvg], sizeof names[nsvg], "miura %dx%d %s", sizes[i], sizes[i], b == 2 ? "matrix-free" : b ? "sparse" : "dense");
+                snprintf(names[nsvg], sizeof names[nsvg], "miura %dx%d %s", sizes[i], sizes[i],
+                         b == 2 ? "matrix-free"
+                         : b    ? "sparse"
+                                : "dense");
                 svg[nsvg].name = names[nsvg]; svg[nsvg].r = r; nsvg++;
             }
             fflush(stdout);
@@ -308,9 +319,9 @@ int main(int argc, char **argv) {
             fprintf(stderr, "bench (%s): eggbox 8x8, %s...\n", prec, b ? "sparse" : "dense");
             run_scene(ELASTORI_SCENE_EGGBOX, 8, b ? ELASTORI_SOLVER_SPARSE : ELASTORI_SOLVER_DENSE, quick ? 5 : 40, 0, &r, NULL);
             for (k = 0; k < 4; ++k) fmt_reach(a[k], sizeof a[k], r.reach_ms[k]);
-            printf("| eggbox 8x8 | %s | %d | %.3g | %.3g | %.2f | %.2f | %.1f | %.1e | %.1e | %s | %s | %s | %s | %.0f | %.0f |%s\n", b ? "sparse" : "dense",
-                   r.unknowns, r.median_ms, r.p95_ms, r.newton, r.factorizations, r.refinements, r.eq, r.len, a[0], a[1], a[2], a[3],
-                   r.memory / 1024.0, (double)r.memory / r.vertices, r.ok == 1 ? "" : " (not all frames converged)");
+            printf("| eggbox 8x8 | %s | %d | %.3g | %.3g | %.2f | %.2f | %.1f | %.1e | %.1e | %s | %s | %s | %s | %.0f | %.0f |%s\n",
+                   b ? "sparse" : "dense", r.unknowns, r.median_ms, r.p95_ms, r.newton, r.factorizations, r.refinements, r.eq, r.len, a[0],
+                   a[1], a[2], a[3], r.memory / 1024.0, (double)r.memory / r.vertices, r.ok == 1 ? "" : " (not all frames converged)");
         }
     }
     if (dense_only) return 0;
@@ -326,8 +337,10 @@ int main(int argc, char **argv) {
         real *x_ref = (real *)malloc(sizeof(real) * 3 * (size_t)nv), *x = (real *)malloc(sizeof(real) * 3 * (size_t)nv);
         real tols[3] = {0, (real)1e-9, (real)1e-6};
         run_result r;
-        printf("\nSparse back-end, Miura %dx%d, the linear tolerance traded for speed (same scripted drag, %d frames):\n\n", size, size, quick ? 5 : 40);
-        printf("| linear_tolerance | frame median ms | refinement steps / frame | factorizations / frame | max position difference to the default (mean edge lengths) |\n|---|---|---|---|---|\n");
+        printf("\nSparse back-end, Miura %dx%d, the linear tolerance traded for speed (same scripted drag, %d frames):\n\n", size, size,
+               quick ? 5 : 40);
+        printf("| linear_tolerance | frame median ms | refinement steps / frame | factorizations / frame | max position difference to the "
+               "default (mean edge lengths) |\n|---|---|---|---|---|\n");
         for (k = 0; k < 3; ++k) {
             double d = 0;
             int j;
@@ -350,13 +363,14 @@ int main(int argc, char **argv) {
         run_result r;
         printf("\nSparse back-end at the matrix-free issue's setting (tolerance 1e-9, linear_tolerance 1e-6; targets: 32x32 <= 16 ms, "
                "64x64 <= 50 ms, growth <= 1.2):\n\n");
-        printf("| scene | frame median ms | p95 ms | Newton / frame | refinement steps / frame | factorizations / frame | worst equilibrium | memory bytes / vertex |\n|---|---|---|---|---|---|---|---|\n");
+        printf("| scene | frame median ms | p95 ms | Newton / frame | refinement steps / frame | factorizations / frame | worst "
+               "equilibrium | memory bytes / vertex |\n|---|---|---|---|---|---|---|---|\n");
         g_tolerance = (real)1e-9;
         for (k = 0; k < n; ++k) {
             fprintf(stderr, "bench (%s): miura %dx%d sparse at tolerance 1e-9...\n", prec, tsz[k], tsz[k]);
             run_scene(ELASTORI_SCENE_MIURA, tsz[k], ELASTORI_SOLVER_SPARSE, quick ? 5 : (tsz[k] >= 64 ? 12 : 40), (real)1e-6, &r, NULL);
-            printf("| miura %dx%d | %.3g | %.3g | %.2f | %.1f | %.2f | %.1e | %.0f |%s\n", tsz[k], tsz[k], r.median_ms, r.p95_ms, r.newton, r.refinements,
-                   r.factorizations, r.eq, (double)r.memory / r.vertices, r.ok == 1 ? "" : " (not all frames converged)");
+            printf("| miura %dx%d | %.3g | %.3g | %.2f | %.1f | %.2f | %.1e | %.0f |%s\n", tsz[k], tsz[k], r.median_ms, r.p95_ms, r.newton,
+                   r.refinements, r.factorizations, r.eq, (double)r.memory / r.vertices, r.ok == 1 ? "" : " (not all frames converged)");
             tt[k] = r.median_ms; tu[k] = r.unknowns;
         }
         g_tolerance = 0;
@@ -366,8 +380,10 @@ int main(int argc, char **argv) {
         const char *files[3] = {"ethsim_herringbone_large", "ethsim_hugehuffman", "origamisim_BoxPleatPyramid"};
         int k;
         printf("\nThe largest crease patterns of ../shared/fold, sparse back-end, default settings (flat sheets: the drag starts at a "
-               "bifurcation point; supports at the bounding box's corners and two side midpoints, the Miura-ori's drag in mean edge lengths):\n\n");
-        printf("| pattern | vertices | unknowns | frame median ms | p95 ms | Newton / frame | factorizations / frame | refinement steps / frame | worst residual | converged frames | memory bytes / vertex |\n");
+               "bifurcation point; supports at the bounding box's corners and two side midpoints, the Miura-ori's drag in mean edge "
+               "lengths):\n\n");
+        printf("| pattern | vertices | unknowns | frame median ms | p95 ms | Newton / frame | factorizations / frame | refinement steps / "
+               "frame | worst residual | converged frames | memory bytes / vertex |\n");
         printf("|---|---|---|---|---|---|---|---|---|---|---|\n");
         for (k = 0; k < (quick ? 1 : 3); ++k) {
             fprintf(stderr, "bench (%s): %s, sparse...\n", prec, files[k]);

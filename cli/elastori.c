@@ -297,7 +297,8 @@ static void write_jacobian(elastori_model *m, const elastori_settings *s, const 
     int n = elastori_unknown_count(m), rows = elastori_equation_count(m), cnt = elastori_jacobian_triplets(m, NULL, NULL, NULL, NULL, 0), i;
     int *ri = (int *)malloc(sizeof(int) * (size_t)(cnt + 1)), *ci = (int *)malloc(sizeof(int) * (size_t)(cnt + 1));
     elastori_real *v = (elastori_real *)malloc(sizeof(elastori_real) * (size_t)(cnt + 1));
-    elastori_real *d0 = (elastori_real *)malloc(sizeof(elastori_real) * (size_t)n), *r = (elastori_real *)malloc(sizeof(elastori_real) * (size_t)rows);
+    elastori_real *d0 = (elastori_real *)malloc(sizeof(elastori_real) * (size_t)n),
+                  *r = (elastori_real *)malloc(sizeof(elastori_real) * (size_t)rows);
     char stem[1024], name[1100];
     FILE *fp;
     size_t len = strlen(path);
@@ -328,12 +329,13 @@ static void write_jacobian(elastori_model *m, const elastori_settings *s, const 
 }
 
 static void print_info_json(const elastori_info *info, int frames, int iterations) {
-    printf("{\"status\": \"%s\", \"frames\": %d, \"newton_iterations\": %d, \"factorizations\": %d, \"refinements\": %d, \"rank\": %d, \"nullity\": %d, "
+    printf("{\"status\": \"%s\", \"frames\": %d, \"newton_iterations\": %d, \"factorizations\": %d, \"refinements\": %d, \"rank\": %d, "
+           "\"nullity\": %d, "
            "\"equilibrium_residual\": %.3e, \"length_residual\": %.3e, \"anchor_residual\": %.3e, "
            "\"rigid_residual\": %.3e, \"drag_applied\": %.3e, \"drag_projected\": %.3e}\n",
            elastori_status_string(info->status), frames, iterations, info->factorizations, info->refinements, info->rank, info->nullity,
-           (double)info->equilibrium_residual, (double)info->length_residual, (double)info->anchor_residual,
-           (double)info->rigid_residual, (double)info->drag_applied, (double)info->drag_projected);
+           (double)info->equilibrium_residual, (double)info->length_residual, (double)info->anchor_residual, (double)info->rigid_residual,
+           (double)info->drag_applied, (double)info->drag_projected);
 }
 
 /* The negative-curvature count of the state (0: stable) from a dense model of the same mesh
@@ -421,7 +423,8 @@ int main(int argc, char **argv) {
     if (o.rigid_panels) desc.diagonal_kind = ELASTORI_EDGE_RIGID;
     /* the back-end by size: sparse is the fastest at every size measured (bench/RESULTS.md);
        info's rank by the dense one where it is affordable, the exact reference */
-    if (!o.solver_set) o.solver = !strcmp(o.command, "info") && nv <= DENSE_RANK_MAX_VERTICES ? ELASTORI_SOLVER_DENSE : ELASTORI_SOLVER_SPARSE;
+    if (!o.solver_set)
+        o.solver = !strcmp(o.command, "info") && nv <= DENSE_RANK_MAX_VERTICES ? ELASTORI_SOLVER_DENSE : ELASTORI_SOLVER_SPARSE;
     desc.solver = o.solver;
     desc.max_anchors = o.nanchors > 16 ? o.nanchors : 0;
     if (!o.fold_path && o.fold_percent >= 0 && o.scene.kind == ELASTORI_SCENE_MIURA) {
@@ -495,10 +498,12 @@ int main(int argc, char **argv) {
         if (!ang) die_internal("out of memory");
         elastori_get_fold_angles(m, ang);
         for (e = 0; e < elastori_edge_count(m); ++e) if (fabs(ang[e]) > 1e-6) flat_start = 0;
-        if (elastori_actuate(m, targets, has_target, 0, (elastori_real)o.fold_percent, (elastori_real)o.fold_step, &o.settings, &reached, &info) != ELASTORI_OK)
+        if (elastori_actuate(m, targets, has_target, 0, (elastori_real)o.fold_percent, (elastori_real)o.fold_step, &o.settings, &reached,
+                             &info) != ELASTORI_OK)
             die("--fold-percent", elastori_model_error(m));
         seconds = monotonic_seconds(NULL) - t0;
-        if (info.status == ELASTORI_STATUS_CONVERGED) info.negative_curvature = negative_curvature(m, &desc, &o.settings, info.negative_curvature);
+        if (info.status == ELASTORI_STATUS_CONVERGED)
+            info.negative_curvature = negative_curvature(m, &desc, &o.settings, info.negative_curvature);
         elastori_get_fold_angles(m, ang);
         for (e = 0; e < elastori_edge_count(m); ++e) {
             elastori_edge_kind kind;
@@ -514,17 +519,24 @@ int main(int argc, char **argv) {
         /* an angle beyond +-180 degrees: the two faces have passed through each other (self-contact is not modelled) */
         for (e = 0; e < elastori_edge_count(m); ++e) if (fabs(ang[e]) > 180 + 1e-6) through++;
         if (!driven) die("--fold-percent", "no crease has a target angle (the file has no edges_foldAngle, or --crease-stiffness is 0)");
-        fprintf(human, "folded to %.4g%% of the targets (asked %.4g%%) in %.3g s: %d creases, worst |angle - target| %.3g degrees, %d on the wrong side; %s\n",
+        fprintf(human,
+                "folded to %.4g%% of the targets (asked %.4g%%) in %.3g s: %d creases, worst |angle - target| %.3g degrees, %d on the "
+                "wrong side; %s\n",
                 (double)reached, o.fold_percent, seconds, driven, worst, wrong_sign,
-                info.negative_curvature == 0 ? "stable" : info.negative_curvature > 0 ? "UNSTABLE (negative curvature)" : "stability unknown");
+                info.negative_curvature == 0  ? "stable"
+                : info.negative_curvature > 0 ? "UNSTABLE (negative curvature)"
+                                              : "stability unknown");
         if (through)
-            fprintf(human, "%d hinges are folded beyond 180 degrees: the sheet passes through itself there (self-contact is not modelled)\n", through);
+            fprintf(human,
+                    "%d hinges are folded beyond 180 degrees: the sheet passes through itself there (self-contact is not modelled)\n",
+                    through);
         /* are the asked angles a rigid state at all? (if not, only an elastic compromise exists) */
         elastori_check_target_closure(m, targets, has_target, (elastori_real)o.fold_percent, 0, &closure);
         if (closure.checked == 0)
             fprintf(human, "rigid loop closure of the targets at %.4g%%: no interior vertex has an angle on every edge\n", o.fold_percent);
         else
-            fprintf(human, "rigid loop closure of the targets at %.4g%%: %d of %d interior vertices do not close (worst %.2g at vertex %d)%s\n",
+            fprintf(human,
+                    "rigid loop closure of the targets at %.4g%%: %d of %d interior vertices do not close (worst %.2g at vertex %d)%s\n",
                     o.fold_percent, closure.open, closure.checked, (double)closure.worst_error, closure.worst_vertex,
                     closure.open ? ": no state with flat panels has these angles" : "");
         if (reached < o.fold_percent) {
@@ -537,13 +549,15 @@ int main(int argc, char **argv) {
         free(ang);
         fold_short = reached < o.fold_percent;
         if (o.json)
-            printf("{\"fold_percent_reached\": %.6g, \"fold_percent_asked\": %.6g, \"creases\": %d, \"worst_angle_error_deg\": %.4g, \"status\": \"%s\", "
-                   "\"wrong_sign\": %d, \"through_itself\": %d, \"negative_curvature\": %d, \"seconds\": %.4g, \"newton_iterations\": %d, \"factorizations\": %d, "
+            printf("{\"fold_percent_reached\": %.6g, \"fold_percent_asked\": %.6g, \"creases\": %d, \"worst_angle_error_deg\": %.4g, "
+                   "\"status\": \"%s\", "
+                   "\"wrong_sign\": %d, \"through_itself\": %d, \"negative_curvature\": %d, \"seconds\": %.4g, \"newton_iterations\": %d, "
+                   "\"factorizations\": %d, "
                    "\"equilibrium_residual\": %.3e, \"length_residual\": %.3e, \"energy\": %.6g, "
                    "\"closure_checked\": %d, \"closure_open\": %d, \"closure_worst\": %.4g, \"stopped\": %s%s%s}\n",
-                   (double)reached, o.fold_percent, driven, worst, elastori_status_string(info.status), wrong_sign, through, info.negative_curvature, seconds,
-                   info.newton_iterations, info.factorizations, (double)info.equilibrium_residual, (double)info.length_residual,
-                   (double)elastori_bending_energy(m), closure.checked, closure.open,
+                   (double)reached, o.fold_percent, driven, worst, elastori_status_string(info.status), wrong_sign, through,
+                   info.negative_curvature, seconds, info.newton_iterations, info.factorizations, (double)info.equilibrium_residual,
+                   (double)info.length_residual, (double)elastori_bending_energy(m), closure.checked, closure.open,
                    (double)closure.worst_error, stopped ? "\"" : "", stopped ? stopped : "null", stopped ? "\"" : "");
         o.frames = 0;
     }

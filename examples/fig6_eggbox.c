@@ -41,8 +41,8 @@ int main(int argc, char **argv) {
     bendings(a, n, &ax, &ay);
     bendings(b, n, &bx, &by);
     ax -= a0x; ay -= a0y; bx -= b0x; by -= b0y;
-    printf("  diagonal bendings: pulled in (%+.3f, %+.3f) %s; twisted (%+.3f, %+.3f) %s\n", ax, ay, ax * ay > 0 ? "same sign: synclastic" : "opposite",
-           bx, by, bx * by < 0 ? "opposite signs: anticlastic" : "same sign");
+    printf("  diagonal bendings: pulled in (%+.3f, %+.3f) %s; twisted (%+.3f, %+.3f) %s\n", ax, ay,
+           ax * ay > 0 ? "same sign: synclastic" : "opposite", bx, by, bx * by < 0 ? "opposite signs: anticlastic" : "same sign");
     if (!(ax * ay > 0)) { printf("  FAILED: the pulled-in eggbox is not synclastic\n"); ex.failed = 1; }
     if (!(bx * by < 0)) { printf("  FAILED: the twisted eggbox is not anticlastic\n"); ex.failed = 1; }
     memset(views, 0, sizeof views);

@@ -30,7 +30,10 @@ int main(int argc, char **argv) {
        its vertex toward the target by at most max_step per frame and the rest of the sheet and
        the other supports follow as the equilibrium asks */
     for (f = 0; f <= frames; ++f) {
-        if (f == 1) { elastori_real t[3] = {x0[3 * sup[4]], x0[3 * sup[4] + 1], x0[3 * sup[4] + 2] + 1.2f}; elastori_set_drag(m, sup[4], t); }
+        if (f == 1) {
+            elastori_real t[3] = {x0[3 * sup[4]], x0[3 * sup[4] + 1], x0[3 * sup[4] + 2] + 1.2f};
+            elastori_set_drag(m, sup[4], t);
+        }
         if (f == frames * 2 / 5 + 1) {
             elastori_real a[3], b[3];
             elastori_get_positions(m, x);
@@ -44,7 +47,10 @@ int main(int argc, char **argv) {
         }
         if (f) {
             elastori_step(m, NULL, &info);
-            if (info.status != ELASTORI_STATUS_CONVERGED) { printf("  FAILED: frame %d %s\n", f, elastori_status_string(info.status)); ex.failed = 1; }
+            if (info.status != ELASTORI_STATUS_CONVERGED) {
+                printf("  FAILED: frame %d %s\n", f, elastori_status_string(info.status));
+                ex.failed = 1;
+            }
         }
         elastori_get_positions(m, x);
         for (i = 0; i < 9; ++i)

@@ -53,7 +53,8 @@ static elastori_model *pinned_fan(example *ex, double alpha, const int *pins) {
     elastori_get_positions(m, x);
     for (k = 0; k < 3; ++k) elastori_set_support(m, pins[k], 1);
     for (k = 1; k < 3; ++k) elastori_set_anchor(m, pins[k], x + 3 * pins[k]);
-    for (k = 0; k < 30 && (k == 0 || info.status != ELASTORI_STATUS_CONVERGED); ++k) elastori_step(m, NULL, &info); /* Newton to the nearest equilibrium */
+    for (k = 0; k < 30 && (k == 0 || info.status != ELASTORI_STATUS_CONVERGED); ++k)
+        elastori_step(m, NULL, &info); /* Newton to the nearest equilibrium */
     return m;
 }
 

@@ -72,7 +72,11 @@ static inline int render_svg(const char *path, const char *title, const render_v
             for (k = 0; k < 2; ++k) { if (q[k] < lo[k]) lo[k] = q[k]; if (q[k] > hi[k]) hi[k] = q[k]; }
         }
         diag = sqrt((hi[0] - lo[0]) * (hi[0] - lo[0]) + (hi[1] - lo[1]) * (hi[1] - lo[1]));
-        for (i = 0; i < nv; ++i) if (elastori_is_support(m, i)) { double r = sqrt(R[3 * i] * R[3 * i] + R[3 * i + 1] * R[3 * i + 1] + R[3 * i + 2] * R[3 * i + 2]); if (r > rmax) rmax = r; }
+        for (i = 0; i < nv; ++i)
+            if (elastori_is_support(m, i)) {
+                double r = sqrt(R[3 * i] * R[3 * i] + R[3 * i + 1] * R[3 * i + 1] + R[3 * i + 2] * R[3 * i + 2]);
+                if (r > rmax) rmax = r;
+            }
         rs = v->reaction_scale > 0 ? v->reaction_scale : (rmax > 0 ? 0.12 * diag / rmax : 0);
         for (i = 0; i < nv; ++i) { /* the reaction segments stay in the picture */
             double tip[3], q[3];
@@ -97,8 +101,8 @@ static inline int render_svg(const char *path, const char *title, const render_v
             double lit = fabs(0.35 * nx - 0.45 * ny - 0.82 * nz) / nn; /* light from the viewer, up-left */
             int g = (int)(150 + 95 * lit), front = nz < 0;
             fprintf(f, "<polygon points='%.1f,%.1f %.1f,%.1f %.1f,%.1f' fill='rgb(%d,%d,%d)' stroke='rgb(%d,%d,%d)' stroke-width='0.4'/>\n",
-                    ox + s * a[0], oy + s * a[1], ox + s * b[0], oy + s * b[1], ox + s * c[0], oy + s * c[1], front ? g - 20 : g, front ? g - 5 : g,
-                    front ? g + 5 : g - 25, front ? g - 20 : g, front ? g - 5 : g, front ? g + 5 : g - 25);
+                    ox + s * a[0], oy + s * a[1], ox + s * b[0], oy + s * b[1], ox + s * c[0], oy + s * c[1], front ? g - 20 : g,
+                    front ? g - 5 : g, front ? g + 5 : g - 25, front ? g - 20 : g, front ? g - 5 : g, front ? g + 5 : g - 25);
         }
         for (i = 0; i < ne; ++i) {
             int u, w;
@@ -109,8 +113,8 @@ static inline int render_svg(const char *path, const char *title, const render_v
             if (kind == ELASTORI_EDGE_BENDING || kind == ELASTORI_EDGE_RIGID) { col = "#9a9a9a"; width = 0.5; }
             else if (kind == ELASTORI_EDGE_CREASE) { col = ang[i] < 0 ? "#c0392b" : "#2e5cb8"; width = 1.0; }
             else if (kind == ELASTORI_EDGE_BOUNDARY) { col = "#222"; width = 1.4; }
-            fprintf(f, "<line x1='%.1f' y1='%.1f' x2='%.1f' y2='%.1f' stroke='%s' stroke-width='%.1f'/>\n", ox + s * P[3 * u], oy + s * P[3 * u + 1],
-                    ox + s * P[3 * w], oy + s * P[3 * w + 1], col, width);
+            fprintf(f, "<line x1='%.1f' y1='%.1f' x2='%.1f' y2='%.1f' stroke='%s' stroke-width='%.1f'/>\n", ox + s * P[3 * u],
+                    oy + s * P[3 * u + 1], ox + s * P[3 * w], oy + s * P[3 * w + 1], col, width);
         }
         for (i = 0; i < v->npaths; ++i) {
             fprintf(f, "<polyline fill='none' stroke='#e02020' stroke-width='1.6' points='");
@@ -126,11 +130,13 @@ static inline int render_svg(const char *path, const char *title, const render_v
             if (!elastori_is_support(m, i)) continue;
             for (k = 0; k < 3; ++k) tip[k] = x[3 * i + k] + rs * R[3 * i + k];
             render__project(v, tip, q);
-            fprintf(f, "<line x1='%.1f' y1='%.1f' x2='%.1f' y2='%.1f' stroke='%s' stroke-width='2'/>\n", ox + s * P[3 * i], oy + s * P[3 * i + 1],
-                    ox + s * q[0], oy + s * q[1], v->reaction_color ? v->reaction_color : "#e02020");
-            fprintf(f, "<circle cx='%.1f' cy='%.1f' r='4.5' fill='none' stroke='#e02020' stroke-width='2'/>\n", ox + s * P[3 * i], oy + s * P[3 * i + 1]);
+            fprintf(f, "<line x1='%.1f' y1='%.1f' x2='%.1f' y2='%.1f' stroke='%s' stroke-width='2'/>\n", ox + s * P[3 * i],
+                    oy + s * P[3 * i + 1], ox + s * q[0], oy + s * q[1], v->reaction_color ? v->reaction_color : "#e02020");
+            fprintf(f, "<circle cx='%.1f' cy='%.1f' r='4.5' fill='none' stroke='#e02020' stroke-width='2'/>\n", ox + s * P[3 * i],
+                    oy + s * P[3 * i + 1]);
         }
-        if (v->caption) fprintf(f, "<text x='%d' y='%d' text-anchor='middle'>%s</text>\n", vi * cell_w + cell_w / 2, cell_h + 22, v->caption);
+        if (v->caption)
+            fprintf(f, "<text x='%d' y='%d' text-anchor='middle'>%s</text>\n", vi * cell_w + cell_w / 2, cell_h + 22, v->caption);
         free(x); free(R); free(ang); free(P); free(order);
     }
     fprintf(f, "</svg>\n");

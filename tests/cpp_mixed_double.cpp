@@ -13,8 +13,8 @@ int main() {
     double x[3 * 64], xf[3 * 64], worst = 0;
     int sd = -1, sf = -1, nv = run_double(x, 3 * 64, &sd), nvf = run_float(xf, 3 * 64, &sf), fails = 0;
     for (int i = 0; i < 3 * nv; ++i) worst = std::fmax(worst, std::fabs(x[i] - xf[i]));
-    std::printf("float and double in one program: %d and %d vertices, statuses %d and %d, largest position difference %.2g\n", nv, nvf, sd, sf,
-                worst);
+    std::printf("float and double in one program: %d and %d vertices, statuses %d and %d, largest position difference %.2g\n", nv, nvf, sd,
+                sf, worst);
     fails += nv <= 0 || nvf != nv;
     fails += sd != ELASTORI_STATUS_CONVERGED || sf != ELASTORI_STATUS_CONVERGED;
     fails += !(worst < 1e-3);

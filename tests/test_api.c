@@ -213,8 +213,9 @@ static void test_time_budget(void) {
         st.clock_user = &t;
         st.time_budget = (real)0.5;
         CHECK_EQ_INT(elastori_step(s.m, &st, &info), ELASTORI_OK);
-        printf("    %s: with half a second on a one-second-per-call clock: %s, %d Newton iterations, %d Krylov iterations, %g clock calls\n",
-               k ? "CG" : "dense", elastori_status_string(info.status), info.newton_iterations, info.refinements, t);
+        printf(
+            "    %s: with half a second on a one-second-per-call clock: %s, %d Newton iterations, %d Krylov iterations, %g clock calls\n",
+            k ? "CG" : "dense", elastori_status_string(info.status), info.newton_iterations, info.refinements, t);
         CHECK_EQ_INT(info.status, ELASTORI_STATUS_TIME_LIMIT);
         CHECK_EQ_INT(info.newton_iterations, 0);
         if (k) CHECK(info.refinements <= 64);
@@ -502,10 +503,13 @@ static void test_fixed_pins_and_rest_from_start(void) {
         for (c = 0; c < 3; ++c) if (fabs(x[3 * v + c] - x0[3 * v + c]) > moved) moved = fabs(x[3 * v + c] - x0[3 * v + c]);
     }
     printf("    fixed pins moved %.1e; the dragged corner is %.3f from its target (%.3f at the start)\n", moved,
-           sqrt((x[72] - target[0]) * (x[72] - target[0]) + (x[73] - target[1]) * (x[73] - target[1]) + (x[74] - target[2]) * (x[74] - target[2])),
+           sqrt((x[72] - target[0]) * (x[72] - target[0]) + (x[73] - target[1]) * (x[73] - target[1]) +
+                (x[74] - target[2]) * (x[74] - target[2])),
            sqrt(0.09 + 0.09 + 0.25));
     CHECK_LE(moved, 100 * TOL);
-    CHECK_LE(sqrt((x[72] - target[0]) * (x[72] - target[0]) + (x[73] - target[1]) * (x[73] - target[1]) + (x[74] - target[2]) * (x[74] - target[2])), 0.8 * sqrt(0.43)); /* it follows (the pins bound how far) */
+    CHECK_LE(sqrt((x[72] - target[0]) * (x[72] - target[0]) + (x[73] - target[1]) * (x[73] - target[1]) +
+                  (x[74] - target[2]) * (x[74] - target[2])),
+             0.8 * sqrt(0.43)); /* it follows (the pins bound how far) */
     CHECK_EQ_INT(elastori_clear_fixed_pin(s.m, 0), ELASTORI_OK);
     CHECK(!elastori_is_support(s.m, 0) && !elastori_is_anchor(s.m, 0));
     scene_free(&s);
@@ -574,7 +578,8 @@ static void test_mesh_checks(void) {
 
 static void test_strings(void) {
     int r;
-    for (r = ELASTORI_OK; r <= ELASTORI_ERROR_CAPACITY; ++r) CHECK(strcmp(elastori_result_string((elastori_result)r), "unknown result") != 0);
+    for (r = ELASTORI_OK; r <= ELASTORI_ERROR_CAPACITY; ++r)
+        CHECK(strcmp(elastori_result_string((elastori_result)r), "unknown result") != 0);
     for (r = ELASTORI_STATUS_CONVERGED; r <= ELASTORI_STATUS_NON_FINITE; ++r)
         CHECK(strcmp(elastori_status_string((elastori_status)r), "unknown status") != 0);
 }

@@ -86,7 +86,8 @@ for args in "solve --miura 4x4 --fold-percent 50" "solve --miura 3x3 --support 0
             "info --miura 3x3" "solve --miura 4x4 --fold-percent 100 --solver dense"; do
     $bin $args --json >"$tmp/j.out" 2>"$tmp/j.err"
     if [ "$has_json" = yes ]; then
-        python3 -c 'import json,sys; json.load(open(sys.argv[1]))' "$tmp/j.out" 2>/dev/null && ok || no "'$args --json': stdout is not one JSON document: $(cat "$tmp/j.out")"
+        python3 -c 'import json,sys; json.load(open(sys.argv[1]))' "$tmp/j.out" 2>/dev/null && ok ||
+            no "'$args --json': stdout is not one JSON document: $(cat "$tmp/j.out")"
     else
         [ "$(grep -c . "$tmp/j.out")" -eq 1 ] && ok || no "'$args --json': expected one line on stdout"
     fi

@@ -604,7 +604,10 @@ static void test_dense_blocked_qr(void) {
     CHECK(rows >= 2 * ELASTORI__QR_NB && rows <= n); /* a few panels and a partial one */
     rhs = (elastori__r *)malloc(sizeof *rhs * (size_t)rows); b = (elastori__r *)malloc(sizeof *b * (size_t)rows);
     d0 = (elastori__r *)malloc(sizeof *d0 * (size_t)n);
-    for (k = 0; k < 2; ++k) { x[k] = (elastori__r *)malloc(sizeof *x[k] * (size_t)n); d[k] = (elastori__r *)malloc(sizeof *d[k] * (size_t)n); }
+    for (k = 0; k < 2; ++k) {
+        x[k] = (elastori__r *)malloc(sizeof *x[k] * (size_t)n);
+        d[k] = (elastori__r *)malloc(sizeof *d[k] * (size_t)n);
+    }
     x[2] = (elastori__r *)malloc(sizeof *x[2] * (size_t)n);
     for (i = 0; i < rows; ++i) rhs[i] = (elastori__r)rnd();
     for (i = 0; i < n; ++i) d0[i] = (elastori__r)rnd();
@@ -620,7 +623,10 @@ static void test_dense_blocked_qr(void) {
     CHECK_EQ_INT(rank[1], rows);
     {
         double ex = 0, ed = 0;
-        for (i = 0; i < n; ++i) { ex += (double)(x[0][i] - x[1][i]) * (x[0][i] - x[1][i]); ed += (double)(d[0][i] - d[1][i]) * (d[0][i] - d[1][i]); }
+        for (i = 0; i < n; ++i) {
+            ex += (double)(x[0][i] - x[1][i]) * (x[0][i] - x[1][i]);
+            ed += (double)(d[0][i] - d[1][i]) * (d[0][i] - d[1][i]);
+        }
         ex = sqrt(ex) / vnorm(x[1], n); ed = sqrt(ed) / vnorm(d[1], n);
         printf("    blocked against pivoted QR (Miura 6x6, %d x %d): step %.1e, projection %.1e\n", n, rows, ex, ed);
         CHECK_LE(ex, agree);
@@ -647,9 +653,13 @@ static void test_dense_blocked_qr(void) {
         CHECK_EQ_INT(rank[2], rows - 1);
         if (rank[0] > 0) {
             double e[2] = {0, 0};
-            for (i = 0; i < n; ++i) { e[0] += (double)(x[0][i] - x[1][i]) * (x[0][i] - x[1][i]); e[1] += (double)(x[2][i] - x[1][i]) * (x[2][i] - x[1][i]); }
+            for (i = 0; i < n; ++i) {
+                e[0] += (double)(x[0][i] - x[1][i]) * (x[0][i] - x[1][i]);
+                e[1] += (double)(x[2][i] - x[1][i]) * (x[2][i] - x[1][i]);
+            }
             e[0] = sqrt(e[0]) / vnorm(x[1], n); e[1] = sqrt(e[1]) / vnorm(x[1], n);
-            printf("    dependent row %d (rank %d of %d): blocked with deferral against pivoted QR, step %.1e; column by column %.1e\n", dep, rank[1], rows, e[0], e[1]);
+            printf("    dependent row %d (rank %d of %d): blocked with deferral against pivoted QR, step %.1e; column by column %.1e\n",
+                   dep, rank[1], rows, e[0], e[1]);
             CHECK_LE(e[0], agree);
             CHECK_LE(e[1], agree);
         }
@@ -662,7 +672,11 @@ static void test_dense_blocked_qr(void) {
         elastori__r *last = m->CT + (size_t)(rows - 1) * (size_t)n, dist, cmax = 0, sc = 1;
         double ex = 0;
         elastori__dense_from_blocks(m, m->CT, m->qr_perm);
-        for (i = 0; i < n; ++i) { elastori__r t = last[i]; last[i] = m->CT[(size_t)5 * (size_t)n + (size_t)i]; m->CT[(size_t)5 * (size_t)n + (size_t)i] = t; }
+        for (i = 0; i < n; ++i) {
+            elastori__r t = last[i];
+            last[i] = m->CT[(size_t)5 * (size_t)n + (size_t)i];
+            m->CT[(size_t)5 * (size_t)n + (size_t)i] = t;
+        }
         CHECK_EQ_INT(elastori__qr_factor(m, rows, 0), rows);
         dist = (elastori__r)fabs((double)last[rows - 1]);
         elastori__dense_from_blocks(m, m->CT, m->qr_perm);
@@ -677,7 +691,8 @@ static void test_dense_blocked_qr(void) {
         }
         for (i = 0; i < n; ++i) ex += (double)(x[0][i] - x[1][i]) * (x[0][i] - x[1][i]);
         ex = sqrt(ex) / vnorm(x[1], n);
-        printf("    row 5 scaled by %.1e (distance to the others 3e-10 |C|_max): rank %d / %d, blocked against pivoted step %.1e\n", (double)sc, rank[0], rank[1], ex);
+        printf("    row 5 scaled by %.1e (distance to the others 3e-10 |C|_max): rank %d / %d, blocked against pivoted step %.1e\n",
+               (double)sc, rank[0], rank[1], ex);
         CHECK_EQ_INT(rank[0], rows);
         CHECK_EQ_INT(rank[1], rows);
         CHECK_LE(ex, agree);
@@ -724,7 +739,9 @@ static void test_jacobian_triplets(void) {
     make_generic_miura(&s, 3, 3);
     n = elastori_unknown_count(s.m); rows = elastori_equation_count(s.m);
     cnt = elastori_jacobian_triplets(s.m, NULL, NULL, NULL, NULL, 0);
-    ri = (int *)malloc(sizeof(int) * (size_t)cnt); ci = (int *)malloc(sizeof(int) * (size_t)cnt); v = (real *)malloc(sizeof(real) * (size_t)cnt);
+    ri = (int *)malloc(sizeof(int) * (size_t)cnt);
+    ci = (int *)malloc(sizeof(int) * (size_t)cnt);
+    v = (real *)malloc(sizeof(real) * (size_t)cnt);
     C = (real *)calloc((size_t)n * rows, sizeof(real)); D = (real *)malloc(sizeof(real) * (size_t)n * rows);
     CHECK_EQ_INT(elastori_jacobian_triplets(s.m, NULL, ri, ci, v, cnt), cnt);
     for (i = 0; i < cnt; ++i) { CHECK(ri[i] >= 0 && ri[i] < rows && ci[i] >= 0 && ci[i] < n); C[(size_t)ci[i] * rows + ri[i]] += v[i]; }
@@ -881,8 +898,8 @@ static void test_flat_start(void) {
         memcpy(m->z, z0, sizeof(real) * (size_t)m->n); elastori__accept_angles(m);
         r2 = flat_start_residual(m, theta, s1 / 2, 1);
         memcpy(m->z, z0, sizeof(real) * (size_t)m->n); elastori__accept_angles(m);
-        printf("    largest residual row, rest angles x %g / x %g: flat %.2e / %.2e (ratio %.2f), start %.2e / %.2e (ratio %.2f)\n", s1, s1 / 2,
-               f1, f2, f1 / f2, r1, r2, r1 / r2);
+        printf("    largest residual row, rest angles x %g / x %g: flat %.2e / %.2e (ratio %.2f), start %.2e / %.2e (ratio %.2f)\n", s1,
+               s1 / 2, f1, f2, f1 / f2, r1, r2, r1 / r2);
         CHECK_NEAR(f1 / f2, 2, 0.2);
         CHECK(r1 / r2 > 3.5);
         CHECK(r1 < 0.2 * f1);

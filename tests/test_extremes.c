@@ -305,10 +305,10 @@ static void test_fine_fan(void) {
     CHECK(info.status == ELASTORI_STATUS_CONVERGED || status_unfinished(info.status));
     if (info.status == ELASTORI_STATUS_CONVERGED) CHECK_LE(now.equilibrium_residual, TOL);
     CHECK_LE(now.equilibrium_residual, start.equilibrium_residual);
-    printf("    | %-44s | %-12s | %8.1e | %8.1e | %3d |\n", "fan 120 x 60 from the cone (sparse, 1 frame)", elastori_status_string(info.status),
-           (double)now.equilibrium_residual, (double)now.length_residual, info.newton_iterations);
-    printf("      (it started at equilibrium %.1e, lengths %.1e; %d factorizations, %d refinement steps)\n", (double)start.equilibrium_residual,
-           (double)start.length_residual, info.factorizations, info.refinements);
+    printf("    | %-44s | %-12s | %8.1e | %8.1e | %3d |\n", "fan 120 x 60 from the cone (sparse, 1 frame)",
+           elastori_status_string(info.status), (double)now.equilibrium_residual, (double)now.length_residual, info.newton_iterations);
+    printf("      (it started at equilibrium %.1e, lengths %.1e; %d factorizations, %d refinement steps)\n",
+           (double)start.equilibrium_residual, (double)start.length_residual, info.factorizations, info.refinements);
     free(x);
     scene_free(&s);
 }

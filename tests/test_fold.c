@@ -125,7 +125,14 @@ static void round_trip(const char *text, size_t len, const char *name) {
     elastori_set_support(m1, 0, 1);
     CHECK_EQ_INT(elastori_write_fold(m1, mem_write, &out, "elastori test"), ELASTORI_OK);
     m2 = model_from_text(out.p, out.n, 0, ELASTORI_SOLVER_DENSE, &f2, &err);
-    if (!m2) { printf("    %s (written): %s\n", name, err.message); CHECK(0); elastori_model_destroy(m1); elastori_fold_free(&f1); free(out.p); return; }
+    if (!m2) {
+        printf("    %s (written): %s\n", name, err.message);
+        CHECK(0);
+        elastori_model_destroy(m1);
+        elastori_fold_free(&f1);
+        free(out.p);
+        return;
+    }
     CHECK_EQ_INT(elastori_vertex_count(m2), elastori_vertex_count(m1));
     CHECK_EQ_INT(elastori_edge_count(m2), elastori_edge_count(m1));
     CHECK_EQ_INT(elastori_triangle_count(m2), elastori_triangle_count(m1));
@@ -193,7 +200,8 @@ static void test_decimal_comma_locale(void) {
     if (!got) { setlocale(LC_NUMERIC, "C"); SKIP("no decimal-comma locale installed (.ci/run generates de_DE.UTF-8)"); }
     /* the square base at a quarter of its size: coordinates 0.625 and 1.25 */
     static const char *quarter =
-        "{\"file_spec\": 1.2, \"vertices_coords\": [[0,0],[0,1.25],[1.25,1.25],[1.25,0],[0.625,0.625],[0,0.625],[1.25,0.625],[0.625,0],[0.625,1.25]],\n"
+        "{\"file_spec\": 1.2, \"vertices_coords\": "
+        "[[0,0],[0,1.25],[1.25,1.25],[1.25,0],[0.625,0.625],[0,0.625],[1.25,0.625],[0.625,0],[0.625,1.25]],\n"
         " \"edges_vertices\": [[0,5],[1,8],[2,6],[3,7],[0,4],[1,4],[4,3],[4,2],[5,1],[6,3],[5,4],[4,6],[7,0],[8,2],[7,4],[4,8]],\n"
         " \"edges_assignment\": [\"B\",\"B\",\"B\",\"B\",\"M\",\"M\",\"M\",\"M\",\"B\",\"B\",\"V\",\"V\",\"B\",\"B\",\"V\",\"V\"]}\n";
     m1 = model_from_text(quarter, strlen(quarter), 0, ELASTORI_SOLVER_DENSE, &f1, &err);
@@ -241,10 +249,13 @@ static void test_faces_rebuilt(void) {
         char buf[4096];
         int n = 0, i, j;
         n += snprintf(buf + n, sizeof buf - (size_t)n, "{\"vertices_coords\":[");
-        for (j = 0; j < 4; ++j) for (i = 0; i < 4; ++i) n += snprintf(buf + n, sizeof buf - (size_t)n, "%s[%d,%d]", i + j ? "," : "", 250 * i, 250 * j);
+        for (j = 0; j < 4; ++j)
+            for (i = 0; i < 4; ++i) n += snprintf(buf + n, sizeof buf - (size_t)n, "%s[%d,%d]", i + j ? "," : "", 250 * i, 250 * j);
         n += snprintf(buf + n, sizeof buf - (size_t)n, "],\"edges_vertices\":[");
-        for (j = 0; j < 4; ++j) for (i = 0; i < 3; ++i) n += snprintf(buf + n, sizeof buf - (size_t)n, "%s[%d,%d]", i + j ? "," : "", 4 * j + i, 4 * j + i + 1);
-        for (j = 0; j < 3; ++j) for (i = 0; i < 4; ++i) n += snprintf(buf + n, sizeof buf - (size_t)n, ",[%d,%d]", 4 * j + i, 4 * j + i + 4);
+        for (j = 0; j < 4; ++j)
+            for (i = 0; i < 3; ++i) n += snprintf(buf + n, sizeof buf - (size_t)n, "%s[%d,%d]", i + j ? "," : "", 4 * j + i, 4 * j + i + 1);
+        for (j = 0; j < 3; ++j)
+            for (i = 0; i < 4; ++i) n += snprintf(buf + n, sizeof buf - (size_t)n, ",[%d,%d]", 4 * j + i, 4 * j + i + 4);
         n += snprintf(buf + n, sizeof buf - (size_t)n, "]}");
         CHECK_EQ_INT(elastori_fold_read(buf, (size_t)n, 0, NULL, &fold, &err), ELASTORI_OK);
         CHECK_EQ_INT(fold.face_count, 9);
@@ -290,31 +301,38 @@ static void test_bad_input(void) {
     char deep[600];
     int i;
     expect_refused("", "expected '{'");
-    expect_refused("{\"vertices_coords\": [[0,0],[1,0],[0,1]], \"faces_vertices\": [[0,1,", "faces_vertices[0][2]: unexpected end of input (expected a number)");
+    expect_refused("{\"vertices_coords\": [[0,0],[1,0],[0,1]], \"faces_vertices\": [[0,1,",
+                   "faces_vertices[0][2]: unexpected end of input (expected a number)");
     expect_refused("{\"vertices_coords\": [[0,0],[1,0],[0,NaN]]}", "vertices_coords[2][1]: expected a number at line 1");
     expect_refused("{\"vertices_coords\": [[0,0],[1,0],[0,1e999]]}", "vertices_coords[2][1]: number out of range");
     expect_refused("{\"vertices_coords\": [[0,0],[1,0],[0,1.]]}", "malformed number");
     expect_refused("{\"vertices_coords\": [[0,0],[1,0],[0]]}", "vertices_coords[2]: too few entries");
     expect_refused("{\"vertices_coords\": [[0,0],[1,0],[0,1]], \"faces_vertices\": [[0,1,7]]}", "faces_vertices[0][2] = 7 is out of range");
-    expect_refused("{\"vertices_coords\": [[0,0],[1,0],[0,1]], \"edges_vertices\": [[0,1],[1,-2]]}", "edges_vertices[1][1]: expected a non-negative integer");
-    expect_refused("{\"vertices_coords\": [[0,0],[1,0],[0,1]], \"faces_vertices\": [[0,1,2]], \"edges_vertices\": [[0,1]], \"edges_assignment\": [\"M\",\"V\"]}",
+    expect_refused("{\"vertices_coords\": [[0,0],[1,0],[0,1]], \"edges_vertices\": [[0,1],[1,-2]]}",
+                   "edges_vertices[1][1]: expected a non-negative integer");
+    expect_refused("{\"vertices_coords\": [[0,0],[1,0],[0,1]], \"faces_vertices\": [[0,1,2]], \"edges_vertices\": [[0,1]], "
+                   "\"edges_assignment\": [\"M\",\"V\"]}",
                    "edges_assignment has 2 entries, expected 1");
-    expect_refused("{\"vertices_coords\": [[0,0],[1,0],[0,1]], \"faces_vertices\": [[0,1,2]], \"edges_vertices\": [[0,1]], \"edges_assignment\": [\"X\"]}",
+    expect_refused("{\"vertices_coords\": [[0,0],[1,0],[0,1]], \"faces_vertices\": [[0,1,2]], \"edges_vertices\": [[0,1]], "
+                   "\"edges_assignment\": [\"X\"]}",
                    "edges_assignment[0] = \"X\"");
-    expect_refused("{\"vertices_coords\": [[0,0],[1,0],[0,1]], \"faces_vertices\": [[0,1,2]], \"edges_vertices\": [[0,1]], \"edges_foldAngle\": [270]}",
+    expect_refused("{\"vertices_coords\": [[0,0],[1,0],[0,1]], \"faces_vertices\": [[0,1,2]], \"edges_vertices\": [[0,1]], "
+                   "\"edges_foldAngle\": [270]}",
                    "edges_foldAngle[0] = 270");
     expect_refused("{\"vertices_coords\": [[0,0],[1,0],[0,1]], \"faces_vertices\": [[0,1,2]]} trailing", "text after the top-level object");
     expect_refused("{\"faces_vertices\": [[0,1,2]]}", "vertices_coords is missing");
     /* a truncated file, trailing text (not blamed on the last field), escapes, duplicate keys */
     expect_refused("{\"vertices_coords\": [[0,0],[1,0],[0,", "unexpected end of input (expected a number)");
     expect_refused("{\"vertices_coords\": [[0,0],[1,0],[0,1]]", "unexpected end of input (expected '}')");
-    expect_refused("{\"vertices_coords\": [[0,0],[1,0],[0,1]], \"faces_vertices\": [[0,1,2]]}}", "fold: text after the top-level object at line 1");
+    expect_refused("{\"vertices_coords\": [[0,0],[1,0],[0,1]], \"faces_vertices\": [[0,1,2]]}}",
+                   "fold: text after the top-level object at line 1");
     expect_refused("{\"file_creator\": \"a\\u12G4\", \"vertices_coords\": [[0,0],[1,0],[0,1]]}", "invalid \\u escape");
     expect_refused("{\"file_creator\": \"a\\q\", \"vertices_coords\": [[0,0],[1,0],[0,1]]}", "invalid escape");
     expect_refused("{\"vertices_coords\": [[0,0],[1,0],[0,1]], \"faces_vertices\": [[0,1,2]], \"vertices_coords\": [[0,0],[2,0],[0,2]]}",
                    "vertices_coords: duplicate key");
     {   /* a UTF-8 byte-order mark before the object is accepted; \u escapes that are valid too */
-        const char *bom = "\xEF\xBB\xBF{\"file_creator\": \"\\u00e9l\", \"vertices_coords\": [[0,0],[1,0],[0,1]], \"faces_vertices\": [[0,1,2]]}";
+        const char *bom =
+            "\xEF\xBB\xBF{\"file_creator\": \"\\u00e9l\", \"vertices_coords\": [[0,0],[1,0],[0,1]], \"faces_vertices\": [[0,1,2]]}";
         elastori_fold f;
         elastori_error err;
         CHECK_EQ_INT(elastori_fold_read(bom, strlen(bom), 0, NULL, &f, &err), ELASTORI_OK);
@@ -680,7 +698,11 @@ static void test_sparse_fold_solvers_agree(void) {
         x = (real *)malloc(sizeof(real) * (size_t)elastori_unknown_count(sc.m));
         elastori_get_z(sc.m, x); /* positions and force densities: the Hessian's w terms */
         CHECK_EQ_INT(elastori_set_z(sd.m, x), ELASTORI_OK);
-        for (e = 0; e < ne; ++e) { real rest = 0; elastori_edge_info(sc.m, e, NULL, NULL, NULL, NULL, &rest); elastori_set_rest_angle(sd.m, e, rest); }
+        for (e = 0; e < ne; ++e) {
+            real rest = 0;
+            elastori_edge_info(sc.m, e, NULL, NULL, NULL, NULL, &rest);
+            elastori_set_rest_angle(sd.m, e, rest);
+        }
         CHECK_EQ_INT(elastori_stability(sd.m, NULL, &neg), ELASTORI_OK);
         CHECK_EQ_INT(neg, 0);
         printf("    flat Miura 12x12 to %.0f%%: Cholesky path %d Newton / %d factorizations, KKT path %d / %d; angles within %.1e "
@@ -781,7 +803,11 @@ static void test_shared_flat_folds(void) {
             real *z = (real *)malloc(sizeof(real) * (size_t)elastori_unknown_count(m));
             elastori_get_z(m, z);
             CHECK_EQ_INT(elastori_set_z(md, z), ELASTORI_OK);
-            for (e = 0; e < ne; ++e) { real rest = 0; elastori_edge_info(m, e, NULL, NULL, NULL, NULL, &rest); elastori_set_rest_angle(md, e, rest); }
+            for (e = 0; e < ne; ++e) {
+                real rest = 0;
+                elastori_edge_info(m, e, NULL, NULL, NULL, NULL, &rest);
+                elastori_set_rest_angle(md, e, rest);
+            }
             CHECK_EQ_INT(elastori_stability(md, NULL, &neg), ELASTORI_OK);
             CHECK_EQ_INT(neg, 0);
             free(z);
@@ -828,7 +854,8 @@ static void test_target_closure(void) {
         targets[e] += 2;
         CHECK_EQ_INT(elastori_check_target_closure(folded.m, targets, NULL, 100, 0, &c), ELASTORI_OK);
         interior_ends = c.open;
-        printf("    one crease (%d-%d) moved 2 degrees: %d open, worst %.2e at vertex %d\n", u, v, c.open, (double)c.worst_error, c.worst_vertex);
+        printf("    one crease (%d-%d) moved 2 degrees: %d open, worst %.2e at vertex %d\n", u, v, c.open, (double)c.worst_error,
+               c.worst_vertex);
         CHECK_EQ_INT(interior_ends, 2);
         CHECK(c.worst_vertex == u || c.worst_vertex == v);
         CHECK(c.worst_error > 1e-2);

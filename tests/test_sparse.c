@@ -140,7 +140,8 @@ static void compare_linear_algebra(int supported) {
     }
     elastori_solve_min_norm(s1.m, NULL, r, xa);
     elastori_solve_min_norm(s2.m, NULL, r, xb);
-    printf("    %s: minimum-norm solve differs by %.1e (relative)\n", supported ? "6 supports, consistent" : "no support, inconsistent", rel_diff(xa, xb, n));
+    printf("    %s: minimum-norm solve differs by %.1e (relative)\n", supported ? "6 supports, consistent" : "no support, inconsistent",
+           rel_diff(xa, xb, n));
     if (supported) CHECK_LE(rel_diff(xa, xb, n), TOL_AGREE);
     else {
         /* least squares is conditioned by cond(C)^2 |residual| (~1e9 eps here): compare at that
@@ -152,7 +153,11 @@ static void compare_linear_algebra(int supported) {
         elastori_jacobian_dense(s1.m, NULL, C);
         matvec(C, rows, n, xb, Cx);
         for (i = 0; i < rows; ++i) Cx[i] -= r[i];
-        for (j = 0; j < n; ++j) { double t = 0; for (i = 0; i < rows; ++i) t += C[(size_t)j * rows + i] * Cx[i]; if (fabs(t) > gm) gm = fabs(t); }
+        for (j = 0; j < n; ++j) {
+            double t = 0;
+            for (i = 0; i < rows; ++i) t += C[(size_t)j * rows + i] * Cx[i];
+            if (fabs(t) > gm) gm = fabs(t);
+        }
         printf("    sparse least squares: |C^T (C x - r)| / (|C| |r|) = %.1e\n", gm / (vmaxabs(C, n * rows) * vnorm(r, rows)));
         /* The regularized KKT solve carries relative errors of about eps / eps_kkt = 1e-8 times
            cond(C) (~5e3 here) on an inconsistent right-hand side, where refinement cannot
@@ -231,7 +236,10 @@ static void test_factor_reproduces_kkt(void) {
         }
         rn = sqrt(rn) / (sqrt(bn) + 2.0 * widest * (double)big * sqrt(xn));
         printf("    %s %dx%d%s: N %d, %d supernodes, factor %d entries: |K_eps x - b| / (|b| + |K||x|) = %.1e\n",
-               cases[c].kind == ELASTORI_SCENE_MIURA ? "Miura" : cases[c].kind == ELASTORI_SCENE_EGGBOX ? "eggbox" : cases[c].kind == ELASTORI_SCENE_FAN ? "fan" : "ribbon",
+               cases[c].kind == ELASTORI_SCENE_MIURA    ? "Miura"
+               : cases[c].kind == ELASTORI_SCENE_EGGBOX ? "eggbox"
+               : cases[c].kind == ELASTORI_SCENE_FAN    ? "fan"
+                                                        : "ribbon",
                cases[c].m, cases[c].n, cases[c].rigid ? " rigid panels" : "", N, s.m->sp_nsn, s.m->sp_nnzL, rn);
         if (rn > worst) worst = rn;
         free(b); free(x); free(kx);
@@ -293,7 +301,10 @@ static void test_energy_cholesky(void) {
             s.m->soft = k ? (elastori__r)1e-3 / s.m->scale : 0;
             /* a consistent right-hand side, r = -C z for a random z (C may be singular) */
             elastori__jacobian_blocks(s.m, s.m->z);
-            for (i = 0; i < s.m->n; ++i) { seed = seed * 1103515245u + 12345u; dz[i] = (elastori__r)((double)(seed >> 8) / 16777216.0 - 0.5); }
+            for (i = 0; i < s.m->n; ++i) {
+                seed = seed * 1103515245u + 12345u;
+                dz[i] = (elastori__r)((double)(seed >> 8) / 16777216.0 - 0.5);
+            }
             elastori__apply_C(s.m, dz, cdz);
             full_to_rows(s.m, cdz, r);
             for (i = 0; i < rows; ++i) r[i] = -r[i];
@@ -371,7 +382,11 @@ static void test_large_miura(void) {
            info.refinements, s.m->sp_nnzL, (unsigned long)elastori_model_memory(s.m));
     R = (real *)malloc(sizeof(real) * 3 * 289); x = (real *)malloc(sizeof(real) * 3 * 289);
     elastori_get_reactions(s.m, R);
-    for (v = 0; v < 289; ++v) for (k = 0; k < 3; ++k) { sum[k] += R[3 * v + k]; if (fabs(R[3 * v + k]) > scale) scale = fabs(R[3 * v + k]); }
+    for (v = 0; v < 289; ++v)
+        for (k = 0; k < 3; ++k) {
+            sum[k] += R[3 * v + k];
+            if (fabs(R[3 * v + k]) > scale) scale = fabs(R[3 * v + k]);
+        }
     CHECK(scale > 1e-3);
     CHECK_LE(fabs(sum[0]) + fabs(sum[1]) + fabs(sum[2]), scale * TOL_EQ * 100);
     free(R); free(x);
@@ -452,8 +467,10 @@ static void test_matrix_free_agrees(void) {
     }
     elastori_get_positions(a.m, xa); elastori_get_positions(b.m, xb);
     elastori_get_reactions(a.m, Ra); elastori_get_reactions(b.m, Rb);
-    printf("    matrix-free vs dense after 8 frames: positions %.1e, reactions %.1e (relative); %d Krylov iterations in the last frame; %lu bytes (dense %lu)\n",
-           rel_diff(xa, xb, 75), rel_diff(Ra, Rb, 75), ib.refinements, (unsigned long)elastori_model_memory(b.m), (unsigned long)elastori_model_memory(a.m));
+    printf("    matrix-free vs dense after 8 frames: positions %.1e, reactions %.1e (relative); %d Krylov iterations in the last frame; "
+           "%lu bytes (dense %lu)\n",
+           rel_diff(xa, xb, 75), rel_diff(Ra, Rb, 75), ib.refinements, (unsigned long)elastori_model_memory(b.m),
+           (unsigned long)elastori_model_memory(a.m));
     CHECK_EQ_INT(ib.status, ELASTORI_STATUS_CONVERGED);
     CHECK_LE(ib.equilibrium_residual, TOL_EQ);
     /* iterative solves to linear_tolerance; the difference accumulates along the manifold */
@@ -509,7 +526,8 @@ static void test_near_singular_drag(void) {
                 elastori_step(s.m, NULL, &last[k]);
                 spent[k] += status_unfinished(last[k].status);
                 if (status_unfinished(last[k].status)) {
-                    double r = last[k].equilibrium_residual > last[k].length_residual ? last[k].equilibrium_residual : last[k].length_residual;
+                    double r =
+                        last[k].equilibrium_residual > last[k].length_residual ? last[k].equilibrium_residual : last[k].length_residual;
                     if (r > worst_spent[k]) worst_spent[k] = r;
                     spent_far[k] += !(r <= 10 * elastori_default_settings().tolerance);
                 }
@@ -522,8 +540,10 @@ static void test_near_singular_drag(void) {
         elastori_get_positions(s.m, x[k]);
         scene_free(&s);
     }
-    printf("    frames with the Newton budget spent: dense %d, sparse %d of 100, %d beyond 10x the tolerance (worst residual there %.1e; other statuses: %d, %d; last: %s); final shapes differ by %.1e\n",
-           spent[0], spent[1], spent_far[1], worst_spent[1], other[0], other[1], elastori_status_string(last[1].status), rel_diff(x[0], x[1], 3 * 49));
+    printf("    frames with the Newton budget spent: dense %d, sparse %d of 100, %d beyond 10x the tolerance (worst residual there %.1e; "
+           "other statuses: %d, %d; last: %s); final shapes differ by %.1e\n",
+           spent[0], spent[1], spent_far[1], worst_spent[1], other[0], other[1], elastori_status_string(last[1].status),
+           rel_diff(x[0], x[1], 3 * 49));
     CHECK_EQ_INT(spent[0] + other[0], 0);
     CHECK(finite[0]);
     CHECK(vmaxabs(x[1], 3 * 49) < 1e30); /* finite */
@@ -588,8 +608,8 @@ static void test_rank_agrees_with_dense(void) {
             CHECK_EQ_INT(rs + ns, elastori_unknown_count(ss.m));
             if (lo == rd) CHECK_EQ_INT(rs, rd);
             printf("    %s %dx%d%s%s, %d supports%s: sparse rank %d, dense %d (%d..%d around the sparse threshold)\n",
-                   cases[c].kind == ELASTORI_SCENE_MIURA ? "Miura" : "eggbox", p.m, p.n, p.flat ? " flat" : "", cases[c].rigid ? " rigid panels" : "",
-                   cases[c].supports, step ? ", anchor and drag" : "", rs, rd, lo, hi);
+                   cases[c].kind == ELASTORI_SCENE_MIURA ? "Miura" : "eggbox", p.m, p.n, p.flat ? " flat" : "",
+                   cases[c].rigid ? " rigid panels" : "", cases[c].supports, step ? ", anchor and drag" : "", rs, rd, lo, hi);
         }
         scene_free(&sd); scene_free(&ss);
     }

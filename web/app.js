@@ -234,7 +234,8 @@ function updatePanel() {
   const rows = [];
   for (let v = 0; v < model.nv; v++)
     if (lib.web_is_support(v))
-      rows.push(`<tr data-vertex="${v}"><td>${v}</td><td>${fmt(R[3 * v])}</td><td>${fmt(R[3 * v + 1])}</td><td>${fmt(R[3 * v + 2])}</td></tr>`);
+      rows.push(`<tr data-vertex="${v}"><td>${v}</td><td>${fmt(R[3 * v])}</td>` +
+                `<td>${fmt(R[3 * v + 1])}</td><td>${fmt(R[3 * v + 2])}</td></tr>`);
   body.innerHTML = rows.join('');
 }
 
@@ -345,7 +346,9 @@ $('foldbtn').addEventListener('click', () => {
   record(`foldto ${target}`);
   lastStatus = lib.web_info(0);
   $('reached').textContent = reached.toFixed(1);
-  $('message').textContent = reached < target ? `the pattern stops at ${reached.toFixed(1)}% (a lock, a bifurcation or an infeasible target)` : `folded in ${dt.toFixed(0)} ms`;
+  $('message').textContent = reached < target
+    ? `the pattern stops at ${reached.toFixed(1)}% (a lock, a bifurcation or an infeasible target)`
+    : `folded in ${dt.toFixed(0)} ms`;
   updatePanel();
 });
 

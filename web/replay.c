@@ -62,7 +62,8 @@ int main(int argc, char **argv) {
         if (web_is_support(v))
             printf("s %d %.17g %.17g %.17g %.17g %.17g %.17g\n", v, web.positions[3 * v], web.positions[3 * v + 1],
                    web.positions[3 * v + 2], web.reactions[3 * v], web.reactions[3 * v + 1], web.reactions[3 * v + 2]);
-    for (v = 0; v < nv; ++v) printf("x %d %.17g %.17g %.17g\n", v, web.positions[3 * v], web.positions[3 * v + 1], web.positions[3 * v + 2]);
+    for (v = 0; v < nv; ++v)
+        printf("x %d %.17g %.17g %.17g\n", v, web.positions[3 * v], web.positions[3 * v + 1], web.positions[3 * v + 2]);
     printf("residual %.3g status %d\n", web_info(10), (int)web_info(0));
     return 0;
 }

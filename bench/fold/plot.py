@@ -46,7 +46,8 @@ def panel(x0, y0, w, h, series, xlabel, ylabel, title, log_y=False):
         g.append('<text x="%g" y="%g" font-size="10" text-anchor="end">%.3g</text>' % (x0 - 4, sy(yv) + 3, yv))
     for name, color, s in series:
         if not s: continue
-        g.append('<polyline fill="none" stroke="%s" stroke-width="1.5" points="%s"/>' % (color, " ".join("%.1f,%.1f" % (sx(a), sy(b)) for a, b in s)))
+        points = " ".join("%.1f,%.1f" % (sx(a), sy(b)) for a, b in s)
+        g.append('<polyline fill="none" stroke="%s" stroke-width="1.5" points="%s"/>' % (color, points))
         for a, b in s: g.append('<circle cx="%.1f" cy="%.1f" r="2.5" fill="%s"/>' % (sx(a), sy(b), color))
     return g
 
@@ -69,7 +70,8 @@ def main():
         time_series.append((n, c, [(r[2], r[0]) for r in done]))
         energy_series.append((n, c, [(r[1], r[3]) for r in done]))
         short = [r[0] for r in data[n] if r[1] is None or r[1] < r[0] - 1e-9]
-        legend.append((n, c, "%d of 20 percents reached%s" % (len(done), "" if not short else "; not %s" % ", ".join("%g" % p for p in short))))
+        missed = "" if not short else "; not %s" % ", ".join("%g" % p for p in short)
+        legend.append((n, c, "%d of 20 percents reached%s" % (len(done), missed)))
         for r in data[n]:
             print("%s %g%%: reached %s, %s s, energy %s" % (n, r[0], r[1], r[2], r[3]))
     W, H = 760, 330

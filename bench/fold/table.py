@@ -78,7 +78,8 @@ def write_header(f, cli, timeout):
 
 def print_row(name, r, f):
     if id(f) not in print_row.headed:
-        f.write("| file | asked % | reached % | worst angle error (deg) | wrong-sign creases | through itself | stable | time (s) | status |\n")
+        f.write("| file | asked % | reached % | worst angle error (deg) | wrong-sign creases | through itself | stable | time (s)"
+                " | status |\n")
         f.write("|---|---|---|---|---|---|---|---|---|\n")
         print_row.headed.add(id(f))
     if "timeout" in r:
@@ -88,8 +89,8 @@ def print_row(name, r, f):
     else:
         s = r.get("negative_curvature", -1)
         s = "unknown" if s < 0 else ("yes" if s == 0 else "no (%d)" % s)
-        f.write("| %s | %g | %.4g | %.3g | %d | %d | %s | %.3g | %s |\n" % (name[:-5], r["asked"], r["fold_percent_reached"], r["worst_angle_error_deg"],
-                r.get("wrong_sign", -1), r.get("through_itself", -1), s, r["wall"], r["status"]))
+        f.write("| %s | %g | %.4g | %.3g | %d | %d | %s | %.3g | %s |\n" % (name[:-5], r["asked"], r["fold_percent_reached"],
+                r["worst_angle_error_deg"], r.get("wrong_sign", -1), r.get("through_itself", -1), s, r["wall"], r["status"]))
 
 print_row.headed = set()
 

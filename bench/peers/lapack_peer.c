@@ -60,7 +60,9 @@ static void peer_run_scene(peer_scene *sc) {
     peer_generic_state(m, sup, unit, 3);
     n = elastori_unknown_count(m); rows = elastori_equation_count(m);
     cnt = elastori_jacobian_triplets(m, NULL, NULL, NULL, NULL, 0);
-    ri = (int *)malloc(sizeof(int) * (size_t)cnt); ci = (int *)malloc(sizeof(int) * (size_t)cnt); v = (elastori_real *)malloc(sizeof *v * (size_t)cnt);
+    ri = (int *)malloc(sizeof(int) * (size_t)cnt);
+    ci = (int *)malloc(sizeof(int) * (size_t)cnt);
+    v = (elastori_real *)malloc(sizeof *v * (size_t)cnt);
     elastori_jacobian_triplets(m, NULL, ri, ci, v, cnt);
     C = (double *)calloc((size_t)rows * n, sizeof(double));
     for (i = 0; i < cnt; ++i) C[(size_t)ci[i] * rows + ri[i]] += v[i];
@@ -93,7 +95,8 @@ static void peer_run_scene(peer_scene *sc) {
                 double t;
                 if (s < 2) t = lapack_solve(s == 0 ? 1 : 0, C, rows, n, rhs, out[s]);
                 else {
-                    elastori_real *b = (elastori_real *)malloc(sizeof *b * (size_t)rows), *xx = (elastori_real *)malloc(sizeof *xx * (size_t)n);
+                    elastori_real *b = (elastori_real *)malloc(sizeof *b * (size_t)rows),
+                                  *xx = (elastori_real *)malloc(sizeof *xx * (size_t)n);
                     double t0;
                     for (i = 0; i < rows; ++i) b[i] = (elastori_real)rhs[i];
                     t0 = now();
@@ -142,11 +145,13 @@ static void peer_run_scene(peer_scene *sc) {
 int main(int argc, char **argv) {
     int quick = argc > 1 && !strcmp(argv[1], "--quick"), k;
     const int miura[3] = {4, 8, 16};
-    printf("| scene | vertices | unknowns | problem | solver | median ms | accuracy | difference to dgelsd |\n|---|---|---|---|---|---|---|---|\n");
+    printf("| scene | vertices | unknowns | problem | solver | median ms | accuracy | difference to dgelsd "
+           "|\n|---|---|---|---|---|---|---|---|\n");
     for (k = 0; k < (quick ? 2 : 5); ++k) {
         peer_scene sc;
-        int ok = k < 3 ? peer_scene_generated(&sc, ELASTORI_SCENE_MIURA, miura[k])
-                 : k == 3 ? peer_scene_generated(&sc, ELASTORI_SCENE_EGGBOX, 8) : peer_scene_fold(&sc, FOLD_DIR, "ethsim_herringbone_large");
+        int ok = k < 3    ? peer_scene_generated(&sc, ELASTORI_SCENE_MIURA, miura[k])
+                 : k == 3 ? peer_scene_generated(&sc, ELASTORI_SCENE_EGGBOX, 8)
+                          : peer_scene_fold(&sc, FOLD_DIR, "ethsim_herringbone_large");
         if (ok) peer_run_scene(&sc);
         else if (sc.why[0]) printf("\n(%s)\n\n", sc.why);
         peer_scene_free(&sc);

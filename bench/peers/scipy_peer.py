@@ -68,7 +68,8 @@ def main():
                     diff = np.linalg.norm(x - ref) / np.linalg.norm(ref)
                 capped = " cap hit" if iters >= cap else ""
                 plabel = "projection" if problem == "projection" else "Newton step"
-                print(f"| {label} | {C.shape[1]} | {plabel} | scipy {sname} | {ms:.4g} | {iters} ({istop}{capped}) | {acc:.1e} | {diff:.1e} |",
+                print(f"| {label} | {C.shape[1]} | {plabel} | scipy {sname} | {ms:.4g} | {iters} ({istop}{capped}) | {acc:.1e} "
+                      f"| {diff:.1e} |",
                       flush=True)
                 peers[(name, problem, sname)] = (ms, acc, iters >= cap)
     print("\nRatios elastori / peer, same run (below 1: elastori is faster). Accuracy reached: elastori sparse and SPQR"
@@ -87,7 +88,8 @@ def main():
             g = lambda s: ours.get((name, problem, s))
             print(f"| {label} | {'projection' if problem == 'projection' else 'Newton step'} | {ratio(g('sparse-kept'), g('spqr'))} |"
                   f" {ratio(g('sparse-kept'), peers.get((name, problem, 'lsqr')))} | {ratio(g('sparse-fresh'), g('spqr'))} |"
-                  f" {ratio(g('matrix-free'), peers.get((name, problem, 'lsqr')))} | {ratio(g('matrix-free'), peers.get((name, problem, 'lsmr')))} |")
+                  f" {ratio(g('matrix-free'), peers.get((name, problem, 'lsqr')))} |"
+                  f" {ratio(g('matrix-free'), peers.get((name, problem, 'lsmr')))} |")
 
 
 if __name__ == "__main__":

@@ -143,7 +143,8 @@ static double elastori_time(elastori_model *m, int problem, int mode, const elas
                             const double *in, double *out, int reps, int *factorizations, int *steps) {
     elastori_settings s = elastori_default_settings();
     int n = elastori_unknown_count(m), rows = elastori_equation_count(m), rep, i;
-    elastori_real *a = (elastori_real *)malloc(sizeof *a * (size_t)(n > rows ? n : rows)), *b = (elastori_real *)malloc(sizeof *b * (size_t)n);
+    elastori_real *a = (elastori_real *)malloc(sizeof *a * (size_t)(n > rows ? n : rows)),
+                  *b = (elastori_real *)malloc(sizeof *b * (size_t)n);
     double times[REPS];
     s.linear_tolerance = m->solver == ELASTORI_SOLVER_CG ? 1e-10 : 1e-12;
     s.max_iterations = 1000000;
@@ -260,20 +261,28 @@ static void peer_run_scene(peer_scene *sc, const char *dir, FILE *tsv, cholmod_c
         have_svd = nv <= SVD_MAX_VERTICES && !svd_solve(A, rhs, svd);
         if (have_svd) for (i = 0; i < n; ++i) svd_full[i] = svd[i] + (k ? 0 : d0[i]);
         for (i = 0; i < n; ++i) out[i] = ref[i] + (k ? 0 : d0[i]);
-        if (have_svd) snprintf(svd_diff, sizeof svd_diff, "%.1e", rel_diff(out, svd_full, n)); else snprintf(svd_diff, sizeof svd_diff, "-");
+        if (have_svd)
+            snprintf(svd_diff, sizeof svd_diff, "%.1e", rel_diff(out, svd_full, n));
+        else
+            snprintf(svd_diff, sizeof svd_diff, "-");
         printf("| %s | %d | %d | %s | SPQR min2norm | %.3g | - | %.1e | (reference) | %s | |\n", sc->label, nv, n, pname, t_spqr,
                tri_acc(A, ref, rhs), svd_diff);
         fprintf(tsv, "%s\t%s\tspqr\t%.6g\t%.3g\n", sc->name, pkey, t_spqr, tri_acc(A, ref, rhs));
         for (mode = FRESH; mode <= KEPT + 1; ++mode) {
             int cg = mode > KEPT, fz, st;
             if (cg && nv > 1100 && sc->kind == ELASTORI_SCENE_MIURA) continue; /* Miura past 32 x 32: minutes per solve */
-            t = elastori_time(m[cg], k, cg ? FRESH : mode, k ? z : zprev, k ? z1 : z, k ? rhs : d0, out, cg && nv > 81 ? 1 : REPS, &fz, &st);
+            t = elastori_time(m[cg], k, cg ? FRESH : mode, k ? z : zprev, k ? z1 : z, k ? rhs : d0, out, cg && nv > 81 ? 1 : REPS, &fz,
+                              &st);
             if (k == 0) for (i = 0; i < n; ++i) out[i] -= d0[i]; /* dx = d - d0 */
             acc = tri_acc(A, out, rhs);
             if (k == 0) for (i = 0; i < n; ++i) out[i] += d0[i];
             if (cg) snprintf(name, sizeof name, "%d Krylov iterations", st);
             else snprintf(name, sizeof name, "%d factor., %d refinement steps", fz, st);
-            fprintf(tsv, "%s\t%s\t%s\t%.6g\t%.3g\n", sc->name, pkey, cg ? "matrix-free" : mode == FRESH ? "sparse-fresh" : "sparse-kept", t, acc);
+            fprintf(tsv, "%s\t%s\t%s\t%.6g\t%.3g\n", sc->name, pkey,
+                    cg              ? "matrix-free"
+                    : mode == FRESH ? "sparse-fresh"
+                                    : "sparse-kept",
+                    t, acc);
             if (have_svd) snprintf(svd_diff, sizeof svd_diff, "%.1e", rel_diff(out, svd_full, n));
             printf("| %s | %d | %d | %s | elastori %s | %.3g | %s | %.1e | %.1e | %s | %.2f |\n", sc->label, nv, n, pname,
                    cg ? "matrix-free (Jacobi CG / LSQR to 1e-10)" : mode == FRESH ? "sparse, fresh factor" :
@@ -304,7 +313,8 @@ int main(int argc, char **argv) {
     snprintf(tsvpath, sizeof tsvpath, "%s/elastori_times.tsv", dir);
     if (!(tsv = fopen(tsvpath, "w"))) { fprintf(stderr, "sparse_peer: cannot write %s\n", tsvpath); return 1; }
     cholmod_l_start(&cc);
-    printf("| scene | vertices | unknowns | problem | solver | median ms | work | accuracy | difference to SPQR | difference to the SVD | elastori / SPQR |\n");
+    printf("| scene | vertices | unknowns | problem | solver | median ms | work | accuracy | difference to SPQR | difference to the SVD | "
+           "elastori / SPQR |\n");
     printf("|---|---|---|---|---|---|---|---|---|---|---|\n");
     for (k = 0; k < (quick ? 2 : 9); ++k) {
         peer_scene sc;

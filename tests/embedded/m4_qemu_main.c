@@ -1,10 +1,65 @@
-/* Under qemu with semihosting: run the embedded scene and print what the host build prints. */
+/* Under qemu with semihosting: run the embedded scene, print what the host build prints, then
+   what a frame costs. qemu runs with -icount shift=0, so its virtual clock advances a fixed time
+   per instruction and SysTick counts instructions (a calibration loop of known length gives the
+   instructions per tick). Cycles on a real Cortex-M4F are at least the instructions (loads,
+   branches and divisions take more), so frames per second at 168 MHz from one instruction a
+   cycle are an upper bound. RAM: the model's bytes, the static data (arm-none-eabi-size) and the
+   stack's high-water mark (the stack is painted before the run). */
 #include <stdio.h>
 int elastori_m4_run(void);
 extern volatile float elastori_m4_checksum;
-extern volatile unsigned elastori_m4_bytes;
+extern volatile unsigned elastori_m4_bytes, elastori_m4_frame_ticks[], elastori_m4_frames;
+
+#define SYST_CSR (*(volatile unsigned *)0xE000E010)
+#define SYST_RVR (*(volatile unsigned *)0xE000E014)
+#define SYST_CVR (*(volatile unsigned *)0xE000E018)
+#define PAINT 0x5EA5EA5Eu
+#define PAINTED_WORDS 16384 /* 64 KiB below the current stack pointer */
+
+static unsigned calibration_ticks(unsigned loops) { /* 2 instructions a loop */
+    unsigned a = SYST_CVR, b;
+    __asm volatile("mov r0, %0\n1: subs r0, r0, #1\n bne 1b" : : "r"(loops) : "r0", "cc");
+    b = SYST_CVR;
+    return (a - b) & 0xFFFFFFu;
+}
+
+static void paint_stack(volatile unsigned *below, int words) {
+    int i;
+    for (i = 1; i <= words; ++i) below[-i] = PAINT;
+}
+
+static int stack_used(volatile unsigned *below, int words) {
+    int i;
+    for (i = words; i >= 1; --i)
+        if (below[-i] != PAINT) return i * 4;
+    return 0;
+}
+
 int main(void) {
-    int r = elastori_m4_run();
-    printf("embedded scene on the host: status %d, %u bytes of model memory, checksum %.6f\n", r, elastori_m4_bytes, (double)elastori_m4_checksum);
+    unsigned sp_word, k, f, n, sorted[64], cal;
+    volatile unsigned *below;
+    int r, stack;
+    double per_tick, median;
+    __asm volatile("mov %0, sp" : "=r"(sp_word));
+    below = (volatile unsigned *)(sp_word - 256); /* main's own frame stays above */
+    SYST_RVR = 0xFFFFFFu; SYST_CVR = 0; SYST_CSR = 5; /* enabled, processor clock, no interrupt */
+    cal = calibration_ticks(1000000);
+    per_tick = cal ? 2e6 / cal : 0;
+    paint_stack(below, PAINTED_WORDS);
+    r = elastori_m4_run();
+    stack = stack_used(below, PAINTED_WORDS);
+    printf("embedded scene on the host: status %d, %u bytes of model memory, checksum %.6f\n", r, elastori_m4_bytes,
+           (double)elastori_m4_checksum);
+    n = elastori_m4_frames < 64 ? elastori_m4_frames : 64;
+    for (f = 0; f < n; ++f) { /* insertion sort: the median frame */
+        unsigned v = elastori_m4_frame_ticks[f];
+        for (k = f; k > 0 && sorted[k - 1] > v; --k) sorted[k] = sorted[k - 1];
+        sorted[k] = v;
+    }
+    median = (n % 2 ? sorted[n / 2] : 0.5 * (sorted[n / 2 - 1] + sorted[n / 2])) * per_tick;
+    printf("Cortex-M4F under qemu -icount shift=0: %.1f instructions a SysTick tick (calibrated); %u frames, median %.4g "
+           "instructions a frame (fewest %.4g, most %.4g)\n", per_tick, n, median, sorted[0] * per_tick, sorted[n - 1] * per_tick);
+    printf("RAM: model %u bytes, stack high-water %d bytes (plus the static data arm-none-eabi-size reports); at 168 MHz and "
+           "one instruction a cycle: %.3g frames a second (an upper bound)\n", elastori_m4_bytes, stack, median > 0 ? 168e6 / median : 0.0);
     return r;
 }

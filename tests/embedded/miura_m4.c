@@ -1,7 +1,10 @@
 /* The microcontroller build: elastori in float, with no heap, no stdio and no FOLD, running a
-   3x3 Miura-ori on 4 corner supports in a static buffer, with the matrix-free back-end. The same file builds on the host
-   (make check-embedded compares the two). It reports through its exit code and, on the host,
-   a printed checksum. */
+   Miura-ori 4x4 on 6 supports (evenly spaced on the boundary) in a static buffer, one support
+   dragged upwards for F frames, with the matrix-free back-end (the one that fits in 128 KiB
+   without a heap: the dense back-end's model needs 145 KB here, the sparse one allocates while
+   it is analysed). The same file builds on the host (make check-embedded compares the two). It
+   reports through its exit code and, on the host, a printed checksum; under qemu
+   (ELASTORI_M4_QEMU) it also keeps each frame's SysTick count for m4_qemu_main.c. */
 #define ELASTORI_FLOAT
 #define ELASTORI_NO_STDIO
 #define ELASTORI_NO_MALLOC
@@ -9,15 +12,27 @@
 #define ELASTORI_IMPLEMENTATION
 #include "../../elastori.h"
 
-#define M 3
-#define N 3
+#define M 4
+#define N 4
 #define NV ((M + 1) * (N + 1))
+#define SUPPORTS 6
+#define F 8
 
-static unsigned long long arena[26624 / 8]; /* the scene's whole memory: model_size (below) asks 25,360 bytes */
+static unsigned long long arena[41984 / 8]; /* the scene's whole memory: model_size (below) asks 40,712 bytes */
 static elastori_real coords[3 * NV], x[3 * NV];
 static int sizes[M * N], fv[4 * M * N];
 volatile float elastori_m4_checksum; /* read by a debugger or semihosting */
 volatile unsigned elastori_m4_bytes;
+volatile unsigned elastori_m4_frame_ticks[F], elastori_m4_frames = F;
+
+#if defined(ELASTORI_M4_QEMU)
+#define SYST_CVR (*(volatile unsigned *)0xE000E018) /* SysTick's current value: counts down, 24 bits */
+static unsigned ticks_now(void) { return SYST_CVR; }
+static unsigned ticks_since(unsigned a) { return (a - SYST_CVR) & 0xFFFFFFu; }
+#else
+static unsigned ticks_now(void) { return 0; }
+static unsigned ticks_since(unsigned a) { return a; }
+#endif
 
 int elastori_m4_run(void) {
     elastori_scene_params p;
@@ -26,7 +41,7 @@ int elastori_m4_run(void) {
     elastori_info info;
     elastori_real t[3];
     size_t bytes = 0;
-    int f, i;
+    int f, i, cycle[4 * (M + N)], nc, sup[SUPPORTS], all_converged = 1;
     float sum = 0;
     memset(&p, 0, sizeof p);
     p.kind = ELASTORI_SCENE_MIURA; p.m = M; p.n = N;
@@ -37,16 +52,26 @@ int elastori_m4_run(void) {
     if (bytes > sizeof arena) return 5;
     if (elastori_model_init(&d, arena, sizeof arena, &m, NULL) != ELASTORI_OK) return 3;
     elastori_m4_bytes = (unsigned)elastori_model_memory(m);
-    elastori_set_support(m, 0, 1); elastori_set_support(m, M, 1);
-    elastori_set_support(m, N * (M + 1), 1); elastori_set_support(m, NV - 1, 1);
+    nc = elastori_scene_boundary(&p, cycle, 4 * (M + N));
+    for (i = 0; i < SUPPORTS; ++i) {
+        sup[i] = cycle[i * nc / SUPPORTS];
+        elastori_set_support(m, sup[i], 1);
+    }
     elastori_get_positions(m, x);
-    t[0] = x[0]; t[1] = x[1]; t[2] = x[2] + 0.5f;
-    elastori_set_drag(m, 0, t);
-    for (f = 0; f < 6; ++f) elastori_step(m, NULL, &info);
+    for (i = 0; i < 3; ++i) t[i] = x[3 * sup[0] + i];
+    for (f = 0; f < F; ++f) {
+        unsigned a;
+        t[2] += 0.05f;
+        elastori_set_drag(m, sup[0], t);
+        a = ticks_now();
+        elastori_step(m, NULL, &info);
+        elastori_m4_frame_ticks[f] = ticks_since(a);
+        all_converged &= info.status == ELASTORI_STATUS_CONVERGED;
+    }
     elastori_get_positions(m, x);
     for (i = 0; i < 3 * NV; ++i) sum += x[i] * (float)(i % 7 + 1);
     elastori_m4_checksum = sum;
-    return info.status == ELASTORI_STATUS_CONVERGED ? 0 : 4;
+    return all_converged ? 0 : 4;
 }
 
 #if defined(ELASTORI_M4_QEMU)
@@ -55,7 +80,8 @@ int elastori_m4_run(void) {
 #include <stdio.h>
 int main(void) {
     int r = elastori_m4_run();
-    printf("embedded scene on the host: status %d, %u bytes of model memory, checksum %.6f\n", r, elastori_m4_bytes, (double)elastori_m4_checksum);
+    printf("embedded scene on the host: status %d, %u bytes of model memory, checksum %.6f\n", r, elastori_m4_bytes,
+           (double)elastori_m4_checksum);
     return r;
 }
 #else

@@ -64,16 +64,19 @@ async function compareWithReplay(page, label, { dir = undefined, rel = 1e-9, sup
         `max difference ${maxDiff(pageX, native.x).toExponential(2)} of ${native.x.length / 3} vertices`);
   const shown = await shownSupports(page);
   const same = [...shown.keys()].sort().join() === [...native.supports.keys()].sort().join();
-  check(`${label}: the page lists the supports the library has`, same && (shown.size > 0) === supports, `page [${[...shown.keys()]}], native [${[...native.supports.keys()]}]`);
+  check(`${label}: the page lists the supports the library has`, same && (shown.size > 0) === supports,
+        `page [${[...shown.keys()]}], native [${[...native.supports.keys()]}]`);
   let rmax = 0, dFull = 0, dShown = 0;
   for (const [v, r] of native.supports) {
     rmax = Math.max(rmax, maxAbs(r));
     dFull = Math.max(dFull, maxDiff(pageR.slice(3 * v, 3 * v + 3), r));
     if (shown.has(v)) dShown = Math.max(dShown, maxDiff(shown.get(v), r));
   }
-  check(`${label}: reactions equal the native replay's`, dFull <= rel * Math.max(rmax, 1e-12), `max difference ${dFull.toExponential(2)}, largest reaction ${rmax.toExponential(3)}`);
+  check(`${label}: reactions equal the native replay's`, dFull <= rel * Math.max(rmax, 1e-12),
+        `max difference ${dFull.toExponential(2)}, largest reaction ${rmax.toExponential(3)}`);
   // the table prints 5 decimals (or 4 significant digits in exponent form)
-  check(`${label}: the reactions shown match to their printed digits`, dShown <= 6e-6 + 1e-3 * rmax, `max difference ${dShown.toExponential(2)}`);
+  check(`${label}: the reactions shown match to their printed digits`, dShown <= 6e-6 + 1e-3 * rmax,
+        `max difference ${dShown.toExponential(2)}`);
 }
 
 // drags vertex v by (dx, dy) CSS pixels in `moves` moves, sampling the residual shown after each
