@@ -127,7 +127,7 @@ check-embedded: | $(B)
 	            -o $(B)/miura_m4_qemu.elf -lm -lrdimon -lc && \
 	        timeout 300 qemu-system-arm -M mps2-an386 -cpu cortex-m4 -nographic -semihosting-config enable=on,target=native -icount shift=0 \
 	            -kernel $(B)/miura_m4_qemu.elf > $(B)/miura_m4_qemu.txt && cat $(B)/miura_m4_qemu.txt && \
-	        ./$(B)/miura_m4_host | sed 's/[0-9]* bytes/N bytes/' > $(B)/m4_host.cmp && head -1 $(B)/miura_m4_qemu.txt | sed 's/[0-9]* bytes/N bytes/' > $(B)/m4_qemu.cmp && \
+	        ./$(B)/miura_m4_host | sed 's/[0-9]* bytes/N bytes/' > $(B)/m4_host.cmp && head -2 $(B)/miura_m4_qemu.txt | sed 's/[0-9]* bytes/N bytes/' > $(B)/m4_qemu.cmp && \
 	        cmp -s $(B)/m4_host.cmp $(B)/m4_qemu.cmp && echo "check-embedded: Cortex-M4F under qemu gives the host's status and checksum" || \
 	        { echo "check-embedded: the Cortex-M4F run differs from the host"; exit 1; }; \
 	    else echo "check-embedded: qemu-system-arm absent, the Cortex-M4F binary was built but not run"; fi; \

@@ -307,7 +307,7 @@ typedef struct elastori_allocator {
      edge_rest_angle   NULL: each hinge's angle in coords (the start is at rest); degrees, FOLD
                        sign; an entry NaN: that edge's angle in coords
    max_anchors         16            anchors that may be set at one time
-   solver              DENSE
+   solver              AUTO          dense up to 6 vertices, sparse above; matrix-free without a heap
    flat_start          0             the scratch of folding off a flat sheet (see elastori_actuate):
                                      the dense second-order start (about (3V + E)^2 + 11 V^2
                                      reals) when the coords are planar and V <= 128, and with the
@@ -1005,7 +1005,6 @@ struct elastori_model {
     double deadline;
     int sp_N, sp_nnzL;                  /* nnzL: entries of L below the diagonal */
     int *sp_perm, *sp_pinv, *sp_Kp, *sp_Ki, *sp_map, *sp_parent, *sp_Lnz;
-    int *sp_Ktp, *sp_Kti, *sp_Ktx;      /* the lower triangle by columns: row, and position in sp_Kx */
     /* supernodes: columns sp_sn[s] .. sp_sn[s+1]-1 (w of them) share the rows below them,
        sp_rows[sp_snr[s] .. sp_snr[s+1]) (ns, ascending); their block of L is dense, column-major,
        w + ns rows (the w columns' own rows, then those), at sp_Lx + sp_snx[s] */
@@ -3701,12 +3700,12 @@ static void elastori__count_entry(void *ctx, int r, int c, int slot) {
     elastori__pattern_ctx *p = (elastori__pattern_ctx *)ctx;
     int a = p->pinv[r], b = p->pinv[c];
     (void)slot;
-    p->count[a > b ? a : b]++;
+    p->count[a < b ? a : b]++;
 }
 static void elastori__place_entry(void *ctx, int r, int c, int slot) {
     elastori__pattern_ctx *p = (elastori__pattern_ctx *)ctx;
-    int a = p->pinv[r], b = p->pinv[c], col = a > b ? a : b, pos = p->count[col]++;
-    p->Ki[pos] = a < b ? a : b;
+    int a = p->pinv[r], b = p->pinv[c], col = a < b ? a : b, pos = p->count[col]++;
+    p->Ki[pos] = a > b ? a : b;
     p->map[slot] = pos;
 }
 
@@ -3743,8 +3742,8 @@ static elastori_result elastori__supernode_rows(elastori_model *m) {
         int j1 = m->sp_sn[s + 1], ns = m->sp_snr[s + 1] - m->sp_snr[s], cnt = 0;
         int *S = m->sp_rows + m->sp_snr[s];
         for (j = m->sp_sn[s]; j < j1; ++j)
-            for (p = m->sp_Ktp[j]; p < m->sp_Ktp[j + 1]; ++p) {
-                int r = m->sp_Kti[p];
+            for (p = m->sp_Kp[j] + 1; p < m->sp_Kp[j + 1]; ++p) {
+                int r = m->sp_Ki[p];
                 if (r < j1 || flag[r] == s) continue;
                 if (cnt == ns) return ELASTORI_ERROR_INVALID_MESH; /* cannot happen: the counts bound it */
                 flag[r] = s; S[cnt++] = r;
@@ -3767,11 +3766,11 @@ static elastori_result elastori__supernode_rows(elastori_model *m) {
    the factor's storage. Everything is sized here, once. */
 static elastori_result elastori__sparse_analyse(elastori_model *m, elastori__arena *a) {
     int V = m->nv, E = m->ne, R = m->nrigid, N, g, u, e, i, k, p, nent;
-    int *adj_start, *adj, *idx;
+    int *adj_start, *adj, *idx, *up, *ui;
     elastori__r *pos;
     elastori__nd_ctx nd;
     elastori__pattern_ctx pc;
-    size_t top = a->top;
+    size_t top = a->top, top_upper;
     N = m->n + 6 * V + E + R;
     m->sp_N = N;
     /* Order: every anchor row, edge group (w_e, L_e) and rigid group (mu, rigid row) first:
@@ -3816,7 +3815,8 @@ static elastori_result elastori__sparse_analyse(elastori_model *m, elastori__are
     }
     ELASTORI_ASSERT(k == N);
     for (k = 0; k < N; ++k) m->sp_pinv[m->sp_perm[k]] = k;
-    /* upper triangle of P K P^T, column-compressed; the diagonal comes first in each column */
+    /* lower triangle of P K P^T, column-compressed (the order the factorization reads it in);
+       the diagonal comes first in each column */
     nent = elastori__entry_count(m);
     m->sp_Kp = (int *)elastori__take(a, (size_t)N + 1, sizeof(int));
     m->sp_Ki = (int *)elastori__take(a, (size_t)nent + (size_t)N, sizeof(int));
@@ -3835,19 +3835,31 @@ static elastori_result elastori__sparse_analyse(elastori_model *m, elastori__are
         pc.count = count;
         elastori__for_each_entry(m, elastori__place_entry, &pc);
     }
-    /* elimination tree and the number of entries in each column of L */
+    /* elimination tree and the number of entries in each column of L, from the upper triangle
+       (column k's rows above k), transposed into scratch for the purpose */
     m->sp_parent = (int *)elastori__take(a, (size_t)N, sizeof(int));
     m->sp_Lnz = (int *)elastori__take(a, (size_t)N, sizeof(int));
     m->sp_relpos = (int *)elastori__take(a, (size_t)N, sizeof(int));
     m->sp_sn_of = (int *)elastori__take(a, (size_t)N, sizeof(int));
+    top_upper = a->top;
+    up = (int *)elastori__take_scratch(a, (size_t)N + 1, sizeof(int));
+    ui = (int *)elastori__take_scratch(a, (size_t)m->sp_Kp[N], sizeof(int));
     if (a->overflow) return ELASTORI_ERROR_BUFFER_TOO_SMALL;
+    {
+        int *next = m->sp_relpos;
+        for (k = 0; k <= N; ++k) up[k] = 0;
+        for (k = 0; k < N; ++k) for (p = m->sp_Kp[k] + 1; p < m->sp_Kp[k + 1]; ++p) up[m->sp_Ki[p] + 1]++;
+        for (k = 0; k < N; ++k) { up[k + 1] += up[k]; next[k] = up[k]; }
+        for (k = 0; k < N; ++k)
+            for (p = m->sp_Kp[k] + 1; p < m->sp_Kp[k + 1]; ++p) ui[next[m->sp_Ki[p]]++] = k;
+    }
     {
         int *flag = m->sp_relpos;
         int total = 0;
         for (k = 0; k < N; ++k) {
             m->sp_parent[k] = -1; flag[k] = k; m->sp_Lnz[k] = 0;
-            for (p = m->sp_Kp[k] + 1; p < m->sp_Kp[k + 1]; ++p) {
-                int r = m->sp_Ki[p];
+            for (p = up[k]; p < up[k + 1]; ++p) {
+                int r = ui[p];
                 for (; flag[r] != k; r = m->sp_parent[r]) {
                     if (m->sp_parent[r] == -1) m->sp_parent[r] = k;
                     m->sp_Lnz[r]++;
@@ -3855,6 +3867,7 @@ static elastori_result elastori__sparse_analyse(elastori_model *m, elastori__are
                 }
             }
         }
+        a->top = top_upper; /* the upper triangle is no longer needed */
         for (k = 0; k < N; ++k) {
             if (m->sp_Lnz[k] > 0x7fffffff - total) return ELASTORI_ERROR_INVALID_MESH; /* beyond int indices */
             total += m->sp_Lnz[k];
@@ -3870,23 +3883,6 @@ static elastori_result elastori__sparse_analyse(elastori_model *m, elastori__are
             m->sp_refresh_cost = (elastori__r)(fl / (2.0 * ((double)total + (double)m->sp_Kp[N]) + 1.0) / 2.0);
             if (m->sp_refresh_cost < 1) m->sp_refresh_cost = 1;
         }
-    }
-    /* the lower triangle by columns (the factorization reads K column by column) */
-    m->sp_Ktp = (int *)elastori__take(a, (size_t)N + 1, sizeof(int));
-    m->sp_Kti = (int *)elastori__take(a, (size_t)m->sp_Kp[N], sizeof(int));
-    m->sp_Ktx = (int *)elastori__take(a, (size_t)m->sp_Kp[N], sizeof(int));
-    if (a->overflow) return ELASTORI_ERROR_BUFFER_TOO_SMALL;
-    {
-        int *next = m->sp_relpos;
-        for (k = 0; k <= N; ++k) m->sp_Ktp[k] = 0;
-        for (k = 0; k < N; ++k) for (p = m->sp_Kp[k] + 1; p < m->sp_Kp[k + 1]; ++p) m->sp_Ktp[m->sp_Ki[p] + 1]++;
-        for (k = 0; k < N; ++k) { m->sp_Ktp[k + 1] += m->sp_Ktp[k]; next[k] = m->sp_Ktp[k]; }
-        for (k = 0; k < N; ++k)
-            for (p = m->sp_Kp[k] + 1; p < m->sp_Kp[k + 1]; ++p) {
-                int q = next[m->sp_Ki[p]]++;
-                m->sp_Kti[q] = k;
-                m->sp_Ktx[q] = p;
-            }
     }
     /* supernodes: chains of the elimination tree, relaxed (elastori__mark_supernodes), and
        their block storage */
@@ -4051,7 +4047,7 @@ static void elastori__supernode_update(elastori_model *m, int d, int p0, int p1,
    and factored as a dense block column. No pivoting: K_eps is quasi-definite. Returns 0 on a
    zero or non-finite pivot. */
 static int elastori__ldl_factor(elastori_model *m) {
-    const int nsn = m->sp_nsn, *Kp = m->sp_Kp, *Ktp = m->sp_Ktp, *Kti = m->sp_Kti, *Ktx = m->sp_Ktx;
+    const int nsn = m->sp_nsn, *Kp = m->sp_Kp, *Ki = m->sp_Ki;
     const elastori__r *Kx = m->sp_Kx;
     int *head = m->sp_head, *next = m->sp_next, *pos = m->sp_pos, *rel = m->sp_relpos;
     int s, i, q, c, p, d, dn;
@@ -4066,7 +4062,7 @@ static int elastori__ldl_factor(elastori_model *m) {
         for (q = 0; q < w; ++q) {
             elastori__r *col = b + (size_t)q * (size_t)ld;
             col[q] = Kx[Kp[j0 + q]];
-            for (p = Ktp[j0 + q]; p < Ktp[j0 + q + 1]; ++p) col[rel[Kti[p]]] = Kx[Ktx[p]];
+            for (p = Kp[j0 + q] + 1; p < Kp[j0 + q + 1]; ++p) col[rel[Ki[p]]] = Kx[p];
         }
         for (d = head[s]; d >= 0; d = dn) {
             const int nsd = m->sp_snr[d + 1] - m->sp_snr[d], *Sd = m->sp_rows + m->sp_snr[d];

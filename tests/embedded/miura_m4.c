@@ -1,10 +1,10 @@
 /* The microcontroller build: elastori in float, with no heap, no stdio and no FOLD, running a
-   Miura-ori 4x4 on 6 supports (evenly spaced on the boundary) in a static buffer, one support
-   dragged upwards for F frames, with the matrix-free back-end (the one that fits in 128 KiB
-   without a heap: the dense back-end's model needs 145 KB here, the sparse one allocates while
-   it is analysed). The same file builds on the host (make check-embedded compares the two). It
-   reports through its exit code and, on the host, a printed checksum; under qemu
-   (ELASTORI_M4_QEMU) it also keeps each frame's SysTick count for m4_qemu_main.c. */
+   Miura-ori 4x4 on 6 supports (evenly spaced on the boundary) in one static buffer of 108 KiB,
+   one support dragged upwards for F frames, with the sparse back-end and then the matrix-free
+   one (the dense back-end's model needs 145 KB here). The same file builds on the host (make
+   check-embedded compares the two). It reports through its exit code and, on the host, a
+   printed checksum per back-end; under qemu (ELASTORI_M4_QEMU) it also keeps each frame's
+   SysTick count for m4_qemu_main.c. */
 #define ELASTORI_FLOAT
 #define ELASTORI_NO_STDIO
 #define ELASTORI_NO_MALLOC
@@ -18,12 +18,13 @@
 #define SUPPORTS 6
 #define F 8
 
-static unsigned long long arena[41984 / 8]; /* the scene's whole memory: model_size (below) asks 40,712 bytes */
+static unsigned long long arena[110592 / 8]; /* the scene's whole memory (the sparse model: 109,424 bytes on x86-64) */
 static elastori_real coords[3 * NV], x[3 * NV];
 static int sizes[M * N], fv[4 * M * N];
 volatile float elastori_m4_checksum; /* read by a debugger or semihosting */
 volatile unsigned elastori_m4_bytes;
 volatile unsigned elastori_m4_frame_ticks[F], elastori_m4_frames = F;
+const char *elastori_m4_solver_name(int solver) { return solver == ELASTORI_SOLVER_SPARSE ? "sparse" : "matrix-free"; }
 
 #if defined(ELASTORI_M4_QEMU)
 #define SYST_CVR (*(volatile unsigned *)0xE000E018) /* SysTick's current value: counts down, 24 bits */
@@ -34,7 +35,7 @@ static unsigned ticks_now(void) { return 0; }
 static unsigned ticks_since(unsigned a) { return a; }
 #endif
 
-int elastori_m4_run(void) {
+int elastori_m4_run(int solver) {
     elastori_scene_params p;
     elastori_model_desc d;
     elastori_model *m;
@@ -46,10 +47,13 @@ int elastori_m4_run(void) {
     memset(&p, 0, sizeof p);
     p.kind = ELASTORI_SCENE_MIURA; p.m = M; p.n = N;
     if (elastori_scene_generate(&p, coords, sizes, fv, &d, NULL) != ELASTORI_OK) return 1;
-    d.solver = ELASTORI_SOLVER_CG; /* no n x m matrix: the small-memory back-end */
-    if (elastori_model_size(&d, &bytes, NULL) != ELASTORI_OK) return 2;
-    elastori_m4_bytes = (unsigned)bytes; /* the upper bound the buffer must hold */
-    if (bytes > sizeof arena) return 5;
+    d.solver = (elastori_solver)solver;
+    /* (model_size needs a heap for the sparse back-end, whose factor's size is known only after
+       its ordering: the build tells whether the buffer suffices) */
+    if (solver == ELASTORI_SOLVER_CG) {
+        if (elastori_model_size(&d, &bytes, NULL) != ELASTORI_OK) return 2;
+        if (bytes > sizeof arena) return 5;
+    }
     if (elastori_model_init(&d, arena, sizeof arena, &m, NULL) != ELASTORI_OK) return 3;
     elastori_m4_bytes = (unsigned)elastori_model_memory(m);
     nc = elastori_scene_boundary(&p, cycle, 4 * (M + N));
@@ -79,11 +83,15 @@ int elastori_m4_run(void) {
 #elif defined(ELASTORI_M4_HOST)
 #include <stdio.h>
 int main(void) {
-    int r = elastori_m4_run();
-    printf("embedded scene on the host: status %d, %u bytes of model memory, checksum %.6f\n", r, elastori_m4_bytes,
-           (double)elastori_m4_checksum);
-    return r;
+    int solvers[2] = {ELASTORI_SOLVER_SPARSE, ELASTORI_SOLVER_CG}, i, r, worst = 0;
+    for (i = 0; i < 2; ++i) {
+        r = elastori_m4_run(solvers[i]);
+        printf("embedded scene, %s: status %d, %u bytes of model memory, checksum %.6f\n", elastori_m4_solver_name(solvers[i]), r,
+               elastori_m4_bytes, (double)elastori_m4_checksum);
+        if (r) worst = r;
+    }
+    return worst;
 }
 #else
-int main(void) { return elastori_m4_run(); }
+int main(void) { return elastori_m4_run(ELASTORI_SOLVER_SPARSE) || elastori_m4_run(ELASTORI_SOLVER_CG); }
 #endif
