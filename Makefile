@@ -241,7 +241,7 @@ PRECOND_SECONDS ?= 60
 FOLD_TIMEOUT ?= 60
 bench-fold: $(B)/elastori
 	python3 bench/fold/table.py $(B)/elastori $(FOLD_DIR) --timeout $(FOLD_TIMEOUT) --compact --full bench/fold/RESULTS.md
-	python3 bench/fold/plot.py $(B)/elastori $(FOLD_DIR) docs/fold_hypar.svg ethsim_hypar ethsim_waterbomb --timeout $(FOLD_TIMEOUT)
+	python3 bench/fold/plot.py $(B)/elastori $(FOLD_DIR) docs/fold_hypar.svg ethsim_hypar origamisim_BoxPleatPyramid --timeout $(FOLD_TIMEOUT)
 
 bench-precond: | $(B)
 	@if [ "$(HAVE_SPQR)" = yes ] && [ "$(HAVE_SCIPY)" = yes ]; then \

@@ -90,7 +90,8 @@
    REVISION HISTORY
      0.6.0  statuses: BUDGET_SPENT split into MAX_NEWTON, MAX_ITERATIONS, TIME_LIMIT, STALLED
             and UNDONE (values from 1 on; INFEASIBLE is now 6, NON_FINITE 7); actuate builds
-            the rigid state of targets that close.
+            the rigid state of targets that close; fold_write / obj_write (write_fold and
+            write_obj remain as macros); clear_support; the sparse K stored once.
      0.5.0  AUTO back-end as the zero default (DENSE is now 1, SPARSE 2, CG 3); the sparse
             rank; Newton's doubled step at singular roots (flat-sheet drags converge); the sparse
             second-order start finished by Newton on its KKT conditions.
@@ -185,6 +186,7 @@
 #define elastori_set_rest_angle elastorif_set_rest_angle
 #define elastori_set_stiffness elastorif_set_stiffness
 #define elastori_set_support elastorif_set_support
+#define elastori_clear_support elastorif_clear_support
 #define elastori_set_z elastorif_set_z
 #define elastori_settings elastorif_settings
 #define elastori_solve_min_norm elastorif_solve_min_norm
@@ -195,8 +197,8 @@
 #define elastori_triangles elastorif_triangles
 #define elastori_unknown_count elastorif_unknown_count
 #define elastori_vertex_count elastorif_vertex_count
-#define elastori_write_fold elastorif_write_fold
-#define elastori_write_obj elastorif_write_obj
+#define elastori_fold_write elastorif_fold_write
+#define elastori_obj_write elastorif_obj_write
 #endif
 
 #if (defined(ELASTORI_NO_STDIO) || defined(ELASTORI_NO_MALLOC)) && !defined(ELASTORI_NO_FOLD)
@@ -484,8 +486,9 @@ ELASTORI_API const int *elastori_triangles(const elastori_model *m);   /* 3 per 
 /* A support is a vertex whose equilibrium is not imposed: its reaction is reported, and its
    position is an unknown like any other (inverse support design). An anchor holds a vertex at
    p. A fixed pin is both (at the vertex's current position): each support adds three freedoms,
-   each anchor takes three away. */
+   each anchor takes three away. set_support(m, v, 0) is clear_support(m, v). */
 ELASTORI_API elastori_result elastori_set_support(elastori_model *m, int v, int on);
+ELASTORI_API elastori_result elastori_clear_support(elastori_model *m, int v);
 ELASTORI_API elastori_result elastori_set_fixed_pin(elastori_model *m, int v);
 ELASTORI_API elastori_result elastori_clear_fixed_pin(elastori_model *m, int v);
 ELASTORI_API elastori_result elastori_set_anchor(elastori_model *m, int v, const elastori_real p[3]);
@@ -648,10 +651,13 @@ ELASTORI_API elastori_result elastori_fold_targets(const elastori_model *m, cons
 #endif
 typedef int (*elastori_write_fn)(void *user, const char *bytes, size_t len);
 #ifndef ELASTORI_NO_FOLD
-ELASTORI_API elastori_result elastori_write_fold(elastori_model *m, elastori_write_fn write, void *user, const char *creator);
+ELASTORI_API elastori_result elastori_fold_write(elastori_model *m, elastori_write_fn write, void *user, const char *creator);
 /* Wavefront OBJ of the current state: v lines (caller's units), f lines (the triangles,
    counter-clockwise, 1-based), and an l line per crease so that viewers can draw them. */
-ELASTORI_API elastori_result elastori_write_obj(const elastori_model *m, elastori_write_fn write, void *user);
+ELASTORI_API elastori_result elastori_obj_write(const elastori_model *m, elastori_write_fn write, void *user);
+/* the 0.5.0 names of the writers (fold_write pairs with fold_read) */
+#define elastori_write_fold elastori_fold_write
+#define elastori_write_obj elastori_obj_write
 #endif
 
 #ifdef __cplusplus
@@ -2051,6 +2057,7 @@ ELASTORI_DEF elastori_result elastori_set_support(elastori_model *m, int v, int 
     if (!!on != !!m->support[v]) { m->nsupports += on ? 1 : -1; m->support[v] = (unsigned char)!!on; m->sp_valid = 0; }
     return ELASTORI_OK;
 }
+ELASTORI_DEF elastori_result elastori_clear_support(elastori_model *m, int v) { return elastori_set_support(m, v, 0); }
 ELASTORI_DEF elastori_result elastori_set_fixed_pin(elastori_model *m, int v) {
     elastori_real p[3];
     int k;
@@ -2065,7 +2072,7 @@ ELASTORI_DEF elastori_result elastori_set_fixed_pin(elastori_model *m, int v) {
 
 ELASTORI_DEF elastori_result elastori_clear_fixed_pin(elastori_model *m, int v) {
     elastori_result res = elastori_clear_anchor(m, v);
-    return res != ELASTORI_OK ? res : elastori_set_support(m, v, 0);
+    return res != ELASTORI_OK ? res : elastori_clear_support(m, v);
 }
 
 ELASTORI_DEF int elastori_is_support(const elastori_model *m, int v) { return m && v >= 0 && v < m->nv && m->support[v]; }
@@ -7504,7 +7511,7 @@ static const char *elastori__kind_name(elastori_edge_kind k) {
     }
 }
 
-ELASTORI_DEF elastori_result elastori_write_fold(elastori_model *m, elastori_write_fn write, void *user, const char *creator) {
+ELASTORI_DEF elastori_result elastori_fold_write(elastori_model *m, elastori_write_fn write, void *user, const char *creator) {
     elastori__out o;
     elastori__r *F, p[3];
     int v, e, t, k;
@@ -7573,7 +7580,7 @@ ELASTORI_DEF elastori_result elastori_write_fold(elastori_model *m, elastori_wri
     for (e = 0; e < m->ne; ++e) elastori__put(&o, "%s\"%s\"", e ? "," : "", elastori__kind_name(m->edge_kind[e]));
     elastori__put(&o, "]\n}\n");
     elastori__flush(&o);
-    return o.failed ? elastori__model_fail(m, ELASTORI_ERROR_INVALID_ARGUMENT, "write_fold: the write callback failed") : ELASTORI_OK;
+    return o.failed ? elastori__model_fail(m, ELASTORI_ERROR_INVALID_ARGUMENT, "fold_write: the write callback failed") : ELASTORI_OK;
 }
 /* ---------------------------------------------------------------------------------------- */
 /* I/O: FOLD input                                                                           */
@@ -8321,7 +8328,7 @@ ELASTORI_DEF elastori_result elastori_fold_apply(elastori_model *m, const elasto
 }
 
 
-ELASTORI_DEF elastori_result elastori_write_obj(const elastori_model *m, elastori_write_fn write, void *user) {
+ELASTORI_DEF elastori_result elastori_obj_write(const elastori_model *m, elastori_write_fn write, void *user) {
     elastori__out o;
     int v, t, e, k;
     if (!m || !write) return ELASTORI_ERROR_INVALID_ARGUMENT;

@@ -573,13 +573,13 @@ int main(int argc, char **argv) {
         FILE *fp;
         errno = 0;
         if (!(fp = fopen(o.out, "wb"))) die_file("--out", o.out, "open for writing");
-        if (elastori_write_fold(m, write_file, fp, "elastori 0.6.0") != ELASTORI_OK || fclose(fp) != 0) die_file("--out", o.out, "write");
+        if (elastori_fold_write(m, write_file, fp, "elastori 0.6.0") != ELASTORI_OK || fclose(fp) != 0) die_file("--out", o.out, "write");
     }
     if (o.obj) {
         FILE *fp;
         errno = 0;
         if (!(fp = fopen(o.obj, "wb"))) die_file("--obj", o.obj, "open for writing");
-        if (elastori_write_obj(m, write_file, fp) != ELASTORI_OK || fclose(fp) != 0) die_file("--obj", o.obj, "write");
+        if (elastori_obj_write(m, write_file, fp) != ELASTORI_OK || fclose(fp) != 0) die_file("--obj", o.obj, "write");
     }
     if (o.fold_percent >= 0) {
         /* the fold's JSON document is written above */

@@ -152,11 +152,11 @@ static inline int render_save_state(elastori_model *m, const char *stem) {
     int bad = 0;
     snprintf(path, sizeof path, "%s.fold", stem);
     if (!(f = fopen(path, "wb"))) return 1;
-    bad |= elastori_write_fold(m, render__write_file, f, "elastori example") != ELASTORI_OK;
+    bad |= elastori_fold_write(m, render__write_file, f, "elastori example") != ELASTORI_OK;
     bad |= fclose(f) != 0;
     snprintf(path, sizeof path, "%s.obj", stem);
     if (!(f = fopen(path, "wb"))) return 1;
-    bad |= elastori_write_obj(m, render__write_file, f) != ELASTORI_OK;
+    bad |= elastori_obj_write(m, render__write_file, f) != ELASTORI_OK;
     bad |= fclose(f) != 0;
     return bad;
 }

@@ -431,8 +431,8 @@ static void test_null_everywhere(void) {
         CHECK_EQ_INT(elastori_fold_desc(NULL, 0, 1, &d), ELASTORI_ERROR_INVALID_ARGUMENT);
         CHECK_EQ_INT(elastori_fold_apply(NULL, NULL), ELASTORI_ERROR_INVALID_ARGUMENT);
         CHECK_EQ_INT(elastori_fold_targets(NULL, NULL, buf, NULL), ELASTORI_ERROR_INVALID_ARGUMENT);
-        CHECK_EQ_INT(elastori_write_fold(NULL, NULL, NULL, NULL), ELASTORI_ERROR_INVALID_ARGUMENT);
-        CHECK_EQ_INT(elastori_write_obj(NULL, NULL, NULL), ELASTORI_ERROR_INVALID_ARGUMENT);
+        CHECK_EQ_INT(elastori_fold_write(NULL, NULL, NULL, NULL), ELASTORI_ERROR_INVALID_ARGUMENT);
+        CHECK_EQ_INT(elastori_obj_write(NULL, NULL, NULL), ELASTORI_ERROR_INVALID_ARGUMENT);
     }
 #endif
     /* a real model with NULL arrays: a code and a message that names the argument */
@@ -455,9 +455,19 @@ static void test_null_everywhere(void) {
     elastori_get_positions(m, NULL); elastori_get_reactions(m, NULL); elastori_get_fold_angles(m, NULL);
     elastori_get_force_densities(m, NULL); elastori_get_axial_forces(m, NULL); elastori_get_z(m, NULL);
 #ifndef ELASTORI_NO_FOLD
-    CHECK_EQ_INT(elastori_write_fold(m, NULL, NULL, NULL), ELASTORI_ERROR_INVALID_ARGUMENT);
+    CHECK_EQ_INT(elastori_fold_write(m, NULL, NULL, NULL), ELASTORI_ERROR_INVALID_ARGUMENT);
+    CHECK_EQ_INT(elastori_obj_write(m, NULL, NULL), ELASTORI_ERROR_INVALID_ARGUMENT);
+    CHECK_EQ_INT(elastori_write_fold(m, NULL, NULL, NULL), ELASTORI_ERROR_INVALID_ARGUMENT); /* the 0.5.0 names */
     CHECK_EQ_INT(elastori_write_obj(m, NULL, NULL), ELASTORI_ERROR_INVALID_ARGUMENT);
 #endif
+    /* supports are set and cleared as anchors are */
+    CHECK_EQ_INT(elastori_set_support(m, 1, 1), ELASTORI_OK);
+    CHECK_EQ_INT(elastori_is_support(m, 1), 1);
+    CHECK_EQ_INT(elastori_clear_support(m, 1), ELASTORI_OK);
+    CHECK_EQ_INT(elastori_is_support(m, 1), 0);
+    CHECK_EQ_INT(elastori_clear_support(m, 99), ELASTORI_ERROR_INVALID_ARGUMENT);
+    CHECK(strstr(elastori_model_error(m), "vertex 99") != NULL);
+    CHECK_EQ_INT(elastori_clear_support(NULL, 0), ELASTORI_ERROR_INVALID_ARGUMENT);
     elastori_model_destroy(m);
 }
 

@@ -123,7 +123,7 @@ static void round_trip(const char *text, size_t len, const char *name) {
     real *x1, *x2;
     if (!m1) { printf("    %s: %s\n", name, err.message); CHECK(0); return; }
     elastori_set_support(m1, 0, 1);
-    CHECK_EQ_INT(elastori_write_fold(m1, mem_write, &out, "elastori test"), ELASTORI_OK);
+    CHECK_EQ_INT(elastori_fold_write(m1, mem_write, &out, "elastori test"), ELASTORI_OK);
     m2 = model_from_text(out.p, out.n, 0, ELASTORI_SOLVER_DENSE, &f2, &err);
     if (!m2) {
         printf("    %s (written): %s\n", name, err.message);
@@ -207,7 +207,7 @@ static void test_decimal_comma_locale(void) {
     m1 = model_from_text(quarter, strlen(quarter), 0, ELASTORI_SOLVER_DENSE, &f1, &err);
     CHECK(m1 != NULL);
     if (!m1) { setlocale(LC_NUMERIC, "C"); return; }
-    CHECK_EQ_INT(elastori_write_fold(m1, mem_write, &out, "elastori test"), ELASTORI_OK);
+    CHECK_EQ_INT(elastori_fold_write(m1, mem_write, &out, "elastori test"), ELASTORI_OK);
     mem_write(&out, "", 1);
     CHECK(strstr(out.p, "0,625") == NULL && strstr(out.p, "0.625") != NULL);
     setlocale(LC_NUMERIC, "C");
