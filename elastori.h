@@ -3771,20 +3771,19 @@ static elastori_result elastori__supernode_rows(elastori_model *m) {
 
 /* Ordering, pattern of the permuted upper triangle, elimination tree and column counts, and
    the factor's storage. Everything is sized here, once. */
-static elastori_result elastori__sparse_analyse(elastori_model *m, elastori__arena *a) {
-    int V = m->nv, E = m->ne, R = m->nrigid, N, g, u, e, i, k, p, nent;
-    int *adj_start, *adj, *idx, *up, *ui;
+/* The sparse back-end's symbolic analysis, in the order its steps need each other. */
+
+/* The elimination order (sp_perm, sp_pinv; and the energy Cholesky's analysis, which shares
+   the vertex order): every anchor row, edge group (w_e, L_e) and rigid group (mu, rigid row)
+   first: each touches only vertices that are already adjacent to each other, so eliminating it
+   adds no fill beyond the vertex graph. Then the vertex groups (x_u, equilibrium of u) in
+   geometric nested dissection of the vertex graph (two vertices are adjacent when they share
+   an edge or a hinge in the pattern). */
+static elastori_result elastori__sparse_order(elastori_model *m, elastori__arena *a) {
+    int V = m->nv, E = m->ne, R = m->nrigid, N = m->sp_N, g, u, e, i, k, p;
+    int *adj_start, *adj, *idx;
     elastori__r *pos;
     elastori__nd_ctx nd;
-    elastori__pattern_ctx pc;
-    size_t top = a->top, top_upper;
-    N = m->n + 6 * V + E + R;
-    m->sp_N = N;
-    /* Order: every anchor row, edge group (w_e, L_e) and rigid group (mu, rigid row) first:
-       each touches only vertices that are already adjacent to each other, so eliminating it
-       adds no fill beyond the vertex graph. Then the vertex groups (x_u, equilibrium of u) in
-       geometric nested dissection of the vertex graph (two vertices are adjacent when they
-       share an edge or a hinge in the pattern). */
     adj_start = (int *)elastori__take_scratch(a, (size_t)V + 1, sizeof(int));
     idx = (int *)elastori__take_scratch(a, (size_t)V, sizeof(int));
     pos = (elastori__r *)elastori__take_scratch(a, (size_t)3 * (size_t)V, sizeof(elastori__r));
@@ -3822,8 +3821,14 @@ static elastori_result elastori__sparse_analyse(elastori_model *m, elastori__are
     }
     ELASTORI_ASSERT(k == N);
     for (k = 0; k < N; ++k) m->sp_pinv[m->sp_perm[k]] = k;
-    /* lower triangle of P K P^T, column-compressed (the order the factorization reads it in);
-       the diagonal comes first in each column */
+    return ELASTORI_OK;
+}
+
+/* lower triangle of P K P^T, column-compressed (the order the factorization reads it in);
+   the diagonal comes first in each column */
+static elastori_result elastori__sparse_pattern(elastori_model *m, elastori__arena *a) {
+    int N = m->sp_N, k, nent;
+    elastori__pattern_ctx pc;
     nent = elastori__entry_count(m);
     m->sp_Kp = (int *)elastori__take(a, (size_t)N + 1, sizeof(int));
     m->sp_Ki = (int *)elastori__take(a, (size_t)nent + (size_t)N, sizeof(int));
@@ -3842,8 +3847,14 @@ static elastori_result elastori__sparse_analyse(elastori_model *m, elastori__are
         pc.count = count;
         elastori__for_each_entry(m, elastori__place_entry, &pc);
     }
-    /* elimination tree and the number of entries in each column of L, from the upper triangle
-       (column k's rows above k), transposed into scratch for the purpose */
+    return ELASTORI_OK;
+}
+
+/* elimination tree and the number of entries in each column of L, from the upper triangle
+   (column k's rows above k), transposed into scratch for the purpose */
+static elastori_result elastori__sparse_etree(elastori_model *m, elastori__arena *a) {
+    int N = m->sp_N, k, p, *up, *ui;
+    size_t top_upper;
     m->sp_parent = (int *)elastori__take(a, (size_t)N, sizeof(int));
     m->sp_Lnz = (int *)elastori__take(a, (size_t)N, sizeof(int));
     m->sp_relpos = (int *)elastori__take(a, (size_t)N, sizeof(int));
@@ -3891,8 +3902,13 @@ static elastori_result elastori__sparse_analyse(elastori_model *m, elastori__are
             if (m->sp_refresh_cost < 1) m->sp_refresh_cost = 1;
         }
     }
-    /* supernodes: chains of the elimination tree, relaxed (elastori__mark_supernodes), and
-       their block storage */
+    return ELASTORI_OK;
+}
+
+/* supernodes: chains of the elimination tree, relaxed (elastori__mark_supernodes), and
+   their block storage */
+static elastori_result elastori__sparse_supernodes(elastori_model *m, elastori__arena *a) {
+    int N = m->sp_N, k;
     {
         int s, nsn = 0, most = 0, widest = 0;
         size_t blocks = 0;
@@ -3930,6 +3946,20 @@ static elastori_result elastori__sparse_analyse(elastori_model *m, elastori__are
         if (a->overflow) return ELASTORI_ERROR_BUFFER_TOO_SMALL;
         if (elastori__supernode_rows(m) != ELASTORI_OK) return ELASTORI_ERROR_INVALID_MESH;
     }
+    return ELASTORI_OK;
+}
+
+/* The symbolic analysis of K = P [I, C^T; C, -eps] P^T, and the solves' vectors. The build's
+   scratch (the ordering's, the pattern's counts) is given back at the end. */
+static elastori_result elastori__sparse_analyse(elastori_model *m, elastori__arena *a) {
+    size_t top = a->top;
+    elastori_result res;
+    int N = m->n + 6 * m->nv + m->ne + m->nrigid;
+    m->sp_N = N;
+    if ((res = elastori__sparse_order(m, a)) != ELASTORI_OK) return res;
+    if ((res = elastori__sparse_pattern(m, a)) != ELASTORI_OK) return res;
+    if ((res = elastori__sparse_etree(m, a)) != ELASTORI_OK) return res;
+    if ((res = elastori__sparse_supernodes(m, a)) != ELASTORI_OK) return res;
     m->sp_D = (elastori__r *)elastori__take(a, (size_t)N, sizeof(elastori__r));
     m->sp_y = (elastori__r *)elastori__take(a, (size_t)N, sizeof(elastori__r));
     m->sp_b = (elastori__r *)elastori__take(a, (size_t)N, sizeof(elastori__r));
