@@ -4410,9 +4410,10 @@ static int elastori__vchol_factor(elastori_model *m) {
             memset(x, 0, 9 * sizeof(elastori__r));
             for (q = c->Lp[i]; q < c->next[i]; ++q) { /* acc(row) -= L(row, i) y */
                 const elastori__r *L = c->Lx + 9 * (size_t)q;
-                elastori__r *t = c->acc + 9 * c->Li[q];
+                elastori__r *t = c->acc + 9 * c->Li[q], Lq[9];
+                memcpy(Lq, L, sizeof Lq); /* read L once: the compiler cannot know that t does not alias it */
                 for (j = 0; j < 3; ++j)
-                    for (l = 0; l < 3; ++l) t[3 * j + l] -= L[3 * j] * y[l] + L[3 * j + 1] * y[3 + l] + L[3 * j + 2] * y[6 + l];
+                    for (l = 0; l < 3; ++l) t[3 * j + l] -= Lq[3 * j] * y[l] + Lq[3 * j + 1] * y[3 + l] + Lq[3 * j + 2] * y[6 + l];
             }
             for (j = 0; j < 3; ++j)
                 for (l = 0; l < 3; ++l) d[3 * j + l] -= y[j] * y[l] + y[3 + j] * y[3 + l] + y[6 + j] * y[6 + l];
