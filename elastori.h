@@ -8080,6 +8080,60 @@ done:
 
 #define ELASTORI__PICK(field) (chosen_ok && (c->field.elem || !inherit) ? &c->field : &top.field)
 
+/* The edges' fields of a FOLD frame: the assignment's kind (elastori's own kinds win), angle,
+   stiffness and rest angle, each checked. */
+static elastori_result elastori__fold_edges(elastori_fold *fold, int ne, const elastori__vec *vas, const elastori__vec *vkd,
+                                            const elastori__vec *van, const elastori__vec *vans, const elastori__vec *vst,
+                                            const elastori__vec *vsts, const elastori__vec *vre, const elastori__vec *vres,
+                                            elastori_error *err) {
+    elastori_result res;
+    int i;
+    for (i = 0; i < ne; ++i) {
+        char a = vas->n ? ((char *)vas->p)[8 * (size_t)i] : 'U';
+        elastori_edge_kind kd;
+        if (a >= 'a' && a <= 'z') a = (char)(a - 'a' + 'A');
+        switch (a) {
+        case 'B': kd = ELASTORI_EDGE_DEFAULT; break;     /* the mesh knows its boundary */
+        case 'M': case 'V': case 'U': kd = ELASTORI_EDGE_CREASE; break;
+        case 'F': case 'J': kd = ELASTORI_EDGE_BENDING; break; /* a join is inside one flat face */
+        case 'C': kd = ELASTORI_EDGE_BOUNDARY; break;    /* a cut: refused by the model if inside */
+        default:
+            res = elastori__fail(err, ELASTORI_ERROR_INVALID_MESH, "fold: edges_assignment[%d] = \"%c\" is not one of B M V F U C J", i,
+                                 a ? a : '?');
+            return res;
+        }
+        if (vkd->n) { /* elastori's own kinds win: they keep rigid hinges rigid */
+            const char *kn = (const char *)vkd->p + 8 * (size_t)i;
+            if (!strncmp(kn, "rigid", 5)) kd = ELASTORI_EDGE_RIGID;
+            else if (!strncmp(kn, "bending", 7)) kd = ELASTORI_EDGE_BENDING;
+            else if (!strncmp(kn, "crease", 6)) kd = ELASTORI_EDGE_CREASE;
+        }
+        fold->edge_assignment[i] = a;
+        fold->edge_kind[i] = kd;
+        fold->edge_has_angle[i] = van->n ? ((unsigned char *)vans->p)[i] : 0;
+        fold->edge_fold_angle[i] = fold->edge_has_angle[i] ? (elastori_real)((double *)van->p)[i] : 0;
+        fold->edge_has_stiffness[i] = vst->n ? ((unsigned char *)vsts->p)[i] : 0;
+        fold->edge_stiffness[i] = fold->edge_has_stiffness[i] ? (elastori_real)((double *)vst->p)[i] : 0;
+        if (fold->edge_has_stiffness[i] && !(fold->edge_stiffness[i] >= 0)) {
+            res = elastori__fail(err, ELASTORI_ERROR_INVALID_MESH, "fold: edges_elastori:stiffness[%d] is negative", i);
+            return res;
+        }
+        fold->edge_has_rest[i] = vre->n ? ((unsigned char *)vres->p)[i] : 0;
+        fold->edge_rest_angle[i] = fold->edge_has_rest[i] ? (elastori_real)((double *)vre->p)[i]
+                                                          : (elastori_real)NAN; /* NaN: the angle in the file's coordinates */
+        if (fold->edge_has_angle[i] && ELASTORI_FABS(fold->edge_fold_angle[i]) > 180) {
+            res = elastori__fail(err, ELASTORI_ERROR_INVALID_MESH, "fold: edges_foldAngle[%d] = %g is outside [-180, 180]", i,
+                                 (double)fold->edge_fold_angle[i]);
+            return res;
+        }
+        if (fold->edge_has_rest[i] && ELASTORI_FABS(fold->edge_rest_angle[i]) > 360) {
+            res = elastori__fail(err, ELASTORI_ERROR_INVALID_MESH, "fold: edges_elastori:restAngle[%d] is outside [-360, 360]", i);
+            return res;
+        }
+    }
+    return ELASTORI_OK;
+}
+
 ELASTORI_DEF elastori_result elastori_fold_read(const char *text, size_t len, int frame, const elastori_allocator *alloc,
                                                 elastori_fold *fold, elastori_error *err) {
     elastori__json j;
@@ -8238,49 +8292,8 @@ ELASTORI_DEF elastori_result elastori_fold_read(const char *text, size_t len, in
     fold->vertex_count = nv; fold->edge_count = ne; fold->face_count = nf; fold->index_count = ni; fold->frame_count = nframes + 1;
     memcpy(fold->unit, (chosen_ok && chosen.unit[0]) ? chosen.unit : top.unit, sizeof fold->unit);
     for (i = 0; i < 2 * ne; ++i) fold->edge_vertices[i] = (int)((double *)ve->p)[i];
-    for (i = 0; i < ne; ++i) {
-        char a = vas->n ? ((char *)vas->p)[8 * (size_t)i] : 'U';
-        elastori_edge_kind kd;
-        if (a >= 'a' && a <= 'z') a = (char)(a - 'a' + 'A');
-        switch (a) {
-        case 'B': kd = ELASTORI_EDGE_DEFAULT; break;     /* the mesh knows its boundary */
-        case 'M': case 'V': case 'U': kd = ELASTORI_EDGE_CREASE; break;
-        case 'F': case 'J': kd = ELASTORI_EDGE_BENDING; break; /* a join is inside one flat face */
-        case 'C': kd = ELASTORI_EDGE_BOUNDARY; break;    /* a cut: refused by the model if inside */
-        default:
-            res = elastori__fail(err, ELASTORI_ERROR_INVALID_MESH, "fold: edges_assignment[%d] = \"%c\" is not one of B M V F U C J", i,
-                                 a ? a : '?');
-            goto fail_block;
-        }
-        if (vkd->n) { /* elastori's own kinds win: they keep rigid hinges rigid */
-            const char *kn = (const char *)vkd->p + 8 * (size_t)i;
-            if (!strncmp(kn, "rigid", 5)) kd = ELASTORI_EDGE_RIGID;
-            else if (!strncmp(kn, "bending", 7)) kd = ELASTORI_EDGE_BENDING;
-            else if (!strncmp(kn, "crease", 6)) kd = ELASTORI_EDGE_CREASE;
-        }
-        fold->edge_assignment[i] = a;
-        fold->edge_kind[i] = kd;
-        fold->edge_has_angle[i] = van->n ? ((unsigned char *)vans->p)[i] : 0;
-        fold->edge_fold_angle[i] = fold->edge_has_angle[i] ? (elastori_real)((double *)van->p)[i] : 0;
-        fold->edge_has_stiffness[i] = vst->n ? ((unsigned char *)vsts->p)[i] : 0;
-        fold->edge_stiffness[i] = fold->edge_has_stiffness[i] ? (elastori_real)((double *)vst->p)[i] : 0;
-        if (fold->edge_has_stiffness[i] && !(fold->edge_stiffness[i] >= 0)) {
-            res = elastori__fail(err, ELASTORI_ERROR_INVALID_MESH, "fold: edges_elastori:stiffness[%d] is negative", i);
-            goto fail_block;
-        }
-        fold->edge_has_rest[i] = vre->n ? ((unsigned char *)vres->p)[i] : 0;
-        fold->edge_rest_angle[i] = fold->edge_has_rest[i] ? (elastori_real)((double *)vre->p)[i]
-                                                          : (elastori_real)NAN; /* NaN: the angle in the file's coordinates */
-        if (fold->edge_has_angle[i] && ELASTORI_FABS(fold->edge_fold_angle[i]) > 180) {
-            res = elastori__fail(err, ELASTORI_ERROR_INVALID_MESH, "fold: edges_foldAngle[%d] = %g is outside [-180, 180]", i,
-                                 (double)fold->edge_fold_angle[i]);
-            goto fail_block;
-        }
-        if (fold->edge_has_rest[i] && ELASTORI_FABS(fold->edge_rest_angle[i]) > 360) {
-            res = elastori__fail(err, ELASTORI_ERROR_INVALID_MESH, "fold: edges_elastori:restAngle[%d] is outside [-360, 360]", i);
-            goto fail_block;
-        }
-    }
+    res = elastori__fold_edges(fold, ne, vas, vkd, van, vans, vst, vsts, vre, vres, err);
+    if (res != ELASTORI_OK) goto fail_block;
     for (i = 0; i < nf; ++i) fold->face_sizes[i] = ((int *)vfs->p)[i];
     for (i = 0; i < ni; ++i) fold->face_vertices[i] = (int)((double *)vfv->p)[i];
     for (i = 0; i < nv; ++i) {
