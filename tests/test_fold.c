@@ -62,6 +62,31 @@ static elastori_model *model_from_text(const char *text, size_t len, int frame, 
     return m;
 }
 
+/* ../shared/fold/NAME.fold as a model on the given back-end, with its targets in *tg and *has
+   (edge_count entries each, malloc'd). NULL when the file is absent (*absent = 1) or does not
+   build (*absent = 0). */
+static elastori_model *shared_model(const char *name, elastori_solver solver, elastori_fold *f, real **tg, unsigned char **has,
+                                    int *absent) {
+    char path[256];
+    size_t len;
+    char *t;
+    elastori_error err;
+    elastori_model *m;
+    int ne;
+    snprintf(path, sizeof path, "%s/%s.fold", FOLD_DIR, name);
+    t = slurp(path, &len);
+    *absent = t == NULL;
+    if (!t) return NULL;
+    m = model_from_text(t, len, 0, solver, f, &err);
+    free(t);
+    if (!m) return NULL;
+    ne = elastori_edge_count(m);
+    *tg = (real *)malloc(sizeof(real) * (size_t)ne);
+    *has = (unsigned char *)malloc((size_t)ne);
+    elastori_fold_targets(m, f, *tg, *has);
+    return m;
+}
+
 /* The next .fold file of the shared folder: 1 with its name and text (NULL if unreadable), 0 at
    the end. */
 static int next_shared_file(DIR *dir, const char **name, char **text, size_t *len) {
@@ -763,29 +788,19 @@ static void test_shared_flat_folds(void) {
     const char *files[2] = {"ethsim_hypar", "ethsim_waterbomb"};
     int i;
     for (i = 0; i < 2; ++i) {
-        char path[256];
-        size_t len;
-        char *t;
         elastori_fold f, f2;
-        elastori_error err;
         elastori_model *m, *md;
         elastori_info info;
-        real *tg, *ang, reached = -1;
-        unsigned char *has;
-        int e, ne, wrong = 0, driven = 0, neg = -2;
-        snprintf(path, sizeof path, "%s/%s.fold", FOLD_DIR, files[i]);
-        t = slurp(path, &len);
-        if (!t) { SKIP("../shared/fold is absent"); }
-        m = model_from_text(t, len, 0, ELASTORI_SOLVER_SPARSE, &f, &err);
-        md = model_from_text(t, len, 0, ELASTORI_SOLVER_DENSE, &f2, &err);
-        free(t);
+        real *tg = NULL, *tg2 = NULL, *ang, reached = -1;
+        unsigned char *has = NULL, *has2 = NULL;
+        int e, ne, wrong = 0, driven = 0, neg = -2, absent;
+        m = shared_model(files[i], ELASTORI_SOLVER_SPARSE, &f, &tg, &has, &absent);
+        if (absent) { SKIP("../shared/fold is absent"); }
+        md = shared_model(files[i], ELASTORI_SOLVER_DENSE, &f2, &tg2, &has2, &absent);
         CHECK(m != NULL && md != NULL);
         if (!m || !md) continue;
         ne = elastori_edge_count(m);
-        tg = (real *)malloc(sizeof(real) * (size_t)ne);
         ang = (real *)malloc(sizeof(real) * (size_t)ne);
-        has = (unsigned char *)malloc((size_t)ne);
-        elastori_fold_targets(m, &f, tg, has);
         CHECK_EQ_INT(elastori_actuate(m, tg, has, 0, 100, 0, NULL, &reached, &info), ELASTORI_OK);
         CHECK_NEAR(reached, 100, 0);
         CHECK_EQ_INT(info.status, ELASTORI_STATUS_CONVERGED);
@@ -814,7 +829,7 @@ static void test_shared_flat_folds(void) {
         }
         printf("    %s from flat to 100%%: %d creases on their side, equilibrium %.1e, lengths %.1e, %d negative directions\n", files[i],
                driven - wrong, (double)info.equilibrium_residual, (double)info.length_residual, neg);
-        free(tg); free(ang); free(has);
+        free(tg); free(ang); free(has); free(tg2); free(has2);
         elastori_model_destroy(m); elastori_model_destroy(md);
         elastori_fold_free(&f); elastori_fold_free(&f2);
     }
@@ -977,28 +992,19 @@ static void test_rigid_state(void) {
     check_rigid_miura(ELASTORI_SOLVER_SPARSE, 0);
     check_rigid_miura(ELASTORI_SOLVER_DENSE, 1);
     for (i = 0; i < 2; ++i) {
-        char path[256];
-        size_t len;
-        char *t;
         elastori_fold f;
-        elastori_error err;
         elastori_model *m;
         elastori_info info;
-        real *tg, *ang, reached = -1;
-        unsigned char *has;
-        int e, ne, wrong = 0, driven = 0;
+        real *tg = NULL, *ang, reached = -1;
+        unsigned char *has = NULL;
+        int e, ne, wrong = 0, driven = 0, absent;
         double worst = 0;
-        snprintf(path, sizeof path, "%s/%s.fold", FOLD_DIR, files[i]);
-        t = slurp(path, &len);
-        if (!t) { SKIP("../shared/fold is absent"); }
-        m = model_from_text(t, len, 0, ELASTORI_SOLVER_SPARSE, &f, &err);
-        free(t);
+        m = shared_model(files[i], ELASTORI_SOLVER_SPARSE, &f, &tg, &has, &absent);
+        if (absent) { SKIP("../shared/fold is absent"); }
         CHECK(m != NULL);
         if (!m) continue;
         ne = elastori_edge_count(m);
-        tg = (real *)malloc(sizeof(real) * (size_t)ne); ang = (real *)malloc(sizeof(real) * (size_t)ne);
-        has = (unsigned char *)malloc((size_t)ne);
-        elastori_fold_targets(m, &f, tg, has);
+        ang = (real *)malloc(sizeof(real) * (size_t)ne);
         CHECK_EQ_INT(elastori_actuate(m, tg, has, 0, 100, 0, NULL, &reached, &info), ELASTORI_OK);
         CHECK_NEAR(reached, 100, 0);
         CHECK_EQ_INT(info.status, ELASTORI_STATUS_CONVERGED);
@@ -1032,30 +1038,20 @@ static void test_unfold_from_flat_folded(void) {
     const char *files[2] = {"ethsim_squarebase", "ethsim_herringbone"};
     int i;
     for (i = 0; i < 2; ++i) {
-        char path[256];
-        size_t len;
-        char *t;
         elastori_fold f, f2;
-        elastori_error err;
         elastori_model *m, *m2;
         elastori_info info, info2;
-        real *tg, *a, *a2, reached = -1, reached2 = -1;
-        unsigned char *has;
-        int e, ne, wrong = 0;
+        real *tg = NULL, *tg2 = NULL, *a, *a2, reached = -1, reached2 = -1;
+        unsigned char *has = NULL, *has2 = NULL;
+        int e, ne, wrong = 0, absent;
         double diff = 0;
-        snprintf(path, sizeof path, "%s/%s.fold", FOLD_DIR, files[i]);
-        t = slurp(path, &len);
-        if (!t) { SKIP("../shared/fold is absent"); }
-        m = model_from_text(t, len, 0, ELASTORI_SOLVER_SPARSE, &f, &err);
-        m2 = model_from_text(t, len, 0, ELASTORI_SOLVER_SPARSE, &f2, &err);
-        free(t);
+        m = shared_model(files[i], ELASTORI_SOLVER_SPARSE, &f, &tg, &has, &absent);
+        if (absent) { SKIP("../shared/fold is absent"); }
+        m2 = shared_model(files[i], ELASTORI_SOLVER_SPARSE, &f2, &tg2, &has2, &absent);
         CHECK(m != NULL && m2 != NULL);
         if (!m || !m2) continue;
         ne = elastori_edge_count(m);
-        tg = (real *)malloc(sizeof(real) * (size_t)ne);
         a = (real *)malloc(sizeof(real) * (size_t)ne); a2 = (real *)malloc(sizeof(real) * (size_t)ne);
-        has = (unsigned char *)malloc((size_t)ne);
-        elastori_fold_targets(m, &f, tg, has);
         CHECK_EQ_INT(elastori_actuate(m, tg, has, 0, 100, 0, NULL, &reached, &info), ELASTORI_OK);
         CHECK_NEAR(reached, 100, 0);
         CHECK_EQ_INT(info.newton_iterations, 0); /* the rigid state */
@@ -1077,7 +1073,7 @@ static void test_unfold_from_flat_folded(void) {
         CHECK(info.newton_iterations > 0);
         CHECK_EQ_INT(wrong, 0);
         CHECK_LE(diff, 1e-6);
-        free(tg); free(a); free(a2); free(has);
+        free(tg); free(a); free(a2); free(has); free(tg2); free(has2);
         elastori_model_destroy(m); elastori_model_destroy(m2);
         elastori_fold_free(&f); elastori_fold_free(&f2);
     }
