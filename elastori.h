@@ -520,7 +520,7 @@ ELASTORI_API elastori_settings elastori_default_settings(void);
    status says why it stopped). Only hinges with a positive stiffness are driven.
    Targets that close (every hinge can sit at its rest angle at once, as the angles of a
    folded state do: elastori_check_target_closure) have a state of zero energy, the end of
-   every path that reaches them; it is built directly, in one pass over the hinges (from the
+   every path that reaches them; it is built directly, in sweeps over the hinges (from the
    triangle nearest the centroid, which keeps its place), when it is an equilibrium to the
    tolerance: info.newton_iterations 0. */
 ELASTORI_API elastori_result elastori_actuate(elastori_model *m, const elastori_real *target_deg, const unsigned char *has_target,
@@ -7073,7 +7073,7 @@ static int elastori__rigid_state(const elastori_model *m, elastori__r *z_out) {
 /* Makes the rigid state of the current rest angles the model's state when it is an
    equilibrium to the tolerance (every length, anchor and hinge where it belongs); otherwise
    puts back the state, which z_keep holds, and returns 0. Scratch: z_trial (the candidate),
-   r_trial, z_prev (the angles' references). */
+   z_prev (the angles' references). */
 static int elastori__try_rigid_state(elastori_model *m, const elastori_settings *s, elastori_info *info) {
     int e, i, h;
     if (!elastori__rigid_state(m, m->z_trial)) return 0;

@@ -454,6 +454,18 @@ static void test_actuation(void) {
     }
 }
 
+/* Folds m from flat to percent of the targets: reached, CONVERGED, lengths within TOL and
+   equilibrium within eq_tol. */
+static void check_folds_to(elastori_model *m, const real *targets, const unsigned char *has, double percent, double eq_tol,
+                           elastori_info *info) {
+    real reached = -1;
+    CHECK_EQ_INT(elastori_actuate(m, targets, has, 0, (real)percent, 0, NULL, &reached, info), ELASTORI_OK);
+    CHECK_NEAR(reached, percent, 0);
+    CHECK_EQ_INT(info->status, ELASTORI_STATUS_CONVERGED);
+    CHECK_LE(info->length_residual, TOL);
+    CHECK_LE(info->equilibrium_residual, eq_tol);
+}
+
 /* Folding from the exact flat sheet, where C is rank deficient and Newton on the equations
    stalls: a Miura-ori 4x4 and a waterbomb base generated here (a degree-8 vertex: diagonals
    valleys, midlines mountains). At each asked percent the state is an equilibrium to the
@@ -461,13 +473,9 @@ static void test_actuation(void) {
    of negative curvature; dense back-end). */
 static void check_fold_from_flat(elastori_model *m, const real *targets, const unsigned char *has, double percent, const char *name) {
     elastori_info info;
-    real reached = -1, *ang = (real *)malloc(sizeof(real) * (size_t)elastori_edge_count(m));
+    real *ang = (real *)malloc(sizeof(real) * (size_t)elastori_edge_count(m));
     int e, wrong = 0, driven = 0, neg = -2;
-    CHECK_EQ_INT(elastori_actuate(m, targets, has, 0, (real)percent, 0, NULL, &reached, &info), ELASTORI_OK);
-    CHECK_NEAR(reached, percent, 0);
-    CHECK_EQ_INT(info.status, ELASTORI_STATUS_CONVERGED);
-    CHECK_LE(info.equilibrium_residual, TOL);
-    CHECK_LE(info.length_residual, TOL);
+    check_folds_to(m, targets, has, percent, TOL, &info);
     elastori_get_fold_angles(m, ang);
     for (e = 0; e < elastori_edge_count(m); ++e) {
         if ((has && !has[e]) || fabs(targets[e]) < 1e-6) continue; /* (a flat panel's diagonal) */
@@ -791,7 +799,7 @@ static void test_shared_flat_folds(void) {
         elastori_fold f, f2;
         elastori_model *m, *md;
         elastori_info info;
-        real *tg = NULL, *tg2 = NULL, *ang, reached = -1;
+        real *tg = NULL, *tg2 = NULL, *ang;
         unsigned char *has = NULL, *has2 = NULL;
         int e, ne, wrong = 0, driven = 0, neg = -2, absent;
         m = shared_model(files[i], ELASTORI_SOLVER_SPARSE, &f, &tg, &has, &absent);
@@ -801,11 +809,7 @@ static void test_shared_flat_folds(void) {
         if (!m || !md) continue;
         ne = elastori_edge_count(m);
         ang = (real *)malloc(sizeof(real) * (size_t)ne);
-        CHECK_EQ_INT(elastori_actuate(m, tg, has, 0, 100, 0, NULL, &reached, &info), ELASTORI_OK);
-        CHECK_NEAR(reached, 100, 0);
-        CHECK_EQ_INT(info.status, ELASTORI_STATUS_CONVERGED);
-        CHECK_LE(info.length_residual, TOL);
-        CHECK_LE(info.equilibrium_residual, sizeof(real) == 4 ? 1e-3 : 1e-10);
+        check_folds_to(m, tg, has, 100, sizeof(real) == 4 ? 1e-3 : 1e-10, &info);
         elastori_get_fold_angles(m, ang);
         for (e = 0; e < ne; ++e) {
             if (!has[e] || fabs((double)tg[e]) < 1e-6) continue;
@@ -939,12 +943,11 @@ static void check_rigid_miura(elastori_solver solver, int open_one) {
     ed.solver = solver;
     ed.flat_start = 0;
     scene_make(&flat, &p, edit_fold_desc, &ed);
-    for (e = 0; e < ne; ++e) {
+    for (e = 0; open_one && e < ne; ++e) { /* the first interior crease at vertex 6 (creases have k = 1: the edit) */
         elastori_edge_kind k = ELASTORI_EDGE_DEFAULT;
         int u, v;
         elastori_edge_info(flat.m, e, &u, &v, &k, NULL, NULL);
-        if (k == ELASTORI_EDGE_CREASE) elastori_set_stiffness(flat.m, e, 1);
-        if (open_one && k == ELASTORI_EDGE_CREASE && u == 6 && (v == 7 || v == 11) && open_one++ == 1) targets[e] += 2;
+        if (k == ELASTORI_EDGE_CREASE && u == 6 && (v == 7 || v == 11)) { targets[e] += 2; break; }
     }
     CHECK_EQ_INT(elastori_actuate(flat.m, targets, NULL, 0, 100, 0, NULL, &reached, &info), ELASTORI_OK);
     CHECK_NEAR(reached, 100, 0);
@@ -995,7 +998,7 @@ static void test_rigid_state(void) {
         elastori_fold f;
         elastori_model *m;
         elastori_info info;
-        real *tg = NULL, *ang, reached = -1;
+        real *tg = NULL, *ang;
         unsigned char *has = NULL;
         int e, ne, wrong = 0, driven = 0, absent;
         double worst = 0;
@@ -1005,11 +1008,7 @@ static void test_rigid_state(void) {
         if (!m) continue;
         ne = elastori_edge_count(m);
         ang = (real *)malloc(sizeof(real) * (size_t)ne);
-        CHECK_EQ_INT(elastori_actuate(m, tg, has, 0, 100, 0, NULL, &reached, &info), ELASTORI_OK);
-        CHECK_NEAR(reached, 100, 0);
-        CHECK_EQ_INT(info.status, ELASTORI_STATUS_CONVERGED);
-        CHECK_LE(info.length_residual, TOL);
-        CHECK_LE(info.equilibrium_residual, TOL);
+        check_folds_to(m, tg, has, 100, TOL, &info);
         elastori_get_fold_angles(m, ang);
         for (e = 0; e < ne; ++e) {
             if (!has[e]) continue;
