@@ -938,6 +938,46 @@ typedef struct elastori__vchol {
     int nblocks;
 } elastori__vchol;
 
+/* The dense back-end's storage: C^T and its column-pivoted QR (see "Dense back-end"). */
+typedef struct elastori__qr {
+    elastori__r *CT;         /* n x m_max, C transposed, column-major; factored in place */
+    elastori__r *tau, *norm, *norm0, *work, *blk; /* reflectors; column norms (now, at the start); BLAS v, w; blocked T, W */
+    int *perm;               /* m_max: the rows in pivot order */
+    int rank, m, cod, blk_skip;
+} elastori__qr;
+
+/* The sparse back-end's storage: the symbolic analysis of K = [H C^T; C -eps I] (order,
+   pattern, supernodes), laid out once at creation, and its numeric factor with the policy that
+   keeps it across steps (see "Sparse back-end"). */
+typedef struct elastori__sparse {
+    int valid, fresh, refresh;        /* kept factor: exists / is of the current blocks / refresh next */
+    elastori__r waste;                /* refinement steps beyond a fresh factor's since the last refresh */
+    elastori__r fresh_rate;           /* log of a fresh factor's contraction per step (last fresh solve) */
+    elastori__r refresh_cost;         /* a factorization's cost in refinement steps (estimated) */
+    elastori__r last_ratio;
+    elastori__r eps;                  /* regularization of the kept factor (0: the default) */
+    int N, nnzL;                      /* nnzL: entries of L below the diagonal */
+    int *perm, *pinv, *Kp, *Ki, *map, *parent, *Lnz;
+    /* supernodes: columns sn[s] .. sn[s+1]-1 (w of them) share the rows below them,
+       rows[snr[s] .. snr[s+1]) (ns, ascending); their block of L is dense, column-major,
+       w + ns rows (the w columns' own rows, then those), at Lx + snx[s] */
+    int nsn, *sn, *snr, *rows, *sn_of;
+    size_t *snx;
+    int *relpos, *head, *next, *pos;  /* factorization: row -> block row; descendants to apply */
+    int *relrow;                      /* factorization: a descendant's rows -> block rows */
+    elastori__r *Kx, *Lx, *D, *y, *b, *s, *t, *rhs, *full;
+    elastori__r *gather;              /* the solves' copy of a supernode's t (its own rows, then S); the factor's update columns */
+    elastori__r *save, *g;            /* n each: the eps ladder's fallback step and its normal residual */
+} elastori__sparse;
+
+/* The matrix-free back-end's storage: the dual (warm start), Krylov vectors over the rows
+   (y, r, p, q) and the unknowns (v, w, t), the row scaling 1 / |row of C|. */
+typedef struct elastori__cg {
+    elastori__r *y, *r, *p, *q, *scale, *v, *w, *t;
+    int iterations_cap;
+} elastori__cg;
+
+
 struct elastori_model {
     int nv, ne, nt, nh;      /* vertices, edges, triangles, hinges (interior edges) */
     int nrigid, nactive;     /* rigid hinges; hinges with k > 0 (not rigid) */
@@ -974,21 +1014,11 @@ struct elastori_model {
     /* workspace */
     elastori__r *z_backup, *z_keep, *z_trial, *r, *r_trial, *dz, *d0;
     elastori__r *z_prev;     /* actuation: the state one continuation step back (its secant predictor) */
-    elastori__r *CT;         /* dense: n x m_max, C transposed, column-major */
-    elastori__r *qr_tau, *qr_norm, *qr_norm0, *qr_work, *qr_blk;
-    int *qr_perm;
-    int m_max, qr_rank, qr_m, qr_cod, qr_blk_skip;
-    /* sparse back-end (see its section) */
+    int m_max;               /* rows of C with every anchor slot in use */
     int solver;
     int factor_count;                  /* numeric factorizations so far (both back-ends) */
-    int sp_valid, sp_fresh, sp_refresh; /* kept factor: exists / is of the current blocks / refresh next */
-    elastori__r sp_waste;               /* refinement steps beyond a fresh factor's since the last refresh */
-    elastori__r sp_fresh_rate;          /* log of a fresh factor's contraction per step (last fresh solve) */
-    elastori__r sp_refresh_cost;        /* a factorization's cost in refinement steps (estimated) */
-    elastori__r sp_last_ratio;
-    elastori__r sp_eps;                 /* regularization of the kept factor (0: the default) */
     int solve_stalled;                  /* the last minimum-norm solve stopped short of its tolerance */
-    elastori__r sp_contradiction;       /* sparse: a proven lower bound of the last solve's |r + C dz| / |r| */
+    elastori__r proven_share;           /* sparse: a proven lower bound of the last solve's |r + C dz| / |r| */
     elastori__r prox;                   /* descent: delta added to the Hessian's diagonal in C (0: the true C) */
     elastori__r prox_next;              /* descent: the delta of its next step */
     elastori__r newton_shift;           /* the energy's Newton: the shift its first step needed (the
@@ -1003,31 +1033,22 @@ struct elastori_model {
     int fold_may_halve;                 /* the fold's continuation step can still be halved */
     elastori__vchol vc;                 /* the energy's Cholesky (vc.S NULL: not reserved) */
     int vc_wanted;                      /* reserve it (elastori__vchol_wanted of the desc) */
-    /* CG back-end: dual (warm start), Krylov vectors over the rows and the unknowns, row scaling */
-    elastori__r *cg_y, *cg_r, *cg_p, *cg_q, *cg_scale, *cg_v, *cg_w, *cg_t; /* cg_scale: 1 / |row of C| */
-    int cg_iterations_cap;
     double (*clock)(void *);             /* the frame's clock and deadline (settings.time_budget) */
     void *clock_user;
     double deadline;
-    int sp_N, sp_nnzL;                  /* nnzL: entries of L below the diagonal */
-    int *sp_perm, *sp_pinv, *sp_Kp, *sp_Ki, *sp_map, *sp_parent, *sp_Lnz;
-    /* supernodes: columns sp_sn[s] .. sp_sn[s+1]-1 (w of them) share the rows below them,
-       sp_rows[sp_snr[s] .. sp_snr[s+1]) (ns, ascending); their block of L is dense, column-major,
-       w + ns rows (the w columns' own rows, then those), at sp_Lx + sp_snx[s] */
-    int sp_nsn, *sp_sn, *sp_snr, *sp_rows, *sp_sn_of;
-    size_t *sp_snx;
-    int *sp_relpos, *sp_head, *sp_next, *sp_pos; /* factorization: row -> block row; descendants to apply */
-    int *sp_relrow;                     /* factorization: a descendant's rows -> block rows */
-    elastori__r *sp_Kx, *sp_Lx, *sp_D, *sp_y, *sp_b, *sp_s, *sp_t, *sp_rhs, *sp_full;
-    elastori__r *sp_gather;             /* the solves' copy of a supernode's t (its own rows, then S); the factor's update columns */
-    elastori__r *sp_save, *sp_g;        /* n each: the eps ladder's fallback step and its normal residual */
-    elastori__r qr_inconsistency;
+    elastori__qr qr;         /* dense back-end */
+    elastori__sparse sp;     /* sparse back-end */
+    elastori__cg cg;         /* matrix-free back-end */
     size_t memory;
     const elastori_allocator *alloc_used;
     elastori_allocator alloc;
     int owns_memory;
     char error[224];
 };
+
+/* The stiffness, supports, anchors, scale or C's shift changed: the sparse back-end's kept
+   factor no longer preconditions K, and the next factorization request refreshes it. */
+static void elastori__drop_kept_factor(elastori_model *m) { m->sp.valid = 0; }
 
 static elastori_result elastori__model_fail(elastori_model *m, elastori_result code, const char *fmt, ...) {
     va_list ap;
@@ -1400,38 +1421,31 @@ static void elastori__layout_workspace(elastori_model *m, elastori__arena *a) {
     m->r_trial = (elastori__r *)elastori__take(a, (size_t)m_max, sizeof(elastori__r));
     if (m->solver == ELASTORI_SOLVER_CG) {
         size_t rows = (size_t)elastori__full_rows(m);
-        m->cg_y = (elastori__r *)elastori__take(a, rows, sizeof(elastori__r));
-        m->cg_r = (elastori__r *)elastori__take(a, rows, sizeof(elastori__r));
-        m->cg_scale = (elastori__r *)elastori__take(a, rows, sizeof(elastori__r));
-        m->cg_v = (elastori__r *)elastori__take(a, (size_t)n, sizeof(elastori__r));
-        /* four of the stepping loop's vectors are dead while a Krylov method runs: the line
-           search's trial state and residual (written only after the solve returns), the
-           residual (recomputed before every projection; copied into the solve's right-hand
-           side before a Newton solve, and replaced by the trial residual when a step is
-           taken) and the drag vector (an input of the projection, whose CG does not use cg_w;
-           the correction's force scratch between solves). rows == m_max here: every anchor
-           slot has its rows. */
-        m->cg_p = m->r_trial;
-        m->cg_q = m->r;
-        m->cg_t = m->z_trial;
-        m->cg_w = m->d0;
+        m->cg.y = (elastori__r *)elastori__take(a, rows, sizeof(elastori__r));
+        m->cg.r = (elastori__r *)elastori__take(a, rows, sizeof(elastori__r));
+        m->cg.scale = (elastori__r *)elastori__take(a, rows, sizeof(elastori__r));
+        m->cg.p = (elastori__r *)elastori__take(a, rows, sizeof(elastori__r));
+        m->cg.q = (elastori__r *)elastori__take(a, rows, sizeof(elastori__r));
+        m->cg.v = (elastori__r *)elastori__take(a, (size_t)n, sizeof(elastori__r));
+        m->cg.w = (elastori__r *)elastori__take(a, (size_t)n, sizeof(elastori__r));
+        m->cg.t = (elastori__r *)elastori__take(a, (size_t)n, sizeof(elastori__r));
         return;
     }
     if (m->solver != ELASTORI_SOLVER_DENSE) return;
     /* dense back-end */
     if (n > 0 && (size_t)m_max > ((size_t)-1) / sizeof(elastori__r) / (size_t)n) { a->overflow = 1; return; }
-    m->CT = (elastori__r *)elastori__take(a, (size_t)n * (size_t)m_max, sizeof(elastori__r));
-    m->qr_tau = (elastori__r *)elastori__take(a, (size_t)m_max, sizeof(elastori__r));
-    m->qr_norm = (elastori__r *)elastori__take(a, (size_t)m_max, sizeof(elastori__r));
-    m->qr_norm0 = (elastori__r *)elastori__take(a, (size_t)m_max, sizeof(elastori__r));
-    m->qr_work = (elastori__r *)elastori__take(a, (size_t)n + (size_t)m_max, sizeof(elastori__r)); /* BLAS: v and w */
-    m->qr_perm = (int *)elastori__take(a, (size_t)m_max, sizeof(int));
+    m->qr.CT = (elastori__r *)elastori__take(a, (size_t)n * (size_t)m_max, sizeof(elastori__r));
+    m->qr.tau = (elastori__r *)elastori__take(a, (size_t)m_max, sizeof(elastori__r));
+    m->qr.norm = (elastori__r *)elastori__take(a, (size_t)m_max, sizeof(elastori__r));
+    m->qr.norm0 = (elastori__r *)elastori__take(a, (size_t)m_max, sizeof(elastori__r));
+    m->qr.work = (elastori__r *)elastori__take(a, (size_t)n + (size_t)m_max, sizeof(elastori__r)); /* BLAS: v and w */
+    m->qr.perm = (int *)elastori__take(a, (size_t)m_max, sizeof(int));
     if (m_max >= ELASTORI__QR_BLOCK_MIN) { /* the blocked QR's T, W and (tiled builds) packed panel */
         size_t packed = 0;
 #ifdef ELASTORI__TILE
         packed = (size_t)n;
 #endif
-        m->qr_blk = (elastori__r *)elastori__take(a, (size_t)ELASTORI__QR_NB * ((size_t)ELASTORI__QR_NB + (size_t)m_max + packed),
+        m->qr.blk = (elastori__r *)elastori__take(a, (size_t)ELASTORI__QR_NB * ((size_t)ELASTORI__QR_NB + (size_t)m_max + packed),
                                                   sizeof(elastori__r));
     }
 }
@@ -1859,8 +1873,8 @@ static elastori_result elastori__build(const elastori_model_desc *d, elastori_mo
     elastori__layout_workspace(m, a);
     if (a->overflow)
         return elastori__fail(err, ELASTORI_ERROR_BUFFER_TOO_SMALL, "model: buffer of %lu bytes is too small", (unsigned long)a->size);
-    if (m->cg_y) memset(m->cg_y, 0, (size_t)elastori__full_rows(m) * sizeof(elastori__r));
-    m->cg_iterations_cap = 20000;
+    if (m->cg.y) memset(m->cg.y, 0, (size_t)elastori__full_rows(m) * sizeof(elastori__r));
+    m->cg.iterations_cap = 20000;
     return ELASTORI_OK;
 }
 
@@ -2054,7 +2068,7 @@ ELASTORI_DEF elastori_result elastori_set_support(elastori_model *m, int v, int 
     if (!m) return ELASTORI_ERROR_INVALID_ARGUMENT;
     if (v < 0 || v >= m->nv)
         return elastori__model_fail(m, ELASTORI_ERROR_INVALID_ARGUMENT, "set_support: vertex %d out of range [0, %d)", v, m->nv);
-    if (!!on != !!m->support[v]) { m->nsupports += on ? 1 : -1; m->support[v] = (unsigned char)!!on; m->sp_valid = 0; }
+    if (!!on != !!m->support[v]) { m->nsupports += on ? 1 : -1; m->support[v] = (unsigned char)!!on; elastori__drop_kept_factor(m); }
     return ELASTORI_OK;
 }
 ELASTORI_DEF elastori_result elastori_clear_support(elastori_model *m, int v) { return elastori_set_support(m, v, 0); }
@@ -2101,7 +2115,7 @@ ELASTORI_DEF elastori_result elastori_set_anchor(elastori_model *m, int v, const
         }
         slot = i;
         m->anchor_vertex[slot] = v; m->anchor_of[v] = slot; m->nanchors++;
-        m->sp_valid = 0;
+        elastori__drop_kept_factor(m);
     }
     elastori__to_internal(m, p, m->anchor_p + 3 * slot);
     return ELASTORI_OK;
@@ -2119,7 +2133,7 @@ ELASTORI_DEF elastori_result elastori_clear_anchor(elastori_model *m, int v) {
         m->anchor_of[m->anchor_vertex[i]] = i;
     }
     m->anchor_of[v] = -1; m->nanchors--;
-    m->sp_valid = 0;
+    elastori__drop_kept_factor(m);
     return ELASTORI_OK;
 }
 
@@ -2157,7 +2171,7 @@ ELASTORI_DEF elastori_result elastori_set_stiffness(elastori_model *m, int e, el
                                     "factor; create it with a positive stiffness",
                                     e);
     m->edge_k[e] = k;
-    m->sp_valid = 0;
+    elastori__drop_kept_factor(m);
     elastori__refresh_active(m);
     return ELASTORI_OK;
 }
@@ -3048,17 +3062,17 @@ static void elastori__gemm_tn_add(int rows, int cols, int k, const elastori__r *
    A panel ends early when a norm lost too many digits to downdating (it is recomputed after the
    update). nb = 1 (no panel workspace: small models) is the textbook column-by-column QR.
    The rank ends at the first |R_kk| <= rank_tol |R_00|. It starts at column k_start, the
-   columns before it factored already (their reflectors applied to the rest; qr_perm set), with
+   columns before it factored already (their reflectors applied to the rest; qr.perm set), with
    r00 = |R_00| given; k_start = 0 factors all of CT. Returns the rank. */
 static int elastori__qr_factor_from(elastori_model *m, int k_start, int mr, elastori__r rank_tol, elastori__r r00) {
-    elastori__r *A = m->CT, *vn1 = m->qr_norm, *vn2 = m->qr_norm0;
-    const int nb = m->qr_blk ? ELASTORI__QR_NB : 1;
-    elastori__r *F = m->qr_blk ? m->qr_blk + ELASTORI__QR_NB * ELASTORI__QR_NB : m->qr_work; /* mr x nb */
-    elastori__r *aux = m->qr_blk ? m->qr_blk : m->qr_work + mr;                                /* nb + 1 */
+    elastori__r *A = m->qr.CT, *vn1 = m->qr.norm, *vn2 = m->qr.norm0;
+    const int nb = m->qr.blk ? ELASTORI__QR_NB : 1;
+    elastori__r *F = m->qr.blk ? m->qr.blk + ELASTORI__QR_NB * ELASTORI__QR_NB : m->qr.work; /* mr x nb */
+    elastori__r *aux = m->qr.blk ? m->qr.blk : m->qr.work + mr;                                /* nb + 1 */
     size_t ld = (size_t)m->n, ldf = (size_t)mr;
     int n = m->n, kmax = n < mr ? n : mr, j, k = k_start, rank = k_start, done = 0;
     for (j = k_start; j < mr; ++j) {
-        if (k_start == 0) m->qr_perm[j] = j;
+        if (k_start == 0) m->qr.perm[j] = j;
         vn1[j] = vn2[j] = elastori__vnorm(A + (size_t)j * ld + k_start, n - k_start);
     }
     while (k < kmax && !done) {
@@ -3076,16 +3090,16 @@ static int elastori__qr_factor_from(elastori_model *m, int k_start, int mr, elas
                     F[(size_t)i * ldf + (size_t)p] = F[(size_t)i * ldf + (size_t)kk];
                     F[(size_t)i * ldf + (size_t)kk] = t;
                 }
-                ti = m->qr_perm[p]; m->qr_perm[p] = m->qr_perm[kk]; m->qr_perm[kk] = ti;
+                ti = m->qr.perm[p]; m->qr.perm[p] = m->qr.perm[kk]; m->qr.perm[kk] = ti;
                 t = vn1[p]; vn1[p] = vn1[kk]; vn1[kk] = t;
                 t = vn2[p]; vn2[p] = vn2[kk]; vn2[kk] = t;
             }
             /* the panel's earlier reflectors on the pivot column, rows kk..n-1 */
             elastori__gemv_n(n - kk, jb, -1, A + (size_t)k0 * ld + kk, ld, F + kk, ldf, ck + kk, 1);
-            beta = elastori__householder(ck + kk, n - kk, 1, &m->qr_tau[kk]);
-            tau = m->qr_tau[kk];
+            beta = elastori__householder(ck + kk, n - kk, 1, &m->qr.tau[kk]);
+            tau = m->qr.tau[kk];
             if (kk == 0) r00 = ELASTORI_FABS(beta);
-            if (!(ELASTORI_FABS(beta) > rank_tol * r00) || r00 == 0) { m->qr_tau[kk] = 0; done = 1; break; }
+            if (!(ELASTORI_FABS(beta) > rank_tol * r00) || r00 == 0) { m->qr.tau[kk] = 0; done = 1; break; }
             ck[kk] = 1;
             /* F(:, jb) = tau A^T v - tau F(:, 0:jb) (V^T v), for the columns right of the pivot */
             for (c = k0; c <= kk; ++c) F[(size_t)jb * ldf + (size_t)c] = 0;
@@ -3121,9 +3135,9 @@ static int elastori__qr_factor_from(elastori_model *m, int k_start, int mr, elas
             for (c = k; c < mr; ++c)
                 if (vn2[c] < 0) vn1[c] = vn2[c] = elastori__vnorm(A + (size_t)c * ld + k, n - k);
     }
-    m->qr_rank = rank;
-    m->qr_m = mr;
-    m->qr_cod = 0;
+    m->qr.rank = rank;
+    m->qr.m = mr;
+    m->qr.cod = 0;
     return rank;
 }
 
@@ -3297,7 +3311,7 @@ static void elastori__qr_panel_to_column(elastori_model *m, int k0, int k1, int 
     int s, k;
     for (s = k0; s < k1; ++s) {
         k = undo ? k1 - 1 - (s - k0) : s;
-        elastori__apply_left(m->CT, ld, k, m->n - k, m->qr_tau[k], m->CT + (size_t)k * ld + k, j, j + 1, m->qr_work);
+        elastori__apply_left(m->qr.CT, ld, k, m->n - k, m->qr.tau[k], m->qr.CT + (size_t)k * ld + k, j, j + 1, m->qr.work);
     }
 }
 
@@ -3314,14 +3328,14 @@ static void elastori__qr_panel_to_column(elastori_model *m, int k0, int k1, int 
    cond(R11), the undeferred columns' triangle, accepts it; -1 when the pivoted QR must decide
    alone (CT is overwritten: the caller refills it). */
 static int elastori__qr_factor_blocked(elastori_model *m, int mr, elastori__r rank_tol) {
-    elastori__r *A = m->CT, *T = m->qr_blk, *W = T + ELASTORI__QR_NB * ELASTORI__QR_NB, *P = W + (size_t)ELASTORI__QR_NB * (size_t)m->m_max;
+    elastori__r *A = m->qr.CT, *T = m->qr.blk, *W = T + ELASTORI__QR_NB * ELASTORI__QR_NB, *P = W + (size_t)ELASTORI__QR_NB * (size_t)m->m_max;
     elastori__r scale = 0, defer_tol = ELASTORI_SQRT(rank_tol);
     size_t ld = (size_t)m->n;
     int n = m->n, end = mr, k0, kb, k, j, i;
     for (j = 0; j < mr; ++j) {
         elastori__r nrm = elastori__vnorm(A + (size_t)j * ld, n);
         if (nrm > scale) scale = nrm;
-        m->qr_perm[j] = j;
+        m->qr.perm[j] = j;
     }
     if (!(scale > 0) || !elastori__finite(scale)) return -1;
     for (k0 = 0; k0 < end; k0 += kb) {
@@ -3334,38 +3348,38 @@ static int elastori__qr_factor_blocked(elastori_model *m, int mr, elastori__r ra
                 elastori__qr_panel_to_column(m, k0, k, k, 1);
                 if (k < --end) {
                     elastori__r *ce = A + (size_t)end * ld, *cc = A + (size_t)k * ld, t;
-                    int ti = m->qr_perm[k];
+                    int ti = m->qr.perm[k];
                     for (i = 0; i < n; ++i) { t = ce[i]; ce[i] = cc[i]; cc[i] = t; }
-                    m->qr_perm[k] = m->qr_perm[end]; m->qr_perm[end] = ti;
+                    m->qr.perm[k] = m->qr.perm[end]; m->qr.perm[end] = ti;
                     if (end >= k0 + kb) elastori__qr_panel_to_column(m, k0, k, k, 0); /* a panel column has them */
                 }
                 if (k0 + kb > end) kb = end - k0;
                 continue;
             }
-            beta = elastori__householder(ck, n - k, 1, &m->qr_tau[k]);
-            elastori__apply_left(A, ld, k, n - k, m->qr_tau[k], ck, k + 1, k0 + kb, m->qr_work);
+            beta = elastori__householder(ck, n - k, 1, &m->qr.tau[k]);
+            elastori__apply_left(A, ld, k, n - k, m->qr.tau[k], ck, k + 1, k0 + kb, m->qr.work);
             ck[0] = beta;
             ++k;
         }
         if (kb > 0 && k0 + kb < mr) {
-            elastori__qr_form_t(A, ld, n, k0, kb, m->qr_tau, T);
+            elastori__qr_form_t(A, ld, n, k0, kb, m->qr.tau, T);
             elastori__qr_update_trailing(A, ld, n, k0, kb, k0 + kb, mr, T, W, P);
         }
     }
-    if (end == 0 || !elastori__qr_accept_full_rank(A, ld, end, rank_tol, m->qr_work)) return -1;
+    if (end == 0 || !elastori__qr_accept_full_rank(A, ld, end, rank_tol, m->qr.work)) return -1;
     return elastori__qr_factor_from(m, end, mr, rank_tol, scale);
 }
 
 /* t = Q^T t (apply H_0 .. H_{r-1}) or t = Q t (reverse order). */
 static void elastori__apply_q(const elastori_model *m, elastori__r *t, int transpose) {
     size_t ld = (size_t)m->n;
-    int n = m->n, r = m->qr_rank, step, k;
+    int n = m->n, r = m->qr.rank, step, k;
     for (step = 0; step < r; ++step) {
         const elastori__r *v;
         elastori__r s, tau;
         k = transpose ? step : r - 1 - step;
-        v = m->CT + (size_t)k * ld + k;
-        tau = m->qr_tau[k];
+        v = m->qr.CT + (size_t)k * ld + k;
+        tau = m->qr.tau[k];
         if (tau == 0) continue;
         s = (t[k] + elastori__dot_unrolled(n - k - 1, v + 1, t + k + 1)) * tau;
         t[k] -= s;
@@ -3377,13 +3391,13 @@ static void elastori__apply_q(const elastori_model *m, elastori__r *t, int trans
    elastori__rz_factor): S = A(0:k1, K) + A(0:k1, r:m) V^T, S = S T, A(0:k1, K) -= S,
    A(0:k1, r:m) -= S V, where V (kb x (m - r)) is the block's rows of columns r..m-1. */
 static void elastori__rz_block_above(elastori_model *m, int k1, int kb) {
-    elastori__r *A = m->CT, *T = m->qr_blk, *S = T + ELASTORI__QR_NB * ELASTORI__QR_NB;
-    const elastori__r *AR = A + (size_t)m->qr_rank * (size_t)m->n, *V = AR + k1;
+    elastori__r *A = m->qr.CT, *T = m->qr.blk, *S = T + ELASTORI__QR_NB * ELASTORI__QR_NB;
+    const elastori__r *AR = A + (size_t)m->qr.rank * (size_t)m->n, *V = AR + k1;
     size_t ld = (size_t)m->n, w = (size_t)k1;
-    int nr = m->qr_m - m->qr_rank, i, j, p, l;
+    int nr = m->qr.m - m->qr.rank, i, j, p, l;
     /* T backwards, lower: T(i, i) = tau_i, T(i+1:, i) = -tau_i T(i+1:, i+1:) (V(i+1:, :) v_i) */
     for (i = kb - 1; i >= 0; --i) {
-        elastori__r *ti = T + (size_t)i * ELASTORI__QR_NB, tau = m->qr_norm0[k1 + i];
+        elastori__r *ti = T + (size_t)i * ELASTORI__QR_NB, tau = m->qr.norm0[k1 + i];
         for (p = i + 1; p < kb; ++p) {
             elastori__r d = 0;
             for (l = 0; l < nr; ++l) d += V[(size_t)l * ld + (size_t)p] * V[(size_t)l * ld + (size_t)i];
@@ -3404,11 +3418,11 @@ static void elastori__rz_block_above(elastori_model *m, int k1, int kb) {
         const elastori__r *sj = S + (size_t)j * w;
         for (i = 0; i < k1; ++i) aj[i] -= sj[i];
     }
-    elastori__gemm_add(k1, nr, kb, -1, S, w, V, 1, ld, A + (size_t)m->qr_rank * ld, ld);
+    elastori__gemm_add(k1, nr, kb, -1, S, w, V, 1, ld, A + (size_t)m->qr.rank * ld, ld);
 }
 
 /* RZ step on the r x m upper trapezoid: row k's reflector touches columns k and r..m-1. Its
-   vector lives in row k of columns r..m-1; its tau in qr_norm0[k] (no longer needed). With
+   vector lives in row k of columns r..m-1; its tau in qr.norm0[k] (no longer needed). With
    the panel workspace the reflectors go in blocks of ELASTORI__QR_NB rows, from the last: each
    is applied at once to the rows of its block above it (column-wise: s = A(lo:k, k) +
    A(lo:k, r:m) v, then a rank-one update), and the block to all rows above it together, as
@@ -3416,10 +3430,10 @@ static void elastori__rz_block_above(elastori_model *m, int k1, int kb) {
    (the product H_k2 .. H_k1 backwards), in two products over the k1 x (m - r) block instead of
    two passes over it per reflector (herringbone_large, 222 dependent rows: 77 -> 37 ms). */
 static void elastori__rz_factor(elastori_model *m) {
-    elastori__r *A = m->CT, *s = m->qr_work, *v = m->qr_work + m->qr_rank;
+    elastori__r *A = m->qr.CT, *s = m->qr.work, *v = m->qr.work + m->qr.rank;
     size_t ld = (size_t)m->n;
-    const int nb = m->qr_blk ? ELASTORI__QR_NB : 1;
-    int r = m->qr_rank, mr = m->qr_m, k, k1, k2, i, j;
+    const int nb = m->qr.blk ? ELASTORI__QR_NB : 1;
+    int r = m->qr.rank, mr = m->qr.m, k, k1, k2, i, j;
     if (r < mr) {
         for (k2 = r - 1; k2 >= 0; k2 = k1 - 1) {
             int lo = 0;
@@ -3436,13 +3450,13 @@ static void elastori__rz_factor(elastori_model *m) {
                     else ssq += (aa / scale) * (aa / scale);
                 }
                 xnorm = scale * ELASTORI_SQRT(ssq);
-                if (xnorm == 0) { m->qr_norm0[k] = 0; continue; }
+                if (xnorm == 0) { m->qr.norm0[k] = 0; continue; }
                 beta = ELASTORI_SQRT(alpha * alpha + xnorm * xnorm);
                 if (alpha > 0) beta = -beta;
                 tau = (beta - alpha) / beta;
                 for (j = r; j < mr; ++j) v[j - r] = A[(size_t)j * ld + (size_t)(k)] /= (alpha - beta);
                 ak[k] = beta;
-                m->qr_norm0[k] = tau;
+                m->qr.norm0[k] = tau;
                 if (k == lo) continue;
                 /* rows lo..k-1 from the right: row_i -= tau (row_i . (1, v)) (1, v)^T */
                 memcpy(s, ak + lo, (size_t)(k - lo) * sizeof(elastori__r));
@@ -3454,8 +3468,8 @@ static void elastori__rz_factor(elastori_model *m) {
             if (k1 > 0 && nb > 1) elastori__rz_block_above(m, k1, k2 - k1 + 1);
         }
     } else
-        for (k = 0; k < r; ++k) m->qr_norm0[k] = 0;
-    m->qr_cod = 1;
+        for (k = 0; k < r; ++k) m->qr.norm0[k] = 0;
+    m->qr.cod = 1;
 }
 
 /* Projection d = (I - C+ C) d0 = Q (I - E_r) Q^T d0 with the current factors. */
@@ -3463,22 +3477,22 @@ static void elastori__dense_project(const elastori_model *m, const elastori__r *
     int i;
     if (d != d0) memcpy(d, d0, (size_t)m->n * sizeof(elastori__r));
     elastori__apply_q(m, d, 1);
-    for (i = 0; i < m->qr_rank; ++i) d[i] = 0;
+    for (i = 0; i < m->qr.rank; ++i) d[i] = 0;
     elastori__apply_q(m, d, 0);
 }
 
 /* dz = -C+ rhs (minimum-norm least squares); rhs is overwritten with its rotation. Returns
    |rhs - C (-dz)| / |rhs|, the part of the residual no step can remove (0: consistent). */
 static elastori__r elastori__dense_min_norm(elastori_model *m, elastori__r *rhs, elastori__r *dz) {
-    elastori__r *A = m->CT, *b = m->qr_work, rn, out2 = 0;
+    elastori__r *A = m->qr.CT, *b = m->qr.work, rn, out2 = 0;
     size_t ld = (size_t)m->n;
-    int r = m->qr_rank, mr = m->qr_m, i, k, j;
-    if (!m->qr_cod) elastori__rz_factor(m);
-    for (i = 0; i < mr; ++i) b[i] = rhs[m->qr_perm[i]];
+    int r = m->qr.rank, mr = m->qr.m, i, k, j;
+    if (!m->qr.cod) elastori__rz_factor(m);
+    for (i = 0; i < mr; ++i) b[i] = rhs[m->qr.perm[i]];
     rn = elastori__vnorm(b, mr);
     /* b = Z b = H_0 (H_1 (... H_{r-1} b)) */
     for (k = r - 1; k >= 0; --k) {
-        elastori__r tau = m->qr_norm0[k], s;
+        elastori__r tau = m->qr.norm0[k], s;
         if (tau == 0) continue;
         s = b[k];
         for (j = r; j < mr; ++j) s += A[(size_t)j * ld + (size_t)(k)] * b[j];
@@ -3502,15 +3516,15 @@ static elastori__r elastori__dense_min_norm(elastori_model *m, elastori__r *rhs,
 static int elastori__dense_factor_at(elastori_model *m, const elastori__r *z, elastori__r rank_tol) {
     int rows = elastori__rows(m);
     elastori__jacobian_blocks(m, z);
-    elastori__dense_from_blocks(m, m->CT, m->qr_perm);
-    if (m->qr_blk_skip > 0) m->qr_blk_skip--;
-    else if (m->qr_blk && rows <= m->n && rows >= ELASTORI__QR_BLOCK_MIN) {
+    elastori__dense_from_blocks(m, m->qr.CT, m->qr.perm);
+    if (m->qr.blk_skip > 0) m->qr.blk_skip--;
+    else if (m->qr.blk && rows <= m->n && rows >= ELASTORI__QR_BLOCK_MIN) {
         int r = elastori__qr_factor_blocked(m, rows, rank_tol);
         if (r >= 0) return r;
         /* near a rank drop the pivoted QR decides, alone for the next few factorizations
            (neighbouring states are as ill-conditioned: a second QR each time would be waste) */
-        m->qr_blk_skip = ELASTORI__QR_BLOCK_SKIP;
-        elastori__dense_from_blocks(m, m->CT, m->qr_perm);
+        m->qr.blk_skip = ELASTORI__QR_BLOCK_SKIP;
+        elastori__dense_from_blocks(m, m->qr.CT, m->qr.perm);
     }
     return elastori__qr_factor(m, rows, rank_tol);
 }
@@ -3724,16 +3738,16 @@ static void elastori__place_entry(void *ctx, int r, int c, int slot) {
 static void elastori__mark_supernodes(const elastori_model *m, int *start) {
     double actual = 0;
     int k, j0 = 0;
-    for (k = 0; k < m->sp_N; ++k) {
+    for (k = 0; k < m->sp.N; ++k) {
         int join = 0;
-        if (k > 0 && m->sp_parent[k - 1] == k) {
-            double w = (double)(k - j0 + 1), stored = w * (w + 1) / 2 + w * (double)m->sp_Lnz[k],
-                   zeros = stored - (actual + m->sp_Lnz[k] + 1);
+        if (k > 0 && m->sp.parent[k - 1] == k) {
+            double w = (double)(k - j0 + 1), stored = w * (w + 1) / 2 + w * (double)m->sp.Lnz[k],
+                   zeros = stored - (actual + m->sp.Lnz[k] + 1);
             join = zeros <= (w <= 4 ? 0.8 : w <= 16 ? 0.1 : 0.05) * stored;
         }
         if (!join) { j0 = k; actual = 0; }
         start[k] = !join;
-        actual += (double)m->sp_Lnz[k] + 1;
+        actual += (double)m->sp.Lnz[k] + 1;
     }
 }
 
@@ -3742,29 +3756,29 @@ static void elastori__mark_supernodes(const elastori_model *m, int *start) {
    this one. Sorted, so that a descendant's rows that fall in one supernode's columns are
    contiguous. */
 static elastori_result elastori__supernode_rows(elastori_model *m) {
-    int s, j, p, c, *flag = m->sp_relpos, *child = m->sp_head, *sibling = m->sp_next;
-    for (j = 0; j < m->sp_N; ++j) flag[j] = -1;
-    for (s = 0; s < m->sp_nsn; ++s) child[s] = -1;
-    for (s = 0; s < m->sp_nsn; ++s) {
-        int j1 = m->sp_sn[s + 1], ns = m->sp_snr[s + 1] - m->sp_snr[s], cnt = 0;
-        int *S = m->sp_rows + m->sp_snr[s];
-        for (j = m->sp_sn[s]; j < j1; ++j)
-            for (p = m->sp_Kp[j] + 1; p < m->sp_Kp[j + 1]; ++p) {
-                int r = m->sp_Ki[p];
+    int s, j, p, c, *flag = m->sp.relpos, *child = m->sp.head, *sibling = m->sp.next;
+    for (j = 0; j < m->sp.N; ++j) flag[j] = -1;
+    for (s = 0; s < m->sp.nsn; ++s) child[s] = -1;
+    for (s = 0; s < m->sp.nsn; ++s) {
+        int j1 = m->sp.sn[s + 1], ns = m->sp.snr[s + 1] - m->sp.snr[s], cnt = 0;
+        int *S = m->sp.rows + m->sp.snr[s];
+        for (j = m->sp.sn[s]; j < j1; ++j)
+            for (p = m->sp.Kp[j] + 1; p < m->sp.Kp[j + 1]; ++p) {
+                int r = m->sp.Ki[p];
                 if (r < j1 || flag[r] == s) continue;
                 if (cnt == ns) return ELASTORI_ERROR_INVALID_MESH; /* cannot happen: the counts bound it */
                 flag[r] = s; S[cnt++] = r;
             }
         for (c = child[s]; c >= 0; c = sibling[c])
-            for (p = m->sp_snr[c]; p < m->sp_snr[c + 1]; ++p) {
-                int r = m->sp_rows[p];
+            for (p = m->sp.snr[c]; p < m->sp.snr[c + 1]; ++p) {
+                int r = m->sp.rows[p];
                 if (r < j1 || flag[r] == s) continue;
                 if (cnt == ns) return ELASTORI_ERROR_INVALID_MESH;
                 flag[r] = s; S[cnt++] = r;
             }
         if (cnt != ns) return ELASTORI_ERROR_INVALID_MESH;
         elastori__sort_along(S, cnt, NULL, 0);
-        if (ns > 0) { int up = m->sp_sn_of[S[0]]; sibling[s] = child[up]; child[up] = s; }
+        if (ns > 0) { int up = m->sp.sn_of[S[0]]; sibling[s] = child[up]; child[up] = s; }
     }
     return ELASTORI_OK;
 }
@@ -3773,14 +3787,14 @@ static elastori_result elastori__supernode_rows(elastori_model *m) {
    the factor's storage. Everything is sized here, once. */
 /* The sparse back-end's symbolic analysis, in the order its steps need each other. */
 
-/* The elimination order (sp_perm, sp_pinv; and the energy Cholesky's analysis, which shares
+/* The elimination order (sp.perm, sp.pinv; and the energy Cholesky's analysis, which shares
    the vertex order): every anchor row, edge group (w_e, L_e) and rigid group (mu, rigid row)
    first: each touches only vertices that are already adjacent to each other, so eliminating it
    adds no fill beyond the vertex graph. Then the vertex groups (x_u, equilibrium of u) in
    geometric nested dissection of the vertex graph (two vertices are adjacent when they share
    an edge or a hinge in the pattern). */
 static elastori_result elastori__sparse_order(elastori_model *m, elastori__arena *a) {
-    int V = m->nv, E = m->ne, R = m->nrigid, N = m->sp_N, g, u, e, i, k, p;
+    int V = m->nv, E = m->ne, R = m->nrigid, N = m->sp.N, g, u, e, i, k, p;
     int *adj_start, *adj, *idx;
     elastori__r *pos;
     elastori__nd_ctx nd;
@@ -3807,43 +3821,43 @@ static elastori_result elastori__sparse_order(elastori_model *m, elastori__arena
     ELASTORI_ASSERT(nd.nout == V);
     if (m->vc_wanted && elastori__vchol_analyse(m, a, nd.out) != ELASTORI_OK)
         return a->overflow ? ELASTORI_ERROR_BUFFER_TOO_SMALL : ELASTORI_ERROR_INVALID_MESH;
-    m->sp_perm = (int *)elastori__take(a, (size_t)N, sizeof(int));
-    m->sp_pinv = (int *)elastori__take(a, (size_t)N, sizeof(int));
+    m->sp.perm = (int *)elastori__take(a, (size_t)N, sizeof(int));
+    m->sp.pinv = (int *)elastori__take(a, (size_t)N, sizeof(int));
     if (a->overflow) return ELASTORI_ERROR_BUFFER_TOO_SMALL;
     k = 0;
-    for (u = 0; u < V; ++u) for (i = 0; i < 3; ++i) m->sp_perm[k++] = ELASTORI__VANC(m, u, i);
-    for (e = 0; e < E; ++e) { m->sp_perm[k++] = ELASTORI__VW(m, e); m->sp_perm[k++] = ELASTORI__VLEN(m, e); }
-    for (i = 0; i < R; ++i) { m->sp_perm[k++] = ELASTORI__VMU(m, i); m->sp_perm[k++] = ELASTORI__VRIG(m, i); }
+    for (u = 0; u < V; ++u) for (i = 0; i < 3; ++i) m->sp.perm[k++] = ELASTORI__VANC(m, u, i);
+    for (e = 0; e < E; ++e) { m->sp.perm[k++] = ELASTORI__VW(m, e); m->sp.perm[k++] = ELASTORI__VLEN(m, e); }
+    for (i = 0; i < R; ++i) { m->sp.perm[k++] = ELASTORI__VMU(m, i); m->sp.perm[k++] = ELASTORI__VRIG(m, i); }
     for (g = 0; g < V; ++g) {
         u = nd.out[g];
-        for (i = 0; i < 3; ++i) m->sp_perm[k++] = ELASTORI__VX(m, u, i);
-        for (i = 0; i < 3; ++i) m->sp_perm[k++] = ELASTORI__VEQ(m, u, i);
+        for (i = 0; i < 3; ++i) m->sp.perm[k++] = ELASTORI__VX(m, u, i);
+        for (i = 0; i < 3; ++i) m->sp.perm[k++] = ELASTORI__VEQ(m, u, i);
     }
     ELASTORI_ASSERT(k == N);
-    for (k = 0; k < N; ++k) m->sp_pinv[m->sp_perm[k]] = k;
+    for (k = 0; k < N; ++k) m->sp.pinv[m->sp.perm[k]] = k;
     return ELASTORI_OK;
 }
 
 /* lower triangle of P K P^T, column-compressed (the order the factorization reads it in);
    the diagonal comes first in each column */
 static elastori_result elastori__sparse_pattern(elastori_model *m, elastori__arena *a) {
-    int N = m->sp_N, k, nent;
+    int N = m->sp.N, k, nent;
     elastori__pattern_ctx pc;
     nent = elastori__entry_count(m);
-    m->sp_Kp = (int *)elastori__take(a, (size_t)N + 1, sizeof(int));
-    m->sp_Ki = (int *)elastori__take(a, (size_t)nent + (size_t)N, sizeof(int));
-    m->sp_Kx = (elastori__r *)elastori__take(a, (size_t)nent + (size_t)N, sizeof(elastori__r));
-    m->sp_map = (int *)elastori__take(a, (size_t)nent, sizeof(int));
+    m->sp.Kp = (int *)elastori__take(a, (size_t)N + 1, sizeof(int));
+    m->sp.Ki = (int *)elastori__take(a, (size_t)nent + (size_t)N, sizeof(int));
+    m->sp.Kx = (elastori__r *)elastori__take(a, (size_t)nent + (size_t)N, sizeof(elastori__r));
+    m->sp.map = (int *)elastori__take(a, (size_t)nent, sizeof(int));
     if (a->overflow) return ELASTORI_ERROR_BUFFER_TOO_SMALL;
     {
         int *count = (int *)elastori__take_scratch(a, (size_t)N + 1, sizeof(int));
         if (a->overflow) return ELASTORI_ERROR_BUFFER_TOO_SMALL;
         for (k = 0; k <= N; ++k) count[k] = 0;
-        pc.pinv = m->sp_pinv; pc.count = count + 1; pc.Ki = m->sp_Ki; pc.map = m->sp_map;
+        pc.pinv = m->sp.pinv; pc.count = count + 1; pc.Ki = m->sp.Ki; pc.map = m->sp.map;
         elastori__for_each_entry(m, elastori__count_entry, &pc);
-        m->sp_Kp[0] = 0;
-        for (k = 0; k < N; ++k) m->sp_Kp[k + 1] = m->sp_Kp[k] + count[k + 1] + 1;
-        for (k = 0; k < N; ++k) { m->sp_Ki[m->sp_Kp[k]] = k; count[k] = m->sp_Kp[k] + 1; }
+        m->sp.Kp[0] = 0;
+        for (k = 0; k < N; ++k) m->sp.Kp[k + 1] = m->sp.Kp[k] + count[k + 1] + 1;
+        for (k = 0; k < N; ++k) { m->sp.Ki[m->sp.Kp[k]] = k; count[k] = m->sp.Kp[k] + 1; }
         pc.count = count;
         elastori__for_each_entry(m, elastori__place_entry, &pc);
     }
@@ -3853,53 +3867,53 @@ static elastori_result elastori__sparse_pattern(elastori_model *m, elastori__are
 /* elimination tree and the number of entries in each column of L, from the upper triangle
    (column k's rows above k), transposed into scratch for the purpose */
 static elastori_result elastori__sparse_etree(elastori_model *m, elastori__arena *a) {
-    int N = m->sp_N, k, p, *up, *ui;
+    int N = m->sp.N, k, p, *up, *ui;
     size_t top_upper;
-    m->sp_parent = (int *)elastori__take(a, (size_t)N, sizeof(int));
-    m->sp_Lnz = (int *)elastori__take(a, (size_t)N, sizeof(int));
-    m->sp_relpos = (int *)elastori__take(a, (size_t)N, sizeof(int));
-    m->sp_sn_of = (int *)elastori__take(a, (size_t)N, sizeof(int));
+    m->sp.parent = (int *)elastori__take(a, (size_t)N, sizeof(int));
+    m->sp.Lnz = (int *)elastori__take(a, (size_t)N, sizeof(int));
+    m->sp.relpos = (int *)elastori__take(a, (size_t)N, sizeof(int));
+    m->sp.sn_of = (int *)elastori__take(a, (size_t)N, sizeof(int));
     top_upper = a->top;
     up = (int *)elastori__take_scratch(a, (size_t)N + 1, sizeof(int));
-    ui = (int *)elastori__take_scratch(a, (size_t)m->sp_Kp[N], sizeof(int));
+    ui = (int *)elastori__take_scratch(a, (size_t)m->sp.Kp[N], sizeof(int));
     if (a->overflow) return ELASTORI_ERROR_BUFFER_TOO_SMALL;
     {
-        int *next = m->sp_relpos;
+        int *next = m->sp.relpos;
         for (k = 0; k <= N; ++k) up[k] = 0;
-        for (k = 0; k < N; ++k) for (p = m->sp_Kp[k] + 1; p < m->sp_Kp[k + 1]; ++p) up[m->sp_Ki[p] + 1]++;
+        for (k = 0; k < N; ++k) for (p = m->sp.Kp[k] + 1; p < m->sp.Kp[k + 1]; ++p) up[m->sp.Ki[p] + 1]++;
         for (k = 0; k < N; ++k) { up[k + 1] += up[k]; next[k] = up[k]; }
         for (k = 0; k < N; ++k)
-            for (p = m->sp_Kp[k] + 1; p < m->sp_Kp[k + 1]; ++p) ui[next[m->sp_Ki[p]]++] = k;
+            for (p = m->sp.Kp[k] + 1; p < m->sp.Kp[k + 1]; ++p) ui[next[m->sp.Ki[p]]++] = k;
     }
     {
-        int *flag = m->sp_relpos;
+        int *flag = m->sp.relpos;
         int total = 0;
         for (k = 0; k < N; ++k) {
-            m->sp_parent[k] = -1; flag[k] = k; m->sp_Lnz[k] = 0;
+            m->sp.parent[k] = -1; flag[k] = k; m->sp.Lnz[k] = 0;
             for (p = up[k]; p < up[k + 1]; ++p) {
                 int r = ui[p];
-                for (; flag[r] != k; r = m->sp_parent[r]) {
-                    if (m->sp_parent[r] == -1) m->sp_parent[r] = k;
-                    m->sp_Lnz[r]++;
+                for (; flag[r] != k; r = m->sp.parent[r]) {
+                    if (m->sp.parent[r] == -1) m->sp.parent[r] = k;
+                    m->sp.Lnz[r]++;
                     flag[r] = k;
                 }
             }
         }
         a->top = top_upper; /* the upper triangle is no longer needed */
         for (k = 0; k < N; ++k) {
-            if (m->sp_Lnz[k] > 0x7fffffff - total) return ELASTORI_ERROR_INVALID_MESH; /* beyond int indices */
-            total += m->sp_Lnz[k];
+            if (m->sp.Lnz[k] > 0x7fffffff - total) return ELASTORI_ERROR_INVALID_MESH; /* beyond int indices */
+            total += m->sp.Lnz[k];
         }
-        m->sp_nnzL = total;
+        m->sp.nnzL = total;
         /* a factorization: sum over columns of Lnz^2 / 2 multiply-adds; a refinement step: about
            2 nnz(L) + 2 nnz(K). The factorization's dense kernels run about twice as fast per
            operation as the memory-bound solves (measured: Miura 16x16 / 32x32 / 64x64, 1.8 / 14 /
            100 ms a factorization against 0.07 / 0.31 / 4.7 ms a solve). */
         {
             double fl = 0;
-            for (k = 0; k < N; ++k) fl += 0.5 * (double)m->sp_Lnz[k] * (double)m->sp_Lnz[k];
-            m->sp_refresh_cost = (elastori__r)(fl / (2.0 * ((double)total + (double)m->sp_Kp[N]) + 1.0) / 2.0);
-            if (m->sp_refresh_cost < 1) m->sp_refresh_cost = 1;
+            for (k = 0; k < N; ++k) fl += 0.5 * (double)m->sp.Lnz[k] * (double)m->sp.Lnz[k];
+            m->sp.refresh_cost = (elastori__r)(fl / (2.0 * ((double)total + (double)m->sp.Kp[N]) + 1.0) / 2.0);
+            if (m->sp.refresh_cost < 1) m->sp.refresh_cost = 1;
         }
     }
     return ELASTORI_OK;
@@ -3908,41 +3922,41 @@ static elastori_result elastori__sparse_etree(elastori_model *m, elastori__arena
 /* supernodes: chains of the elimination tree, relaxed (elastori__mark_supernodes), and
    their block storage */
 static elastori_result elastori__sparse_supernodes(elastori_model *m, elastori__arena *a) {
-    int N = m->sp_N, k;
+    int N = m->sp.N, k;
     {
         int s, nsn = 0, most = 0, widest = 0;
         size_t blocks = 0;
-        elastori__mark_supernodes(m, m->sp_sn_of);
-        for (k = 0; k < N; ++k) nsn += m->sp_sn_of[k];
-        m->sp_nsn = nsn;
-        m->sp_sn = (int *)elastori__take(a, (size_t)nsn + 1, sizeof(int));
-        m->sp_snr = (int *)elastori__take(a, (size_t)nsn + 1, sizeof(int));
-        m->sp_snx = (size_t *)elastori__take(a, (size_t)nsn + 1, sizeof(size_t));
-        m->sp_head = (int *)elastori__take(a, (size_t)nsn, sizeof(int));
-        m->sp_next = (int *)elastori__take(a, (size_t)nsn, sizeof(int));
-        m->sp_pos = (int *)elastori__take(a, (size_t)nsn, sizeof(int));
+        elastori__mark_supernodes(m, m->sp.sn_of);
+        for (k = 0; k < N; ++k) nsn += m->sp.sn_of[k];
+        m->sp.nsn = nsn;
+        m->sp.sn = (int *)elastori__take(a, (size_t)nsn + 1, sizeof(int));
+        m->sp.snr = (int *)elastori__take(a, (size_t)nsn + 1, sizeof(int));
+        m->sp.snx = (size_t *)elastori__take(a, (size_t)nsn + 1, sizeof(size_t));
+        m->sp.head = (int *)elastori__take(a, (size_t)nsn, sizeof(int));
+        m->sp.next = (int *)elastori__take(a, (size_t)nsn, sizeof(int));
+        m->sp.pos = (int *)elastori__take(a, (size_t)nsn, sizeof(int));
         if (a->overflow) return ELASTORI_ERROR_BUFFER_TOO_SMALL;
-        for (k = 0, s = 0; k < N; ++k) if (m->sp_sn_of[k]) m->sp_sn[s++] = k;
-        m->sp_sn[nsn] = N;
-        m->sp_snr[0] = 0;
-        m->sp_snx[0] = 0;
+        for (k = 0, s = 0; k < N; ++k) if (m->sp.sn_of[k]) m->sp.sn[s++] = k;
+        m->sp.sn[nsn] = N;
+        m->sp.snr[0] = 0;
+        m->sp.snx[0] = 0;
         for (s = 0; s < nsn; ++s) {
-            int j0 = m->sp_sn[s], w = m->sp_sn[s + 1] - j0, ns = m->sp_Lnz[j0 + w - 1];
-            for (k = j0; k < j0 + w; ++k) m->sp_sn_of[k] = s;
-            m->sp_snr[s + 1] = m->sp_snr[s] + ns;
-            m->sp_snx[s + 1] = m->sp_snx[s] + (size_t)(w + ns) * (size_t)w;
+            int j0 = m->sp.sn[s], w = m->sp.sn[s + 1] - j0, ns = m->sp.Lnz[j0 + w - 1];
+            for (k = j0; k < j0 + w; ++k) m->sp.sn_of[k] = s;
+            m->sp.snr[s + 1] = m->sp.snr[s] + ns;
+            m->sp.snx[s + 1] = m->sp.snx[s] + (size_t)(w + ns) * (size_t)w;
             if (ns > most) most = ns;
             if (w > widest) widest = w;
         }
-        blocks = m->sp_snx[nsn];
-        m->sp_rows = (int *)elastori__take(a, (size_t)m->sp_snr[nsn] + 1, sizeof(int));
+        blocks = m->sp.snx[nsn];
+        m->sp.rows = (int *)elastori__take(a, (size_t)m->sp.snr[nsn] + 1, sizeof(int));
 #ifdef ELASTORI__TILE /* the tiled descendant updates: a block of ELASTORI__SN_CHUNK columns and its factors */
-        m->sp_gather = (elastori__r *)elastori__take(a, ((size_t)most + (size_t)widest) * ELASTORI__SN_CHUNK + 1, sizeof(elastori__r));
+        m->sp.gather = (elastori__r *)elastori__take(a, ((size_t)most + (size_t)widest) * ELASTORI__SN_CHUNK + 1, sizeof(elastori__r));
 #else
-        m->sp_gather = (elastori__r *)elastori__take(a, (size_t)most + (size_t)widest + 1, sizeof(elastori__r));
+        m->sp.gather = (elastori__r *)elastori__take(a, (size_t)most + (size_t)widest + 1, sizeof(elastori__r));
 #endif
-        m->sp_relrow = (int *)elastori__take(a, (size_t)most + 1, sizeof(int));
-        m->sp_Lx = (elastori__r *)elastori__take(a, blocks + 1, sizeof(elastori__r));
+        m->sp.relrow = (int *)elastori__take(a, (size_t)most + 1, sizeof(int));
+        m->sp.Lx = (elastori__r *)elastori__take(a, blocks + 1, sizeof(elastori__r));
         if (a->overflow) return ELASTORI_ERROR_BUFFER_TOO_SMALL;
         if (elastori__supernode_rows(m) != ELASTORI_OK) return ELASTORI_ERROR_INVALID_MESH;
     }
@@ -3955,20 +3969,20 @@ static elastori_result elastori__sparse_analyse(elastori_model *m, elastori__are
     size_t top = a->top;
     elastori_result res;
     int N = m->n + 6 * m->nv + m->ne + m->nrigid;
-    m->sp_N = N;
+    m->sp.N = N;
     if ((res = elastori__sparse_order(m, a)) != ELASTORI_OK) return res;
     if ((res = elastori__sparse_pattern(m, a)) != ELASTORI_OK) return res;
     if ((res = elastori__sparse_etree(m, a)) != ELASTORI_OK) return res;
     if ((res = elastori__sparse_supernodes(m, a)) != ELASTORI_OK) return res;
-    m->sp_D = (elastori__r *)elastori__take(a, (size_t)N, sizeof(elastori__r));
-    m->sp_y = (elastori__r *)elastori__take(a, (size_t)N, sizeof(elastori__r));
-    m->sp_b = (elastori__r *)elastori__take(a, (size_t)N, sizeof(elastori__r));
-    m->sp_s = (elastori__r *)elastori__take(a, (size_t)N, sizeof(elastori__r));
-    m->sp_t = (elastori__r *)elastori__take(a, (size_t)N, sizeof(elastori__r));
-    m->sp_rhs = (elastori__r *)elastori__take(a, (size_t)N, sizeof(elastori__r));
-    m->sp_full = (elastori__r *)elastori__take(a, (size_t)N, sizeof(elastori__r));
-    m->sp_save = (elastori__r *)elastori__take(a, (size_t)m->n, sizeof(elastori__r));
-    m->sp_g = (elastori__r *)elastori__take(a, (size_t)m->n, sizeof(elastori__r));
+    m->sp.D = (elastori__r *)elastori__take(a, (size_t)N, sizeof(elastori__r));
+    m->sp.y = (elastori__r *)elastori__take(a, (size_t)N, sizeof(elastori__r));
+    m->sp.b = (elastori__r *)elastori__take(a, (size_t)N, sizeof(elastori__r));
+    m->sp.s = (elastori__r *)elastori__take(a, (size_t)N, sizeof(elastori__r));
+    m->sp.t = (elastori__r *)elastori__take(a, (size_t)N, sizeof(elastori__r));
+    m->sp.rhs = (elastori__r *)elastori__take(a, (size_t)N, sizeof(elastori__r));
+    m->sp.full = (elastori__r *)elastori__take(a, (size_t)N, sizeof(elastori__r));
+    m->sp.save = (elastori__r *)elastori__take(a, (size_t)m->n, sizeof(elastori__r));
+    m->sp.g = (elastori__r *)elastori__take(a, (size_t)m->n, sizeof(elastori__r));
     if (a->overflow) return ELASTORI_ERROR_BUFFER_TOO_SMALL;
     a->top = top;
     return ELASTORI_OK;
@@ -3987,14 +4001,14 @@ static int elastori__row_active(const elastori_model *m, int r) {
 
 /* Fills the values of P K P^T from the current blocks, supports and anchors. */
 static void elastori__sparse_values(elastori_model *m, elastori__r eps) {
-    int u, p, k, l, e, i, q, slot = 0, N = m->sp_N;
-    elastori__r *Kx = m->sp_Kx;
-    const int *map = m->sp_map;
+    int u, p, k, l, e, i, q, slot = 0, N = m->sp.N;
+    elastori__r *Kx = m->sp.Kx;
+    const int *map = m->sp.map;
     for (k = 0; k < N; ++k) {
-        int var = m->sp_perm[k];
+        int var = m->sp.perm[k];
         elastori__r d = 1;
         if (var >= m->n) d = elastori__row_active(m, var - m->n) ? -eps : -1;
-        Kx[m->sp_Kp[k]] = d;
+        Kx[m->sp.Kp[k]] = d;
     }
     for (u = 0; u < m->nv; ++u)
         for (p = m->nb_start[u]; p < m->nb_start[u + 1]; ++p)
@@ -4031,11 +4045,11 @@ static void elastori__sparse_values(elastori_model *m, elastori__r eps) {
    triangle above its diagonal is summed and not used); the others, and descendants too narrow
    for a tile, one column at a time with the axpy batcher. */
 static void elastori__supernode_update(elastori_model *m, int d, int p0, int p1, int j0, elastori__r *b, int ld) {
-    const int wd = m->sp_sn[d + 1] - m->sp_sn[d], nsd = m->sp_snr[d + 1] - m->sp_snr[d], ldd = wd + nsd;
-    const int *Sd = m->sp_rows + m->sp_snr[d], *rel = m->sp_relpos;
-    const elastori__r *bd = m->sp_Lx + m->sp_snx[d] + wd, *Dd = m->sp_D + m->sp_sn[d];
-    elastori__r *g = m->sp_gather;
-    int c, k, r, *at = m->sp_relrow;
+    const int wd = m->sp.sn[d + 1] - m->sp.sn[d], nsd = m->sp.snr[d + 1] - m->sp.snr[d], ldd = wd + nsd;
+    const int *Sd = m->sp.rows + m->sp.snr[d], *rel = m->sp.relpos;
+    const elastori__r *bd = m->sp.Lx + m->sp.snx[d] + wd, *Dd = m->sp.D + m->sp.sn[d];
+    elastori__r *g = m->sp.gather;
+    int c, k, r, *at = m->sp.relrow;
     for (r = p0; r < nsd; ++r) at[r] = rel[Sd[r]];
 #ifdef ELASTORI__TILE
     if (wd >= 4 && nsd - p0 >= 8) {
@@ -4080,19 +4094,19 @@ static void elastori__supernode_update(elastori_model *m, int d, int p0, int p1,
 
 /* Supernodal left-looking LDL^T of P K_eps P^T: supernode by supernode, the block column is
    assembled from K, updated by every descendant whose rows reach into it (each descendant
-   waits in the list of the next supernode its rows reach: sp_head / sp_next, from row sp_pos),
+   waits in the list of the next supernode its rows reach: sp.head / sp.next, from row sp.pos),
    and factored as a dense block column. No pivoting: K_eps is quasi-definite. Returns 0 on a
    zero or non-finite pivot. */
 static int elastori__ldl_factor(elastori_model *m) {
-    const int nsn = m->sp_nsn, *Kp = m->sp_Kp, *Ki = m->sp_Ki;
-    const elastori__r *Kx = m->sp_Kx;
-    int *head = m->sp_head, *next = m->sp_next, *pos = m->sp_pos, *rel = m->sp_relpos;
+    const int nsn = m->sp.nsn, *Kp = m->sp.Kp, *Ki = m->sp.Ki;
+    const elastori__r *Kx = m->sp.Kx;
+    int *head = m->sp.head, *next = m->sp.next, *pos = m->sp.pos, *rel = m->sp.relpos;
     int s, i, q, c, p, d, dn;
     for (s = 0; s < nsn; ++s) head[s] = -1;
     for (s = 0; s < nsn; ++s) {
-        const int j0 = m->sp_sn[s], w = m->sp_sn[s + 1] - j0, ns = m->sp_snr[s + 1] - m->sp_snr[s], ld = w + ns;
-        const int *S = m->sp_rows + m->sp_snr[s];
-        elastori__r *b = m->sp_Lx + m->sp_snx[s];
+        const int j0 = m->sp.sn[s], w = m->sp.sn[s + 1] - j0, ns = m->sp.snr[s + 1] - m->sp.snr[s], ld = w + ns;
+        const int *S = m->sp.rows + m->sp.snr[s];
+        elastori__r *b = m->sp.Lx + m->sp.snx[s];
         for (i = 0; i < w; ++i) rel[j0 + i] = i;
         for (i = 0; i < ns; ++i) rel[S[i]] = w + i;
         memset(b, 0, (size_t)ld * (size_t)w * sizeof(elastori__r));
@@ -4102,13 +4116,13 @@ static int elastori__ldl_factor(elastori_model *m) {
             for (p = Kp[j0 + q] + 1; p < Kp[j0 + q + 1]; ++p) col[rel[Ki[p]]] = Kx[p];
         }
         for (d = head[s]; d >= 0; d = dn) {
-            const int nsd = m->sp_snr[d + 1] - m->sp_snr[d], *Sd = m->sp_rows + m->sp_snr[d];
+            const int nsd = m->sp.snr[d + 1] - m->sp.snr[d], *Sd = m->sp.rows + m->sp.snr[d];
             int p0 = pos[d], p1 = p0;
             dn = next[d];
             while (p1 < nsd && Sd[p1] < j0 + w) ++p1;
             elastori__supernode_update(m, d, p0, p1, j0, b, ld);
             pos[d] = p1;
-            if (p1 < nsd) { int t = m->sp_sn_of[Sd[p1]]; next[d] = head[t]; head[t] = d; }
+            if (p1 < nsd) { int t = m->sp.sn_of[Sd[p1]]; next[d] = head[t]; head[t] = d; }
         }
         /* the block column itself, left-looking: column q gets its earlier columns' updates */
         for (q = 0; q < w; ++q) {
@@ -4116,17 +4130,17 @@ static int elastori__ldl_factor(elastori_model *m) {
             elastori__axpy_batch bt;
             bt.n = 0;
             for (c = 0; c < q; ++c) {
-                const elastori__r *lc = b + (size_t)c * (size_t)ld, f = m->sp_D[j0 + c] * lc[q];
+                const elastori__r *lc = b + (size_t)c * (size_t)ld, f = m->sp.D[j0 + c] * lc[q];
                 if (f != 0) elastori__batch_add(&bt, ld - q, -f, lc + q, col + q);
             }
             elastori__batch_flush(&bt, ld - q, col + q);
             dq = col[q];
             if (!(dq != 0) || !elastori__finite(dq)) return 0;
-            m->sp_D[j0 + q] = dq;
+            m->sp.D[j0 + q] = dq;
             for (i = q + 1; i < ld; ++i) col[i] /= dq;
         }
         pos[s] = 0;
-        if (ns > 0) { int t = m->sp_sn_of[S[0]]; next[s] = head[t]; head[t] = s; }
+        if (ns > 0) { int t = m->sp.sn_of[S[0]]; next[s] = head[t]; head[t] = s; }
     }
     return 1;
 }
@@ -4141,14 +4155,14 @@ static int elastori__ldl_factor(elastori_model *m) {
    0.95 / 10.4 ms a solve -> 0.11 / 0.56 / 7.6 ms against four columns at a time through an
    index list. */
 static void elastori__ldl_solve(const elastori_model *m, const elastori__r *b, elastori__r *x) {
-    int N = m->sp_N, j, sn, q, i;
-    const elastori__r *D = m->sp_D;
-    elastori__r *t = m->sp_t, *g = m->sp_gather;
-    for (j = 0; j < N; ++j) t[j] = b[m->sp_perm[j]];
-    for (sn = 0; sn < m->sp_nsn; ++sn) {
-        const int j0 = m->sp_sn[sn], w = m->sp_sn[sn + 1] - j0, ns = m->sp_snr[sn + 1] - m->sp_snr[sn], ld = w + ns;
-        const int *S = m->sp_rows + m->sp_snr[sn];
-        const elastori__r *blk = m->sp_Lx + m->sp_snx[sn];
+    int N = m->sp.N, j, sn, q, i;
+    const elastori__r *D = m->sp.D;
+    elastori__r *t = m->sp.t, *g = m->sp.gather;
+    for (j = 0; j < N; ++j) t[j] = b[m->sp.perm[j]];
+    for (sn = 0; sn < m->sp.nsn; ++sn) {
+        const int j0 = m->sp.sn[sn], w = m->sp.sn[sn + 1] - j0, ns = m->sp.snr[sn + 1] - m->sp.snr[sn], ld = w + ns;
+        const int *S = m->sp.rows + m->sp.snr[sn];
+        const elastori__r *blk = m->sp.Lx + m->sp.snx[sn];
         if (w == 1) {
             const elastori__r *l = blk + 1, tj = t[j0];
             if (tj != 0) for (i = 0; i < ns; ++i) t[S[i]] -= l[i] * tj;
@@ -4164,10 +4178,10 @@ static void elastori__ldl_solve(const elastori_model *m, const elastori__r *b, e
         for (i = 0; i < ns; ++i) t[S[i]] = g[w + i];
     }
     for (j = 0; j < N; ++j) t[j] /= D[j];
-    for (sn = m->sp_nsn - 1; sn >= 0; --sn) {
-        const int j0 = m->sp_sn[sn], w = m->sp_sn[sn + 1] - j0, ns = m->sp_snr[sn + 1] - m->sp_snr[sn], ld = w + ns;
-        const int *S = m->sp_rows + m->sp_snr[sn];
-        const elastori__r *blk = m->sp_Lx + m->sp_snx[sn];
+    for (sn = m->sp.nsn - 1; sn >= 0; --sn) {
+        const int j0 = m->sp.sn[sn], w = m->sp.sn[sn + 1] - j0, ns = m->sp.snr[sn + 1] - m->sp.snr[sn], ld = w + ns;
+        const int *S = m->sp.rows + m->sp.snr[sn];
+        const elastori__r *blk = m->sp.Lx + m->sp.snx[sn];
         if (w == 1) {
             const elastori__r *l = blk + 1;
             elastori__r s0 = 0;
@@ -4181,7 +4195,7 @@ static void elastori__ldl_solve(const elastori_model *m, const elastori__r *b, e
         for (q = w - 1; q >= 0; --q) g[q] -= elastori__dot_unrolled(ld - 1 - q, blk + (size_t)q * (size_t)ld + q + 1, g + q + 1);
         memcpy(t + j0, g, (size_t)w * sizeof(elastori__r));
     }
-    for (j = 0; j < N; ++j) x[m->sp_perm[j]] = t[j];
+    for (j = 0; j < N; ++j) x[m->sp.perm[j]] = t[j];
 }
 
 /* out = K0 s with K0 the unregularized KKT matrix (inactive rows: -1 on the diagonal). */
@@ -4203,11 +4217,11 @@ static elastori__r elastori__kkt_tol(elastori__r tol) { return tol > 256 * ELAST
    unknowns is below tol of their size, or stagnates. On an inconsistent b (contradicting
    constraints) the unknowns still converge to the minimum-norm least-squares step while the
    row part grows along the null space of C^T; the loop watches the unknowns only. b must not
-   be sp_b or sp_y. Returns the steps taken; sp_last_ratio is the last relative update (or the
+   be sp.b or sp.y. Returns the steps taken; sp.last_ratio is the last relative update (or the
    error left it implies). */
 static int elastori__kkt_solve(elastori_model *m, const elastori__r *b, elastori__r *s, elastori__r tol) {
-    int N = m->sp_N, n = m->n, it, i;
-    elastori__r *res = m->sp_b, *delta = m->sp_y, prev = 1, ratio = 0;
+    int N = m->sp.N, n = m->n, it, i;
+    elastori__r *res = m->sp.b, *delta = m->sp.y, prev = 1, ratio = 0;
     tol = elastori__kkt_tol(tol);
     memset(s, 0, (size_t)N * sizeof(elastori__r));
     memcpy(res, b, (size_t)N * sizeof(elastori__r));
@@ -4224,13 +4238,13 @@ static int elastori__kkt_solve(elastori_model *m, const elastori__r *b, elastori
         if (!(ratio > tol) || (it >= 3 && !(ratio < prev * (elastori__r)0.9))) break;
         if (it >= 2 && ratio < prev * (elastori__r)0.5) {
             elastori__r left = ratio * (ratio / prev) / (1 - ratio / prev);
-            if (!(left > tol)) { ratio = left; break; } /* sp_last_ratio: the error left */
+            if (!(left > tol)) { ratio = left; break; } /* sp.last_ratio: the error left */
         }
         prev = ratio;
         elastori__kkt_apply(m, s, res);
         for (i = 0; i < N; ++i) res[i] = b[i] - res[i];
     }
-    m->sp_last_ratio = ratio;
+    m->sp.last_ratio = ratio;
     for (i = 0; i < N; ++i) if (!elastori__finite(s[i])) s[i] = 0;
     return it;
 }
@@ -4601,7 +4615,7 @@ static void elastori__row_norms2(const elastori_model *m, elastori__r *d) {
    which stay zero). Jacobi preconditioning of C C^T is s^2; LSQR solves with diag(s) C. */
 static void elastori__cg_row_scaling(elastori_model *m) {
     int i, R = elastori__full_rows(m);
-    elastori__r *d = m->cg_scale;
+    elastori__r *d = m->cg.scale;
     elastori__row_norms2(m, d);
     for (i = 0; i < R; ++i) d[i] = d[i] > 0 ? 1 / ELASTORI_SQRT(d[i]) : 1;
 }
@@ -4618,7 +4632,7 @@ static elastori__r elastori__dotn(const elastori__r *a, const elastori__r *b, in
 static int elastori__cg_project(elastori_model *m, const elastori__r *d0, elastori__r *d, elastori__r tol, int maxit) {
     int R = elastori__full_rows(m), n = m->n, it, i;
     if (tol < 64 * ELASTORI__EPS) tol = 64 * ELASTORI__EPS;
-    elastori__r *y = m->cg_y, *r = m->cg_r, *p = m->cg_p, *q = m->cg_q, *t = m->cg_t, *s = m->cg_scale, rz, bnorm;
+    elastori__r *y = m->cg.y, *r = m->cg.r, *p = m->cg.p, *q = m->cg.q, *t = m->cg.t, *s = m->cg.scale, rz, bnorm;
     elastori__apply_C(m, d0, r);                       /* r = C d0 - C C^T y */
     bnorm = elastori__vnorm(r, R);
     for (i = 0; i < R; ++i) if (!elastori__finite(y[i])) y[i] = 0;
@@ -4657,7 +4671,7 @@ static int elastori__cg_project(elastori_model *m, const elastori__r *d0, elasto
 static elastori__r elastori__cg_lsqr(elastori_model *m, const elastori__r *rhs, elastori__r *dz, elastori__r tol, elastori__r ls_tol,
                                      int maxit, int *iters) {
     int R = elastori__full_rows(m), n = m->n, it, i;
-    elastori__r *u = m->cg_r, *s = m->cg_scale, *v = m->cg_v, *w = m->cg_w, *t = m->cg_t, *Cx = m->cg_q;
+    elastori__r *u = m->cg.r, *s = m->cg.scale, *v = m->cg.v, *w = m->cg.w, *t = m->cg.t, *Cx = m->cg.q;
     elastori__r alpha, beta, phibar, rhobar, bnorm, anorm = 0, rn;
     if (tol < 64 * ELASTORI__EPS) tol = 64 * ELASTORI__EPS;
     if (ls_tol < 64 * ELASTORI__EPS) ls_tol = 64 * ELASTORI__EPS;
@@ -4709,7 +4723,7 @@ static elastori__r elastori__cg_lsqr(elastori_model *m, const elastori__r *rhs, 
 }
 
 /* ---------------------------------------------------------------------------------------- */
-/* Back-end dispatch: factor C at z, project a drag, take a minimum-norm Newton step         */
+/* Sparse back-end: the kept factor, its rank and its solves                                */
 /* ---------------------------------------------------------------------------------------- */
 
 /* The KKT matrix is regularized by eps: K_eps = [[I, C^T], [C, -eps I]]. Refinement with a
@@ -4731,7 +4745,7 @@ static elastori__r elastori__cg_lsqr(elastori_model *m, const elastori__r *rhs, 
    preconditioner while it pays. The steps that solves with the stale factor take beyond a
    fresh factor's add up (a fresh factor's steps for the same accuracy: from the contraction
    per step of the last fresh solve); once they exceed what one factorization costs
-   (sp_refresh_cost, in steps), the next factorization request refreshes it: the rent-or-buy
+   (sp.refresh_cost, in steps), the next factorization request refreshes it: the rent-or-buy
    rule, never more than twice the best choice made in hindsight. Refreshed at once when a
    solve fails to converge, and whenever supports, anchors, stiffness or the force-density
    scale change. Against refreshing when one solve needs 8 more steps than a fresh one (the
@@ -4742,7 +4756,7 @@ static elastori__r elastori__cg_lsqr(elastori_model *m, const elastori__r *rhs, 
    refresh pays within 24 frames). */
 #define ELASTORI__EASY_STEPS 3 /* a fresh solve this quick lets eps climb back a rung */
 
-static elastori__r elastori__kkt_eps(const elastori_model *m) { return m->sp_eps > 0 ? m->sp_eps : ELASTORI__KKT_EPS; }
+static elastori__r elastori__kkt_eps(const elastori_model *m) { return m->sp.eps > 0 ? m->sp.eps : ELASTORI__KKT_EPS; }
 
 /* The rank of C by inertia: the eigenvalues of [delta I, (D C)^T; D C, delta I] are delta +-
    sigma_i(D C) (and delta), so its negative pivots in an LDL^T count the singular values of the
@@ -4773,51 +4787,48 @@ static int elastori__sparse_rank(elastori_model *m, const elastori__r *z, elasto
     }
     delta = (rank_tol > floor_tol ? rank_tol : floor_tol) * smax;
     elastori__sparse_values(m, 1);
-    for (k = 0; k < m->sp_N; ++k) {
-        int var = m->sp_perm[k], row = var - m->n;
+    for (k = 0; k < m->sp.N; ++k) {
+        int var = m->sp.perm[k], row = var - m->n;
         int inact = row >= 0 && !elastori__row_active(m, row);
-        m->sp_Kx[m->sp_Kp[k]] = inact ? -1 : row >= 0 ? delta * rn2[row] : delta;
+        m->sp.Kx[m->sp.Kp[k]] = inact ? -1 : row >= 0 ? delta * rn2[row] : delta;
         inactive += inact;
     }
-    m->sp_valid = 0;
+    m->sp.valid = 0;
     m->factor_count++;
     if (!elastori__ldl_factor(m)) return -2;
-    for (k = 0; k < m->sp_N; ++k) negative += m->sp_D[k] < 0;
+    for (k = 0; k < m->sp.N; ++k) negative += m->sp.D[k] < 0;
     return negative - inactive;
 }
 
 static int elastori__sparse_refactor(elastori_model *m) {
     elastori__sparse_values(m, elastori__kkt_eps(m));
     m->factor_count++;
-    m->sp_valid = elastori__ldl_factor(m);
-    m->sp_fresh = m->sp_valid;
-    m->sp_refresh = 0;
-    m->sp_waste = 0;
-    return m->sp_valid;
+    m->sp.valid = elastori__ldl_factor(m);
+    m->sp.fresh = m->sp.valid;
+    m->sp.refresh = 0;
+    m->sp.waste = 0;
+    return m->sp.valid;
 }
 
-/* Evaluates C at z and factors it (dense: always; sparse: when the kept factor is not good
-   enough). Returns the rank (dense), -1 (sparse: not revealed) or -2 when the factorization
-   failed. */
-static int elastori__factor(elastori_model *m, const elastori__r *z, elastori__r rank_tol) {
-    if (m->solver == ELASTORI_SOLVER_DENSE) { m->factor_count++; return elastori__dense_factor_at(m, z, rank_tol); }
+/* Evaluates C at z; factors K when the kept factor is not good enough (see the policy). */
+static int elastori__sparse_factor(elastori_model *m, const elastori__r *z, elastori__r rank_tol) {
+    (void)rank_tol; /* the KKT factor reveals no rank */
     elastori__jacobian_blocks(m, z);
-    if (m->solver == ELASTORI_SOLVER_CG) { elastori__cg_row_scaling(m); return -1; }
-    m->sp_fresh = 0;
-    if (!m->sp_valid || m->sp_refresh) return elastori__sparse_refactor(m) ? -1 : -2;
+    m->sp.fresh = 0;
+    if (!m->sp.valid || m->sp.refresh) return elastori__sparse_refactor(m) ? -1 : -2;
     return -1;
 }
 
 /* A solve stopped short of tol (by a factor of 100). */
 static int elastori__kkt_stalled(const elastori_model *m, elastori__r tol) {
-    return !(m->sp_last_ratio <= 100 * elastori__kkt_tol(tol));
+    return !(m->sp.last_ratio <= 100 * elastori__kkt_tol(tol));
 }
 
 /* Lowers eps while a solve with a fresh factor stalls. */
 static int elastori__kkt_lower_eps(elastori_model *m, const elastori__r *b, elastori__r *s, elastori__r tol) {
     int total = 0;
-    while (m->sp_fresh && elastori__kkt_stalled(m, tol) && elastori__kkt_eps(m) > ELASTORI__KKT_EPS_MIN) {
-        m->sp_eps = elastori__kkt_eps(m) * (elastori__r)1e-2;
+    while (m->sp.fresh && elastori__kkt_stalled(m, tol) && elastori__kkt_eps(m) > ELASTORI__KKT_EPS_MIN) {
+        m->sp.eps = elastori__kkt_eps(m) * (elastori__r)1e-2;
         if (!elastori__sparse_refactor(m)) break;
         total += elastori__kkt_solve(m, b, s, tol);
     }
@@ -4830,22 +4841,22 @@ static int elastori__kkt_lower_eps(elastori_model *m, const elastori__r *b, elas
    steps a stale solve takes beyond a fresh one's count towards a refresh (see the policy). */
 static int elastori__kkt_solve_kept(elastori_model *m, const elastori__r *b, elastori__r *s, elastori__r tol, int lower_eps) {
     int it = elastori__kkt_solve(m, b, s, tol), total = it;
-    if (!m->sp_fresh) {
+    if (!m->sp.fresh) {
         if (!elastori__kkt_stalled(m, tol)) {
-            elastori__r fresh = 1 + (m->sp_fresh_rate < 0 ? ELASTORI_LOG(elastori__kkt_tol(tol)) / m->sp_fresh_rate : 0);
-            if ((elastori__r)it > fresh) m->sp_waste += (elastori__r)it - fresh;
-            if (m->sp_waste > m->sp_refresh_cost) m->sp_refresh = 1;
+            elastori__r fresh = 1 + (m->sp.fresh_rate < 0 ? ELASTORI_LOG(elastori__kkt_tol(tol)) / m->sp.fresh_rate : 0);
+            if ((elastori__r)it > fresh) m->sp.waste += (elastori__r)it - fresh;
+            if (m->sp.waste > m->sp.refresh_cost) m->sp.refresh = 1;
             return total;
         }
         if (!elastori__sparse_refactor(m)) return total;
         total += (it = elastori__kkt_solve(m, b, s, tol));
     }
     if (lower_eps && elastori__kkt_stalled(m, tol)) total += (it = elastori__kkt_lower_eps(m, b, s, tol));
-    if (it > 1 && m->sp_last_ratio > 0 && m->sp_last_ratio < 1)
-        m->sp_fresh_rate = ELASTORI_LOG(m->sp_last_ratio) / (elastori__r)(it - 1); /* the first step sets the scale */
-    if (it <= ELASTORI__EASY_STEPS && m->sp_eps > 0 && m->sp_eps < ELASTORI__KKT_EPS) {
-        m->sp_eps *= 100; /* for the next refresh */
-        if (!(m->sp_eps < ELASTORI__KKT_EPS)) m->sp_eps = 0;
+    if (it > 1 && m->sp.last_ratio > 0 && m->sp.last_ratio < 1)
+        m->sp.fresh_rate = ELASTORI_LOG(m->sp.last_ratio) / (elastori__r)(it - 1); /* the first step sets the scale */
+    if (it <= ELASTORI__EASY_STEPS && m->sp.eps > 0 && m->sp.eps < ELASTORI__KKT_EPS) {
+        m->sp.eps *= 100; /* for the next refresh */
+        if (!(m->sp.eps < ELASTORI__KKT_EPS)) m->sp.eps = 0;
     }
     return total;
 }
@@ -4853,26 +4864,20 @@ static int elastori__kkt_solve_kept(elastori_model *m, const elastori__r *b, ela
 /* |C^T (C dz + rhs)|: how well dz solves the least-squares problem (rhs in full rows). */
 static elastori__r elastori__normal_residual(elastori_model *m, const elastori__r *rhs, const elastori__r *dz) {
     int i, mr = elastori__full_rows(m);
-    elastori__apply_C(m, dz, m->sp_t);
-    for (i = 0; i < mr; ++i) m->sp_t[i] += rhs[i];
-    elastori__apply_CT(m, m->sp_t, m->sp_g);
-    return elastori__vnorm(m->sp_g, m->n);
+    elastori__apply_C(m, dz, m->sp.t);
+    for (i = 0; i < mr; ++i) m->sp.t[i] += rhs[i];
+    elastori__apply_CT(m, m->sp.t, m->sp.g);
+    return elastori__vnorm(m->sp.g, m->n);
 }
 
 /* d = (I - C+ C) d0: the unknown part of K0 [d; y] = [d0; 0]. */
-static void elastori__project(elastori_model *m, const elastori__r *d0, elastori__r *d, elastori__r tol, elastori_info *info) {
+static void elastori__sparse_project(elastori_model *m, const elastori__r *d0, elastori__r *d, elastori__r tol, elastori_info *info) {
     int it;
-    if (m->solver == ELASTORI_SOLVER_DENSE) { elastori__dense_project(m, d0, d); return; }
-    if (m->solver == ELASTORI_SOLVER_CG) {
-        it = elastori__cg_project(m, d0, d, tol, m->cg_iterations_cap);
-        if (info) info->refinements += it;
-        return;
-    }
-    memset(m->sp_rhs, 0, (size_t)m->sp_N * sizeof(elastori__r));
-    memcpy(m->sp_rhs, d0, (size_t)m->n * sizeof(elastori__r));
-    it = elastori__kkt_solve_kept(m, m->sp_rhs, m->sp_s, tol, 1); /* C d0 is in the range of C */
+    memset(m->sp.rhs, 0, (size_t)m->sp.N * sizeof(elastori__r));
+    memcpy(m->sp.rhs, d0, (size_t)m->n * sizeof(elastori__r));
+    it = elastori__kkt_solve_kept(m, m->sp.rhs, m->sp.s, tol, 1); /* C d0 is in the range of C */
     if (info) info->refinements += it;
-    memcpy(d, m->sp_s, (size_t)m->n * sizeof(elastori__r));
+    memcpy(d, m->sp.s, (size_t)m->n * sizeof(elastori__r));
 }
 
 /* A proof that rows contradict each other which does not rest on the step's accuracy. On an
@@ -4880,8 +4885,8 @@ static void elastori__project(elastori_model *m, const elastori__r *d0, elastori
    (its update tends to -r_u / eps, r_u the part of r no step can remove), so its active rows u
    satisfy C^T u ~ 0, and for every step z, |r + C z| >= (|u.r| - |C^T u| |z|) / |u|. Returns
    that bound over |r| for steps up to 10 |dz| (0 if it proves nothing), the better of two
-   certificates: the refinement's last update (sp_y) and the row part of the last solve with
-   the factor (sp_s: the refinement's, or after polishing the Tikhonov step's, q = (C C^T +
+   certificates: the refinement's last update (sp.y) and the row part of the last solve with
+   the factor (sp.s: the refinement's, or after polishing the Tikhonov step's, q = (C C^T +
    eps I)^-1 (r + C dz), as dominated by the null-space part). Either can be the cleaner: on
    the 27 contradicting-anchor variants in float the second proved 0.68 where the first proved
    nothing (after a change of rounding order in the solves). It is what lets float label a
@@ -4890,15 +4895,15 @@ static void elastori__project(elastori_model *m, const elastori__r *d0, elastori
 static elastori__r elastori__certificate_bound(elastori_model *m, const elastori__r *rows, const elastori__r *full, elastori__r zn,
                                                elastori__r rn) {
     int mr = elastori__full_rows(m), i;
-    elastori__r *u = m->sp_rhs, un, ur = 0, cu, lb;
+    elastori__r *u = m->sp.rhs, un, ur = 0, cu, lb;
     for (i = 0; i < mr; ++i) {
         u[i] = elastori__row_active(m, i) ? rows[i] : 0;
         ur += u[i] * full[i];
     }
     un = elastori__vnorm(u, mr);
     if (!(un > 0)) return 0;
-    elastori__apply_CT(m, u, m->sp_g);
-    cu = elastori__vnorm(m->sp_g, m->n);
+    elastori__apply_CT(m, u, m->sp.g);
+    cu = elastori__vnorm(m->sp.g, m->n);
     lb = (ELASTORI_FABS(ur) - cu * 10 * zn) / (un * rn);
     return lb > 0 && elastori__finite(lb) ? lb : 0;
 }
@@ -4907,59 +4912,49 @@ static elastori__r elastori__sparse_contradiction_share(elastori_model *m, const
     int n = m->n;
     elastori__r zn = elastori__vnorm(dz, n), rn = elastori__vnorm(full, elastori__full_rows(m)), a, b;
     if (!(rn > 0)) return 0;
-    a = elastori__certificate_bound(m, m->sp_y + n, full, zn, rn);
-    b = elastori__certificate_bound(m, m->sp_s + n, full, zn, rn);
+    a = elastori__certificate_bound(m, m->sp.y + n, full, zn, rn);
+    b = elastori__certificate_bound(m, m->sp.s + n, full, zn, rn);
     return a > b ? a : b;
 }
 
 /* dz = -C+ rhs (rhs in the compact row order): the unknown part of K0 [dz; y] = [0; -rhs],
-   to a relative accuracy tol (a Newton step's forcing term); ls_tol is the accuracy of the
-   least-squares test on inconsistent rows (CG back-end). Returns |rhs + C dz| / |rhs|. */
-static elastori__r elastori__min_norm(elastori_model *m, elastori__r *rhs, elastori__r *dz, elastori__r tol, elastori__r ls_tol,
-                                      elastori_info *info) {
+   to a relative accuracy tol (a Newton step's forcing term). Returns |rhs + C dz| / |rhs|. */
+static elastori__r elastori__sparse_min_norm(elastori_model *m, elastori__r *rhs, elastori__r *dz, elastori__r tol, elastori__r ls_tol,
+                                             elastori_info *info) {
     int n = m->n, mr = elastori__full_rows(m), i, it;
-    elastori__r *full = m->sp_full, *Cdz = m->sp_t, rn, on;
-    m->solve_stalled = 0;
-    m->sp_contradiction = 0;
-    if (m->solver == ELASTORI_SOLVER_DENSE) return elastori__dense_min_norm(m, rhs, dz);
-    if (m->solver == ELASTORI_SOLVER_CG) {
-        elastori__r inc;
-        inc = elastori__cg_lsqr(m, rhs, dz, tol, ls_tol, m->cg_iterations_cap, &it);
-        if (info) info->refinements += it;
-        m->solve_stalled = it >= m->cg_iterations_cap || elastori__out_of_time(m);
-        return inc;
-    }
+    elastori__r *full = m->sp.full, *Cdz = m->sp.t, rn, on;
+    (void)ls_tol; /* the least-squares accuracy follows from tol (the normal equations' test below) */
     elastori__rows_to_full(m, rhs, full);
-    memset(m->sp_rhs, 0, (size_t)n * sizeof(elastori__r));
-    for (i = 0; i < mr; ++i) m->sp_rhs[n + i] = -full[i];
-    it = elastori__kkt_solve_kept(m, m->sp_rhs, m->sp_s, tol, 0);
+    memset(m->sp.rhs, 0, (size_t)n * sizeof(elastori__r));
+    for (i = 0; i < mr; ++i) m->sp.rhs[n + i] = -full[i];
+    it = elastori__kkt_solve_kept(m, m->sp.rhs, m->sp.s, tol, 0);
     if (info) info->refinements += it;
-    memcpy(dz, m->sp_s, (size_t)n * sizeof(elastori__r));
-    if (m->sp_fresh && elastori__kkt_stalled(m, tol) && elastori__kkt_eps(m) > ELASTORI__KKT_EPS_MIN) {
+    memcpy(dz, m->sp.s, (size_t)n * sizeof(elastori__r));
+    if (m->sp.fresh && elastori__kkt_stalled(m, tol) && elastori__kkt_eps(m) > ELASTORI__KKT_EPS_MIN) {
         /* Stalled with a fresh factor: near a singular state (a smaller eps helps), or rows that
            contradict each other (a smaller eps only adds rounding). Keep the step that solves
            the least-squares problem better, and the factor that made it. */
-        elastori__r eps0 = m->sp_eps, g0 = elastori__normal_residual(m, full, dz);
-        memcpy(m->sp_save, dz, (size_t)n * sizeof(elastori__r));
-        it = elastori__kkt_lower_eps(m, m->sp_rhs, m->sp_s, tol);
+        elastori__r eps0 = m->sp.eps, g0 = elastori__normal_residual(m, full, dz);
+        memcpy(m->sp.save, dz, (size_t)n * sizeof(elastori__r));
+        it = elastori__kkt_lower_eps(m, m->sp.rhs, m->sp.s, tol);
         if (info) info->refinements += it;
-        memcpy(dz, m->sp_s, (size_t)n * sizeof(elastori__r));
+        memcpy(dz, m->sp.s, (size_t)n * sizeof(elastori__r));
         if (!(elastori__normal_residual(m, full, dz) < g0)) {
-            memcpy(dz, m->sp_save, (size_t)n * sizeof(elastori__r));
-            m->sp_eps = eps0;
+            memcpy(dz, m->sp.save, (size_t)n * sizeof(elastori__r));
+            m->sp.eps = eps0;
             elastori__sparse_refactor(m);
         }
     }
     rn = elastori__vnorm(full, mr);
-    if (!m->sp_fresh) {
+    if (!m->sp.fresh) {
         /* a stale factor that leaves most of the residual unexplained: refresh before the caller
            takes the step for a contradiction */
         elastori__apply_C(m, dz, Cdz);
         for (i = 0; i < mr; ++i) Cdz[i] += full[i];
         if (elastori__vnorm(Cdz, mr) > (elastori__r)0.5 * rn && elastori__sparse_refactor(m)) {
-            it = elastori__kkt_solve(m, m->sp_rhs, m->sp_s, tol);
+            it = elastori__kkt_solve(m, m->sp.rhs, m->sp.s, tol);
             if (info) info->refinements += it;
-            memcpy(dz, m->sp_s, (size_t)n * sizeof(elastori__r));
+            memcpy(dz, m->sp.s, (size_t)n * sizeof(elastori__r));
         }
     }
     for (it = 0;; ++it) {
@@ -4970,21 +4965,21 @@ static elastori__r elastori__min_norm(elastori_model *m, elastori__r *rhs, elast
            refinement's growing row part in dz. Polish with iterated Tikhonov steps, which keep
            no row part: p = (C^T C + eps I)^-1 C^T (-(r + C dz)), from K_eps [p; q] = [0; -(r + C dz)]. */
         if (!(on > (tol > 1e3 * ELASTORI__EPS ? tol : 1e3 * ELASTORI__EPS) * rn) || it >= 4) break;
-        memset(m->sp_rhs, 0, (size_t)n * sizeof(elastori__r));
-        for (i = 0; i < mr; ++i) m->sp_rhs[n + i] = -Cdz[i];
-        elastori__ldl_solve(m, m->sp_rhs, m->sp_s);
-        for (i = 0; i < n; ++i) dz[i] += m->sp_s[i];
+        memset(m->sp.rhs, 0, (size_t)n * sizeof(elastori__r));
+        for (i = 0; i < mr; ++i) m->sp.rhs[n + i] = -Cdz[i];
+        elastori__ldl_solve(m, m->sp.rhs, m->sp.s);
+        for (i = 0; i < n; ++i) dz[i] += m->sp.s[i];
         if (info) info->refinements++;
     }
     /* trustworthy when dz satisfies the normal equations C^T (C dz + r) = 0 (consistent or
        not) to about sqrt(tol) of |C^T r| */
     {
         elastori__r g = elastori__normal_residual(m, full, dz), g0;
-        elastori__apply_CT(m, full, m->sp_g);
-        g0 = elastori__vnorm(m->sp_g, n);
+        elastori__apply_CT(m, full, m->sp.g);
+        g0 = elastori__vnorm(m->sp.g, n);
         m->solve_stalled = g > ELASTORI_SQRT(elastori__kkt_tol(tol)) * g0;
     }
-    m->sp_contradiction = m->solve_stalled ? elastori__sparse_contradiction_share(m, full, dz) : 0;
+    m->proven_share = m->solve_stalled ? elastori__sparse_contradiction_share(m, full, dz) : 0;
     return rn > 0 ? on / rn : 0;
 }
 
@@ -5163,23 +5158,13 @@ static int elastori__is_planar(const elastori_model *m) {
     return 1;
 }
 
-/* Directions of negative curvature at the current state, or -1 when the back-end keeps no
-   dense storage or the sheet is planar (elastori__is_planar). */
-static int elastori__negative_curvature(elastori_model *m) {
+/* Directions of negative curvature at the current state, or -1 when the sheet is planar
+   (elastori__is_planar). */
+static int elastori__dense_negative_curvature(elastori_model *m) {
     elastori__r kappa;
-    int i;
-    /* every spring at rest: E = 0 is the energy's least value, a stable state whatever
-       self-stress the force densities carry (their second-order terms would say otherwise);
-       this needs no factor, so every back-end can tell */
-    for (i = 0; i < m->nactive; ++i) {
-        const elastori__hinge *hg = &m->hinge[m->active[i]];
-        if (ELASTORI_FABS(m->rho[m->active[i]] - m->edge_rest[hg->edge]) > ELASTORI_SQRT(ELASTORI__EPS)) break;
-    }
-    if (i == m->nactive) return 0;
-    if (m->solver != ELASTORI_SOLVER_DENSE || !m->CT) return -1;
     if (elastori__is_planar(m)) return -1;
-    kappa = elastori__stiffened_hessian(m, m->CT); /* CT is scratch: every solve factors C anew */
-    return elastori__negative_pivots(m->CT, 3 * m->nv, 1e3f * ELASTORI__EPS * kappa);
+    kappa = elastori__stiffened_hessian(m, m->qr.CT); /* CT is scratch: every solve factors C anew */
+    return elastori__negative_pivots(m->qr.CT, 3 * m->nv, 1e3f * ELASTORI__EPS * kappa);
 }
 
 /* ---------------------------------------------------------------------------------------- */
@@ -5263,6 +5248,157 @@ static int elastori__converged(elastori_model *m, const elastori_info *info, ela
 }
 
 /* ---------------------------------------------------------------------------------------- */
+/* The back-end seam                                                                         */
+/*   The stepping loop asks a back-end for four things: factor C at a state, project a drag  */
+/*   onto C's null space, take a minimum-norm step, and (where it can) reveal the rank and   */
+/*   count the energy's negative curvature. Each back-end answers through one table; nothing */
+/*   after this section tests which back-end a model has.                                    */
+/* ---------------------------------------------------------------------------------------- */
+
+/* The lowest rank tolerance the dense back-end uses (the rank ladder's floor): below it R_kk
+   is rounding. */
+#define ELASTORI__RANK_TOL_FLOOR (1e3 * ELASTORI__EPS)
+
+/* Dense back-end, before a contradiction is reported: the rows of C at z scaled to unit norm
+   and the residual with them, factored at the rank ladder's floor. Rows that really contradict
+   each other (two anchors and the edge between them) stay dependent under any row scaling; rows
+   that only looked dependent because others are orders of magnitude larger (a sliver's hinge
+   rows scale as 1 / height^2) do not. Only the label depends on it: the step is not changed
+   (the factor is: the next iteration factors again). */
+static int elastori__dense_contradiction_holds(elastori_model *m, elastori__r share) {
+    int rows = elastori__rows(m), j, i;
+    size_t ld = (size_t)m->n;
+    elastori__jacobian_blocks(m, m->z);
+    elastori__dense_from_blocks(m, m->qr.CT, m->qr.perm);
+    for (j = 0; j < rows; ++j) {
+        elastori__r *col = m->qr.CT + (size_t)j * ld, nrm = elastori__vnorm(col, m->n), sc = nrm > 0 ? 1 / nrm : 1;
+        for (i = 0; i < m->n; ++i) col[i] *= sc;
+        m->r_trial[j] = m->r[j] * sc;
+    }
+    m->factor_count++;
+    elastori__qr_factor(m, rows, ELASTORI__RANK_TOL_FLOOR);
+    return elastori__dense_min_norm(m, m->r_trial, m->z_trial) > share; /* scratch: the step m->dz is kept */
+}
+
+/* The dense rank decision (|R_kk| <= rank_tolerance |R_00|) can discard rows that are only
+   badly scaled (a sliver's hinge makes its rows 1 / height^2 larger than the others): the
+   residual left in them then looks like a contradiction. Before a step is taken for one, C is
+   factored again with the tolerance a hundred times lower, down to 1e3 machine epsilon; rows that
+   really contradict each other (structurally dependent, as two anchors and the edge between
+   them) stay unexplained at every tolerance. Returns the new share left unexplained. */
+static elastori__r elastori__dense_rank_ladder(elastori_model *m, const elastori_settings *s, elastori__r incons, elastori_info *info) {
+    elastori__r tol = s->rank_tolerance, floor_tol = ELASTORI__RANK_TOL_FLOOR;
+    int rows = elastori__rows(m), full = rows < m->n ? rows : m->n;
+    while (incons > (elastori__r)0.5 && elastori__stuck_far(info, s->tolerance) && m->qr.rank < full && tol > floor_tol) {
+        tol = tol * (elastori__r)1e-2 > floor_tol ? tol * (elastori__r)1e-2 : floor_tol;
+        m->factor_count++;
+        info->rank = elastori__dense_factor_at(m, m->z, tol);
+        info->nullity = m->n - info->rank;
+        memcpy(m->r_trial, m->r, (size_t)rows * sizeof(elastori__r));
+        incons = elastori__dense_min_norm(m, m->r_trial, m->dz);
+    }
+    return incons;
+}
+
+typedef struct elastori__backend {
+    /* evaluates C at z and factors it as the back-end needs: the rank (dense), -1 (not
+       revealed) or -2 (the factorization failed) */
+    int (*factor)(elastori_model *m, const elastori__r *z, elastori__r rank_tol);
+    /* d = (I - C+ C) d0, to a relative accuracy tol (Krylov steps and refinements into info) */
+    void (*project)(elastori_model *m, const elastori__r *d0, elastori__r *d, elastori__r tol, elastori_info *info);
+    /* dz = -C+ rhs to a relative accuracy tol, ls_tol the least-squares test's on inconsistent
+       rows; returns |rhs + C dz| / |rhs|, sets solve_stalled and proven_share */
+    elastori__r (*min_norm)(elastori_model *m, elastori__r *rhs, elastori__r *dz, elastori__r tol, elastori__r ls_tol,
+                            elastori_info *info);
+    int (*rank)(elastori_model *m, const elastori__r *z, elastori__r rank_tol); /* NULL: not revealed */
+    /* a second look at a share left unexplained before a contradiction is reported: a
+       refined share, and whether the contradiction holds (NULL: the share is final) */
+    elastori__r (*recheck_share)(elastori_model *m, const elastori_settings *s, elastori__r incons, elastori_info *info);
+    int (*contradiction_holds)(elastori_model *m, elastori__r share);
+    int (*negative_curvature)(elastori_model *m); /* NULL: cannot count; -1: cannot tell at this state */
+    elastori_status short_solve; /* an inaccurate solve that does not pay: STALLED, or the Krylov budget spent */
+} elastori__backend;
+
+static int elastori__dense_factor(elastori_model *m, const elastori__r *z, elastori__r rank_tol) {
+    m->factor_count++;
+    return elastori__dense_factor_at(m, z, rank_tol);
+}
+static void elastori__dense_project_step(elastori_model *m, const elastori__r *d0, elastori__r *d, elastori__r tol, elastori_info *info) {
+    (void)tol; (void)info; /* exact with the factor */
+    elastori__dense_project(m, d0, d);
+}
+static elastori__r elastori__dense_min_norm_step(elastori_model *m, elastori__r *rhs, elastori__r *dz, elastori__r tol, elastori__r ls_tol,
+                                                 elastori_info *info) {
+    (void)tol; (void)ls_tol; (void)info;
+    return elastori__dense_min_norm(m, rhs, dz);
+}
+
+static int elastori__sparse_rank_at(elastori_model *m, const elastori__r *z, elastori__r rank_tol) {
+    return elastori__sparse_rank(m, z, rank_tol, m->sp.t, m->sp.s, m->sp.full);
+}
+
+static int elastori__cg_factor(elastori_model *m, const elastori__r *z, elastori__r rank_tol) {
+    (void)rank_tol;
+    elastori__jacobian_blocks(m, z);
+    elastori__cg_row_scaling(m);
+    return -1;
+}
+static void elastori__cg_project_step(elastori_model *m, const elastori__r *d0, elastori__r *d, elastori__r tol, elastori_info *info) {
+    int it = elastori__cg_project(m, d0, d, tol, m->cg.iterations_cap);
+    if (info) info->refinements += it;
+}
+static elastori__r elastori__cg_min_norm(elastori_model *m, elastori__r *rhs, elastori__r *dz, elastori__r tol, elastori__r ls_tol,
+                                         elastori_info *info) {
+    int it;
+    elastori__r inc = elastori__cg_lsqr(m, rhs, dz, tol, ls_tol, m->cg.iterations_cap, &it);
+    if (info) info->refinements += it;
+    m->solve_stalled = it >= m->cg.iterations_cap || elastori__out_of_time(m);
+    return inc;
+}
+
+/* indexed by elastori_solver (AUTO is resolved when the model is made) */
+static const elastori__backend elastori__backends[4] = {
+    {NULL, NULL, NULL, NULL, NULL, NULL, NULL, ELASTORI_STATUS_STALLED},
+    {elastori__dense_factor, elastori__dense_project_step, elastori__dense_min_norm_step, elastori__dense_factor_at,
+     elastori__dense_rank_ladder, elastori__dense_contradiction_holds, elastori__dense_negative_curvature, ELASTORI_STATUS_STALLED},
+    {elastori__sparse_factor, elastori__sparse_project, elastori__sparse_min_norm, elastori__sparse_rank_at, NULL, NULL, NULL,
+     ELASTORI_STATUS_STALLED},
+    {elastori__cg_factor, elastori__cg_project_step, elastori__cg_min_norm, NULL, NULL, NULL, NULL, ELASTORI_STATUS_MAX_ITERATIONS},
+};
+
+static const elastori__backend *elastori__backend_of(const elastori_model *m) { return &elastori__backends[m->solver]; }
+
+static int elastori__factor(elastori_model *m, const elastori__r *z, elastori__r rank_tol) {
+    return elastori__backend_of(m)->factor(m, z, rank_tol);
+}
+
+static void elastori__project(elastori_model *m, const elastori__r *d0, elastori__r *d, elastori__r tol, elastori_info *info) {
+    elastori__backend_of(m)->project(m, d0, d, tol, info);
+}
+
+static elastori__r elastori__min_norm(elastori_model *m, elastori__r *rhs, elastori__r *dz, elastori__r tol, elastori__r ls_tol,
+                                      elastori_info *info) {
+    m->solve_stalled = 0;
+    m->proven_share = 0;
+    return elastori__backend_of(m)->min_norm(m, rhs, dz, tol, ls_tol, info);
+}
+
+/* Directions of negative curvature of the energy on the constraint set at the current state:
+   0 stable, -1 unknown (the back-end cannot count, or cannot tell at this state). */
+static int elastori__negative_curvature(elastori_model *m) {
+    int i;
+    /* every spring at rest: E = 0 is the energy's least value, a stable state whatever
+       self-stress the force densities carry (their second-order terms would say otherwise);
+       this needs no factor, so every back-end can tell */
+    for (i = 0; i < m->nactive; ++i) {
+        const elastori__hinge *hg = &m->hinge[m->active[i]];
+        if (ELASTORI_FABS(m->rho[m->active[i]] - m->edge_rest[hg->edge]) > ELASTORI_SQRT(ELASTORI__EPS)) break;
+    }
+    if (i == m->nactive) return 0;
+    return elastori__backend_of(m)->negative_curvature ? elastori__backend_of(m)->negative_curvature(m) : -1;
+}
+
+/* ---------------------------------------------------------------------------------------- */
 /* The per-frame loop: drag, project (eq. 17), correct (minimum-norm Newton-Raphson)          */
 /* ---------------------------------------------------------------------------------------- */
 
@@ -5273,7 +5409,7 @@ static void elastori__apply_scale(elastori_model *m, elastori__r s) {
     if (s == m->scale) return;
     for (i = 3 * m->nv; i < m->n; ++i) m->z[i] *= s / m->scale;
     m->scale = s;
-    m->sp_valid = 0;
+    elastori__drop_kept_factor(m);
 }
 
 /* d0: dragged vertices move toward their targets by at most max_step (anchored ones do not). */
@@ -5320,36 +5456,11 @@ static void elastori__accept_angles(elastori_model *m) {
     }
 }
 
-/* The lowest rank tolerance the dense back-end uses (the rank ladder's floor): below it R_kk
-   is rounding. */
-#define ELASTORI__RANK_TOL_FLOOR (1e3 * ELASTORI__EPS)
-
-/* Dense back-end, before a contradiction is reported: the rows of C at z scaled to unit norm
-   and the residual with them, factored at the rank ladder's floor. Rows that really contradict
-   each other (two anchors and the edge between them) stay dependent under any row scaling; rows
-   that only looked dependent because others are orders of magnitude larger (a sliver's hinge
-   rows scale as 1 / height^2) do not. Only the label depends on it: the step is not changed
-   (the factor is: the next iteration factors again). */
-static int elastori__dense_contradiction_holds(elastori_model *m, elastori__r share) {
-    int rows = elastori__rows(m), j, i;
-    size_t ld = (size_t)m->n;
-    elastori__jacobian_blocks(m, m->z);
-    elastori__dense_from_blocks(m, m->CT, m->qr_perm);
-    for (j = 0; j < rows; ++j) {
-        elastori__r *col = m->CT + (size_t)j * ld, nrm = elastori__vnorm(col, m->n), sc = nrm > 0 ? 1 / nrm : 1;
-        for (i = 0; i < m->n; ++i) col[i] *= sc;
-        m->r_trial[j] = m->r[j] * sc;
-    }
-    m->factor_count++;
-    elastori__qr_factor(m, rows, ELASTORI__RANK_TOL_FLOOR);
-    return elastori__dense_min_norm(m, m->r_trial, m->z_trial) > share; /* scratch: the step m->dz is kept */
-}
-
 /* The constraints contradict each other when the residual stays far above the tolerance and
    the least-squares step leaves unexplained more than half of it where the correction stopped
    (at_exit), or all but a thousandth of it at any iteration. That share is measured when the
    linear solve reached its own tolerance; an inaccurate solve proves nothing (STALLED
-   then) unless the sparse back-end proved a lower bound from its row part (sp_contradiction).
+   then) unless the sparse back-end proved a lower bound from its row part (proven_share).
    A proven bound underestimates the share: at an exit a tenth suffices (a tenth of a residual
    above sqrt(tolerance) is no rounding; stuck feasible scenes prove 0, contradicting anchors
    0.44-0.88 in float, measured). */
@@ -5358,8 +5469,8 @@ static int elastori__contradiction(elastori_model *m, elastori__r incons, int at
                                    const elastori_settings *s) {
     elastori__r share = at_exit ? (elastori__r)0.5 : (elastori__r)0.999;
     if (!elastori__stuck_far(info, s->tolerance)) return 0;
-    if (m->solve_stalled) return m->sp_contradiction > (at_exit ? (elastori__r)ELASTORI__PROVEN_SHARE : share);
-    return incons > share && (m->solver != ELASTORI_SOLVER_DENSE || elastori__dense_contradiction_holds(m, share));
+    if (m->solve_stalled) return m->proven_share > (at_exit ? (elastori__r)ELASTORI__PROVEN_SHARE : share);
+    return incons > share && (!elastori__backend_of(m)->contradiction_holds || elastori__backend_of(m)->contradiction_holds(m, share));
 }
 
 /* Inexact Newton: the step's linear solve need only be accurate enough that its error (about
@@ -5377,25 +5488,6 @@ static elastori__r elastori__newton_forcing(const elastori_info *info, const ela
     eta = worst > 0 ? (elastori__r)0.1 * s->tolerance / worst : 0;
     if (!(eta < (elastori__r)1e-2)) eta = (elastori__r)1e-2;
     return eta > s->linear_tolerance ? eta : s->linear_tolerance;
-}
-
-/* The dense rank decision (|R_kk| <= rank_tolerance |R_00|) can discard rows that are only
-   badly scaled (a sliver's hinge makes its rows 1 / height^2 larger than the others): the
-   residual left in them then looks like a contradiction. Before a step is taken for one, C is
-   factored again with the tolerance a hundred times lower, down to 1e3 machine epsilon; rows that
-   really contradict each other (structurally dependent, as two anchors and the edge between
-   them) stay unexplained at every tolerance. Returns the new share left unexplained. */
-static elastori__r elastori__dense_rank_ladder(elastori_model *m, const elastori_settings *s, elastori__r incons, elastori_info *info) {
-    elastori__r tol = s->rank_tolerance, floor_tol = ELASTORI__RANK_TOL_FLOOR;
-    int rows = elastori__rows(m), full = rows < m->n ? rows : m->n;
-    while (incons > (elastori__r)0.5 && elastori__stuck_far(info, s->tolerance) && m->qr_rank < full && tol > floor_tol) {
-        tol = tol * (elastori__r)1e-2 > floor_tol ? tol * (elastori__r)1e-2 : floor_tol;
-        info->rank = elastori__factor(m, m->z, tol);
-        info->nullity = m->n - info->rank;
-        memcpy(m->r_trial, m->r, (size_t)rows * sizeof(elastori__r));
-        incons = elastori__min_norm(m, m->r_trial, m->dz, s->linear_tolerance, s->linear_tolerance, info);
-    }
-    return incons;
 }
 
 /* Newton-Raphson with minimum-norm least-squares steps and a backtracking safeguard.
@@ -5423,7 +5515,7 @@ static elastori_status elastori__correct(elastori_model *m, const elastori_setti
         info->newton_iterations++;
         memcpy(m->r_trial, m->r, (size_t)rows * sizeof(elastori__r));
         incons = elastori__min_norm(m, m->r_trial, m->dz, elastori__newton_forcing(info, s), s->linear_tolerance, info);
-        if (m->solver == ELASTORI_SOLVER_DENSE) incons = elastori__dense_rank_ladder(m, s, incons, info);
+        if (elastori__backend_of(m)->recheck_share) incons = elastori__backend_of(m)->recheck_share(m, s, incons, info);
         ELASTORI__TRACE(("  newton %d: |r| %.3e eq %.2e len %.2e, incons %.3e, eps %.1e, refinements so far %d, stalled %d\n", it,
                          (double)rnorm, (double)info->equilibrium_residual, (double)info->length_residual, (double)incons,
                          (double)elastori__kkt_eps(m), info->refinements, m->solve_stalled));
@@ -5458,7 +5550,7 @@ static elastori_status elastori__correct(elastori_model *m, const elastori_setti
            step may carry a large null-space part, so it is taken only when it pays well */
         if (m->solve_stalled && !(trial_norm < (elastori__r)0.5 * rnorm)) {
             if (elastori__contradiction(m, incons, 1, info, s)) return ELASTORI_STATUS_INFEASIBLE;
-            return m->solver == ELASTORI_SOLVER_CG ? ELASTORI_STATUS_MAX_ITERATIONS : ELASTORI_STATUS_STALLED; /* CG: its budget ran out */
+            return elastori__backend_of(m)->short_solve;
         }
         /* full steps that cut the residual to a quarter, twice running: Newton at a singular
            root (C singular at the solution, as on a sheet that stays flat in places), where the
@@ -5543,7 +5635,7 @@ ELASTORI_DEF elastori_result elastori_step(elastori_model *m, const elastori_set
     s = elastori__settings(settings);
     n = m->n;
     elastori__apply_scale(m, s.force_density_scale);
-    m->cg_iterations_cap = s.max_iterations;
+    m->cg.iterations_cap = s.max_iterations;
     m->clock = s.time_budget > 0 ? s.clock : NULL;
     m->clock_user = s.clock_user;
     if (m->clock) m->deadline = m->clock(m->clock_user) + (double)s.time_budget;
@@ -5573,7 +5665,7 @@ ELASTORI_DEF elastori_result elastori_step(elastori_model *m, const elastori_set
         /* undo the frame: the caller keeps the last good state */
         memcpy(m->z, m->z_backup, (size_t)n * sizeof(elastori__r));
         elastori__accept_angles(m);
-        m->sp_valid = 0;
+        elastori__drop_kept_factor(m);
         if (far_end) {
             elastori__residual_at(m, m->z, m->r, m->d0);
             elastori__measure(m, m->r, info);
@@ -5610,10 +5702,9 @@ ELASTORI_DEF elastori_result elastori_rank(elastori_model *m, const elastori_set
     if (elastori__check_settings(m, settings) != ELASTORI_OK) return ELASTORI_ERROR_INVALID_ARGUMENT;
     s = elastori__settings(settings);
     elastori__apply_scale(m, s.force_density_scale);
-    if (m->solver == ELASTORI_SOLVER_CG)
+    if (!elastori__backend_of(m)->rank)
         return elastori__model_fail(m, ELASTORI_ERROR_INVALID_ARGUMENT, "rank: the matrix-free back-end does not reveal the rank");
-    r = m->solver == ELASTORI_SOLVER_DENSE ? elastori__dense_factor_at(m, m->z, s.rank_tolerance)
-                                           : elastori__sparse_rank(m, m->z, s.rank_tolerance, m->sp_t, m->sp_s, m->sp_full);
+    r = elastori__backend_of(m)->rank(m, m->z, s.rank_tolerance);
     if (r < 0) return elastori__model_fail(m, ELASTORI_ERROR_NON_FINITE, "rank: the factorization of C at the current state failed");
     if (rank) *rank = r;
     if (nullity) *nullity = m->n - r;
@@ -5630,7 +5721,7 @@ ELASTORI_DEF elastori_result elastori_stability(elastori_model *m, const elastor
     if (res != ELASTORI_OK) return res;
     s = elastori__settings(settings);
     elastori__apply_scale(m, s.force_density_scale);
-    if (m->solver != ELASTORI_SOLVER_DENSE)
+    if (!elastori__backend_of(m)->negative_curvature)
         return elastori__model_fail(m, ELASTORI_ERROR_INVALID_ARGUMENT, "stability: only the dense back-end counts the negative curvature");
     *negative = elastori__negative_curvature(m);
     return ELASTORI_OK;
@@ -5736,7 +5827,7 @@ static elastori_status elastori__descend_soft(elastori_model *m, const elastori_
             }
         }
         m->prox = 0;
-        m->sp_valid = 0; /* the kept sparse factor is of the shifted C */
+        elastori__drop_kept_factor(m); /* it is of the shifted C */
         info->newton_iterations++;
         if (info->rank == -2 || !elastori__all_finite(m->dz, n)) return ELASTORI_STATUS_NON_FINITE;
         for (tries = 0; tries < 4; ++tries, t /= 2) {
@@ -5767,7 +5858,7 @@ static void elastori__release_supports(elastori_model *m, int release) {
     int u;
     for (u = 0; u < m->nv; ++u) {
         if (release) m->freed[u] = (unsigned char)(m->support[u] && m->anchor_of[u] < 0);
-        if (m->freed[u]) { m->support[u] = (unsigned char)!release; m->nsupports += release ? -1 : 1; m->sp_valid = 0; }
+        if (m->freed[u]) { m->support[u] = (unsigned char)!release; m->nsupports += release ? -1 : 1; elastori__drop_kept_factor(m); }
     }
 }
 
@@ -5778,7 +5869,7 @@ static elastori_status elastori__try_exact(elastori_model *m, const elastori_set
     elastori_status st;
     memcpy(m->z_backup, m->z, bytes);
     m->soft = 0;
-    m->sp_valid = 0;
+    elastori__drop_kept_factor(m);
     st = elastori__correct(m, s, info);
     if (st != ELASTORI_STATUS_CONVERGED && st != ELASTORI_STATUS_NON_FINITE) {
         memcpy(m->z, m->z_backup, bytes);
@@ -5798,7 +5889,7 @@ static elastori_status elastori__energy_newton(elastori_model *m, const elastori
     int it, i, rows, n = m->n, damped = 0;
     elastori__r *F = m->d0, last_shift = m->newton_shift;
     m->soft = 0;
-    m->sp_valid = 0;
+    elastori__drop_kept_factor(m);
     rows = elastori__rows(m);
     memcpy(m->z_backup, m->z, bytes);
     for (it = 0; it <= ELASTORI__ENERGY_NEWTON_STEPS; ++it) {
@@ -6320,7 +6411,7 @@ static void elastori__flat_start_state(elastori_model *m, elastori__flat_start *
     for (e = 0; e < m->ne; ++e) m->z[3 * m->nv + e] = m->scale * fs->om[e] / m->l0[e];
     for (i = 0; i < m->nrigid; ++i) m->z[3 * m->nv + m->ne + i] = -m->scale * fs->nu[i];
     elastori__accept_angles(m);
-    m->sp_valid = 0;
+    elastori__drop_kept_factor(m);
 }
 
 /* Rows of X (row j at X + j stride, cols entries) from the model's frame to the start's: each
@@ -6473,14 +6564,14 @@ static elastori_status elastori__second_order_start(elastori_model *m, const ela
             if (ELASTORI_FABS(m->edge_rest[m->hinge[h].edge]) > sc) sc = ELASTORI_FABS(m->edge_rest[m->hinge[h].edge]);
         }
         st = sc > 0 ? elastori__equilibrated_newton(m, &fs, sc, s, info) : ELASTORI_STATUS_STALLED;
-        m->sp_valid = 0;
+        elastori__drop_kept_factor(m);
     }
     ELASTORI__TRACE(("second-order start: %s, %s (equilibrium %.3e, lengths %.3e)\n", ok ? "shape found" : "no shape",
                      elastori_status_string(st), (double)info->equilibrium_residual, (double)info->length_residual));
     if (st != ELASTORI_STATUS_CONVERGED) {
         memcpy(m->z, elastori__flat_start_keep(m, 0), (size_t)m->n * sizeof(elastori__r));
         elastori__accept_angles(m);
-        m->sp_valid = 0;
+        elastori__drop_kept_factor(m);
     }
     return st;
 }
@@ -6501,7 +6592,7 @@ static elastori_status elastori__try_equilibrated(elastori_model *m, const elast
         memcpy(m->z, elastori__flat_start_keep(m, 1), (size_t)m->n * sizeof(elastori__r));
         elastori__accept_angles(m);
     }
-    m->sp_valid = 0;
+    elastori__drop_kept_factor(m);
     return st;
 }
 
@@ -6892,7 +6983,7 @@ static elastori_status elastori__sparse_second_order_start(elastori_model *m, co
         memcpy(m->z, m->vc.keep, (size_t)m->n * sizeof(elastori__r));
         elastori__accept_angles(m);
     }
-    m->sp_valid = 0;
+    elastori__drop_kept_factor(m);
     return st;
 }
 
@@ -6923,11 +7014,11 @@ static elastori_status elastori__descend_stages(elastori_model *m, const elastor
     for (kappa = ELASTORI__KAPPA_FIRST; kappa <= ELASTORI__KAPPA_LAST; kappa *= 10) {
         elastori__release_supports(m, 1);
         m->soft = 1 / (kappa * m->scale);
-        m->sp_valid = 0;
+        elastori__drop_kept_factor(m);
         st = elastori__descend_soft(m, s, stage_tol, ELASTORI__DESCENT_STEPS, info);
         elastori__release_supports(m, 0);
         m->soft = 0;
-        m->sp_valid = 0;
+        elastori__drop_kept_factor(m);
         ELASTORI__TRACE(
             ("stage kappa %.0e: %s, energy %.6e\n", (double)kappa, elastori_status_string(st), (double)elastori_bending_energy(m)));
         if (st != ELASTORI_STATUS_CONVERGED) break;
@@ -6979,14 +7070,14 @@ static elastori_status elastori__descend(elastori_model *m, const elastori_setti
             memcpy(elastori__start_keep(m, 1), m->z, (size_t)m->n * sizeof(elastori__r));
             memcpy(m->z, elastori__start_keep(m, 0), (size_t)m->n * sizeof(elastori__r));
             elastori__accept_angles(m);
-            m->sp_valid = 0;
+            elastori__drop_kept_factor(m);
         }
     }
     st = elastori__descend_stages(m, s, info);
     if (start_wrong >= 0 && (st != ELASTORI_STATUS_CONVERGED || elastori__wrong_signs(m) > start_wrong)) {
         memcpy(m->z, elastori__start_keep(m, 1), (size_t)m->n * sizeof(elastori__r));
         elastori__accept_angles(m);
-        m->sp_valid = 0;
+        elastori__drop_kept_factor(m);
         elastori__residual_at(m, m->z, m->r, m->d0);
         elastori__measure(m, m->r, info);
         st = ELASTORI_STATUS_CONVERGED;
@@ -7089,7 +7180,7 @@ static int elastori__try_rigid_state(elastori_model *m, const elastori_settings 
         h = i < m->nactive ? m->active[i] : m->rigid[i - m->nactive];
         m->rho[h] = elastori__fold_angle(m->z, m->hinge[h].v, m->edge_rest[m->hinge[h].edge]);
     }
-    m->sp_valid = 0;
+    elastori__drop_kept_factor(m);
     elastori__residual_at(m, m->z, m->r, m->d0);
     elastori__measure(m, m->r, info);
     if (elastori__converged(m, info, s->tolerance)) return 1;
@@ -7137,7 +7228,7 @@ ELASTORI_DEF elastori_result elastori_actuate(elastori_model *m, const elastori_
     if (res != ELASTORI_OK) return res;
     s = elastori__settings(settings);
     elastori__apply_scale(m, s.force_density_scale);
-    m->cg_iterations_cap = s.max_iterations;
+    m->cg.iterations_cap = s.max_iterations;
     m->clock = NULL;
     factors0 = m->factor_count;
     dir = to_percent >= from_percent ? 1 : -1;
@@ -7194,7 +7285,7 @@ ELASTORI_DEF elastori_result elastori_actuate(elastori_model *m, const elastori_
             /* undo the step and try a smaller one */
             memcpy(m->z, m->z_keep, (size_t)m->n * sizeof(elastori__r));
             elastori__accept_angles(m);
-            m->sp_valid = 0;
+            elastori__drop_kept_factor(m);
             elastori__set_rest_fraction(m, target_deg, has_target, p);
             step /= 2;
             if (step < maxstep / 64) break;
@@ -7357,13 +7448,13 @@ ELASTORI_DEF elastori_result elastori_residual(elastori_model *m, const elastori
 ELASTORI_DEF elastori_result elastori_jacobian_dense(elastori_model *m, const elastori_real *z, elastori_real *C) {
     int rows, i, j;
     if (!m || !C) return ELASTORI_ERROR_INVALID_ARGUMENT;
-    if (m->solver != ELASTORI_SOLVER_DENSE)
+    if (!m->qr.CT)
         return elastori__model_fail(m, ELASTORI_ERROR_INVALID_ARGUMENT, "jacobian_dense: needs the dense back-end's storage");
     rows = elastori__rows(m);
     elastori__jacobian_blocks(m, z ? z : m->z);
-    elastori__dense_from_blocks(m, m->CT, m->qr_perm);
+    elastori__dense_from_blocks(m, m->qr.CT, m->qr.perm);
     for (j = 0; j < rows; ++j)
-        for (i = 0; i < m->n; ++i) C[(size_t)i * (size_t)rows + (size_t)j] = m->CT[(size_t)j * (size_t)m->n + (size_t)i];
+        for (i = 0; i < m->n; ++i) C[(size_t)i * (size_t)rows + (size_t)j] = m->qr.CT[(size_t)j * (size_t)m->n + (size_t)i];
     return ELASTORI_OK;
 }
 
@@ -7436,7 +7527,7 @@ ELASTORI_DEF elastori_result elastori_project(elastori_model *m, const elastori_
     if (!m || !d0 || !d) return ELASTORI_ERROR_INVALID_ARGUMENT;
     s = elastori__settings(settings);
     elastori__apply_scale(m, s.force_density_scale);
-    m->cg_iterations_cap = s.max_iterations;
+    m->cg.iterations_cap = s.max_iterations;
     if (elastori__factor(m, m->z, s.rank_tolerance) == -2)
         return elastori__model_fail(m, ELASTORI_ERROR_NON_FINITE, "project: the factorization failed");
     elastori__project(m, d0, d, s.linear_tolerance, NULL);
@@ -7450,7 +7541,7 @@ ELASTORI_DEF elastori_result elastori_solve_min_norm(elastori_model *m, const el
     if (!m || !b || !x) return ELASTORI_ERROR_INVALID_ARGUMENT;
     s = elastori__settings(settings);
     elastori__apply_scale(m, s.force_density_scale);
-    m->cg_iterations_cap = s.max_iterations;
+    m->cg.iterations_cap = s.max_iterations;
     rows = elastori__rows(m);
     for (i = 0; i < rows; ++i) m->r_trial[i] = -b[i];
     if (elastori__factor(m, m->z, s.rank_tolerance) == -2)

@@ -613,7 +613,7 @@ static void test_dense_blocked_qr(void) {
     for (i = 0; i < n; ++i) d0[i] = (elastori__r)rnd();
     elastori__jacobian_blocks(m, m->z);
     for (k = 0; k < 2; ++k) {
-        elastori__dense_from_blocks(m, m->CT, m->qr_perm);
+        elastori__dense_from_blocks(m, m->qr.CT, m->qr.perm);
         rank[k] = k ? elastori__qr_factor(m, rows, tol) : elastori__qr_factor_blocked(m, rows, tol);
         memcpy(b, rhs, sizeof *b * (size_t)rows);
         elastori__dense_min_norm(m, b, x[k]);
@@ -637,14 +637,14 @@ static void test_dense_blocked_qr(void) {
        panels and column by column (no panel workspace), finds the same rank and step */
     for (dep = 5; dep < rows; dep = dep == 5 ? rows - 3 : rows) {
         for (k = 0; k < 3; ++k) {
-            elastori__r *panels = m->qr_blk;
-            if (k == 2) m->qr_blk = NULL;
-            elastori__dense_from_blocks(m, m->CT, m->qr_perm);
-            memcpy(m->CT + (size_t)dep * (size_t)n, m->CT, sizeof(elastori__r) * (size_t)n);
+            elastori__r *panels = m->qr.blk;
+            if (k == 2) m->qr.blk = NULL;
+            elastori__dense_from_blocks(m, m->qr.CT, m->qr.perm);
+            memcpy(m->qr.CT + (size_t)dep * (size_t)n, m->qr.CT, sizeof(elastori__r) * (size_t)n);
             rank[k] = k ? elastori__qr_factor(m, rows, tol_rank) : elastori__qr_factor_blocked(m, rows, tol_rank);
             memcpy(b, rhs, sizeof *b * (size_t)rows);
             elastori__dense_min_norm(m, b, x[k]);
-            m->qr_blk = panels;
+            m->qr.blk = panels;
         }
         /* in float the rank tolerance 1e-5 is within ten of 1 / cond(C) (~1e4-1e5): no gap, so
            the blocked QR leaves the decision to the pivoted one */
@@ -669,22 +669,22 @@ static void test_dense_blocked_qr(void) {
        dependence) and the pivoted QR of the deferred rest keeps it: the rank and the step of
        the pivoted QR alone. The distance is the last |R_kk| with row 5 moved last. */
     {
-        elastori__r *last = m->CT + (size_t)(rows - 1) * (size_t)n, dist, cmax = 0, sc = 1;
+        elastori__r *last = m->qr.CT + (size_t)(rows - 1) * (size_t)n, dist, cmax = 0, sc = 1;
         double ex = 0;
-        elastori__dense_from_blocks(m, m->CT, m->qr_perm);
+        elastori__dense_from_blocks(m, m->qr.CT, m->qr.perm);
         for (i = 0; i < n; ++i) {
             elastori__r t = last[i];
-            last[i] = m->CT[(size_t)5 * (size_t)n + (size_t)i];
-            m->CT[(size_t)5 * (size_t)n + (size_t)i] = t;
+            last[i] = m->qr.CT[(size_t)5 * (size_t)n + (size_t)i];
+            m->qr.CT[(size_t)5 * (size_t)n + (size_t)i] = t;
         }
         CHECK_EQ_INT(elastori__qr_factor(m, rows, 0), rows);
         dist = (elastori__r)fabs((double)last[rows - 1]);
-        elastori__dense_from_blocks(m, m->CT, m->qr_perm);
-        for (k = 0; k < rows; ++k) { elastori__r c = (elastori__r)vnorm(m->CT + (size_t)k * (size_t)n, n); if (c > cmax) cmax = c; }
+        elastori__dense_from_blocks(m, m->qr.CT, m->qr.perm);
+        for (k = 0; k < rows; ++k) { elastori__r c = (elastori__r)vnorm(m->qr.CT + (size_t)k * (size_t)n, n); if (c > cmax) cmax = c; }
         sc = 3 * tol * cmax / dist;
         for (k = 0; k < 2; ++k) {
-            elastori__dense_from_blocks(m, m->CT, m->qr_perm);
-            for (i = 0; i < n; ++i) m->CT[(size_t)5 * (size_t)n + (size_t)i] *= sc;
+            elastori__dense_from_blocks(m, m->qr.CT, m->qr.perm);
+            for (i = 0; i < n; ++i) m->qr.CT[(size_t)5 * (size_t)n + (size_t)i] *= sc;
             rank[k] = k ? elastori__qr_factor(m, rows, tol) : elastori__qr_factor_blocked(m, rows, tol);
             memcpy(b, rhs, sizeof *b * (size_t)rows);
             elastori__dense_min_norm(m, b, x[k]);
