@@ -3328,7 +3328,8 @@ static void elastori__qr_panel_to_column(elastori_model *m, int k0, int k1, int 
    cond(R11), the undeferred columns' triangle, accepts it; -1 when the pivoted QR must decide
    alone (CT is overwritten: the caller refills it). */
 static int elastori__qr_factor_blocked(elastori_model *m, int mr, elastori__r rank_tol) {
-    elastori__r *A = m->qr.CT, *T = m->qr.blk, *W = T + ELASTORI__QR_NB * ELASTORI__QR_NB, *P = W + (size_t)ELASTORI__QR_NB * (size_t)m->m_max;
+    elastori__r *A = m->qr.CT, *T = m->qr.blk, *W = T + ELASTORI__QR_NB * ELASTORI__QR_NB;
+    elastori__r *P = W + (size_t)ELASTORI__QR_NB * (size_t)m->m_max;
     elastori__r scale = 0, defer_tol = ELASTORI_SQRT(rank_tol);
     size_t ld = (size_t)m->n;
     int n = m->n, end = mr, k0, kb, k, j, i;
