@@ -114,6 +114,8 @@
    unit each) link into one program. Callers write the elastori_ names either way. */
 #define elastori__arena elastorif__arena
 #define elastori__axpy_batch elastorif__axpy_batch
+#define elastori__backend elastorif__backend
+#define elastori__cg elastorif__cg
 #define elastori__counts elastorif__counts
 #define elastori__flat_start elastorif__flat_start
 #define elastori__frame elastorif__frame
@@ -123,7 +125,9 @@
 #define elastori__nd_ctx elastorif__nd_ctx
 #define elastori__out elastorif__out
 #define elastori__pattern_ctx elastorif__pattern_ctx
+#define elastori__qr elastorif__qr
 #define elastori__triplets elastorif__triplets
+#define elastori__sparse elastorif__sparse
 #define elastori__sparse_start elastorif__sparse_start
 #define elastori__vchol elastorif__vchol
 #define elastori__vec elastorif__vec
@@ -1622,231 +1626,239 @@ static int elastori__face_of_triangle(const elastori_model_desc *d, int t) {
     return -1;
 }
 
-static elastori_result elastori__build(const elastori_model_desc *d, elastori_model *m, elastori__arena *a,
-                                       const elastori__counts *c, elastori_error *err) {
-    int nv = d->vertex_count, nt = (int)c->nt, nhalf = (int)c->nhalf, ne, nh, nrigid, t, i, e;
-    int *bucket_start, *edge_of_half;
+/* The topology's scratch while a model is built, taken from the arena's top: the half-edges
+   bucketed by their lower vertex, the edge of each, and each edge's two half-edges. */
+typedef struct elastori__topology {
+    int nv, nt, nhalf, ne, nh;
+    int *tri;            /* 3 nt: the fan-triangulated faces */
+    unsigned char *side; /* nhalf: the half-edge is a side of its face's polygon */
+    int *bucket_start;   /* nv + 2 */
     elastori__half *half;
-    unsigned char *side;
-    elastori__r ksum = 0, lsum = 0;
-    int kcount = 0;
-    /* first pass: topology, in scratch taken from the arena's top */
-    bucket_start = (int *)elastori__take_scratch(a, (size_t)nv + 2, sizeof(int));
-    half = (elastori__half *)elastori__take_scratch(a, (size_t)nhalf, sizeof(elastori__half));
-    edge_of_half = (int *)elastori__take_scratch(a, (size_t)nhalf, sizeof(int));
-    side = (unsigned char *)elastori__take_scratch(a, (size_t)nhalf, 1);
+    int *edge_of_half;
+    int *first_half;     /* 2 ne: an edge's half-edges as slots 3 t + corner (-1: none, a boundary edge) */
+} elastori__topology;
+
+#define ELASTORI__TOO_SMALL(a, err) \
+    elastori__fail(err, ELASTORI_ERROR_BUFFER_TOO_SMALL, "model: buffer of %lu bytes is too small", (unsigned long)(a)->size)
+
+/* The half-edge (slot 3 t + corner) of triangle t's side from corner to corner + 1: its end. */
+static int elastori__slot_end(const int *tri, int slot) { return tri[3 * (slot / 3) + (slot % 3 + 1) % 3]; }
+static int elastori__slot_wing(const int *tri, int slot) { return tri[3 * (slot / 3) + (slot % 3 + 2) % 3]; }
+
+/* Triangulates the faces and numbers the edges: half-edges bucketed by their lower vertex
+   (a counting sort), then within a bucket equal upper vertices are one edge
+   (elastori__number_edges, linear time). */
+static elastori_result elastori__find_edges(const elastori_model_desc *d, elastori__arena *a, elastori__topology *tp, elastori_error *err) {
+    int nv = tp->nv, nhalf = tp->nhalf, i;
+    elastori_result corners;
+    tp->bucket_start = (int *)elastori__take_scratch(a, (size_t)nv + 2, sizeof(int));
+    tp->half = (elastori__half *)elastori__take_scratch(a, (size_t)nhalf, sizeof(elastori__half));
+    tp->edge_of_half = (int *)elastori__take_scratch(a, (size_t)nhalf, sizeof(int));
+    tp->side = (unsigned char *)elastori__take_scratch(a, (size_t)nhalf, 1);
+    tp->tri = (int *)elastori__take_scratch(a, (size_t)3 * (size_t)tp->nt, sizeof(int));
+    if (a->overflow) return ELASTORI__TOO_SMALL(a, err);
+    corners = elastori__check_corners(d, tp->tri, err); /* tri (3 nt >= nv ints) as the marks */
+    if (corners != ELASTORI_OK) return corners;
+    elastori__triangulate(d, tp->tri, tp->side);
+    memset(tp->bucket_start, 0, ((size_t)nv + 2) * sizeof(int));
+    for (i = 0; i < nhalf; ++i) {
+        int u = tp->tri[i], w = elastori__slot_end(tp->tri, i);
+        tp->bucket_start[(u < w ? u : w) + 2]++;
+    }
+    for (i = 0; i < nv; ++i) tp->bucket_start[i + 2] += tp->bucket_start[i + 1];
+    for (i = 0; i < nhalf; ++i) {
+        int u = tp->tri[i], w = elastori__slot_end(tp->tri, i);
+        int lo = u < w ? u : w, slot = tp->bucket_start[lo + 1]++;
+        elastori__half *h = &tp->half[slot];
+        h->hi = u < w ? w : u; h->tri = i / 3; h->corner = i % 3; h->is_side = tp->side[i];
+    }
     {
-        int *tri_tmp = (int *)elastori__take_scratch(a, (size_t)3 * (size_t)nt, sizeof(int));
-        int *first_edge_half; /* per edge: one half-edge, to recover its triangles */
-        elastori_result corners;
-        if (a->overflow)
-            return elastori__fail(err, ELASTORI_ERROR_BUFFER_TOO_SMALL, "model: buffer of %lu bytes is too small", (unsigned long)a->size);
-        corners = elastori__check_corners(d, tri_tmp, err); /* tri_tmp (3 nt >= nv ints) as the marks */
-        if (corners != ELASTORI_OK) return corners;
-        elastori__triangulate(d, tri_tmp, side);
-        /* bucket half-edges by their lower vertex (counting sort) */
-        memset(bucket_start, 0, ((size_t)nv + 2) * sizeof(int));
-        for (i = 0; i < nhalf; ++i) {
-            int u = tri_tmp[i], w = tri_tmp[3 * (i / 3) + (i % 3 + 1) % 3];
-            bucket_start[(u < w ? u : w) + 2]++;
-        }
-        for (i = 0; i < nv; ++i) bucket_start[i + 2] += bucket_start[i + 1];
-        for (i = 0; i < nhalf; ++i) {
-            int u = tri_tmp[i], w = tri_tmp[3 * (i / 3) + (i % 3 + 1) % 3];
-            int lo = u < w ? u : w, slot = bucket_start[lo + 1]++;
-            half[slot].hi = u < w ? w : u; half[slot].tri = i / 3; half[slot].corner = i % 3; half[slot].is_side = side[i];
-        }
-        /* number edges: within a bucket, equal hi means the same edge; numbered in the order of
-           their first half-edge (elastori__number_edges, linear time) */
-        {
-            size_t top_edges = a->top;
-            int *order = (int *)elastori__take_scratch(a, (size_t)nhalf, sizeof(int));
-            int *tmp = (int *)elastori__take_scratch(a, (size_t)nhalf, sizeof(int));
-            int *count = (int *)elastori__take_scratch(a, (size_t)nv + 1, sizeof(int));
-            if (a->overflow)
-                return elastori__fail(err, ELASTORI_ERROR_BUFFER_TOO_SMALL, "model: buffer of %lu bytes is too small",
-                                      (unsigned long)a->size);
-            ne = elastori__number_edges(half, bucket_start, nv, nhalf, order, tmp, count, edge_of_half);
-            a->top = top_edges;
-        }
-        /* count triangles per edge, check manifoldness and orientation */
-        first_edge_half = (int *)elastori__take_scratch(a, (size_t)ne * 2, sizeof(int));
-        if (a->overflow)
-            return elastori__fail(err, ELASTORI_ERROR_BUFFER_TOO_SMALL, "model: buffer of %lu bytes is too small", (unsigned long)a->size);
-        for (e = 0; e < 2 * ne; ++e) first_edge_half[e] = -1;
-        nh = 0;
-        for (i = 0; i < nhalf; ++i) {
-            int q = edge_of_half[i], slot = 3 * half[i].tri + half[i].corner;
-            if (first_edge_half[2 * q] < 0) first_edge_half[2 * q] = slot;
-            else if (first_edge_half[2 * q + 1] < 0) {
-                int s0 = first_edge_half[2 * q];
-                if (tri_tmp[3 * (s0 / 3) + (s0 % 3 + 2) % 3] == tri_tmp[3 * (slot / 3) + (slot % 3 + 2) % 3])
-                    return elastori__fail(err, ELASTORI_ERROR_INVALID_MESH,
-                                          "model: faces %d and %d are the same triangle (%d, %d, %d) twice",
-                                          elastori__face_of_triangle(d, s0 / 3), elastori__face_of_triangle(d, slot / 3),
-                                          tri_tmp[3 * (s0 / 3)], tri_tmp[3 * (s0 / 3) + 1], tri_tmp[3 * (s0 / 3) + 2]);
-                if (tri_tmp[s0] == tri_tmp[slot])
-                    return elastori__fail(err, ELASTORI_ERROR_INVALID_MESH,
-                                          "model: triangles %d and %d have opposite orientation across edge %d-%d",
-                                          s0 / 3, slot / 3, tri_tmp[s0], tri_tmp[3 * (s0 / 3) + (s0 % 3 + 1) % 3]);
-                first_edge_half[2 * q + 1] = slot;
-                nh++;
-            } else
+        size_t top = a->top;
+        int *order = (int *)elastori__take_scratch(a, (size_t)nhalf, sizeof(int));
+        int *tmp = (int *)elastori__take_scratch(a, (size_t)nhalf, sizeof(int));
+        int *count = (int *)elastori__take_scratch(a, (size_t)nv + 1, sizeof(int));
+        if (a->overflow) return ELASTORI__TOO_SMALL(a, err);
+        tp->ne = elastori__number_edges(tp->half, tp->bucket_start, nv, nhalf, order, tmp, count, tp->edge_of_half);
+        a->top = top;
+    }
+    return ELASTORI_OK;
+}
+
+/* Pairs each edge's half-edges (at most two: manifold), with consistent orientation and no
+   triangle twice; counts the hinges (edges with two); refuses bow-tie vertices. */
+static elastori_result elastori__pair_halves(const elastori_model_desc *d, elastori__arena *a, elastori__topology *tp,
+                                             elastori_error *err) {
+    const int *tri = tp->tri;
+    int e, i, ne = tp->ne;
+    tp->first_half = (int *)elastori__take_scratch(a, (size_t)ne * 2, sizeof(int));
+    if (a->overflow) return ELASTORI__TOO_SMALL(a, err);
+    for (e = 0; e < 2 * ne; ++e) tp->first_half[e] = -1;
+    tp->nh = 0;
+    for (i = 0; i < tp->nhalf; ++i) {
+        int q = tp->edge_of_half[i], slot = 3 * tp->half[i].tri + tp->half[i].corner, s0 = tp->first_half[2 * q];
+        if (s0 < 0) tp->first_half[2 * q] = slot;
+        else if (tp->first_half[2 * q + 1] < 0) {
+            if (elastori__slot_wing(tri, s0) == elastori__slot_wing(tri, slot))
+                return elastori__fail(err, ELASTORI_ERROR_INVALID_MESH, "model: faces %d and %d are the same triangle (%d, %d, %d) twice",
+                                      elastori__face_of_triangle(d, s0 / 3), elastori__face_of_triangle(d, slot / 3), tri[3 * (s0 / 3)],
+                                      tri[3 * (s0 / 3) + 1], tri[3 * (s0 / 3) + 2]);
+            if (tri[s0] == tri[slot])
                 return elastori__fail(err, ELASTORI_ERROR_INVALID_MESH,
-                                      "model: edge %d-%d is shared by more than two triangles (non-manifold)", tri_tmp[slot],
-                                      tri_tmp[3 * (slot / 3) + (slot % 3 + 1) % 3]);
-        }
-        {
-            /* a vertex where two fans of triangles meet (a bow-tie) has more than two boundary edges */
-            size_t top_bow = a->top;
-            int *nbound = (int *)elastori__take_scratch(a, (size_t)nv, sizeof(int));
-            if (a->overflow)
-                return elastori__fail(err, ELASTORI_ERROR_BUFFER_TOO_SMALL, "model: buffer of %lu bytes is too small",
-                                      (unsigned long)a->size);
-            memset(nbound, 0, (size_t)nv * sizeof(int));
-            for (e = 0; e < ne; ++e)
-                if (first_edge_half[2 * e + 1] < 0) {
-                    int s0 = first_edge_half[2 * e], u = tri_tmp[s0], w = tri_tmp[3 * (s0 / 3) + (s0 % 3 + 1) % 3];
-                    if (++nbound[u] > 2 || ++nbound[w] > 2)
-                        return elastori__fail(err, ELASTORI_ERROR_INVALID_MESH,
-                                              "model: vertex %d joins two fans of triangles (a bow-tie: the sheet pinches there)",
-                                              nbound[u] > 2 ? u : w);
-                }
-            a->top = top_bow;
-        }
-        nrigid = 0;
-        /* the final layout needs counts: copy what we need out of the scratch first */
-        {
-            /* is an edge a polygon side? (any of its half-edges) and its kind */
-            unsigned char *is_side_edge = (unsigned char *)elastori__take_scratch(a, (size_t)ne, 1);
-            int *ov_kind = (int *)elastori__take_scratch(a, (size_t)ne, sizeof(int)); /* override index or -1 */
-            if (a->overflow)
-                return elastori__fail(err, ELASTORI_ERROR_BUFFER_TOO_SMALL, "model: buffer of %lu bytes is too small",
-                                      (unsigned long)a->size);
-            memset(is_side_edge, 0, (size_t)ne);
-            for (i = 0; i < nhalf; ++i) if (half[i].is_side) is_side_edge[edge_of_half[i]] = 1;
-            for (e = 0; e < ne; ++e) ov_kind[e] = -1;
-            for (i = 0; i < d->edge_count; ++i) {
-                int u = d->edge_vertices[2 * i], v = d->edge_vertices[2 * i + 1], lo = u < v ? u : v, hi = u < v ? v : u, q, found = -1;
-                for (q = bucket_start[lo]; q < bucket_start[lo + 1]; ++q) if (half[q].hi == hi) { found = edge_of_half[q]; break; }
-                if (found < 0)
-                    return elastori__fail(err, ELASTORI_ERROR_INVALID_MESH, "model: edge override %d (%d-%d) is not an edge of the faces",
-                                          i, u, v);
-                ov_kind[found] = i;
-            }
-            /* final kinds decide the number of rigid hinges */
-            {
-                elastori_edge_kind *kind_tmp = (elastori_edge_kind *)elastori__take_scratch(a, (size_t)ne, sizeof(elastori_edge_kind));
-                if (a->overflow)
-                    return elastori__fail(err, ELASTORI_ERROR_BUFFER_TOO_SMALL, "model: buffer of %lu bytes is too small",
-                                          (unsigned long)a->size);
-                for (e = 0; e < ne; ++e) {
-                    elastori_edge_kind k;
-                    int interior = first_edge_half[2 * e + 1] >= 0;
-                    if (!interior) k = ELASTORI_EDGE_BOUNDARY;
-                    else if (is_side_edge[e]) k = ELASTORI_EDGE_CREASE;
-                    else k = d->diagonal_kind == ELASTORI_EDGE_RIGID ? ELASTORI_EDGE_RIGID : ELASTORI_EDGE_BENDING;
-                    if (ov_kind[e] >= 0 && d->edge_kinds) {
-                        elastori_edge_kind want = d->edge_kinds[ov_kind[e]];
-                        if (want == ELASTORI_EDGE_RIGID && !interior)
-                            return elastori__fail(err, ELASTORI_ERROR_INVALID_MESH,
-                                                  "model: edge override %d asks a boundary edge to be rigid", ov_kind[e]);
-                        if (interior && want != ELASTORI_EDGE_DEFAULT) {
-                            if (want == ELASTORI_EDGE_BOUNDARY)
-                                return elastori__fail(
-                                    err, ELASTORI_ERROR_INVALID_MESH,
-                                    "model: edge %d-%d (override %d) is marked boundary (in FOLD: a cut, C) but two faces "
-                                    "share it; a cut inside the sheet needs its vertices duplicated on one side",
-                                    d->edge_vertices[2 * ov_kind[e]], d->edge_vertices[2 * ov_kind[e] + 1], ov_kind[e]);
-                            k = want;
-                        }
-                    }
-                    kind_tmp[e] = k;
-                    if (k == ELASTORI_EDGE_RIGID) nrigid++;
-                }
-                elastori__layout(m, a, nv, ne, nt, nh, nrigid, elastori__max_anchors(d), d->solver);
-                if (a->overflow)
-                    return elastori__fail(err, ELASTORI_ERROR_BUFFER_TOO_SMALL, "model: buffer of %lu bytes is too small",
-                                          (unsigned long)a->size);
-                m->nv = nv; m->ne = ne; m->nt = nt; m->nh = nh; m->nrigid = nrigid; m->max_anchors = elastori__max_anchors(d);
-                memcpy(m->tri, tri_tmp, (size_t)3 * (size_t)nt * sizeof(int));
-                for (e = 0; e < ne; ++e) {
-                    int s0 = first_edge_half[2 * e];
-                    int u = tri_tmp[s0], v = tri_tmp[3 * (s0 / 3) + (s0 % 3 + 1) % 3];
-                    elastori__r k = 0;
-                    m->edge_v[2 * e] = u; m->edge_v[2 * e + 1] = v;
-                    m->edge_kind[e] = kind_tmp[e];
-                    if (kind_tmp[e] == ELASTORI_EDGE_CREASE) k = d->crease_stiffness;
-                    else if (kind_tmp[e] == ELASTORI_EDGE_BENDING) k = d->bending_stiffness > 0 ? d->bending_stiffness : 1;
-                    if (ov_kind[e] >= 0 && d->edge_stiffness) k = d->edge_stiffness[ov_kind[e]];
-                    if (kind_tmp[e] == ELASTORI_EDGE_BOUNDARY || kind_tmp[e] == ELASTORI_EDGE_RIGID)
-                        k = kind_tmp[e] == ELASTORI_EDGE_RIGID ? k : 0;
-                    m->edge_k[e] = k;
-                    /* a rest angle not given (NaN marks one) is the angle in coords, set below */
-                    m->edge_rest[e] = (ov_kind[e] >= 0 && d->edge_rest_angle) ? d->edge_rest_angle[ov_kind[e]] / ELASTORI__DEG : -1000;
-                    if (m->edge_rest[e] != m->edge_rest[e]) m->edge_rest[e] = -1000;
-                    if (kind_tmp[e] == ELASTORI_EDGE_BOUNDARY) m->edge_rest[e] = 0;
-                }
-                /* hinges: a = edge start in the first triangle, c its wing; d the other wing */
-                nh = 0; nrigid = 0;
-                for (e = 0; e < ne; ++e) {
-                    int s0 = first_edge_half[2 * e], s1 = first_edge_half[2 * e + 1];
-                    m->edge_hinge[e] = -1;
-                    if (s1 < 0) continue;
-                    {
-                        elastori__hinge *h = &m->hinge[nh];
-                        h->edge = e;
-                        h->v[0] = tri_tmp[s0];
-                        h->v[1] = tri_tmp[3 * (s0 / 3) + (s0 % 3 + 1) % 3];
-                        h->v[2] = tri_tmp[3 * (s0 / 3) + (s0 % 3 + 2) % 3];
-                        h->v[3] = tri_tmp[3 * (s1 / 3) + (s1 % 3 + 2) % 3];
-                        if (m->edge_kind[e] == ELASTORI_EDGE_RIGID) m->rigid[nrigid++] = nh;
-                        m->edge_hinge[e] = nh++;
-                    }
-                }
-            }
-        }
+                                      "model: triangles %d and %d have opposite orientation across edge %d-%d", s0 / 3, slot / 3, tri[s0],
+                                      elastori__slot_end(tri, s0));
+            tp->first_half[2 * q + 1] = slot;
+            tp->nh++;
+        } else
+            return elastori__fail(err, ELASTORI_ERROR_INVALID_MESH, "model: edge %d-%d is shared by more than two triangles (non-manifold)",
+                                  tri[slot], elastori__slot_end(tri, slot));
     }
-    a->top = 0; /* the topology's scratch is given back */
-    /* rest geometry: lbar, origin, internal coordinates, zero-length and zero-area checks */
     {
-        elastori__r *x = m->z, cen[3] = {0, 0, 0}, p[3];
-        for (i = 0; i < nv; ++i) { elastori__load_point(d, i, p); cen[0] += p[0]; cen[1] += p[1]; cen[2] += p[2]; }
-        for (i = 0; i < 3; ++i) m->origin[i] = cen[i] / (elastori__r)nv;
-        for (i = 0; i < nv; ++i) {
-            elastori__load_point(d, i, p);
-            x[3 * i] = p[0] - m->origin[0]; x[3 * i + 1] = p[1] - m->origin[1]; x[3 * i + 2] = p[2] - m->origin[2];
-        }
-        for (e = 0; e < ne; ++e) {
-            elastori__r dv[3];
-            elastori__sub(dv, x + 3 * m->edge_v[2 * e + 1], x + 3 * m->edge_v[2 * e]);
-            m->l0[e] = elastori__norm3(dv);
-            lsum += m->l0[e];
-        }
-        m->lbar = lsum / (elastori__r)ne;
-        if (!(m->lbar > 0) || !elastori__finite(m->lbar))
-            return elastori__fail(err, ELASTORI_ERROR_INVALID_MESH, "model: all edges have zero length");
-        for (e = 0; e < ne; ++e) {
-            if (!(m->l0[e] > 1e3 * ELASTORI__EPS * m->lbar))
-                return elastori__fail(err, ELASTORI_ERROR_INVALID_MESH, "model: edge %d-%d has zero length (duplicated vertices?)",
-                                      m->edge_v[2 * e], m->edge_v[2 * e + 1]);
-            m->l0[e] /= m->lbar;
-        }
-        for (i = 0; i < 3 * nv; ++i) x[i] /= m->lbar;
-        for (t = 0; t < nt; ++t) {
-            elastori__r e1[3], e2[3], nn[3], l1, l2;
-            elastori__sub(e1, x + 3 * m->tri[3 * t + 1], x + 3 * m->tri[3 * t]);
-            elastori__sub(e2, x + 3 * m->tri[3 * t + 2], x + 3 * m->tri[3 * t]);
-            elastori__cross(nn, e1, e2);
-            l1 = elastori__dot(e1, e1); l2 = elastori__dot(e2, e2);
-            if (!(elastori__norm3(nn) > 1e2 * ELASTORI__EPS * (l1 > l2 ? l1 : l2)))
-                return elastori__fail(err, ELASTORI_ERROR_INVALID_MESH, "model: triangle %d (%d, %d, %d) has zero area", t,
-                                      m->tri[3 * t], m->tri[3 * t + 1], m->tri[3 * t + 2]);
-        }
+        /* a vertex where two fans of triangles meet (a bow-tie) has more than two boundary edges */
+        size_t top = a->top;
+        int *nbound = (int *)elastori__take_scratch(a, (size_t)tp->nv, sizeof(int));
+        if (a->overflow) return ELASTORI__TOO_SMALL(a, err);
+        memset(nbound, 0, (size_t)tp->nv * sizeof(int));
+        for (e = 0; e < ne; ++e)
+            if (tp->first_half[2 * e + 1] < 0) {
+                int s0 = tp->first_half[2 * e], u = tri[s0], w = elastori__slot_end(tri, s0);
+                if (++nbound[u] > 2 || ++nbound[w] > 2)
+                    return elastori__fail(err, ELASTORI_ERROR_INVALID_MESH,
+                                          "model: vertex %d joins two fans of triangles (a bow-tie: the sheet pinches there)",
+                                          nbound[u] > 2 ? u : w);
+            }
+        a->top = top;
     }
-    for (e = 0; e < ne; ++e) if (m->edge_kind[e] != ELASTORI_EDGE_BOUNDARY && m->edge_k[e] > 0) { ksum += m->edge_k[e]; kcount++; }
+    return ELASTORI_OK;
+}
+
+/* Each edge's kind (boundary, crease: a side of a face's polygon, or the diagonal kind) with
+   the desc's overrides applied; override[e] is the override that names edge e, or -1; nrigid
+   the number of rigid hinges. */
+static elastori_result elastori__edge_kinds(const elastori_model_desc *d, elastori__arena *a, const elastori__topology *tp,
+                                            elastori_edge_kind *kind, int *override, int *nrigid, elastori_error *err) {
+    int e, i, ne = tp->ne;
+    size_t top = a->top;
+    unsigned char *is_side_edge = (unsigned char *)elastori__take_scratch(a, (size_t)ne, 1); /* any of its half-edges a side */
+    if (a->overflow) return ELASTORI__TOO_SMALL(a, err);
+    memset(is_side_edge, 0, (size_t)ne);
+    for (i = 0; i < tp->nhalf; ++i) if (tp->half[i].is_side) is_side_edge[tp->edge_of_half[i]] = 1;
+    *nrigid = 0;
+    for (e = 0; e < ne; ++e) override[e] = -1;
+    for (i = 0; i < d->edge_count; ++i) {
+        int u = d->edge_vertices[2 * i], v = d->edge_vertices[2 * i + 1], lo = u < v ? u : v, hi = u < v ? v : u, q, found = -1;
+        for (q = tp->bucket_start[lo]; q < tp->bucket_start[lo + 1]; ++q) if (tp->half[q].hi == hi) { found = tp->edge_of_half[q]; break; }
+        if (found < 0)
+            return elastori__fail(err, ELASTORI_ERROR_INVALID_MESH, "model: edge override %d (%d-%d) is not an edge of the faces", i, u, v);
+        override[found] = i;
+    }
+    for (e = 0; e < ne; ++e) {
+        elastori_edge_kind k;
+        int interior = tp->first_half[2 * e + 1] >= 0, ov = override[e];
+        if (!interior) k = ELASTORI_EDGE_BOUNDARY;
+        else if (is_side_edge[e]) k = ELASTORI_EDGE_CREASE;
+        else k = d->diagonal_kind == ELASTORI_EDGE_RIGID ? ELASTORI_EDGE_RIGID : ELASTORI_EDGE_BENDING;
+        if (ov >= 0 && d->edge_kinds) {
+            elastori_edge_kind want = d->edge_kinds[ov];
+            if (want == ELASTORI_EDGE_RIGID && !interior)
+                return elastori__fail(err, ELASTORI_ERROR_INVALID_MESH, "model: edge override %d asks a boundary edge to be rigid", ov);
+            if (interior && want == ELASTORI_EDGE_BOUNDARY)
+                return elastori__fail(err, ELASTORI_ERROR_INVALID_MESH,
+                                      "model: edge %d-%d (override %d) is marked boundary (in FOLD: a cut, C) but two faces "
+                                      "share it; a cut inside the sheet needs its vertices duplicated on one side",
+                                      d->edge_vertices[2 * ov], d->edge_vertices[2 * ov + 1], ov);
+            if (interior && want != ELASTORI_EDGE_DEFAULT) k = want;
+        }
+        kind[e] = k;
+        if (k == ELASTORI_EDGE_RIGID) ++*nrigid;
+    }
+    a->top = top;
+    return ELASTORI_OK;
+}
+
+/* The model's triangles, edges (vertices, kind, stiffness, rest angle) and hinges from the
+   topology. A rest angle not given (or NaN) is marked -1000: the angle in coords, set later. */
+static void elastori__fill_mesh(elastori_model *m, const elastori_model_desc *d, const elastori__topology *tp,
+                                const elastori_edge_kind *kind, const int *override) {
+    const int *tri = tp->tri;
+    int e, nh = 0, nrigid = 0;
+    memcpy(m->tri, tri, (size_t)3 * (size_t)tp->nt * sizeof(int));
+    for (e = 0; e < tp->ne; ++e) {
+        int s0 = tp->first_half[2 * e], ov = override[e];
+        elastori__r k = 0;
+        m->edge_v[2 * e] = tri[s0]; m->edge_v[2 * e + 1] = elastori__slot_end(tri, s0);
+        m->edge_kind[e] = kind[e];
+        if (kind[e] == ELASTORI_EDGE_CREASE) k = d->crease_stiffness;
+        else if (kind[e] == ELASTORI_EDGE_BENDING) k = d->bending_stiffness > 0 ? d->bending_stiffness : 1;
+        if (ov >= 0 && d->edge_stiffness) k = d->edge_stiffness[ov];
+        m->edge_k[e] = kind[e] == ELASTORI_EDGE_BOUNDARY ? 0 : k;
+        m->edge_rest[e] = (ov >= 0 && d->edge_rest_angle) ? d->edge_rest_angle[ov] / ELASTORI__DEG : -1000;
+        if (m->edge_rest[e] != m->edge_rest[e]) m->edge_rest[e] = -1000;
+        if (kind[e] == ELASTORI_EDGE_BOUNDARY) m->edge_rest[e] = 0;
+    }
+    /* hinges: a = edge start in the first triangle, c its wing; d the other wing */
+    for (e = 0; e < tp->ne; ++e) {
+        int s0 = tp->first_half[2 * e], s1 = tp->first_half[2 * e + 1];
+        elastori__hinge *h = &m->hinge[nh];
+        m->edge_hinge[e] = -1;
+        if (s1 < 0) continue;
+        h->edge = e;
+        h->v[0] = tri[s0];
+        h->v[1] = elastori__slot_end(tri, s0);
+        h->v[2] = elastori__slot_wing(tri, s0);
+        h->v[3] = elastori__slot_wing(tri, s1);
+        if (m->edge_kind[e] == ELASTORI_EDGE_RIGID) m->rigid[nrigid++] = nh;
+        m->edge_hinge[e] = nh++;
+    }
+}
+
+/* The rest geometry in internal units: coords about their centroid, divided by the mean edge
+   length lbar; refuses zero-length edges and zero-area triangles. */
+static elastori_result elastori__rest_geometry(elastori_model *m, const elastori_model_desc *d, elastori_error *err) {
+    elastori__r *x = m->z, cen[3] = {0, 0, 0}, p[3], lsum = 0;
+    int i, e, t, nv = m->nv, ne = m->ne;
+    for (i = 0; i < nv; ++i) { elastori__load_point(d, i, p); cen[0] += p[0]; cen[1] += p[1]; cen[2] += p[2]; }
+    for (i = 0; i < 3; ++i) m->origin[i] = cen[i] / (elastori__r)nv;
+    for (i = 0; i < nv; ++i) {
+        elastori__load_point(d, i, p);
+        x[3 * i] = p[0] - m->origin[0]; x[3 * i + 1] = p[1] - m->origin[1]; x[3 * i + 2] = p[2] - m->origin[2];
+    }
+    for (e = 0; e < ne; ++e) {
+        elastori__r dv[3];
+        elastori__sub(dv, x + 3 * m->edge_v[2 * e + 1], x + 3 * m->edge_v[2 * e]);
+        m->l0[e] = elastori__norm3(dv);
+        lsum += m->l0[e];
+    }
+    m->lbar = lsum / (elastori__r)ne;
+    if (!(m->lbar > 0) || !elastori__finite(m->lbar))
+        return elastori__fail(err, ELASTORI_ERROR_INVALID_MESH, "model: all edges have zero length");
+    for (e = 0; e < ne; ++e) {
+        if (!(m->l0[e] > 1e3 * ELASTORI__EPS * m->lbar))
+            return elastori__fail(err, ELASTORI_ERROR_INVALID_MESH, "model: edge %d-%d has zero length (duplicated vertices?)",
+                                  m->edge_v[2 * e], m->edge_v[2 * e + 1]);
+        m->l0[e] /= m->lbar;
+    }
+    for (i = 0; i < 3 * nv; ++i) x[i] /= m->lbar;
+    for (t = 0; t < m->nt; ++t) {
+        elastori__r e1[3], e2[3], nn[3], l1, l2;
+        elastori__sub(e1, x + 3 * m->tri[3 * t + 1], x + 3 * m->tri[3 * t]);
+        elastori__sub(e2, x + 3 * m->tri[3 * t + 2], x + 3 * m->tri[3 * t]);
+        elastori__cross(nn, e1, e2);
+        l1 = elastori__dot(e1, e1); l2 = elastori__dot(e2, e2);
+        if (!(elastori__norm3(nn) > 1e2 * ELASTORI__EPS * (l1 > l2 ? l1 : l2)))
+            return elastori__fail(err, ELASTORI_ERROR_INVALID_MESH, "model: triangle %d (%d, %d, %d) has zero area", t, m->tri[3 * t],
+                                  m->tri[3 * t + 1], m->tri[3 * t + 2]);
+    }
+    return ELASTORI_OK;
+}
+
+/* The state at creation: at rest where no rest angle was given, no supports, anchors or
+   drags, zero force densities and moments. */
+static void elastori__rest_state(elastori_model *m) {
+    elastori__r ksum = 0;
+    int e, i, kcount = 0, nv = m->nv;
+    for (e = 0; e < m->ne; ++e) if (m->edge_kind[e] != ELASTORI_EDGE_BOUNDARY && m->edge_k[e] > 0) { ksum += m->edge_k[e]; kcount++; }
     m->kref = kcount ? ksum / (elastori__r)kcount : 1;
-    for (i = 0; i < nh; ++i) {
+    for (i = 0; i < m->nh; ++i) {
         m->hinge[i].c = elastori__hinge_c_rest(m->z, m->hinge[i].v);
         m->rho[i] = elastori__fold_angle(m->z, m->hinge[i].v, 0);
         if (m->edge_rest[m->hinge[i].edge] == -1000) m->edge_rest[m->hinge[i].edge] = m->rho[i]; /* the start is at rest */
@@ -1859,20 +1871,45 @@ static elastori_result elastori__build(const elastori_model_desc *d, elastori_mo
     m->scale = 1;
     m->nsupports = 0; m->nanchors = 0;
     m->error[0] = 0;
+}
+
+/* Builds the model in the arena: the topology in scratch from its top, then the model's
+   arrays, the rest geometry and state, the Jacobian's block pattern, the back-end's analysis
+   and the solvers' workspace. */
+static elastori_result elastori__build(const elastori_model_desc *d, elastori_model *m, elastori__arena *a, const elastori__counts *c,
+                                       elastori_error *err) {
+    elastori__topology tp;
+    elastori_result res;
+    int nrigid = 0;
+    memset(&tp, 0, sizeof tp);
+    tp.nv = d->vertex_count; tp.nt = (int)c->nt; tp.nhalf = (int)c->nhalf;
+    res = elastori__find_edges(d, a, &tp, err);
+    if (res == ELASTORI_OK) res = elastori__pair_halves(d, a, &tp, err);
+    if (res != ELASTORI_OK) return res;
     {
-        elastori_result res = elastori__build_blocks(m, a);
-        m->vc_wanted = elastori__vchol_wanted(d);
-        if (res == ELASTORI_OK && m->solver == ELASTORI_SOLVER_SPARSE) res = elastori__sparse_analyse(m, a);
-        if (res == ELASTORI_ERROR_BUFFER_TOO_SMALL)
-            return elastori__fail(err, res, "model: buffer of %lu bytes is too small", (unsigned long)a->size);
-        if (res != ELASTORI_OK)
-            return elastori__fail(err, res,
-                                  "model: the sparse factor would exceed 2^31 entries (the matrix-free back-end needs no factor)");
+        int *override = (int *)elastori__take_scratch(a, (size_t)tp.ne, sizeof(int));
+        elastori_edge_kind *kind = (elastori_edge_kind *)elastori__take_scratch(a, (size_t)tp.ne, sizeof(elastori_edge_kind));
+        if (a->overflow) return ELASTORI__TOO_SMALL(a, err);
+        res = elastori__edge_kinds(d, a, &tp, kind, override, &nrigid, err);
+        if (res != ELASTORI_OK) return res;
+        elastori__layout(m, a, tp.nv, tp.ne, tp.nt, tp.nh, nrigid, elastori__max_anchors(d), d->solver);
+        if (a->overflow) return ELASTORI__TOO_SMALL(a, err);
+        m->nt = tp.nt; m->nh = tp.nh;
+        elastori__fill_mesh(m, d, &tp, kind, override);
     }
+    a->top = 0; /* the topology's scratch is given back */
+    res = elastori__rest_geometry(m, d, err);
+    if (res != ELASTORI_OK) return res;
+    elastori__rest_state(m);
+    res = elastori__build_blocks(m, a);
+    m->vc_wanted = elastori__vchol_wanted(d);
+    if (res == ELASTORI_OK && m->solver == ELASTORI_SOLVER_SPARSE) res = elastori__sparse_analyse(m, a);
+    if (res == ELASTORI_ERROR_BUFFER_TOO_SMALL) return ELASTORI__TOO_SMALL(a, err);
+    if (res != ELASTORI_OK)
+        return elastori__fail(err, res, "model: the sparse factor would exceed 2^31 entries (the matrix-free back-end needs no factor)");
     m->fs_wanted = elastori__flat_start_wanted(d);
     elastori__layout_workspace(m, a);
-    if (a->overflow)
-        return elastori__fail(err, ELASTORI_ERROR_BUFFER_TOO_SMALL, "model: buffer of %lu bytes is too small", (unsigned long)a->size);
+    if (a->overflow) return ELASTORI__TOO_SMALL(a, err);
     if (m->cg.y) memset(m->cg.y, 0, (size_t)elastori__full_rows(m) * sizeof(elastori__r));
     m->cg.iterations_cap = 20000;
     return ELASTORI_OK;

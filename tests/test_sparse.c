@@ -215,7 +215,7 @@ static void test_factor_reproduces_kkt(void) {
         elastori_step(s.m, NULL, &info);
         elastori__jacobian_blocks(s.m, s.m->z);
         CHECK(elastori__sparse_refactor(s.m));
-        N = s.m->sp_N;
+        N = s.m->sp.N;
         eps = elastori__kkt_eps(s.m);
         b = (elastori__r *)malloc(sizeof(elastori__r) * (size_t)N);
         x = (elastori__r *)malloc(sizeof(elastori__r) * (size_t)N);
@@ -226,9 +226,9 @@ static void test_factor_reproduces_kkt(void) {
         /* K_eps = K0 - eps on the active rows (inactive rows hold -1 in both) */
         for (i = s.m->n; i < N; ++i) if (elastori__row_active(s.m, i - s.m->n)) kx[i] -= eps * x[i];
         for (k = 0; k < N; ++k) {
-            int p0 = s.m->sp_Kp[k], p1 = s.m->sp_Kp[k + 1];
+            int p0 = s.m->sp.Kp[k], p1 = s.m->sp.Kp[k + 1];
             if (p1 - p0 > widest) widest = p1 - p0;
-            for (i = p0; i < p1; ++i) if (fabs((double)s.m->sp_Kx[i]) > big) big = (elastori__r)fabs((double)s.m->sp_Kx[i]);
+            for (i = p0; i < p1; ++i) if (fabs((double)s.m->sp.Kx[i]) > big) big = (elastori__r)fabs((double)s.m->sp.Kx[i]);
         }
         for (i = 0; i < N; ++i) {
             double d = (double)kx[i] - (double)b[i];
@@ -240,7 +240,7 @@ static void test_factor_reproduces_kkt(void) {
                : cases[c].kind == ELASTORI_SCENE_EGGBOX ? "eggbox"
                : cases[c].kind == ELASTORI_SCENE_FAN    ? "fan"
                                                         : "ribbon",
-               cases[c].m, cases[c].n, cases[c].rigid ? " rigid panels" : "", N, s.m->sp_nsn, s.m->sp_nnzL, rn);
+               cases[c].m, cases[c].n, cases[c].rigid ? " rigid panels" : "", N, s.m->sp.nsn, s.m->sp.nnzL, rn);
         if (rn > worst) worst = rn;
         free(b); free(x); free(kx);
         scene_free(&s);
@@ -379,7 +379,7 @@ static void test_large_miura(void) {
     CHECK_EQ_INT(info.status, ELASTORI_STATUS_CONVERGED);
     CHECK_LE(info.equilibrium_residual, TOL_EQ);
     printf("    16x16: %d Newton iterations in 10 frames, %d refinement steps, factor %d entries, %lu bytes\n", iters,
-           info.refinements, s.m->sp_nnzL, (unsigned long)elastori_model_memory(s.m));
+           info.refinements, s.m->sp.nnzL, (unsigned long)elastori_model_memory(s.m));
     R = (real *)malloc(sizeof(real) * 3 * 289); x = (real *)malloc(sizeof(real) * 3 * 289);
     elastori_get_reactions(s.m, R);
     for (v = 0; v < 289; ++v)

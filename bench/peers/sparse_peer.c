@@ -149,7 +149,7 @@ static double elastori_time(elastori_model *m, int problem, int mode, const elas
     s.linear_tolerance = m->solver == ELASTORI_SOLVER_CG ? 1e-10 : 1e-12;
     s.max_iterations = 1000000;
     elastori__apply_scale(m, s.force_density_scale);
-    m->cg_iterations_cap = s.max_iterations;
+    m->cg.iterations_cap = s.max_iterations;
     for (i = 0; i < (problem ? rows : n); ++i) a[i] = (elastori_real)in[i];
     if (reps < 1) reps = 1;
     for (rep = 0; rep <= reps; ++rep) {
@@ -159,13 +159,13 @@ static double elastori_time(elastori_model *m, int problem, int mode, const elas
         if (m->solver == ELASTORI_SOLVER_SPARSE) {
             if (mode == KEPT) {
                 elastori_set_z(m, zk);
-                m->sp_valid = 0;
+                m->sp.valid = 0;
                 elastori__factor(m, m->z, s.rank_tolerance);
             }
-            m->sp_valid = mode == KEPT;
+            m->sp.valid = mode == KEPT;
         }
         elastori_set_z(m, z);
-        if (m->solver == ELASTORI_SOLVER_CG) memset(m->cg_y, 0, sizeof(elastori__r) * (size_t)elastori__full_rows(m));
+        if (m->solver == ELASTORI_SOLVER_CG) memset(m->cg.y, 0, sizeof(elastori__r) * (size_t)elastori__full_rows(m));
         m->factor_count = 0;
         t0 = now();
         elastori__factor(m, m->z, s.rank_tolerance);
