@@ -373,238 +373,318 @@ static int drag_blocked(const elastori_info *info) {
     return info->drag_applied > 0 && !(info->drag_projected > 1e-6 * info->drag_applied);
 }
 
-int main(int argc, char **argv) {
-    options o;
-    int nv, nf, ni, i, f, iterations = 0;
-    elastori_real *x, *R, *own_targets = NULL;
-    const elastori_real *targets = NULL;
-    const unsigned char *has_target = NULL;
-    unsigned char *own_has = NULL;
-    int have_fold_targets = 0, fold_short = 0;
-    FILE *human = stdout; /* what people read: stderr under --json */
-    elastori_real *coords = NULL;
-    int *sizes = NULL, *fv = NULL;
+/* What a run works on: the model's desc with the arrays it points into (a FOLD file's or a
+   generated scene's), and the target angles of a fold (has_target NULL: every edge). */
+typedef struct scene {
+    elastori_model_desc desc;
     elastori_fold fold;
-    elastori_model_desc desc = {0};
-    elastori_model *m;
+    elastori_real *coords;
+    int *sizes, *fv;
+    int nv, fold_file;
+    elastori_real *targets;
+    unsigned char *has_target;
+} scene;
+
+static void read_fold_file(const options *o, scene *sc) {
+    FILE *fp;
+    long len = 0;
+    char *text;
     elastori_error err;
-    elastori_info info;
-    parse(argc, argv, &o);
-    memset(&fold, 0, sizeof fold);
-    if (o.fold_path) {
-        FILE *fp;
-        long len = 0;
-        char *text;
-        errno = 0;
-        if (!(fp = fopen(o.fold_path, "rb"))) die_file("--fold", o.fold_path, "open");
-        if (fseek(fp, 0, SEEK_END) != 0 || (len = ftell(fp)) < 0 || fseek(fp, 0, SEEK_SET) != 0) die_file("--fold", o.fold_path, "read");
-        if (!(text = (char *)malloc((size_t)len + 1))) die_internal("out of memory reading the FOLD file");
-        if (fread(text, 1, (size_t)len, fp) != (size_t)len) die_file("--fold", o.fold_path, "read");
-        fclose(fp);
-        if (elastori_fold_read(text, (size_t)len, o.frame, NULL, &fold, &err) != ELASTORI_OK) die("--fold", err.message);
-        free(text);
-        elastori_fold_desc(&fold, o.crease_k >= 0 ? o.crease_k : (o.fold_percent >= 0 ? 1 : 0), o.panel_k > 0 ? o.panel_k : 1, &desc);
-        nv = fold.vertex_count;
-        have_fold_targets = 1;
-    } else {
-        if (o.fold_percent >= 0 && o.scene.kind == ELASTORI_SCENE_MIURA) o.scene.flat = 0; /* targets from the folded form */
-        if (elastori_scene_counts(&o.scene, &nv, &nf, &ni, &err) != ELASTORI_OK) die("SCENE", err.message);
-        coords = (elastori_real *)malloc(sizeof *coords * 3 * (size_t)nv);
-        sizes = (int *)malloc(sizeof *sizes * (size_t)nf);
-        fv = (int *)malloc(sizeof *fv * (size_t)ni);
-        if (!coords || !sizes || !fv) die_internal("out of memory");
-        if (elastori_scene_generate(&o.scene, coords, sizes, fv, &desc, &err) != ELASTORI_OK) die("SCENE", err.message);
-        if (o.crease_k >= 0 || o.fold_percent >= 0) desc.crease_stiffness = (elastori_real)(o.crease_k >= 0 ? o.crease_k : 1);
-        if (o.panel_k > 0) desc.bending_stiffness = (elastori_real)o.panel_k;
+    errno = 0;
+    if (!(fp = fopen(o->fold_path, "rb"))) die_file("--fold", o->fold_path, "open");
+    if (fseek(fp, 0, SEEK_END) != 0 || (len = ftell(fp)) < 0 || fseek(fp, 0, SEEK_SET) != 0) die_file("--fold", o->fold_path, "read");
+    if (!(text = (char *)malloc((size_t)len + 1))) die_internal("out of memory reading the FOLD file");
+    if (fread(text, 1, (size_t)len, fp) != (size_t)len) die_file("--fold", o->fold_path, "read");
+    fclose(fp);
+    if (elastori_fold_read(text, (size_t)len, o->frame, NULL, &sc->fold, &err) != ELASTORI_OK) die("--fold", err.message);
+    free(text);
+    elastori_fold_desc(&sc->fold, o->crease_k >= 0 ? o->crease_k : (o->fold_percent >= 0 ? 1 : 0), o->panel_k > 0 ? o->panel_k : 1,
+                       &sc->desc);
+    sc->nv = sc->fold.vertex_count;
+    sc->fold_file = 1;
+}
+
+static void generate_scene(const elastori_scene_params *p, const options *o, scene *sc) {
+    elastori_error err;
+    if (elastori_scene_generate(p, sc->coords, sc->sizes, sc->fv, &sc->desc, &err) != ELASTORI_OK) die("SCENE", err.message);
+    if (o->crease_k >= 0 || o->fold_percent >= 0) sc->desc.crease_stiffness = (elastori_real)(o->crease_k >= 0 ? o->crease_k : 1);
+    if (o->panel_k > 0) sc->desc.bending_stiffness = (elastori_real)o->panel_k;
+    if (o->rigid_panels) sc->desc.diagonal_kind = ELASTORI_EDGE_RIGID;
+    sc->desc.solver = o->solver;
+    sc->desc.max_anchors = o->nanchors > 16 ? o->nanchors : 0;
+}
+
+/* A Miura-ori folded from flat: its targets are the rigid fold angles of the generated
+   (folded) form, and the run starts from the flat one. */
+static void miura_targets(options *o, scene *sc) {
+    elastori_model *folded;
+    elastori_scene_params flat = o->scene;
+    elastori_error err;
+    if (elastori_model_create(&sc->desc, NULL, &folded, &err) != ELASTORI_OK) die("SCENE", err.message);
+    sc->targets = (elastori_real *)malloc(sizeof *sc->targets * (size_t)elastori_edge_count(folded));
+    if (!sc->targets) die_internal("out of memory");
+    elastori_get_fold_angles(folded, sc->targets);
+    elastori_model_destroy(folded);
+    flat.flat = 1;
+    generate_scene(&flat, o, sc);
+}
+
+/* The desc of the FOLD file or the generated scene, with the back-end chosen. */
+static void load_scene(options *o, scene *sc) {
+    elastori_error err;
+    int nf, ni;
+    if (o->fold_path) read_fold_file(o, sc);
+    else {
+        if (o->fold_percent >= 0 && o->scene.kind == ELASTORI_SCENE_MIURA) o->scene.flat = 0; /* targets from the folded form */
+        if (elastori_scene_counts(&o->scene, &sc->nv, &nf, &ni, &err) != ELASTORI_OK) die("SCENE", err.message);
+        sc->coords = (elastori_real *)malloc(sizeof *sc->coords * 3 * (size_t)sc->nv);
+        sc->sizes = (int *)malloc(sizeof *sc->sizes * (size_t)nf);
+        sc->fv = (int *)malloc(sizeof *sc->fv * (size_t)ni);
+        if (!sc->coords || !sc->sizes || !sc->fv) die_internal("out of memory");
     }
-    x = (elastori_real *)malloc(sizeof *x * 3 * (size_t)nv);
-    R = (elastori_real *)malloc(sizeof *R * 3 * (size_t)nv);
-    if (!x || !R) die_internal("out of memory");
-    if (o.rigid_panels) desc.diagonal_kind = ELASTORI_EDGE_RIGID;
     /* the back-end by size: sparse is the fastest at every size measured (bench/RESULTS.md);
        info's rank by the dense one where it is affordable, the exact reference */
-    if (!o.solver_set)
-        o.solver = !strcmp(o.command, "info") && nv <= DENSE_RANK_MAX_VERTICES ? ELASTORI_SOLVER_DENSE : ELASTORI_SOLVER_SPARSE;
-    desc.solver = o.solver;
-    desc.max_anchors = o.nanchors > 16 ? o.nanchors : 0;
-    if (!o.fold_path && o.fold_percent >= 0 && o.scene.kind == ELASTORI_SCENE_MIURA) {
-        /* Miura targets: the rigid fold angles of the generated (folded) form; start flat */
-        elastori_model *folded;
-        elastori_scene_params flat = o.scene;
-        if (elastori_model_create(&desc, NULL, &folded, &err) != ELASTORI_OK) die("SCENE", err.message);
-        own_targets = (elastori_real *)malloc(sizeof *own_targets * (size_t)elastori_edge_count(folded));
-        if (!own_targets) die_internal("out of memory");
-        elastori_get_fold_angles(folded, own_targets);
-        elastori_model_destroy(folded);
-        flat.flat = 1;
-        if (elastori_scene_generate(&flat, coords, sizes, fv, &desc, &err) != ELASTORI_OK) die("SCENE", err.message);
-        desc.crease_stiffness = (elastori_real)(o.crease_k >= 0 ? o.crease_k : 1);
-        if (o.panel_k > 0) desc.bending_stiffness = (elastori_real)o.panel_k;
-        if (o.rigid_panels) desc.diagonal_kind = ELASTORI_EDGE_RIGID;
-        desc.solver = o.solver;
-        targets = own_targets; has_target = NULL;
+    if (!o->solver_set)
+        o->solver = !strcmp(o->command, "info") && sc->nv <= DENSE_RANK_MAX_VERTICES ? ELASTORI_SOLVER_DENSE : ELASTORI_SOLVER_SPARSE;
+    if (o->fold_path) {
+        if (o->rigid_panels) sc->desc.diagonal_kind = ELASTORI_EDGE_RIGID;
+        sc->desc.solver = o->solver;
+        sc->desc.max_anchors = o->nanchors > 16 ? o->nanchors : 0;
+    } else {
+        generate_scene(&o->scene, o, sc);
+        if (o->fold_percent >= 0 && o->scene.kind == ELASTORI_SCENE_MIURA) miura_targets(o, sc);
     }
-    if (elastori_model_create(&desc, NULL, &m, &err) != ELASTORI_OK) die("SCENE", err.message);
-    if (o.fold_path && elastori_fold_apply(m, &fold) != ELASTORI_OK) die("--fold", elastori_model_error(m));
-    if (have_fold_targets) { /* the file's targets in the model's edge numbering */
-        own_targets = (elastori_real *)malloc(sizeof *own_targets * (size_t)elastori_edge_count(m));
-        own_has = (unsigned char *)malloc((size_t)elastori_edge_count(m));
-        if (!own_targets || !own_has) die_internal("out of memory");
-        elastori_fold_targets(m, &fold, own_targets, own_has);
-        targets = own_targets; has_target = own_has;
+}
+
+/* The model with the file's state and targets, the supports, anchors and drags asked for. */
+static elastori_model *make_model(const options *o, scene *sc) {
+    elastori_model *m;
+    elastori_error err;
+    elastori_real *x;
+    int i;
+    if (elastori_model_create(&sc->desc, NULL, &m, &err) != ELASTORI_OK) die("SCENE", err.message);
+    if (sc->fold_file) {
+        if (elastori_fold_apply(m, &sc->fold) != ELASTORI_OK) die("--fold", elastori_model_error(m));
+        /* the file's targets in the model's edge numbering */
+        sc->targets = (elastori_real *)malloc(sizeof *sc->targets * (size_t)elastori_edge_count(m));
+        sc->has_target = (unsigned char *)malloc((size_t)elastori_edge_count(m));
+        if (!sc->targets || !sc->has_target) die_internal("out of memory");
+        elastori_fold_targets(m, &sc->fold, sc->targets, sc->has_target);
     }
-    for (i = 0; i < o.nsupports; ++i)
-        if (elastori_set_support(m, o.supports[i], 1) != ELASTORI_OK) die("--support", elastori_model_error(m));
+    for (i = 0; i < o->nsupports; ++i)
+        if (elastori_set_support(m, o->supports[i], 1) != ELASTORI_OK) die("--support", elastori_model_error(m));
+    if (!(x = (elastori_real *)malloc(sizeof *x * 3 * (size_t)sc->nv))) die_internal("out of memory");
     elastori_get_positions(m, x);
-    for (i = 0; i < o.nanchors; ++i) {
-        if (o.anchors[i] >= nv) die("--anchor", "vertex index out of range");
-        if (elastori_set_anchor(m, o.anchors[i], x + 3 * o.anchors[i]) != ELASTORI_OK) die("--anchor", elastori_model_error(m));
+    for (i = 0; i < o->nanchors; ++i) {
+        if (o->anchors[i] >= sc->nv) die("--anchor", "vertex index out of range");
+        if (elastori_set_anchor(m, o->anchors[i], x + 3 * o->anchors[i]) != ELASTORI_OK) die("--anchor", elastori_model_error(m));
     }
-    for (i = 0; i < o.ndrags; ++i) {
+    free(x);
+    for (i = 0; i < o->ndrags; ++i) {
         elastori_real p[3];
-        p[0] = (elastori_real)o.drags[i].p[0]; p[1] = (elastori_real)o.drags[i].p[1]; p[2] = (elastori_real)o.drags[i].p[2];
-        if (elastori_set_drag(m, o.drags[i].v, p) != ELASTORI_OK) die("--drag", elastori_model_error(m));
+        p[0] = (elastori_real)o->drags[i].p[0]; p[1] = (elastori_real)o->drags[i].p[1]; p[2] = (elastori_real)o->drags[i].p[2];
+        if (elastori_set_drag(m, o->drags[i].v, p) != ELASTORI_OK) die("--drag", elastori_model_error(m));
     }
-    if (!strcmp(o.command, "info")) {
-        int rank, nullity;
-        char rs[32] = "null", ns[32] = "null";
-        if (elastori_rank(m, &o.settings, &rank, &nullity) == ELASTORI_OK) {
-            snprintf(rs, sizeof rs, "%d", rank);
-            snprintf(ns, sizeof ns, "%d", nullity);
-        } else {
-            fprintf(stderr, "elastori: info: rank and nullity left out (null): %s\n", elastori_model_error(m));
-        }
-        printf("{\"vertices\": %d, \"edges\": %d, \"triangles\": %d, \"hinges\": %d, \"active_hinges\": %d, "
-               "\"supports\": %d, \"anchors\": %d, \"unknowns\": %d, \"equations\": %d, \"rank\": %s, \"nullity\": %s, "
-               "\"solver\": \"%s\", \"memory_bytes\": %lu}\n",
-               elastori_vertex_count(m), elastori_edge_count(m), elastori_triangle_count(m), elastori_hinge_count(m),
-               elastori_active_hinge_count(m), o.nsupports, o.nanchors, elastori_unknown_count(m), elastori_equation_count(m),
-               rs, ns, o.solver == ELASTORI_SOLVER_DENSE ? "dense" : o.solver == ELASTORI_SOLVER_SPARSE ? "sparse" : "cg",
-               (unsigned long)elastori_model_memory(m));
-        info.status = ELASTORI_STATUS_CONVERGED;
-        goto done;
+    return m;
+}
+
+/* info: one JSON object of counts, rank and nullity (null where the back-end has no rank). */
+static void print_counts(elastori_model *m, const options *o) {
+    int rank, nullity;
+    char rs[32] = "null", ns[32] = "null";
+    if (elastori_rank(m, &o->settings, &rank, &nullity) == ELASTORI_OK) {
+        snprintf(rs, sizeof rs, "%d", rank);
+        snprintf(ns, sizeof ns, "%d", nullity);
+    } else {
+        fprintf(stderr, "elastori: info: rank and nullity left out (null): %s\n", elastori_model_error(m));
     }
-    memset(&info, 0, sizeof info);
-    if (elastori_evaluate(m, &o.settings, &info) != ELASTORI_OK) die("settings", elastori_model_error(m));
-    human = o.json ? stderr : stdout;
-    if (o.fold_percent >= 0) {
-        elastori_real reached = 0, *ang;
-        elastori_closure closure;
-        double worst = 0, t0 = monotonic_seconds(NULL), seconds;
-        int e, driven = 0, flat_start = 1, wrong_sign = 0, through = 0;
-        const char *stopped = NULL;
-        if (!targets) die("--fold-percent", "the scene has no target angles (edges_foldAngle)");
-        ang = (elastori_real *)malloc(sizeof *ang * (size_t)elastori_edge_count(m));
-        if (!ang) die_internal("out of memory");
-        elastori_get_fold_angles(m, ang);
-        for (e = 0; e < elastori_edge_count(m); ++e) if (fabs(ang[e]) > 1e-6) flat_start = 0;
-        if (elastori_actuate(m, targets, has_target, 0, (elastori_real)o.fold_percent, (elastori_real)o.fold_step, &o.settings, &reached,
-                             &info) != ELASTORI_OK)
-            die("--fold-percent", elastori_model_error(m));
-        seconds = monotonic_seconds(NULL) - t0;
-        if (info.status == ELASTORI_STATUS_CONVERGED)
-            info.negative_curvature = negative_curvature(m, &desc, &o.settings, info.negative_curvature);
-        elastori_get_fold_angles(m, ang);
-        for (e = 0; e < elastori_edge_count(m); ++e) {
-            elastori_edge_kind kind;
-            elastori_real k;
-            if (has_target && !has_target[e]) continue;
-            elastori_edge_info(m, e, NULL, NULL, &kind, &k, NULL);
-            if (kind != ELASTORI_EDGE_CREASE || !(k > 0)) continue;
-            driven++;
-            if (fabs(ang[e] - targets[e] * reached / 100) > worst) worst = fabs(ang[e] - targets[e] * reached / 100);
-            /* a mountain (negative target) folded as a valley, or the other way round */
-            if (reached > 0 && targets[e] * ang[e] < 0) wrong_sign++;
-        }
-        /* an angle beyond +-180 degrees: the two faces have passed through each other (self-contact is not modelled) */
-        for (e = 0; e < elastori_edge_count(m); ++e) if (fabs(ang[e]) > 180 + 1e-6) through++;
-        if (!driven) die("--fold-percent", "no crease has a target angle (the file has no edges_foldAngle, or --crease-stiffness is 0)");
-        fprintf(human,
-                "folded to %.4g%% of the targets (asked %.4g%%) in %.3g s: %d creases, worst |angle - target| %.3g degrees, %d on the "
-                "wrong side; %s\n",
-                (double)reached, o.fold_percent, seconds, driven, worst, wrong_sign,
-                info.negative_curvature == 0  ? "stable"
-                : info.negative_curvature > 0 ? "UNSTABLE (negative curvature)"
-                                              : "stability unknown");
-        if (through)
-            fprintf(human,
-                    "%d hinges are folded beyond 180 degrees: the sheet passes through itself there (self-contact is not modelled)\n",
-                    through);
-        /* are the asked angles a rigid state at all? (if not, only an elastic compromise exists) */
-        elastori_check_target_closure(m, targets, has_target, (elastori_real)o.fold_percent, 0, &closure);
-        if (closure.checked == 0)
-            fprintf(human, "rigid loop closure of the targets at %.4g%%: no interior vertex has an angle on every edge\n", o.fold_percent);
-        else
-            fprintf(human,
-                    "rigid loop closure of the targets at %.4g%%: %d of %d interior vertices do not close (worst %.2g at vertex %d)%s\n",
-                    o.fold_percent, closure.open, closure.checked, (double)closure.worst_error, closure.worst_vertex,
-                    closure.open ? ": no state with flat panels has these angles" : "");
-        if (reached < o.fold_percent) {
-            /* where the pattern cannot go on: no continuation step converged from here */
-            stopped = reached == 0 && flat_start ? "flat start" : "on the way";
-            fprintf(human, "stopped at %.4g%%: %s\n", (double)reached,
-                    reached == 0 && flat_start ? "no step off the flat sheet converged (the flat sheet is a bifurcation point)"
-                                               : "no continuation step converged from there (a lock or a bifurcation)");
-        }
-        free(ang);
-        fold_short = reached < o.fold_percent;
-        if (o.json)
-            printf("{\"fold_percent_reached\": %.6g, \"fold_percent_asked\": %.6g, \"creases\": %d, \"worst_angle_error_deg\": %.4g, "
-                   "\"status\": \"%s\", "
-                   "\"wrong_sign\": %d, \"through_itself\": %d, \"negative_curvature\": %d, \"seconds\": %.4g, \"newton_iterations\": %d, "
-                   "\"factorizations\": %d, "
-                   "\"equilibrium_residual\": %.3e, \"length_residual\": %.3e, \"energy\": %.6g, "
-                   "\"closure_checked\": %d, \"closure_open\": %d, \"closure_worst\": %.4g, \"stopped\": %s%s%s}\n",
-                   (double)reached, o.fold_percent, driven, worst, elastori_status_string(info.status), wrong_sign, through,
-                   info.negative_curvature, seconds, info.newton_iterations, info.factorizations, (double)info.equilibrium_residual,
-                   (double)info.length_residual, (double)elastori_bending_energy(m), closure.checked, closure.open,
-                   (double)closure.worst_error, stopped ? "\"" : "", stopped ? stopped : "null", stopped ? "\"" : "");
-        o.frames = 0;
+    printf("{\"vertices\": %d, \"edges\": %d, \"triangles\": %d, \"hinges\": %d, \"active_hinges\": %d, "
+           "\"supports\": %d, \"anchors\": %d, \"unknowns\": %d, \"equations\": %d, \"rank\": %s, \"nullity\": %s, "
+           "\"solver\": \"%s\", \"memory_bytes\": %lu}\n",
+           elastori_vertex_count(m), elastori_edge_count(m), elastori_triangle_count(m), elastori_hinge_count(m),
+           elastori_active_hinge_count(m), o->nsupports, o->nanchors, elastori_unknown_count(m), elastori_equation_count(m), rs, ns,
+           o->solver == ELASTORI_SOLVER_DENSE ? "dense" : o->solver == ELASTORI_SOLVER_SPARSE ? "sparse" : "cg",
+           (unsigned long)elastori_model_memory(m));
+}
+
+/* How a fold ended against its targets: the driven creases, the worst angle error, creases on
+   the wrong side, hinges beyond 180 degrees. */
+typedef struct fold_report {
+    int driven, wrong_sign, through;
+    double worst;
+} fold_report;
+
+static fold_report measure_fold(elastori_model *m, const scene *sc, elastori_real reached) {
+    fold_report f = {0, 0, 0, 0};
+    int e, ne = elastori_edge_count(m);
+    elastori_real *ang = (elastori_real *)malloc(sizeof *ang * (size_t)ne);
+    if (!ang) die_internal("out of memory");
+    elastori_get_fold_angles(m, ang);
+    for (e = 0; e < ne; ++e) {
+        elastori_edge_kind kind = ELASTORI_EDGE_BOUNDARY;
+        elastori_real k = 0;
+        if (sc->has_target && !sc->has_target[e]) continue;
+        elastori_edge_info(m, e, NULL, NULL, &kind, &k, NULL);
+        if (kind != ELASTORI_EDGE_CREASE || !(k > 0)) continue;
+        f.driven++;
+        if (fabs(ang[e] - sc->targets[e] * reached / 100) > f.worst) f.worst = fabs(ang[e] - sc->targets[e] * reached / 100);
+        /* a mountain (negative target) folded as a valley, or the other way round */
+        if (reached > 0 && sc->targets[e] * ang[e] < 0) f.wrong_sign++;
     }
-    for (f = 0; f < o.frames; ++f) {
-        if (elastori_step(m, &o.settings, &info) != ELASTORI_OK) die("settings", elastori_model_error(m));
-        iterations += info.newton_iterations;
-        if (info.status == ELASTORI_STATUS_NON_FINITE) break;
+    /* an angle beyond +-180 degrees: the two faces have passed through each other (self-contact is not modelled) */
+    for (e = 0; e < ne; ++e) if (fabs(ang[e]) > 180 + 1e-6) f.through++;
+    free(ang);
+    return f;
+}
+
+static int sheet_is_flat(elastori_model *m) {
+    int e, ne = elastori_edge_count(m), flat = 1;
+    elastori_real *ang = (elastori_real *)malloc(sizeof *ang * (size_t)ne);
+    if (!ang) die_internal("out of memory");
+    elastori_get_fold_angles(m, ang);
+    for (e = 0; e < ne; ++e) if (fabs(ang[e]) > 1e-6) flat = 0;
+    free(ang);
+    return flat;
+}
+
+/* --fold-percent: folds to the asked share of the targets and reports it (people's lines on
+   human, the JSON document on stdout under --json). Returns 1 when the fold stopped short. */
+static int run_fold(elastori_model *m, const options *o, const scene *sc, elastori_info *info, FILE *human) {
+    elastori_real reached = 0;
+    elastori_closure closure;
+    double t0 = monotonic_seconds(NULL), seconds;
+    int flat_start;
+    const char *stopped = NULL;
+    fold_report f;
+    if (!sc->targets) die("--fold-percent", "the scene has no target angles (edges_foldAngle)");
+    flat_start = sheet_is_flat(m);
+    if (elastori_actuate(m, sc->targets, sc->has_target, 0, (elastori_real)o->fold_percent, (elastori_real)o->fold_step, &o->settings,
+                         &reached, info) != ELASTORI_OK)
+        die("--fold-percent", elastori_model_error(m));
+    seconds = monotonic_seconds(NULL) - t0;
+    if (info->status == ELASTORI_STATUS_CONVERGED)
+        info->negative_curvature = negative_curvature(m, &sc->desc, &o->settings, info->negative_curvature);
+    f = measure_fold(m, sc, reached);
+    if (!f.driven) die("--fold-percent", "no crease has a target angle (the file has no edges_foldAngle, or --crease-stiffness is 0)");
+    fprintf(human,
+            "folded to %.4g%% of the targets (asked %.4g%%) in %.3g s: %d creases, worst |angle - target| %.3g degrees, %d on the "
+            "wrong side; %s\n",
+            (double)reached, o->fold_percent, seconds, f.driven, f.worst, f.wrong_sign,
+            info->negative_curvature == 0  ? "stable"
+            : info->negative_curvature > 0 ? "UNSTABLE (negative curvature)"
+                                           : "stability unknown");
+    if (f.through)
+        fprintf(human, "%d hinges are folded beyond 180 degrees: the sheet passes through itself there (self-contact is not modelled)\n",
+                f.through);
+    /* are the asked angles a rigid state at all? (if not, only an elastic compromise exists) */
+    elastori_check_target_closure(m, sc->targets, sc->has_target, (elastori_real)o->fold_percent, 0, &closure);
+    if (closure.checked == 0)
+        fprintf(human, "rigid loop closure of the targets at %.4g%%: no interior vertex has an angle on every edge\n", o->fold_percent);
+    else
+        fprintf(human, "rigid loop closure of the targets at %.4g%%: %d of %d interior vertices do not close (worst %.2g at vertex %d)%s\n",
+                o->fold_percent, closure.open, closure.checked, (double)closure.worst_error, closure.worst_vertex,
+                closure.open ? ": no state with flat panels has these angles" : "");
+    if (reached < o->fold_percent) {
+        /* where the pattern cannot go on: no continuation step converged from here */
+        stopped = reached == 0 && flat_start ? "flat start" : "on the way";
+        fprintf(human, "stopped at %.4g%%: %s\n", (double)reached,
+                reached == 0 && flat_start ? "no step off the flat sheet converged (the flat sheet is a bifurcation point)"
+                                           : "no continuation step converged from there (a lock or a bifurcation)");
     }
-    if (!strcmp(o.command, "jacobian")) {
-        if (!o.out) die("jacobian", "needs --out FILE.mtx");
-        write_jacobian(m, &o.settings, o.out, human);
-    } else if (o.out) {
-        FILE *fp;
+    if (o->json)
+        printf("{\"fold_percent_reached\": %.6g, \"fold_percent_asked\": %.6g, \"creases\": %d, \"worst_angle_error_deg\": %.4g, "
+               "\"status\": \"%s\", "
+               "\"wrong_sign\": %d, \"through_itself\": %d, \"negative_curvature\": %d, \"seconds\": %.4g, \"newton_iterations\": %d, "
+               "\"factorizations\": %d, "
+               "\"equilibrium_residual\": %.3e, \"length_residual\": %.3e, \"energy\": %.6g, "
+               "\"closure_checked\": %d, \"closure_open\": %d, \"closure_worst\": %.4g, \"stopped\": %s%s%s}\n",
+               (double)reached, o->fold_percent, f.driven, f.worst, elastori_status_string(info->status), f.wrong_sign, f.through,
+               info->negative_curvature, seconds, info->newton_iterations, info->factorizations, (double)info->equilibrium_residual,
+               (double)info->length_residual, (double)elastori_bending_energy(m), closure.checked, closure.open,
+               (double)closure.worst_error, stopped ? "\"" : "", stopped ? stopped : "null", stopped ? "\"" : "");
+    return reached < o->fold_percent;
+}
+
+/* --out, --obj and the jacobian command's files. */
+static void write_outputs(elastori_model *m, const options *o, FILE *human) {
+    FILE *fp;
+    if (!strcmp(o->command, "jacobian")) {
+        if (!o->out) die("jacobian", "needs --out FILE.mtx");
+        write_jacobian(m, &o->settings, o->out, human);
+    } else if (o->out) {
         errno = 0;
-        if (!(fp = fopen(o.out, "wb"))) die_file("--out", o.out, "open for writing");
-        if (elastori_fold_write(m, write_file, fp, "elastori 0.6.0") != ELASTORI_OK || fclose(fp) != 0) die_file("--out", o.out, "write");
+        if (!(fp = fopen(o->out, "wb"))) die_file("--out", o->out, "open for writing");
+        if (elastori_fold_write(m, write_file, fp, "elastori 0.6.0") != ELASTORI_OK || fclose(fp) != 0) die_file("--out", o->out, "write");
     }
-    if (o.obj) {
-        FILE *fp;
+    if (o->obj) {
         errno = 0;
-        if (!(fp = fopen(o.obj, "wb"))) die_file("--obj", o.obj, "open for writing");
-        if (elastori_obj_write(m, write_file, fp) != ELASTORI_OK || fclose(fp) != 0) die_file("--obj", o.obj, "write");
+        if (!(fp = fopen(o->obj, "wb"))) die_file("--obj", o->obj, "open for writing");
+        if (elastori_obj_write(m, write_file, fp) != ELASTORI_OK || fclose(fp) != 0) die_file("--obj", o->obj, "write");
     }
-    if (o.fold_percent >= 0) {
-        /* the fold's JSON document is written above */
-    } else if (o.json) print_info_json(&info, o.frames, iterations);
-    else {
-        elastori_get_reactions(m, R);
-        printf("status %s after %d frames (%d Newton iterations); equilibrium %.2e, lengths %.2e\n",
-               elastori_status_string(info.status), o.frames, iterations, (double)info.equilibrium_residual,
-               (double)info.length_residual);
-        if (drag_blocked(&info))
-            printf("the drag moved nothing (projected %.2g of %.2g): the supports and anchors leave the dragged vertices no freedom"
-                   " (nullity %d; supports add 3 freedoms each, anchors take 3 away)\n",
-                   (double)info.drag_projected, (double)info.drag_applied, info.nullity);
-        for (i = 0; i < nv; ++i)
-            if (elastori_is_support(m, i))
-                printf("  support %4d  reaction (% .6e, % .6e, % .6e)\n", i, (double)R[3 * i], (double)R[3 * i + 1], (double)R[3 * i + 2]);
-    }
-done:
-    elastori_model_destroy(m);
-    elastori_fold_free(&fold);
-    free(coords); free(x); free(R); free(sizes); free(fv); free(own_targets); free(own_has);
-    switch (info.status) {
+}
+
+/* The last frame's status, its residuals and the supports' reactions, for people. */
+static void print_frames(elastori_model *m, const options *o, const elastori_info *info, int iterations, int nv) {
+    int i;
+    elastori_real *R = (elastori_real *)malloc(sizeof *R * 3 * (size_t)nv);
+    if (!R) die_internal("out of memory");
+    elastori_get_reactions(m, R);
+    printf("status %s after %d frames (%d Newton iterations); equilibrium %.2e, lengths %.2e\n", elastori_status_string(info->status),
+           o->frames, iterations, (double)info->equilibrium_residual, (double)info->length_residual);
+    if (drag_blocked(info))
+        printf("the drag moved nothing (projected %.2g of %.2g): the supports and anchors leave the dragged vertices no freedom"
+               " (nullity %d; supports add 3 freedoms each, anchors take 3 away)\n",
+               (double)info->drag_projected, (double)info->drag_applied, info->nullity);
+    for (i = 0; i < nv; ++i)
+        if (elastori_is_support(m, i))
+            printf("  support %4d  reaction (% .6e, % .6e, % .6e)\n", i, (double)R[3 * i], (double)R[3 * i + 1], (double)R[3 * i + 2]);
+    free(R);
+}
+
+static int exit_code(elastori_status status, int fold_short) {
+    switch (status) {
     case ELASTORI_STATUS_CONVERGED: return fold_short ? EXIT_STOPPED : EXIT_CONVERGED;
     case ELASTORI_STATUS_INFEASIBLE: return EXIT_INFEASIBLE;
     case ELASTORI_STATUS_NON_FINITE: return EXIT_NON_FINITE;
     default: return EXIT_STOPPED;
     }
+}
+
+int main(int argc, char **argv) {
+    options o;
+    scene sc;
+    elastori_model *m;
+    elastori_info info;
+    int f, iterations = 0, fold_short = 0;
+    FILE *human = stdout; /* what people read: stderr under --json */
+    parse(argc, argv, &o);
+    memset(&sc, 0, sizeof sc);
+    load_scene(&o, &sc);
+    m = make_model(&o, &sc);
+    memset(&info, 0, sizeof info);
+    if (!strcmp(o.command, "info")) {
+        print_counts(m, &o);
+        info.status = ELASTORI_STATUS_CONVERGED;
+    } else {
+        if (elastori_evaluate(m, &o.settings, &info) != ELASTORI_OK) die("settings", elastori_model_error(m));
+        human = o.json ? stderr : stdout;
+        if (o.fold_percent >= 0) {
+            fold_short = run_fold(m, &o, &sc, &info, human);
+            o.frames = 0;
+        }
+        for (f = 0; f < o.frames; ++f) {
+            if (elastori_step(m, &o.settings, &info) != ELASTORI_OK) die("settings", elastori_model_error(m));
+            iterations += info.newton_iterations;
+            if (info.status == ELASTORI_STATUS_NON_FINITE) break;
+        }
+        write_outputs(m, &o, human);
+        if (o.fold_percent < 0) { /* a fold wrote its JSON document above */
+            if (o.json) print_info_json(&info, o.frames, iterations);
+            else print_frames(m, &o, &info, iterations, sc.nv);
+        }
+    }
+    elastori_model_destroy(m);
+    elastori_fold_free(&sc.fold);
+    free(sc.coords); free(sc.sizes); free(sc.fv); free(sc.targets); free(sc.has_target);
+    return exit_code(info.status, fold_short);
 }
