@@ -129,6 +129,7 @@
 #define elastori__triplets elastorif__triplets
 #define elastori__sparse elastorif__sparse
 #define elastori__sparse_start elastorif__sparse_start
+#define elastori__topology elastorif__topology
 #define elastori__vchol elastorif__vchol
 #define elastori__vec elastorif__vec
 #define elastori_active_hinge_count elastorif_active_hinge_count
