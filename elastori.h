@@ -125,6 +125,7 @@
 #define elastori__nd_ctx elastorif__nd_ctx
 #define elastori__out elastorif__out
 #define elastori__pattern_ctx elastorif__pattern_ctx
+#define elastori__picked elastorif__picked
 #define elastori__qr elastorif__qr
 #define elastori__triplets elastorif__triplets
 #define elastori__sparse elastorif__sparse
@@ -8208,14 +8209,29 @@ done:
     return ok;
 }
 
-#define ELASTORI__PICK(field) (chosen_ok && (c->field.elem || !inherit) ? &c->field : &top.field)
+/* The fields a FOLD frame is read from: the chosen frame's own, or the top level's where the
+   frame inherits and does not set the field (frame 0 is the top level). */
+typedef struct elastori__picked {
+    const elastori__vec *coords, *coords_dim, *edges, *assign, *angle, *angle_set, *fsize, *fverts, *support, *anchor, *anchor_set,
+        *stiff, *stiff_set, *rest, *rest_set, *kinds;
+} elastori__picked;
+
+static elastori__picked elastori__pick_fields(const elastori__frame *top, const elastori__frame *c, int chosen_ok, int inherit) {
+    elastori__picked pk;
+#define ELASTORI__PICK(field) pk.field = chosen_ok && (c->field.elem || !inherit) ? &c->field : &top->field
+    ELASTORI__PICK(coords); ELASTORI__PICK(coords_dim); ELASTORI__PICK(edges); ELASTORI__PICK(assign); ELASTORI__PICK(angle);
+    ELASTORI__PICK(angle_set); ELASTORI__PICK(fsize); ELASTORI__PICK(fverts); ELASTORI__PICK(support); ELASTORI__PICK(anchor);
+    ELASTORI__PICK(anchor_set); ELASTORI__PICK(stiff); ELASTORI__PICK(stiff_set); ELASTORI__PICK(rest); ELASTORI__PICK(rest_set);
+    ELASTORI__PICK(kinds);
+#undef ELASTORI__PICK
+    return pk;
+}
 
 /* The edges' fields of a FOLD frame: the assignment's kind (elastori's own kinds win), angle,
    stiffness and rest angle, each checked. */
-static elastori_result elastori__fold_edges(elastori_fold *fold, int ne, const elastori__vec *vas, const elastori__vec *vkd,
-                                            const elastori__vec *van, const elastori__vec *vans, const elastori__vec *vst,
-                                            const elastori__vec *vsts, const elastori__vec *vre, const elastori__vec *vres,
-                                            elastori_error *err) {
+static elastori_result elastori__fold_edges(elastori_fold *fold, int ne, const elastori__picked *pk, elastori_error *err) {
+    const elastori__vec *vas = pk->assign, *vkd = pk->kinds, *van = pk->angle, *vans = pk->angle_set, *vst = pk->stiff;
+    const elastori__vec *vsts = pk->stiff_set, *vre = pk->rest, *vres = pk->rest_set;
     elastori_result res;
     int i;
     for (i = 0; i < ne; ++i) {
@@ -8264,15 +8280,157 @@ static elastori_result elastori__fold_edges(elastori_fold *fold, int ne, const e
     return ELASTORI_OK;
 }
 
+/* edges_vertices: no edge from a vertex to itself, every index in range. */
+static elastori_result elastori__fold_check_edges(const elastori__vec *ve, int nv, int ne, elastori_error *err) {
+    const double *ev = (const double *)ve->p;
+    int i;
+    for (i = 0; i < 2 * ne; ++i) {
+        if ((i & 1) && ev[i] == ev[i - 1])
+            return elastori__fail(err, ELASTORI_ERROR_INVALID_MESH, "fold: edges_vertices[%d] joins vertex %.0f to itself", i / 2, ev[i]);
+        if (ev[i] >= nv)
+            return elastori__fail(err, ELASTORI_ERROR_INVALID_MESH, "fold: edges_vertices[%d][%d] = %.0f is out of range (%d vertices)",
+                                  i / 2, i % 2, ev[i], nv);
+    }
+    return ELASTORI_OK;
+}
+
+/* Every per-edge and per-vertex array present has one entry an edge or a vertex. */
+static elastori_result elastori__fold_check_counts(const elastori__picked *pk, int nv, int ne, elastori_error *err) {
+    const struct { const elastori__vec *v; int per; const char *name; } arrays[7] = {
+        {pk->assign, ne, "edges_assignment"},          {pk->angle_set, ne, "edges_foldAngle"},
+        {pk->stiff_set, ne, "edges_elastori:stiffness"}, {pk->rest_set, ne, "edges_elastori:restAngle"},
+        {pk->support, nv, "vertices_elastori:support"}, {pk->anchor_set, nv, "vertices_elastori:anchor"},
+        {pk->kinds, ne, "edges_elastori:kind"}};
+    int i;
+    for (i = 0; i < 7; ++i)
+        if (arrays[i].v->elem && arrays[i].v->n != (size_t)arrays[i].per)
+            return elastori__fail(err, ELASTORI_ERROR_INVALID_MESH, "fold: %s has %lu entries, expected %d", arrays[i].name,
+                                  (unsigned long)arrays[i].v->n, arrays[i].per);
+    return ELASTORI_OK;
+}
+
+/* faces_vertices missing: the faces rebuilt from the planar graph of the edges (X: the
+   coordinates padded to 3D), into rebuilt_size / rebuilt_verts, which pk then points at. */
+static elastori_result elastori__fold_rebuild(elastori__json *j, const double *X, int nv, int ne, elastori__picked *pk,
+                                              elastori__vec *rebuilt_size, elastori__vec *rebuilt_verts, elastori_error *err) {
+    const elastori_allocator *al = j->al;
+    int *ev = (int *)al->alloc((size_t)(2 * ne + 1) * sizeof(int), al->user), i, ok;
+    if (!ev) return elastori__fail(err, ELASTORI_ERROR_OUT_OF_MEMORY, "fold: out of memory");
+    for (i = 0; i < 2 * ne; ++i) ev[i] = (int)((const double *)pk->edges->p)[i];
+    ok = ne && elastori__rebuild_faces(j, X, nv, ev, ne, rebuilt_size, rebuilt_verts) && rebuilt_size->n;
+    al->free(ev, (size_t)(2 * ne + 1) * sizeof(int), al->user);
+    if (!ok)
+        return j->failed ? j->failed
+                         : elastori__fail(err, ELASTORI_ERROR_INVALID_MESH,
+                                          "fold: faces_vertices is missing and no face could be rebuilt from edges_vertices");
+    pk->fsize = rebuilt_size; pk->fverts = rebuilt_verts;
+    return ELASTORI_OK;
+}
+
+/* faces_vertices: every index in range (named by face and corner). */
+static elastori_result elastori__fold_check_faces(const elastori__picked *pk, int nv, elastori_error *err) {
+    const double *fv = (const double *)pk->fverts->p;
+    const int *fs = (const int *)pk->fsize->p;
+    int nf = (int)pk->fsize->n, ni = (int)pk->fverts->n, i;
+    for (i = 0; i < ni; ++i)
+        if (fv[i] >= nv) {
+            int f = 0;
+            long acc = 0;
+            while (f < nf && acc + fs[f] <= i) acc += fs[f++];
+            return elastori__fail(err, ELASTORI_ERROR_INVALID_MESH, "fold: faces_vertices[%d][%ld] = %.0f is out of range (%d vertices)", f,
+                                  (long)i - acc, fv[i], nv);
+        }
+    return ELASTORI_OK;
+}
+
+/* One block for every output array of the fold, carved in place. */
+static elastori_result elastori__fold_carve(elastori_fold *fold, const elastori_allocator *al, int nv, int ne, int nf, int ni,
+                                            elastori_error *err) {
+    size_t off = 0, bytes = (size_t)nv * 3 * sizeof(elastori_real) * 2 +
+                            (size_t)ne * (2 * sizeof(int) + 3 * sizeof(elastori_real) + 4 + sizeof(elastori_edge_kind)) +
+                            (size_t)nf * sizeof(int) + (size_t)ni * sizeof(int) + (size_t)nv * 2 + 64;
+    fold->block = al->alloc(bytes, al->user);
+    if (!fold->block) return elastori__fail(err, ELASTORI_ERROR_OUT_OF_MEMORY, "fold: out of memory");
+    fold->block_bytes = bytes; fold->alloc = *al;
+#define ELASTORI__CARVE(ptr, type, count)                                                                                                  \
+    do {                                                                                                                                   \
+        off = (off + 7u) & ~(size_t)7u;                                                                                                    \
+        ptr = (type *)((char *)fold->block + off);                                                                                         \
+        off += (size_t)(count) * sizeof(type);                                                                                             \
+    } while (0)
+    ELASTORI__CARVE(fold->coords, elastori_real, 3 * nv);
+    ELASTORI__CARVE(fold->vertex_anchor, elastori_real, 3 * nv);
+    ELASTORI__CARVE(fold->edge_vertices, int, 2 * ne);
+    ELASTORI__CARVE(fold->edge_fold_angle, elastori_real, ne);
+    ELASTORI__CARVE(fold->edge_stiffness, elastori_real, ne);
+    ELASTORI__CARVE(fold->edge_rest_angle, elastori_real, ne);
+    ELASTORI__CARVE(fold->edge_kind, elastori_edge_kind, ne);
+    ELASTORI__CARVE(fold->edge_assignment, char, ne);
+    ELASTORI__CARVE(fold->edge_has_angle, unsigned char, ne);
+    ELASTORI__CARVE(fold->edge_has_stiffness, unsigned char, ne);
+    ELASTORI__CARVE(fold->edge_has_rest, unsigned char, ne);
+    ELASTORI__CARVE(fold->face_sizes, int, nf);
+    ELASTORI__CARVE(fold->face_vertices, int, ni);
+    ELASTORI__CARVE(fold->vertex_support, unsigned char, nv);
+    ELASTORI__CARVE(fold->vertex_has_anchor, unsigned char, nv);
+#undef ELASTORI__CARVE
+    ELASTORI_ASSERT(off <= bytes);
+    return ELASTORI_OK;
+}
+
+/* The fold's arrays from the picked fields, checked; the coordinates padded to 3D. */
+static elastori_result elastori__fold_arrays(elastori__json *j, elastori__picked *pk, int frame, elastori_fold *fold,
+                                             elastori__vec *rebuilt_size, elastori__vec *rebuilt_verts, elastori_error *err) {
+    const elastori_allocator *al = j->al;
+    const double *src = (const double *)pk->coords->p;
+    int nv = (int)pk->coords_dim->n, ne = (int)(pk->edges->n / 2), i, k;
+    size_t q = 0, xbytes = (size_t)nv * 3 * sizeof(double);
+    elastori_result res;
+    double *X;
+    if (!nv) return elastori__fail(err, ELASTORI_ERROR_INVALID_MESH, "fold: vertices_coords is missing or empty (frame %d)", frame);
+    if (!(X = (double *)al->alloc(xbytes, al->user))) return elastori__fail(err, ELASTORI_ERROR_OUT_OF_MEMORY, "fold: out of memory");
+    for (i = 0; i < nv; ++i) {
+        int d = ((const int *)pk->coords_dim->p)[i];
+        X[3 * i] = src[q]; X[3 * i + 1] = src[q + 1]; X[3 * i + 2] = d == 3 ? src[q + 2] : 0;
+        q += (size_t)d;
+    }
+    res = elastori__fold_check_edges(pk->edges, nv, ne, err);
+    if (res == ELASTORI_OK) res = elastori__fold_check_counts(pk, nv, ne, err);
+    if (res == ELASTORI_OK && !pk->fsize->n) {
+        res = elastori__fold_rebuild(j, X, nv, ne, pk, rebuilt_size, rebuilt_verts, err);
+        fold->faces_rebuilt = res == ELASTORI_OK;
+    }
+    if (res == ELASTORI_OK) res = elastori__fold_check_faces(pk, nv, err);
+    if (res == ELASTORI_OK) res = elastori__fold_carve(fold, al, nv, ne, (int)pk->fsize->n, (int)pk->fverts->n, err);
+    if (res == ELASTORI_OK) for (i = 0; i < 3 * nv; ++i) fold->coords[i] = (elastori_real)X[i];
+    al->free(X, xbytes, al->user);
+    if (res != ELASTORI_OK) return res;
+    fold->vertex_count = nv; fold->edge_count = ne; fold->face_count = (int)pk->fsize->n; fold->index_count = (int)pk->fverts->n;
+    for (i = 0; i < 2 * ne; ++i) fold->edge_vertices[i] = (int)((const double *)pk->edges->p)[i];
+    res = elastori__fold_edges(fold, ne, pk, err);
+    if (res != ELASTORI_OK) {
+        al->free(fold->block, fold->block_bytes, al->user);
+        return res;
+    }
+    for (i = 0; i < fold->face_count; ++i) fold->face_sizes[i] = ((const int *)pk->fsize->p)[i];
+    for (i = 0; i < fold->index_count; ++i) fold->face_vertices[i] = (int)((const double *)pk->fverts->p)[i];
+    for (i = 0; i < nv; ++i) {
+        fold->vertex_support[i] = pk->support->n ? ((const unsigned char *)pk->support->p)[i] : 0;
+        fold->vertex_has_anchor[i] = pk->anchor->n ? ((const unsigned char *)pk->anchor_set->p)[i] : 0;
+        for (k = 0; k < 3; ++k)
+            fold->vertex_anchor[3 * i + k] = fold->vertex_has_anchor[i] ? (elastori_real)((const double *)pk->anchor->p)[3 * i + k] : 0;
+    }
+    return ELASTORI_OK;
+}
+
 ELASTORI_DEF elastori_result elastori_fold_read(const char *text, size_t len, int frame, const elastori_allocator *alloc,
                                                 elastori_fold *fold, elastori_error *err) {
     elastori__json j;
-    elastori__frame top, chosen, *c = &chosen;
+    elastori__frame top, chosen;
+    elastori__picked pk;
     elastori_allocator al;
-    int nframes = 0, chosen_ok = 0, inherit = 0, nv, ne, nf, ni, i, k;
-    elastori__vec *vc, *vdim, *ve, *vas, *van, *vans, *vfs, *vfv, *vsu, *vanc, *vancs, *vst, *vsts, *vre, *vres, *vkd;
+    int nframes = 0, chosen_ok = 0, inherit = 0;
     elastori__vec rebuilt_size, rebuilt_verts;
-    size_t bytes, off;
     elastori_result res = ELASTORI_OK;
     if (!fold) return elastori__fail(err, ELASTORI_ERROR_INVALID_ARGUMENT, "fold_read: fold is NULL");
     memset(fold, 0, sizeof *fold);
@@ -8287,163 +8445,27 @@ ELASTORI_DEF elastori_result elastori_fold_read(const char *text, size_t len, in
     j.s = text; j.len = len; j.al = &al; j.err = err;
     if (len >= 3 && (unsigned char)text[0] == 0xEF && (unsigned char)text[1] == 0xBB && (unsigned char)text[2] == 0xBF)
         j.pos = 3; /* a UTF-8 byte-order mark */
-    if (!elastori__read_frame(&j, &top, frame, &chosen, &nframes)) { res = j.failed ? j.failed : ELASTORI_ERROR_INVALID_MESH; goto fail; }
-    if (elastori__peek(&j) != -1) {
+    if (!elastori__read_frame(&j, &top, frame, &chosen, &nframes)) res = j.failed ? j.failed : ELASTORI_ERROR_INVALID_MESH;
+    else if (elastori__peek(&j) != -1) {
         j.path[0] = 0;
         elastori__jfail(&j, "text after the top-level object");
         res = ELASTORI_ERROR_INVALID_MESH;
-        goto fail;
-    }
-    if (frame > nframes) {
+    } else if (frame > nframes)
         res = elastori__fail(err, ELASTORI_ERROR_INVALID_ARGUMENT, "fold: frame %d requested, the file has frames 0..%d", frame, nframes);
-        goto fail;
+    if (res == ELASTORI_OK) {
+        if (frame >= 1) { chosen_ok = 1; inherit = chosen.has_inherit && chosen.inherit; }
+        pk = elastori__pick_fields(&top, &chosen, chosen_ok, inherit);
+        res = elastori__fold_arrays(&j, &pk, frame, fold, &rebuilt_size, &rebuilt_verts, err);
     }
-    if (frame >= 1) { chosen_ok = 1; inherit = chosen.has_inherit && chosen.inherit; }
-    vc = ELASTORI__PICK(coords); vdim = ELASTORI__PICK(coords_dim); ve = ELASTORI__PICK(edges); vas = ELASTORI__PICK(assign);
-    van = ELASTORI__PICK(angle); vans = ELASTORI__PICK(angle_set); vfs = ELASTORI__PICK(fsize); vfv = ELASTORI__PICK(fverts);
-    vsu = ELASTORI__PICK(support); vanc = ELASTORI__PICK(anchor); vancs = ELASTORI__PICK(anchor_set); vst = ELASTORI__PICK(stiff);
-    vsts = ELASTORI__PICK(stiff_set); vre = ELASTORI__PICK(rest); vres = ELASTORI__PICK(rest_set);
-    vkd = ELASTORI__PICK(kinds);
-    if (!vdim->n) {
-        res = elastori__fail(err, ELASTORI_ERROR_INVALID_MESH, "fold: vertices_coords is missing or empty (frame %d)", frame);
-        goto fail;
-    }
-    nv = (int)vdim->n;
-    ne = (int)(ve->n / 2);
-    /* coordinates, padded to 3D */
-    {
-        double *X = (double *)al.alloc((size_t)nv * 3 * sizeof(double), al.user);
-        const double *src = (const double *)vc->p;
-        size_t q = 0;
-        if (!X) { res = elastori__fail(err, ELASTORI_ERROR_OUT_OF_MEMORY, "fold: out of memory"); goto fail; }
-        for (i = 0; i < nv; ++i) {
-            int d = ((int *)vdim->p)[i];
-            X[3 * i] = src[q]; X[3 * i + 1] = src[q + 1]; X[3 * i + 2] = d == 3 ? src[q + 2] : 0;
-            q += (size_t)d;
-        }
-        for (i = 0; i < 2 * ne; ++i) {
-            double v = ((double *)ve->p)[i];
-            if ((i & 1) && v == ((double *)ve->p)[i - 1]) {
-                al.free(X, (size_t)nv * 3 * sizeof(double), al.user);
-                res = elastori__fail(err, ELASTORI_ERROR_INVALID_MESH, "fold: edges_vertices[%d] joins vertex %.0f to itself", i / 2, v);
-                goto fail;
-            }
-            if (v >= nv) {
-                al.free(X, (size_t)nv * 3 * sizeof(double), al.user);
-                res = elastori__fail(err, ELASTORI_ERROR_INVALID_MESH, "fold: edges_vertices[%d][%d] = %.0f is out of range (%d vertices)",
-                                     i / 2, i % 2, v, nv);
-                goto fail;
-            }
-        }
-#define ELASTORI__CHECK_LEN(vec, per, name)                                                                                                \
-    if ((vec)->elem && (vec)->n != (size_t)(per)) {                                                                                        \
-        al.free(X, (size_t)nv * 3 * sizeof(double), al.user);                                                                              \
-        res = elastori__fail(err, ELASTORI_ERROR_INVALID_MESH, "fold: %s has %lu entries, expected %d", name, (unsigned long)(vec)->n,     \
-                             (int)(per));                                                                                                  \
-        goto fail;                                                                                                                         \
-    }
-        ELASTORI__CHECK_LEN(vas, ne, "edges_assignment");
-        ELASTORI__CHECK_LEN(vans, ne, "edges_foldAngle");
-        ELASTORI__CHECK_LEN(vsts, ne, "edges_elastori:stiffness");
-        ELASTORI__CHECK_LEN(vres, ne, "edges_elastori:restAngle");
-        ELASTORI__CHECK_LEN(vsu, nv, "vertices_elastori:support");
-        ELASTORI__CHECK_LEN(vancs, nv, "vertices_elastori:anchor");
-        ELASTORI__CHECK_LEN(vkd, ne, "edges_elastori:kind");
-#undef ELASTORI__CHECK_LEN
-        if (!vfs->n) {
-            int *ev = (int *)al.alloc((size_t)(2 * ne + 1) * sizeof(int), al.user);
-            if (!ev) {
-                al.free(X, (size_t)nv * 3 * sizeof(double), al.user);
-                res = elastori__fail(err, ELASTORI_ERROR_OUT_OF_MEMORY, "fold: out of memory");
-                goto fail;
-            }
-            for (i = 0; i < 2 * ne; ++i) ev[i] = (int)((double *)ve->p)[i];
-            if (!ne || !elastori__rebuild_faces(&j, X, nv, ev, ne, &rebuilt_size, &rebuilt_verts) || !rebuilt_size.n) {
-                al.free(ev, (size_t)(2 * ne + 1) * sizeof(int), al.user);
-                al.free(X, (size_t)nv * 3 * sizeof(double), al.user);
-                res = j.failed ? j.failed
-                               : elastori__fail(err, ELASTORI_ERROR_INVALID_MESH,
-                                                "fold: faces_vertices is missing and no face could be rebuilt from edges_vertices");
-                goto fail;
-            }
-            al.free(ev, (size_t)(2 * ne + 1) * sizeof(int), al.user);
-            vfs = &rebuilt_size; vfv = &rebuilt_verts;
-            fold->faces_rebuilt = 1;
-        }
-        nf = (int)vfs->n; ni = (int)vfv->n;
-        for (i = 0; i < ni; ++i)
-            if (((double *)vfv->p)[i] >= nv) {
-                int f = 0;
-                long acc = 0;
-                while (f < nf && acc + ((int *)vfs->p)[f] <= i) acc += ((int *)vfs->p)[f++];
-                al.free(X, (size_t)nv * 3 * sizeof(double), al.user);
-                res = elastori__fail(err, ELASTORI_ERROR_INVALID_MESH, "fold: faces_vertices[%d][%ld] = %.0f is out of range (%d vertices)",
-                                     f, (long)i - acc, ((double *)vfv->p)[i], nv);
-                goto fail;
-            }
-        /* one block for every output array */
-        bytes = (size_t)nv * 3 * sizeof(elastori_real) * 2 +
-                (size_t)ne * (2 * sizeof(int) + 3 * sizeof(elastori_real) + 4 + sizeof(elastori_edge_kind)) + (size_t)nf * sizeof(int) +
-                (size_t)ni * sizeof(int) + (size_t)nv * 2 + 64;
-        fold->block = al.alloc(bytes, al.user);
-        if (!fold->block) {
-            al.free(X, (size_t)nv * 3 * sizeof(double), al.user);
-            res = elastori__fail(err, ELASTORI_ERROR_OUT_OF_MEMORY, "fold: out of memory");
-            goto fail;
-        }
-        fold->block_bytes = bytes; fold->alloc = al;
-        off = 0;
-#define ELASTORI__CARVE(ptr, type, count)                                                                                                  \
-    do {                                                                                                                                   \
-        off = (off + 7u) & ~(size_t)7u;                                                                                                    \
-        ptr = (type *)((char *)fold->block + off);                                                                                         \
-        off += (size_t)(count) * sizeof(type);                                                                                             \
-    } while (0)
-        ELASTORI__CARVE(fold->coords, elastori_real, 3 * nv);
-        ELASTORI__CARVE(fold->vertex_anchor, elastori_real, 3 * nv);
-        ELASTORI__CARVE(fold->edge_vertices, int, 2 * ne);
-        ELASTORI__CARVE(fold->edge_fold_angle, elastori_real, ne);
-        ELASTORI__CARVE(fold->edge_stiffness, elastori_real, ne);
-        ELASTORI__CARVE(fold->edge_rest_angle, elastori_real, ne);
-        ELASTORI__CARVE(fold->edge_kind, elastori_edge_kind, ne);
-        ELASTORI__CARVE(fold->edge_assignment, char, ne);
-        ELASTORI__CARVE(fold->edge_has_angle, unsigned char, ne);
-        ELASTORI__CARVE(fold->edge_has_stiffness, unsigned char, ne);
-        ELASTORI__CARVE(fold->edge_has_rest, unsigned char, ne);
-        ELASTORI__CARVE(fold->face_sizes, int, nf);
-        ELASTORI__CARVE(fold->face_vertices, int, ni);
-        ELASTORI__CARVE(fold->vertex_support, unsigned char, nv);
-        ELASTORI__CARVE(fold->vertex_has_anchor, unsigned char, nv);
-#undef ELASTORI__CARVE
-        ELASTORI_ASSERT(off <= bytes);
-        for (i = 0; i < 3 * nv; ++i) fold->coords[i] = (elastori_real)X[i];
-        al.free(X, (size_t)nv * 3 * sizeof(double), al.user);
-    }
-    fold->vertex_count = nv; fold->edge_count = ne; fold->face_count = nf; fold->index_count = ni; fold->frame_count = nframes + 1;
-    memcpy(fold->unit, (chosen_ok && chosen.unit[0]) ? chosen.unit : top.unit, sizeof fold->unit);
-    for (i = 0; i < 2 * ne; ++i) fold->edge_vertices[i] = (int)((double *)ve->p)[i];
-    res = elastori__fold_edges(fold, ne, vas, vkd, van, vans, vst, vsts, vre, vres, err);
-    if (res != ELASTORI_OK) goto fail_block;
-    for (i = 0; i < nf; ++i) fold->face_sizes[i] = ((int *)vfs->p)[i];
-    for (i = 0; i < ni; ++i) fold->face_vertices[i] = (int)((double *)vfv->p)[i];
-    for (i = 0; i < nv; ++i) {
-        fold->vertex_support[i] = vsu->n ? ((unsigned char *)vsu->p)[i] : 0;
-        fold->vertex_has_anchor[i] = vanc->n ? ((unsigned char *)vancs->p)[i] : 0;
-        for (k = 0; k < 3; ++k)
-            fold->vertex_anchor[3 * i + k] = fold->vertex_has_anchor[i] ? (elastori_real)((double *)vanc->p)[3 * i + k] : 0;
-    }
+    if (res == ELASTORI_OK) {
+        fold->frame_count = nframes + 1;
+        memcpy(fold->unit, (chosen_ok && chosen.unit[0]) ? chosen.unit : top.unit, sizeof fold->unit);
+    } else
+        memset(fold, 0, sizeof *fold);
     elastori__frame_free(&al, &top); elastori__frame_free(&al, &chosen);
     elastori__vec_free(&al, &rebuilt_size); elastori__vec_free(&al, &rebuilt_verts);
-    return ELASTORI_OK;
-fail_block:
-    al.free(fold->block, fold->block_bytes, al.user);
-fail:
-    elastori__frame_free(&al, &top); elastori__frame_free(&al, &chosen);
-    elastori__vec_free(&al, &rebuilt_size); elastori__vec_free(&al, &rebuilt_verts);
-    memset(fold, 0, sizeof *fold);
     return res;
 }
-#undef ELASTORI__PICK
 
 ELASTORI_DEF void elastori_fold_free(elastori_fold *fold) {
     if (fold && fold->block) fold->alloc.free(fold->block, fold->block_bytes, fold->alloc.user);
