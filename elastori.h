@@ -1,4 +1,4 @@
-/* elastori.h - interactive form finding of elastic origami - v0.6.0
+/* elastori.h - interactive form finding of elastic origami - v0.6.1
    Single-file C99 library (libc and libm only; CBLAS optional). MIT licence at the end.
 
    WHAT IT DOES
@@ -88,6 +88,8 @@
      change, so the sheet follows the drag more closely (paper section 6).
 
    REVISION HISTORY
+     0.6.1  the back-ends behind one table; the matrix-free back-end's Krylov vectors in storage
+            of their own (its model 1.6 KiB a vertex instead of 1.4); no API change.
      0.6.0  statuses: BUDGET_SPENT split into MAX_NEWTON, MAX_ITERATIONS, TIME_LIMIT, STALLED
             and UNDONE (values from 1 on; INFEASIBLE is now 6, NON_FINITE 7); actuate builds
             the rigid state of targets that close; fold_write / obj_write (write_fold and
