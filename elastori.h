@@ -88,8 +88,9 @@
      change, so the sheet follows the drag more closely (paper section 6).
 
    REVISION HISTORY
-     0.6.1  the back-ends behind one table; the matrix-free back-end's Krylov vectors in storage
-            of their own (its model 1.6 KiB a vertex instead of 1.4); no API change.
+     0.6.1  the API tiered, everyday calls first; settings fields grouped by what they govern
+            (set them by name); the back-ends behind one table; the matrix-free back-end's
+            Krylov vectors in storage of their own (its model 1.6 KiB a vertex instead of 1.4).
      0.6.0  statuses: BUDGET_SPENT split into MAX_NEWTON, MAX_ITERATIONS, TIME_LIMIT, STALLED
             and UNDONE (values from 1 on; INFEASIBLE is now 6, NON_FINITE 7); actuate builds
             the rigid state of targets that close; fold_write / obj_write (write_fold and
@@ -300,101 +301,73 @@ typedef struct elastori_allocator {
     void *user;
 } elastori_allocator;
 
-/* Everything needed to build a model. Zero-initialize, then fill what you have.
-   field               default       meaning
-   vertex_count, dim   required      dim 2 (z = 0) or 3
-   coords              required      dim * vertex_count reals: the rest state (lengths, heights)
-   face_count          required
-   face_sizes          NULL          corners per face; NULL: all faces are triangles
-   face_vertices       required      corners of all faces, concatenated, counter-clockwise
-   diagonal_kind       BENDING       kind of the diagonals added by triangulation (or RIGID)
-   crease_stiffness    0             stiffness of interior polygon sides (0: free creases)
-   bending_stiffness   1             stiffness of added diagonals (0 means the default 1)
-   edge_count ...      0             per-edge overrides, edges named by their two vertices:
-     edge_vertices     2 * edge_count indices
-     edge_kinds        NULL: kinds unchanged (BOUNDARY edges stay boundary)
-     edge_stiffness    NULL: default of the kind; must be >= 0
-     edge_rest_angle   NULL: each hinge's angle in coords (the start is at rest); degrees, FOLD
-                       sign; an entry NaN: that edge's angle in coords
-   max_anchors         16            anchors that may be set at one time
-   solver              AUTO          dense up to 6 vertices, sparse above; matrix-free without a heap
-   flat_start          0             the scratch of folding off a flat sheet (see elastori_actuate):
-                                     the dense second-order start (about (3V + E)^2 + 11 V^2
-                                     reals) when the coords are planar and V <= 128, and with the
-                                     sparse back-end the energy's Cholesky (a fraction of the KKT
-                                     factor) when they are planar; 1: both always, -1: neither */
+/* Everything needed to build a model. Zero-initialize, then fill what you have: a zero means
+   the default. Edges may be named by their two vertices to override what the mesh says. */
 typedef struct elastori_model_desc {
-    int vertex_count;
-    int dim;
-    const elastori_real *coords;
-    int face_count;
-    const int *face_sizes;
-    const int *face_vertices;
-    elastori_edge_kind diagonal_kind;
-    elastori_real crease_stiffness;
-    elastori_real bending_stiffness;
-    int edge_count;
-    const int *edge_vertices;
-    const elastori_edge_kind *edge_kinds;
-    const elastori_real *edge_stiffness;
-    const elastori_real *edge_rest_angle;
-    int max_anchors;
-    elastori_solver solver;
-    int flat_start;
+    /* the sheet */
+    int vertex_count;                  /* required */
+    int dim;                           /* required: 2 (z = 0) or 3 */
+    const elastori_real *coords;       /* required: dim * vertex_count, the rest state (lengths, heights) */
+    int face_count;                    /* required */
+    const int *face_sizes;             /* corners per face; NULL: all faces are triangles */
+    const int *face_vertices;          /* required: corners of all faces, concatenated, counter-clockwise */
+    /* the hinges */
+    elastori_edge_kind diagonal_kind;  /* the diagonals triangulation adds: BENDING (default) or RIGID */
+    elastori_real crease_stiffness;    /* interior polygon sides; 0: free creases */
+    elastori_real bending_stiffness;   /* the added diagonals; 0: 1 */
+    int edge_count;                    /* per-edge overrides (0: none), each edge named by its two vertices: */
+    const int *edge_vertices;          /*   2 * edge_count vertex indices */
+    const elastori_edge_kind *edge_kinds;  /*   NULL: kinds unchanged (a BOUNDARY edge stays boundary) */
+    const elastori_real *edge_stiffness;   /*   NULL: the kind's default; each >= 0 */
+    const elastori_real *edge_rest_angle;  /*   degrees, FOLD sign; NULL or an entry NaN: the angle in coords
+                                              (the start is at rest) */
+    /* the solvers */
+    int max_anchors;                   /* anchors that may be set at one time; 0: 16 */
+    elastori_solver solver;            /* AUTO: dense up to 6 vertices, sparse above; matrix-free without a heap */
+    int flat_start;                    /* the scratch of folding off a flat sheet (see elastori_actuate). 0: the
+                                          dense second-order start (about (3V + E)^2 + 11 V^2 reals) when the
+                                          coords are planar and V <= 128, and with the sparse back-end the
+                                          energy's Cholesky (a fraction of the KKT factor) when they are
+                                          planar; 1: both always; -1: neither */
 } elastori_model_desc;
 
-/* Per-frame settings. Zero-initialize (or pass NULL) for the defaults.
-   field                 default (double / float)   meaning
-   tolerance             1e-12 / 2e-5    relative residual: equilibrium over kref/lbar, lengths and
-                                         anchors over lbar, rigid angles in radians; the equilibrium
-                                         one may instead reach the rounding floor of its forces (16
-                                         eps times their largest sum of magnitudes at a vertex),
-                                         where slivers put that above the tolerance
-   max_newton            20              Newton iterations per sub-step
-   sub_steps             1               a frame's drag is split into this many projected steps
-   max_step              0.1             largest drag displacement per frame, in mean edge lengths
-   force_density_scale   1               metric of the projection (see UNITS above)
-   rank_tolerance        1e-10 / 1e-5    |R_kk| <= rank_tolerance |R_00| ends the dense rank; the
-                                         sparse one counts singular values (rows scaled to
-                                         unit norm) above max(rank_tolerance, 2 sqrt(eps)) sigma_max
-   linear_tolerance      1e-12 / 1e-5    sparse and CG back-ends: relative accuracy of the projection's
-                                         solve and the floor for the Newton steps' (each is solved
-                                         to a tenth of tolerance over the residual, at most 1e-2).
-                                         Looser is faster; the result then moves along the
-                                         manifold by about linear_tolerance x the step per frame
-                                         (so it no longer matches the dense back-end exactly).
-   max_iterations        20000           CG back-end: Krylov iterations per linear solve (the
-                                         frame ends MAX_ITERATIONS when they run out)
-   clock, clock_user     NULL            a host clock: clock(clock_user) returns seconds (any origin,
-                                         non-decreasing). With time_budget it bounds a frame's time.
-   time_budget           0 (none)        seconds per elastori_step call: checked before every Newton
-                                         iteration and every 64 Krylov iterations; when it is spent
-                                         the frame ends TIME_LIMIT (the state is kept, the
-                                         next frame goes on from there)
-   stability             0               1: each converged frame also counts info.negative_curvature
-                                         (dense back-end; one symmetric factorization of 3V rows;
-                                         elastori_actuate counts it at its end whatever this says)
-   plain_projection      0               0: the step is t d, d = (I - C+ C) d0 the projected drag
-                                         (eq. 17) and t >= 1 the length that best moves the dragged
-                                         vertices to their targets (|d|^2 / |d restricted to
-                                         them|^2, at most 100, no vertex moving more than
-                                         max_step); 1: t = 1, the literal eq. 17 step. With a
-                                         single dragged vertex, plain projection moves it about
-                                         1/V of the drag per frame (the whole sheet shares it).  */
+/* Per-frame settings. Zero-initialize (or pass NULL) for the defaults, given as double / float. */
 typedef struct elastori_settings {
-    elastori_real tolerance;
-    int max_newton;
-    int sub_steps;
-    elastori_real max_step;
-    elastori_real force_density_scale;
-    elastori_real rank_tolerance;
-    elastori_real linear_tolerance;
-    int plain_projection;
-    int max_iterations;
-    double (*clock)(void *clock_user);
+    /* accuracy */
+    elastori_real tolerance;           /* 1e-12 / 2e-5: relative residual of a converged state: equilibrium over
+                                          kref / lbar, lengths and anchors over lbar, rigid angles in radians;
+                                          the equilibrium one may instead reach the rounding floor of its forces
+                                          (16 eps times their largest sum of magnitudes at a vertex), where
+                                          slivers put that above the tolerance */
+    elastori_real linear_tolerance;    /* 1e-12 / 1e-5: sparse and matrix-free back-ends: relative accuracy of
+                                          the projection's solve and the floor for the Newton steps' (each is
+                                          solved to a tenth of tolerance over the residual, at most 1e-2).
+                                          Looser is faster; the state then moves along the manifold by about
+                                          linear_tolerance x the step a frame (no longer the dense path) */
+    elastori_real rank_tolerance;      /* 1e-10 / 1e-5: |R_kk| <= rank_tolerance |R_00| ends the dense rank; the
+                                          sparse one counts singular values (rows scaled to unit norm) above
+                                          max(rank_tolerance, 2 sqrt(eps)) sigma_max */
+    /* budgets: a frame that spends one ends with its status, and the next frame goes on */
+    int max_newton;                    /* 20: Newton iterations a sub-step (MAX_NEWTON) */
+    int max_iterations;                /* 20000: matrix-free back-end: Krylov iterations a solve (MAX_ITERATIONS) */
+    double (*clock)(void *clock_user); /* NULL: a host clock returning seconds (any origin, non-decreasing) */
     void *clock_user;
-    elastori_real time_budget;
-    int stability;
+    elastori_real time_budget;         /* 0 (none): seconds an elastori_step call may take with clock, checked
+                                          before every Newton iteration and every 64 Krylov iterations
+                                          (TIME_LIMIT; the state is kept) */
+    /* the drag */
+    int sub_steps;                     /* 1: a frame's drag is split into this many projected steps */
+    elastori_real max_step;            /* 0.1: largest drag displacement a frame, in mean edge lengths */
+    elastori_real force_density_scale; /* 1: the projection's metric (see UNITS above) */
+    int plain_projection;              /* 0: the step is t d, d = (I - C+ C) d0 the projected drag (eq. 17) and
+                                          t >= 1 the length that best moves the dragged vertices to their
+                                          targets (|d|^2 / |d restricted to them|^2, at most 100, no vertex
+                                          moving more than max_step); 1: t = 1, the literal eq. 17 step (one
+                                          dragged vertex then moves about 1/V of the drag a frame) */
+    /* what a frame reports */
+    int stability;                     /* 0; 1: each converged frame also counts info.negative_curvature (dense
+                                          back-end; one symmetric factorization of 3V rows; elastori_actuate
+                                          counts it at its end whatever this says) */
 } elastori_settings;
 
 typedef struct elastori_info {
@@ -416,7 +389,201 @@ typedef struct elastori_info {
                                            -1 unknown (not asked for, or not the dense back-end) */
 } elastori_info;
 
-/* Scene generators (vertex numbering):
+typedef struct elastori_model elastori_model;
+
+/* ======================================================================================== */
+/* 1. Everyday calls: a model, its boundary conditions, the frame, the results               */
+/* ======================================================================================== */
+
+/* Lifetime: create with an allocator (NULL: malloc), or size + init into your buffer. Nothing
+   is allocated after creation. */
+ELASTORI_API elastori_result   elastori_model_create(const elastori_model_desc *desc, const elastori_allocator *alloc, elastori_model **out,
+                                                     elastori_error *err);
+ELASTORI_API void              elastori_model_destroy(elastori_model *m); /* only for elastori_model_create */
+ELASTORI_API elastori_result   elastori_model_size(const elastori_model_desc *desc, size_t *bytes, elastori_error *err);
+ELASTORI_API elastori_result   elastori_model_init(const elastori_model_desc *desc, void *buffer, size_t bytes, elastori_model **out,
+                                                   elastori_error *err);
+ELASTORI_API size_t            elastori_model_memory(const elastori_model *m);
+ELASTORI_API elastori_solver   elastori_model_solver(const elastori_model *m); /* as chosen (AUTO resolved) */
+ELASTORI_API const char       *elastori_model_error(const elastori_model *m); /* the last error's message */
+ELASTORI_API const char       *elastori_result_string(elastori_result r);
+ELASTORI_API const char       *elastori_status_string(elastori_status s);
+
+/* Boundary conditions and parameters, changeable between frames. A support is a vertex whose
+   equilibrium is not imposed: its reaction is reported, and its position is an unknown like any
+   other (inverse support design). An anchor holds a vertex at p. A fixed pin is both (at the
+   vertex's current position): each support adds three freedoms, each anchor takes three away.
+   set_support(m, v, 0) is clear_support(m, v). */
+ELASTORI_API elastori_result   elastori_set_support(elastori_model *m, int v, int on);
+ELASTORI_API elastori_result   elastori_clear_support(elastori_model *m, int v);
+ELASTORI_API elastori_result   elastori_set_anchor(elastori_model *m, int v, const elastori_real p[3]);
+ELASTORI_API elastori_result   elastori_clear_anchor(elastori_model *m, int v);
+ELASTORI_API elastori_result   elastori_set_fixed_pin(elastori_model *m, int v);
+ELASTORI_API elastori_result   elastori_clear_fixed_pin(elastori_model *m, int v);
+ELASTORI_API elastori_result   elastori_set_drag(elastori_model *m, int v, const elastori_real target[3]);
+ELASTORI_API elastori_result   elastori_clear_drag(elastori_model *m, int v);
+ELASTORI_API void              elastori_clear_drags(elastori_model *m);
+ELASTORI_API int               elastori_is_support(const elastori_model *m, int v);
+ELASTORI_API int               elastori_is_anchor(const elastori_model *m, int v);
+ELASTORI_API elastori_result   elastori_set_stiffness(elastori_model *m, int e, elastori_real k);
+ELASTORI_API elastori_result   elastori_set_rest_angle(elastori_model *m, int e, elastori_real deg);
+
+/* The per-frame call. For each sub-step, the drags (clamped to max_step) are projected onto the
+   tangent space (eq. 17), the state moves by the projected step, and minimum-norm Newton-Raphson
+   corrects it to equilibrium. A sub-step that starts far from equilibrium (residual above
+   sqrt(tolerance)) only corrects. A NON_FINITE frame is undone entirely. A model that keeps the
+   scratch of folding off the flat sheet (desc flat_start) retries a correction that did not
+   converge with its equilibrated dense Newton (not under a time budget). */
+ELASTORI_API elastori_result   elastori_step(elastori_model *m, const elastori_settings *s, elastori_info *info);
+ELASTORI_API elastori_settings elastori_default_settings(void);
+
+/* Results, in the caller's units (E: elastori_edge_count, V: elastori_vertex_count). */
+ELASTORI_API void              elastori_get_positions(const elastori_model *m, elastori_real *xyz); /* 3 V */
+ELASTORI_API void              elastori_get_reactions(const elastori_model *m, elastori_real *r); /* 3 V, 0 off supports */
+ELASTORI_API void              elastori_get_fold_angles(const elastori_model *m, elastori_real *deg); /* E, 0 on the boundary */
+ELASTORI_API void              elastori_get_force_densities(const elastori_model *m, elastori_real *w); /* E */
+ELASTORI_API void              elastori_get_axial_forces(const elastori_model *m, elastori_real *f); /* E, w l */
+ELASTORI_API elastori_real     elastori_bending_energy(const elastori_model *m);
+ELASTORI_API elastori_result   elastori_set_positions(elastori_model *m, const elastori_real *xyz);
+
+/* ======================================================================================== */
+/* 2. Folding to target angles                                                               */
+/* ======================================================================================== */
+
+/* Drives the rest angle of every edge e with has_target[e] from from_percent to to_percent of
+   target_deg[e] (degrees, FOLD sign), in continuation steps of at most max_step_percent (0: 5),
+   correcting to equilibrium after each step with up to 20 calls of elastori_step (drags are
+   ignored: clear them first). A step that does not converge is undone and halved, down to 1/64
+   of the largest step; there the pattern cannot go on (a lock, a bifurcation or an infeasible
+   target) and the call stops. *reached_percent is the last percent at which the state was in
+   equilibrium; info is that of the last step tried (its status says why it stopped). Only
+   hinges with a positive stiffness are driven.
+   Targets that close (every hinge can sit at its rest angle at once, as the angles of a
+   folded state do: elastori_check_target_closure) have a state of zero energy, the end of
+   every path that reaches them; it is built directly, in sweeps over the hinges (from the
+   triangle nearest the centroid, which keeps its place), when it is an equilibrium to the
+   tolerance: info.newton_iterations 0. */
+ELASTORI_API elastori_result   elastori_actuate(elastori_model *m, const elastori_real *target_deg, const unsigned char *has_target,
+                                                elastori_real from_percent, elastori_real to_percent, elastori_real max_step_percent,
+                                                const elastori_settings *s, elastori_real *reached_percent, elastori_info *info);
+
+/* Rigid loop closure of target angles: can the panels stay flat with every edge at its target?
+   Around an interior vertex, the rotations by its sector angles (from the rest lengths) and by
+   its edges' fold angles (target_deg x percent / 100 where has_target; 0, a flat panel, for
+   bending edges without one) must compose to the identity. A vertex where they do not has no
+   rigid state with those angles: actuation can only reach an elastic compromise there (panels
+   bend). has_target NULL: every edge has one. Vertices with a crease that has no target, or on
+   the boundary, are not checked.
+   tolerance: the largest |product - I| (Frobenius, about the angle error in radians) counted
+   as closed (0: 1e-3, 0.06 degrees: files that round their coordinates leave 1e-5 here). */
+typedef struct elastori_closure {
+    int checked;                /* interior vertices whose edges all have an angle */
+    int open;                   /* of those, the ones whose loop does not close */
+    int worst_vertex;           /* -1 if none was checked */
+    elastori_real worst_error;  /* |product - I| there */
+} elastori_closure;
+ELASTORI_API elastori_result   elastori_check_target_closure(const elastori_model *m, const elastori_real *target_deg,
+                                                             const unsigned char *has_target, elastori_real percent,
+                                                             elastori_real tolerance, elastori_closure *out);
+
+/* ======================================================================================== */
+/* 3. Queries: sizes, topology, residuals, rank, stability                                   */
+/* ======================================================================================== */
+
+ELASTORI_API int               elastori_vertex_count(const elastori_model *m);
+ELASTORI_API int               elastori_edge_count(const elastori_model *m);
+ELASTORI_API int               elastori_triangle_count(const elastori_model *m);
+ELASTORI_API int               elastori_hinge_count(const elastori_model *m); /* interior edges */
+ELASTORI_API int               elastori_active_hinge_count(const elastori_model *m); /* k > 0 or rigid */
+ELASTORI_API int               elastori_unknown_count(const elastori_model *m);
+ELASTORI_API int               elastori_equation_count(const elastori_model *m); /* with the current supports and anchors */
+ELASTORI_API elastori_result   elastori_edge_info(const elastori_model *m, int e, int *u, int *v, elastori_edge_kind *kind,
+                                                  elastori_real *stiffness, elastori_real *rest_angle_deg);
+ELASTORI_API int               elastori_find_edge(const elastori_model *m, int u, int v); /* -1 if none */
+ELASTORI_API const int        *elastori_triangles(const elastori_model *m); /* 3 a triangle, counter-clockwise */
+/* Residuals of the current state (fills the residual fields of info; status CONVERGED if all
+   are below settings->tolerance, MAX_NEWTON otherwise: no iteration is made). */
+ELASTORI_API elastori_result   elastori_evaluate(elastori_model *m, const elastori_settings *s, elastori_info *info);
+/* Rank and nullity of C at the current state (one factorization). Dense: the complete
+   orthogonal decomposition, |R_kk| <= rank_tolerance |R_00| ends the rank. Sparse: the singular
+   values of C with its rows scaled to unit norm above max(rank_tolerance, 2 sqrt(eps)) sigma_max,
+   counted by the inertia of an LDL^T (about 3e-8 sigma_max in double; the kept factor is rebuilt
+   at the next frame). The matrix-free back-end returns ELASTORI_ERROR_INVALID_ARGUMENT. */
+ELASTORI_API elastori_result   elastori_rank(elastori_model *m, const elastori_settings *s, int *rank, int *nullity);
+/* Directions of negative curvature of the energy on the constraint set at the current state
+   (supports held where they are): 0 for a stable equilibrium, -1 at a flat or flat-folded
+   state (every hinge at 0 or 180 degrees: there the lengths hold the out-of-plane motion at
+   second order only, and this first-order count cannot decide). Dense back-end only (one
+   symmetric factorization of 3 V rows); the others return ELASTORI_ERROR_INVALID_ARGUMENT:
+   build a dense model of the same mesh, elastori_set_z it. */
+ELASTORI_API elastori_result   elastori_stability(elastori_model *m, const elastori_settings *s, int *negative);
+
+/* ======================================================================================== */
+/* 4. FOLD files and OBJ (define ELASTORI_NO_FOLD to leave them out)                         */
+/* ======================================================================================== */
+
+/* elastori_fold_read parses a FOLD text (frame 0 = the top level, k >= 1 = file_frames[k-1],
+   inheriting from the top level when frame_inherit is true) with the allocator (NULL: malloc).
+   It keeps vertices_coords (2D or 3D), edges_vertices, edges_assignment, edges_foldAngle (or
+   edges_foldAngles; null = no target), faces_vertices (rebuilt from the planar edge graph when
+   missing: faces_rebuilt = 1) and elastori's namespaced fields. Assignments map to kinds:
+   M, V, U: crease; F, J: bending (a join lies inside one flat face); B: as the mesh says; C: a
+   cut, refused by the model when it lies inside the sheet. Every error names the field, the
+   index and the line; on error nothing is handed back. */
+typedef struct elastori_fold {
+    int vertex_count, edge_count, face_count, index_count, frame_count, faces_rebuilt;
+    elastori_real *coords;                                 /* 3 per vertex */
+    int *edge_vertices;                                    /* 2 per edge */
+    char *edge_assignment;                                 /* 'B','M','V','F','U','C','J' */
+    elastori_edge_kind *edge_kind;
+    elastori_real *edge_fold_angle; unsigned char *edge_has_angle;    /* target, degrees */
+    elastori_real *edge_stiffness; unsigned char *edge_has_stiffness;
+    elastori_real *edge_rest_angle; unsigned char *edge_has_rest;     /* degrees */
+    int *face_sizes, *face_vertices;
+    unsigned char *vertex_support;
+    elastori_real *vertex_anchor; unsigned char *vertex_has_anchor;
+    char unit[32];                                         /* frame_unit, "" if absent */
+    void *block; size_t block_bytes; elastori_allocator alloc; /* storage */
+} elastori_fold;
+typedef int (*elastori_write_fn)(void *user, const char *bytes, size_t len); /* 0: written */
+#ifndef ELASTORI_NO_FOLD
+ELASTORI_API elastori_result   elastori_fold_read(const char *text, size_t len, int frame, const elastori_allocator *alloc,
+                                                  elastori_fold *fold, elastori_error *err);
+ELASTORI_API void              elastori_fold_free(elastori_fold *fold);
+/* Points desc at the fold's arrays, keeping desc->solver, max_anchors and flat_start as the
+   caller set them (zero-initialize desc first). Edges without edges_elastori:stiffness get
+   crease_stiffness (creases) or bending_stiffness (F, J and the added diagonals). */
+ELASTORI_API elastori_result   elastori_fold_desc(elastori_fold *fold, elastori_real crease_stiffness, elastori_real bending_stiffness,
+                                                  elastori_model_desc *desc);
+/* Sets the supports and anchors the file names. */
+ELASTORI_API elastori_result   elastori_fold_apply(elastori_model *m, const elastori_fold *fold);
+/* The file's target angles (edges_foldAngle) in the model's edge numbering, for
+   elastori_actuate: target_deg and has_target have elastori_edge_count(m) entries. */
+ELASTORI_API elastori_result   elastori_fold_targets(const elastori_model *m, const elastori_fold *fold, elastori_real *target_deg,
+                                                     unsigned char *has_target);
+/* Writes the current state as a FOLD 1.2 file (frame_classes ["foldedForm"], 3D coordinates in
+   the caller's units): vertices_coords, edges_vertices, edges_assignment (B boundary, M/V by the
+   sign of the fold angle on creases, U for an unfolded crease, F bending and rigid edges),
+   edges_foldAngle (degrees, valley positive), faces_vertices (the triangles, counter-clockwise),
+   and elastori's own fields: vertices_elastori:support (booleans), vertices_elastori:anchor
+   ([x,y,z] or null), vertices_elastori:reaction ([x,y,z] or null), edges_elastori:forceDensity,
+   edges_elastori:axialForce, edges_elastori:stiffness, edges_elastori:restAngle (degrees),
+   edges_elastori:kind. A non-zero return of write stops the writer with
+   ELASTORI_ERROR_INVALID_ARGUMENT. */
+ELASTORI_API elastori_result   elastori_fold_write(elastori_model *m, elastori_write_fn write, void *user, const char *creator);
+/* Wavefront OBJ of the current state: v lines (caller's units), f lines (the triangles,
+   counter-clockwise, 1-based), and an l line per crease so that viewers can draw them. */
+ELASTORI_API elastori_result   elastori_obj_write(const elastori_model *m, elastori_write_fn write, void *user);
+/* the 0.5.0 names of the writers (fold_write pairs with fold_read) */
+#define elastori_write_fold elastori_fold_write
+#define elastori_write_obj elastori_obj_write
+#endif
+
+/* ======================================================================================== */
+/* 5. Scene generators                                                                       */
+/* ======================================================================================== */
+
+/* Vertex numbering:
    MIURA m x n (a, b, sector_deg, tilt_deg; defaults 1, 1, 60, 30; flat = 1 for tilt 0): vertex (i, j), i = 0..m,
      j = 0..n, has index j (m + 1) + i and lies at (i S, j L + V [i odd], H [j odd]) (docs/DESIGN.md section 9).
      Quads (i,j),(i+1,j),(i+1,j+1),(i,j+1), diagonal (i,j)-(i+1,j+1).
@@ -447,226 +614,45 @@ typedef struct elastori_scene_params {
     int flat;                                /* Miura: tilt 0; eggbox: height 0 (bifurcation) */
 } elastori_scene_params;
 
-typedef struct elastori_model elastori_model;
-
-/* --- scenes --- */
-ELASTORI_API elastori_result elastori_scene_counts(const elastori_scene_params *p, int *vertex_count,
-                                                   int *face_count, int *index_count, elastori_error *err);
+ELASTORI_API elastori_result   elastori_scene_counts(const elastori_scene_params *p, int *vertex_count, int *face_count, int *index_count,
+                                                     elastori_error *err);
 /* Fills coords (3 * vertex_count), face_sizes (face_count), face_vertices (index_count) and
    points desc at them (the rest of desc is reset to the scene's defaults). */
-ELASTORI_API elastori_result elastori_scene_generate(const elastori_scene_params *p, elastori_real *coords,
-                                                     int *face_sizes, int *face_vertices,
-                                                     elastori_model_desc *desc, elastori_error *err);
-
+ELASTORI_API elastori_result   elastori_scene_generate(const elastori_scene_params *p, elastori_real *coords, int *face_sizes,
+                                                       int *face_vertices, elastori_model_desc *desc, elastori_error *err);
 /* The boundary cycle of a grid scene (MIURA, EGGBOX, QUAD_GRID: 2 (m + n) vertices,
    counter-clockwise from vertex 0), for choosing supports along it. Writes at most cap
    vertices; returns the cycle's length, or -1 for scenes that are not grids. */
-ELASTORI_API int elastori_scene_boundary(const elastori_scene_params *p, int *out, int cap);
+ELASTORI_API int               elastori_scene_boundary(const elastori_scene_params *p, int *out, int cap);
 
-/* --- lifetime --- */
-ELASTORI_API elastori_result elastori_model_size(const elastori_model_desc *desc, size_t *bytes, elastori_error *err);
-ELASTORI_API elastori_result elastori_model_init(const elastori_model_desc *desc, void *buffer, size_t bytes,
-                                                 elastori_model **out, elastori_error *err);
-ELASTORI_API elastori_result elastori_model_create(const elastori_model_desc *desc, const elastori_allocator *alloc,
-                                                   elastori_model **out, elastori_error *err);
-ELASTORI_API void elastori_model_destroy(elastori_model *m); /* only for elastori_model_create */
-ELASTORI_API size_t elastori_model_memory(const elastori_model *m);
-ELASTORI_API elastori_solver elastori_model_solver(const elastori_model *m); /* as chosen (AUTO resolved) */
-ELASTORI_API const char *elastori_result_string(elastori_result r);
-ELASTORI_API const char *elastori_status_string(elastori_status s);
-ELASTORI_API const char *elastori_model_error(const elastori_model *m);
+/* ======================================================================================== */
+/* 6. Internal units (tests, exporters, other solvers)                                       */
+/* ======================================================================================== */
 
-/* --- sizes and topology --- */
-ELASTORI_API int elastori_vertex_count(const elastori_model *m);
-ELASTORI_API int elastori_edge_count(const elastori_model *m);
-ELASTORI_API int elastori_triangle_count(const elastori_model *m);
-ELASTORI_API int elastori_hinge_count(const elastori_model *m);        /* interior edges */
-ELASTORI_API int elastori_active_hinge_count(const elastori_model *m); /* k > 0 or rigid */
-ELASTORI_API int elastori_unknown_count(const elastori_model *m);
-ELASTORI_API int elastori_equation_count(const elastori_model *m);     /* with current supports */
-ELASTORI_API elastori_result elastori_edge_info(const elastori_model *m, int e, int *u, int *v,
-                                                elastori_edge_kind *kind, elastori_real *stiffness,
-                                                elastori_real *rest_angle_deg);
-ELASTORI_API int elastori_find_edge(const elastori_model *m, int u, int v); /* -1 if none */
-ELASTORI_API const int *elastori_triangles(const elastori_model *m);   /* 3 per triangle, CCW */
-
-/* --- boundary conditions and parameters (changeable between frames) --- */
-/* A support is a vertex whose equilibrium is not imposed: its reaction is reported, and its
-   position is an unknown like any other (inverse support design). An anchor holds a vertex at
-   p. A fixed pin is both (at the vertex's current position): each support adds three freedoms,
-   each anchor takes three away. set_support(m, v, 0) is clear_support(m, v). */
-ELASTORI_API elastori_result elastori_set_support(elastori_model *m, int v, int on);
-ELASTORI_API elastori_result elastori_clear_support(elastori_model *m, int v);
-ELASTORI_API elastori_result elastori_set_fixed_pin(elastori_model *m, int v);
-ELASTORI_API elastori_result elastori_clear_fixed_pin(elastori_model *m, int v);
-ELASTORI_API elastori_result elastori_set_anchor(elastori_model *m, int v, const elastori_real p[3]);
-ELASTORI_API elastori_result elastori_clear_anchor(elastori_model *m, int v);
-ELASTORI_API elastori_result elastori_set_drag(elastori_model *m, int v, const elastori_real target[3]);
-ELASTORI_API elastori_result elastori_clear_drag(elastori_model *m, int v);
-ELASTORI_API void elastori_clear_drags(elastori_model *m);
-ELASTORI_API elastori_result elastori_set_stiffness(elastori_model *m, int e, elastori_real k);
-ELASTORI_API elastori_result elastori_set_rest_angle(elastori_model *m, int e, elastori_real deg);
-ELASTORI_API int elastori_is_support(const elastori_model *m, int v);
-ELASTORI_API int elastori_is_anchor(const elastori_model *m, int v);
-
-/* --- the per-frame call ---
-   One frame: for each sub-step, the drags (clamped to max_step) are projected onto the tangent
-   space (eq. 17), the state moves by the projected step, and minimum-norm Newton-Raphson
-   corrects it to equilibrium. A sub-step that starts far from equilibrium (residual above
-   sqrt(tolerance)) only corrects. A NON_FINITE frame is undone entirely. A model that keeps
-   the scratch of folding off the flat sheet (desc flat_start) retries a correction that did not
-   converge with its equilibrated dense Newton (not under a time budget). */
-ELASTORI_API elastori_result elastori_step(elastori_model *m, const elastori_settings *s, elastori_info *info);
-ELASTORI_API elastori_settings elastori_default_settings(void);
-/* Folds to targets: drives the rest angle of every edge e with has_target[e] from
-   from_percent to to_percent of target_deg[e] (degrees, FOLD sign), in continuation steps of at
-   most max_step_percent (0: 5), correcting to equilibrium after each step with up to 20 calls of
-   elastori_step (drags are ignored: clear them first). A step that does not converge is undone
-   and halved, down to 1/64 of the largest step; there the pattern cannot go on (a lock, a
-   bifurcation or an infeasible target) and the call stops. *reached_percent is the last
-   percent at which the state was in equilibrium; info is that of the last step tried (its
-   status says why it stopped). Only hinges with a positive stiffness are driven.
-   Targets that close (every hinge can sit at its rest angle at once, as the angles of a
-   folded state do: elastori_check_target_closure) have a state of zero energy, the end of
-   every path that reaches them; it is built directly, in sweeps over the hinges (from the
-   triangle nearest the centroid, which keeps its place), when it is an equilibrium to the
-   tolerance: info.newton_iterations 0. */
-ELASTORI_API elastori_result elastori_actuate(elastori_model *m, const elastori_real *target_deg, const unsigned char *has_target,
-                                              elastori_real from_percent, elastori_real to_percent, elastori_real max_step_percent,
-                                              const elastori_settings *s, elastori_real *reached_percent, elastori_info *info);
-
-/* Rigid loop closure of target angles: can the panels stay flat with every edge at its target?
-   Around an interior vertex, the rotations by its sector angles (from the rest lengths) and by
-   its edges' fold angles (target_deg x percent / 100 where has_target; 0, a flat panel, for
-   bending edges without one) must compose to the identity. A vertex where they do not has no
-   rigid state with those angles: actuation can only reach an elastic compromise there (panels
-   bend). has_target NULL: every edge has one. Vertices with a crease that has no target, or on
-   the boundary, are not checked.
-   tolerance: the largest |product - I| (Frobenius, about the angle error in radians) counted
-   as closed (0: 1e-3, 0.06 degrees: files that round their coordinates leave 1e-5 here). */
-typedef struct elastori_closure {
-    int checked;                /* interior vertices whose edges all have an angle */
-    int open;                   /* of those, the ones whose loop does not close */
-    int worst_vertex;           /* -1 if none was checked */
-    elastori_real worst_error;  /* |product - I| there */
-} elastori_closure;
-ELASTORI_API elastori_result elastori_check_target_closure(const elastori_model *m, const elastori_real *target_deg,
-                                                           const unsigned char *has_target, elastori_real percent,
-                                                           elastori_real tolerance, elastori_closure *out);
-
-/* --- results, in the caller's units --- */
-ELASTORI_API void elastori_get_positions(const elastori_model *m, elastori_real *xyz);       /* 3 V */
-ELASTORI_API void elastori_get_force_densities(const elastori_model *m, elastori_real *w);   /* E */
-ELASTORI_API void elastori_get_axial_forces(const elastori_model *m, elastori_real *f);      /* E, w l */
-ELASTORI_API void elastori_get_reactions(const elastori_model *m, elastori_real *r);         /* 3 V, 0 off supports */
-ELASTORI_API void elastori_get_fold_angles(const elastori_model *m, elastori_real *deg);     /* E, 0 on boundary */
-ELASTORI_API elastori_real elastori_bending_energy(const elastori_model *m);
-ELASTORI_API elastori_result elastori_set_positions(elastori_model *m, const elastori_real *xyz);
-/* Residuals of the current state (fills the residual fields of info; status CONVERGED if all
-   are below settings->tolerance, MAX_NEWTON otherwise: no iteration is made). */
-ELASTORI_API elastori_result elastori_evaluate(elastori_model *m, const elastori_settings *s, elastori_info *info);
-/* Rank and nullity of C at the current state (one factorization). Dense: the complete
-   orthogonal decomposition, |R_kk| <= rank_tolerance |R_00| ends the rank. Sparse: the singular
-   values of C with its rows scaled to unit norm above max(rank_tolerance, 2 sqrt(eps)) sigma_max,
-   counted by the inertia of an LDL^T (about 3e-8 sigma_max in double; the kept factor is rebuilt
-   at the next frame). The
-   matrix-free back-end returns ELASTORI_ERROR_INVALID_ARGUMENT. */
-ELASTORI_API elastori_result elastori_rank(elastori_model *m, const elastori_settings *s, int *rank, int *nullity);
-/* Directions of negative curvature of the energy on the constraint set at the current state
-   (supports held where they are): 0 for a stable equilibrium, -1 at a flat or flat-folded
-   state (every hinge at 0 or 180 degrees: there the lengths hold the out-of-plane motion at
-   second order only, and this first-order count cannot decide). Dense
-   back-end only (one symmetric factorization of 3 V rows); the others return
-   ELASTORI_ERROR_INVALID_ARGUMENT: build a dense model of the same mesh, elastori_set_z it. */
-ELASTORI_API elastori_result elastori_stability(elastori_model *m, const elastori_settings *s, int *negative);
-
-/* --- internal-unit access (tests, exporters, other solvers) ---
-   z has elastori_unknown_count() entries: x / lbar from the rest centroid (3 V), force densities
+/* z has elastori_unknown_count() entries: x / lbar from the rest centroid (3 V), force densities
    s w lbar^2 / kref (E), rigid moments s mu / kref; r has elastori_equation_count() rows in the
    order: equilibrium of each non-support vertex (3, ascending), lengths (E: (l^2 - l0^2) / (2 l0),
    internal units), anchors (3 each, by vertex), rigid hinges. C is stored column-major
    (ld = rows); elastori_jacobian_dense needs the dense back-end, elastori_jacobian_triplets
    works with every back-end. */
-ELASTORI_API void elastori_get_z(const elastori_model *m, elastori_real *z);
-ELASTORI_API elastori_result elastori_set_z(elastori_model *m, const elastori_real *z);
-ELASTORI_API elastori_result elastori_residual(elastori_model *m, const elastori_real *z, elastori_real *r);
-ELASTORI_API elastori_result elastori_jacobian_dense(elastori_model *m, const elastori_real *z, elastori_real *C);
+ELASTORI_API void              elastori_get_z(const elastori_model *m, elastori_real *z);
+ELASTORI_API elastori_result   elastori_set_z(elastori_model *m, const elastori_real *z);
+ELASTORI_API elastori_result   elastori_residual(elastori_model *m, const elastori_real *z, elastori_real *r);
+ELASTORI_API elastori_result   elastori_jacobian_dense(elastori_model *m, const elastori_real *z, elastori_real *C);
 /* The non-zeros of C at state z (NULL: the current one), any back-end: rows in the order of
    elastori_residual, columns in the order of z. Writes at most cap entries and returns how
    many there are (call with cap 0 to count); 0 for a NULL model, -1 for a negative cap or NULL
    arrays with cap > 0. */
-ELASTORI_API int elastori_jacobian_triplets(elastori_model *m, const elastori_real *z, int *rows, int *cols, elastori_real *vals, int cap);
-/* The drag vector d0 the next frame would project (internal units, clamped to max_step). */
-ELASTORI_API elastori_result elastori_drag_vector(elastori_model *m, const elastori_settings *s, elastori_real *d0);
-/* d = (I - C+ C) d0 at the current state, in internal units. */
-ELASTORI_API elastori_result elastori_project(elastori_model *m, const elastori_settings *s,
-                                              const elastori_real *d0, elastori_real *d);
-/* x = C+ b: the minimum-norm least-squares solution of C x = b at the current state. */
-ELASTORI_API elastori_result elastori_solve_min_norm(elastori_model *m, const elastori_settings *s,
-                                                     const elastori_real *b, elastori_real *x);
-/* dz = -C+ r (minimum-norm least-squares Newton step) at the current state. */
-ELASTORI_API elastori_result elastori_newton_step(elastori_model *m, const elastori_settings *s, elastori_real *dz);
-
-/* --- FOLD output (define ELASTORI_NO_FOLD to leave it out) ---
-   Writes the current state as a FOLD 1.2 file (frame_classes ["foldedForm"], 3D coordinates in
-   the caller's units): vertices_coords, edges_vertices, edges_assignment (B boundary, M/V by the
-   sign of the fold angle on creases, U for an unfolded crease, F bending and rigid edges),
-   edges_foldAngle (degrees, valley positive), faces_vertices (the triangles, counter-clockwise),
-   and elastori's own fields: vertices_elastori:support (booleans), vertices_elastori:anchor
-   ([x,y,z] or null), vertices_elastori:reaction ([x,y,z] or null), edges_elastori:forceDensity,
-   edges_elastori:axialForce, edges_elastori:stiffness, edges_elastori:restAngle (degrees),
-   edges_elastori:kind. write(user, bytes, len) returns 0 on success; a non-zero return stops
-   the writer with ELASTORI_ERROR_INVALID_ARGUMENT. */
-/* --- FOLD input ---
-   elastori_fold_read parses a FOLD text (frame 0 = the top level, k >= 1 = file_frames[k-1],
-   inheriting from the top level when frame_inherit is true) with the allocator (NULL: malloc).
-   It keeps vertices_coords (2D or 3D), edges_vertices, edges_assignment, edges_foldAngle (or
-   edges_foldAngles; null = no target), faces_vertices (rebuilt from the planar edge graph when
-   missing: faces_rebuilt = 1) and elastori's namespaced fields. Assignments map to kinds:
-   M, V, U: crease; F, J: bending (a join lies inside one flat face); B: as the mesh says; C: a
-   cut, refused by the model when it lies inside the sheet. Every error names the field, the
-   index and the line; on error nothing is handed back. */
-typedef struct elastori_fold {
-    int vertex_count, edge_count, face_count, index_count, frame_count, faces_rebuilt;
-    elastori_real *coords;                                 /* 3 per vertex */
-    int *edge_vertices;                                    /* 2 per edge */
-    char *edge_assignment;                                 /* 'B','M','V','F','U','C','J' */
-    elastori_edge_kind *edge_kind;
-    elastori_real *edge_fold_angle; unsigned char *edge_has_angle;    /* target, degrees */
-    elastori_real *edge_stiffness; unsigned char *edge_has_stiffness;
-    elastori_real *edge_rest_angle; unsigned char *edge_has_rest;     /* degrees */
-    int *face_sizes, *face_vertices;
-    unsigned char *vertex_support;
-    elastori_real *vertex_anchor; unsigned char *vertex_has_anchor;
-    char unit[32];                                         /* frame_unit, "" if absent */
-    void *block; size_t block_bytes; elastori_allocator alloc; /* storage */
-} elastori_fold;
-#ifndef ELASTORI_NO_FOLD
-ELASTORI_API elastori_result elastori_fold_read(const char *text, size_t len, int frame, const elastori_allocator *alloc,
-                                                elastori_fold *fold, elastori_error *err);
-ELASTORI_API void elastori_fold_free(elastori_fold *fold);
-/* Points desc at the fold's arrays, keeping desc->solver, max_anchors and flat_start as the caller set
-   them (zero-initialize desc first). Edges without edges_elastori:stiffness get crease_stiffness
-   (creases) or bending_stiffness (F, J and the added diagonals). */
-ELASTORI_API elastori_result elastori_fold_desc(elastori_fold *fold, elastori_real crease_stiffness, elastori_real bending_stiffness,
-                                                elastori_model_desc *desc);
-/* Sets the supports and anchors the file names. */
-ELASTORI_API elastori_result elastori_fold_apply(elastori_model *m, const elastori_fold *fold);
-/* The file's target angles (edges_foldAngle) in the model's edge numbering, for
-   elastori_actuate: target_deg and has_target have elastori_edge_count(m) entries. */
-ELASTORI_API elastori_result elastori_fold_targets(const elastori_model *m, const elastori_fold *fold, elastori_real *target_deg,
-                                                   unsigned char *has_target);
-#endif
-typedef int (*elastori_write_fn)(void *user, const char *bytes, size_t len);
-#ifndef ELASTORI_NO_FOLD
-ELASTORI_API elastori_result elastori_fold_write(elastori_model *m, elastori_write_fn write, void *user, const char *creator);
-/* Wavefront OBJ of the current state: v lines (caller's units), f lines (the triangles,
-   counter-clockwise, 1-based), and an l line per crease so that viewers can draw them. */
-ELASTORI_API elastori_result elastori_obj_write(const elastori_model *m, elastori_write_fn write, void *user);
-/* the 0.5.0 names of the writers (fold_write pairs with fold_read) */
-#define elastori_write_fold elastori_fold_write
-#define elastori_write_obj elastori_obj_write
-#endif
+ELASTORI_API int               elastori_jacobian_triplets(elastori_model *m, const elastori_real *z, int *rows, int *cols,
+                                                          elastori_real *vals, int cap);
+/* The drag vector d0 the next frame would project (clamped to max_step); d = (I - C+ C) d0;
+   x = C+ b, the minimum-norm least-squares solution of C x = b; dz = -C+ r, the minimum-norm
+   Newton step; each at the current state. */
+ELASTORI_API elastori_result   elastori_drag_vector(elastori_model *m, const elastori_settings *s, elastori_real *d0);
+ELASTORI_API elastori_result   elastori_project(elastori_model *m, const elastori_settings *s, const elastori_real *d0, elastori_real *d);
+ELASTORI_API elastori_result   elastori_solve_min_norm(elastori_model *m, const elastori_settings *s, const elastori_real *b,
+                                                       elastori_real *x);
+ELASTORI_API elastori_result   elastori_newton_step(elastori_model *m, const elastori_settings *s, elastori_real *dz);
 
 #ifdef __cplusplus
 }
