@@ -13,7 +13,7 @@ FOLD_DIR ?= $(abspath ../shared/fold)
 HAVE_CXX := $(shell command -v $(CXX) >/dev/null 2>&1 && echo yes)
 HAVE_BLAS := $(shell $(CC) tests/probe_blas.c -o /dev/null -lopenblas 2>/dev/null && echo yes)
 
-.PHONY: all demo examples pictures test check-style check-builds check-embedded bench bench-quick bench-peers bench-precond bench-fold fuzz web test-web test-interop clean
+.PHONY: bench-kkt all demo examples pictures test check-style check-builds check-embedded bench bench-quick bench-peers bench-precond bench-fold fuzz web test-web test-interop clean
 
 all: $(B)/elastori examples
 
@@ -223,6 +223,18 @@ bench-peers: | $(B)
 	  else echo "bench-peers: scipy missing (apt-get install python3-scipy): lsqr and lsmr skipped" | tee -a $(B)/PEERS.md; fi; \
 	else echo "bench-peers: SuiteSparseQR missing (apt-get install libsuitesparse-dev): sparse peers skipped" | tee -a $(B)/PEERS.md; fi
 	@cp $(B)/PEERS.md bench/PEERS.md && cat bench/PEERS.md
+
+# the sparse back-end's KKT factorization against MUMPS (sequential, LDL^T, no pivoting) and CHOLMOD
+# (simplicial LDL^T) on the same matrix, in elastori's, AMD's and METIS's orders: bench/KKT.md
+HAVE_MUMPS := $(shell test -f /usr/include/dmumps_c.h && test -f /usr/include/mumps_seq/mpi.h && echo yes)
+bench-kkt: | $(B)
+	@if [ "$(HAVE_MUMPS)" = yes ] && [ "$(HAVE_SPQR)" = yes ]; then \
+	  $(CC) -std=c99 $(BENCHFLAGS) -Wno-unused-function -DFOLD_DIR='"$(FOLD_DIR)"' -I/usr/include/suitesparse -I/usr/include/mumps_seq \
+	      bench/peers/kkt_peer.c -o $(B)/kkt_peer -ldmumps_seq -lmumps_common_seq -lmpiseq_seq -lpord_seq -lcholmod -lsuitesparseconfig $(LDLIBS) && \
+	  { echo "# The KKT factorization against MUMPS and CHOLMOD"; echo; \
+	    echo "Made by \`make bench-kkt\` on $$(date -u '+%Y-%m-%d %H:%M UTC'), one thread (OPENBLAS_NUM_THREADS=1), $$(grep -m1 'model name' /proc/cpuinfo | sed 's/.*: //'); the method is described in bench/peers/kkt_peer.c."; echo; \
+	    OPENBLAS_NUM_THREADS=1 OMP_NUM_THREADS=1 ./$(B)/kkt_peer; } > $(B)/KKT.md && cp $(B)/KKT.md bench/KKT.md && cat bench/KKT.md; \
+	else echo "bench-kkt: needs MUMPS and SuiteSparse (apt-get install libmumps-seq-dev libsuitesparse-dev)"; fi
 
 # bench/peers/sparse_peer.c: SPQR against the sparse and matrix-free back-ends; also writes the
 # problems the preconditioner study reads

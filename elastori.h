@@ -5233,9 +5233,15 @@ static int elastori__stuck_far(const elastori_info *info, elastori__r tol) {
     return info->equilibrium_residual > far || info->length_residual > far || info->anchor_residual > far || info->rigid_residual > far;
 }
 
-/* The rounding floor of the equilibrium rows (units of elastori_info): 16 eps times the largest
-   sum over a vertex of the magnitudes of its bar and hinge forces. Slivers (a hinge's force
-   grows as 1 / height) can put it above the tolerance. z_trial is its scratch. */
+/* The rounding floor of the equilibrium rows (units of elastori_info), the larger of two: 16
+   eps times the largest sum over a vertex of the magnitudes of its bar and hinge forces (the
+   rounding of their sum: slivers, where a hinge's force grows as 1 / height, put it above the
+   tolerance), and 2 eps |(dF_u / dx_v) x_v| (2-norm over the neighbours v and their
+   coordinates, the largest over the rows): the stored positions are rounded to eps / 2 of
+   their distance from the centroid, independently, so the residual of the best stored state
+   is about (eps / 2) / sqrt(3) times that norm at a row, and at most four times it over
+   thousands of rows (in float a Miura 64x64, a hundred edges across, stops there). The
+   Jacobian's blocks are those of the last factorization. z_trial is its scratch. */
 static elastori__r elastori__force_floor(elastori_model *m) {
     elastori__r *F = m->z_trial, big = 0;
     const elastori__r *w = m->z + 3 * m->nv;
@@ -5257,7 +5263,19 @@ static elastori__r elastori__force_floor(elastori_model *m) {
         for (j = 0; j < 4; ++j) F[hg->v[j]] += ELASTORI_FABS(M) * elastori__norm3(g + 3 * j);
     }
     for (u = 0; u < m->nv; ++u) if (!m->support[u] && F[u] > big) big = F[u];
-    return 16 * ELASTORI__EPS * big / m->scale;
+    big *= 16;
+    for (u = 0; u < m->nv; ++u) {
+        int p, k, l;
+        if (m->support[u]) continue;
+        for (k = 0; k < 3; ++k) {
+            elastori__r row = 0, t;
+            for (p = m->nb_start[u]; p < m->nb_start[u + 1]; ++p)
+                for (l = 0; l < 3; ++l) { t = elastori__block_entry(m, p, k, l) * m->z[3 * m->nb[p] + l]; row += t * t; }
+            row = 2 * ELASTORI_SQRT(row);
+            if (row > big) big = row;
+        }
+    }
+    return ELASTORI__EPS * big / m->scale;
 }
 
 /* Every residual at most tol; the equilibrium one may instead be at most its rounding floor

@@ -261,6 +261,10 @@ int main(int argc, char **argv) {
         printf("%d %.3g %.3g %.3g %.4g\n", r.ok, r.newton, r.factorizations, r.refinements, r.median_ms);
         return r.ok == 1 ? 0 : 1;
     }
+    if (argc == 4 && !strcmp(argv[1], "--fold")) { /* bench --fold NAME FRAMES: one crease pattern's drag row */
+        bench_fold(argv[2], atoi(argv[3]));
+        return 0;
+    }
     int quick = argc > 1 && !strcmp(argv[1], "--quick");
     int dense_only = argc > 1 && !strcmp(argv[argc - 1], "--dense-only");
     int sizes[5] = {4, 8, 16, 32, 64}, i;

@@ -393,6 +393,34 @@ static void test_large_miura(void) {
     scene_free(&s);
 }
 
+/* A sheet many edges across: its stored positions, up to ~40 edge lengths from the centroid,
+   carry eps times that of rounding, and no stored state has a smaller equilibrium residual
+   than the Jacobian applied to it. In float (eps 1.2e-7) that is above the tolerance 2e-5 at a
+   Miura 48x48: a frame must end CONVERGED there at the rounding floor (elastori__force_floor),
+   not spend its Newton budget; measured before the floor counted it: 10 Newton a frame, none
+   converged. Double is far from its floor and converges to the tolerance. */
+static void test_wide_sheet_rounding_floor(void) {
+    scene s;
+    elastori_scene_params p = scene_params(ELASTORI_SCENE_MIURA, 48, 48);
+    int sup[6], iters = 0, converged = 0, f;
+    elastori_info info;
+    scene_make(&s, &p, edit_sparse, NULL);
+    grid_supports_even(s.m, 48, 48, 6, sup);
+    drag_frames(s.m, sup[0], 0, 0, 0.6, 3, &iters, &info);
+    for (f = 0; f < 6; ++f) {
+        int it = 0;
+        drag_frames(s.m, sup[3], 0.05, 0, 0.03, 1, &it, &info);
+        converged += info.status == ELASTORI_STATUS_CONVERGED;
+        iters += it;
+    }
+    printf("    Miura 48x48: %d of 6 frames converged, %d Newton iterations in all, last equilibrium %.1e\n", converged, iters,
+           (double)info.equilibrium_residual);
+    CHECK_EQ_INT(converged, 6);
+    CHECK_LE(info.equilibrium_residual, TOL_EQ);
+    CHECK_LE(iters, 40);
+    scene_free(&s);
+}
+
 /* Two anchors farther apart than the sheet allows, over 27 variants (Miura 3x3 to 5x5, three
    vertex pairs, 1.5 / 2 / 2.5 times their distance): every one reported infeasible, with a
    finite state, in double and in float. Float is the hard case: there the sparse back-end's
@@ -623,6 +651,7 @@ int main(void) {
     RUN(test_energy_cholesky);
     RUN(test_rank_agrees_with_dense);
     RUN(test_large_miura);
+    RUN(test_wide_sheet_rounding_floor);
     RUN(test_infeasible_anchors_sparse);
     RUN(test_pattern_is_fixed);
     RUN(test_near_singular_drag);
