@@ -20,8 +20,8 @@ all: $(B)/elastori examples
 $(B):
 	mkdir -p $(B)
 
-$(B)/elastori: cli/elastori.c $(HDR) | $(B)
-	$(CC) $(WARN) -D_POSIX_C_SOURCE=200809L $(CFLAGS) $< -o $@ $(LDLIBS)
+$(B)/elastori: cli/elastori.c examples/thread_pool.h $(HDR) | $(B)
+	$(CC) $(WARN) -D_POSIX_C_SOURCE=200809L $(CFLAGS) $< -o $@ $(LDLIBS) -lpthread
 
 FIGURES = fig1_twist fig5_miura fig6_eggbox fig7_kinematic fig8_fan fig9_ribbon
 EXAMPLES = $(B)/demo_fig5 $(B)/host_loop $(addprefix $(B)/,$(FIGURES))
@@ -46,10 +46,10 @@ $(B)/test_api: tests/test_api.c tests/test_util.h tests/harness.h $(HDR) | $(B)
 	$(CC) $(WARN) $(CFLAGS) $< -o $@ $(LDLIBS) -lpthread $(WRAP)
 $(B)/test_api_float: tests/test_api.c tests/test_util.h tests/harness.h $(HDR) | $(B)
 	$(CC) $(WARN) $(CFLAGS) -DELASTORI_FLOAT $< -o $@ $(LDLIBS) -lpthread $(WRAP)
-$(B)/test_sparse: tests/test_sparse.c tests/test_util.h tests/harness.h $(HDR) | $(B)
-	$(CC) $(WARN) $(CFLAGS) $< -o $@ $(LDLIBS)
-$(B)/test_sparse_float: tests/test_sparse.c tests/test_util.h tests/harness.h $(HDR) | $(B)
-	$(CC) $(WARN) $(CFLAGS) -DELASTORI_FLOAT $< -o $@ $(LDLIBS)
+$(B)/test_sparse: tests/test_sparse.c tests/test_util.h tests/harness.h examples/thread_pool.h $(HDR) | $(B)
+	$(CC) $(WARN) $(CFLAGS) $< -o $@ $(LDLIBS) -lpthread
+$(B)/test_sparse_float: tests/test_sparse.c tests/test_util.h tests/harness.h examples/thread_pool.h $(HDR) | $(B)
+	$(CC) $(WARN) $(CFLAGS) -DELASTORI_FLOAT $< -o $@ $(LDLIBS) -lpthread
 $(B)/test_fold: tests/test_fold.c tests/test_util.h tests/harness.h $(HDR) | $(B)
 	$(CC) $(WARN) -D_DEFAULT_SOURCE $(CFLAGS) -DFOLD_DIR='"$(FOLD_DIR)"' $< -o $@ $(LDLIBS)
 $(B)/test_extremes: tests/test_extremes.c tests/test_util.h tests/harness.h $(HDR) | $(B)
@@ -180,15 +180,15 @@ fuzz: $(B)/fuzz_fold
 
 # --- benchmark: writes bench/RESULTS.md and bench/residual_vs_time.svg ---------------------
 BENCHFLAGS = -O2 -march=native -DNDEBUG
-$(B)/bench: bench/bench.c $(HDR) | $(B)
-	$(CC) $(WARN) -Wno-unused-function $(BENCHFLAGS) -DFOLD_DIR='"$(FOLD_DIR)"' $< -o $@ $(LDLIBS)
-$(B)/bench_float: bench/bench.c $(HDR) | $(B)
-	$(CC) $(WARN) -Wno-unused-function $(BENCHFLAGS) -DELASTORI_FLOAT $< -o $@ $(LDLIBS)
-$(B)/bench_blas: bench/bench.c $(HDR) | $(B)
-	$(CC) $(WARN) -Wno-unused-function $(BENCHFLAGS) -DELASTORI_USE_BLAS $< -o $@ -lopenblas $(LDLIBS)
+$(B)/bench: bench/bench.c examples/thread_pool.h $(HDR) | $(B)
+	$(CC) $(WARN) -Wno-unused-function $(BENCHFLAGS) -DFOLD_DIR='"$(FOLD_DIR)"' $< -o $@ $(LDLIBS) -lpthread
+$(B)/bench_float: bench/bench.c examples/thread_pool.h $(HDR) | $(B)
+	$(CC) $(WARN) -Wno-unused-function $(BENCHFLAGS) -DELASTORI_FLOAT $< -o $@ $(LDLIBS) -lpthread
+$(B)/bench_blas: bench/bench.c examples/thread_pool.h $(HDR) | $(B)
+	$(CC) $(WARN) -Wno-unused-function $(BENCHFLAGS) -DELASTORI_USE_BLAS $< -o $@ -lopenblas $(LDLIBS) -lpthread
 # for callgrind: valgrind does not decode the AVX-512 that -march=native emits on this machine
-$(B)/bench_count: bench/bench.c $(HDR) | $(B)
-	$(CC) -std=c99 -Wall -Wextra -pedantic -Werror -Wno-unused-function -O2 -DNDEBUG $< -o $@ $(LDLIBS)
+$(B)/bench_count: bench/bench.c examples/thread_pool.h $(HDR) | $(B)
+	$(CC) -std=c99 -Wall -Wextra -pedantic -Werror -Wno-unused-function -O2 -DNDEBUG $< -o $@ $(LDLIBS) -lpthread
 BENCH_BINS = $(B)/bench $(B)/bench_float $(B)/bench_count
 ifeq ($(HAVE_BLAS),yes)
 BENCH_BINS += $(B)/bench_blas

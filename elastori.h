@@ -121,6 +121,7 @@
 #define elastori__cg elastorif__cg
 #define elastori__counts elastorif__counts
 #define elastori__flat_start elastorif__flat_start
+#define elastori__factor_job elastorif__factor_job
 #define elastori__frame elastorif__frame
 #define elastori__half elastorif__half
 #define elastori__hinge elastorif__hinge
@@ -132,6 +133,7 @@
 #define elastori__qr elastorif__qr
 #define elastori__triplets elastorif__triplets
 #define elastori__sparse elastorif__sparse
+#define elastori__sp_work elastorif__sp_work
 #define elastori__sparse_start elastorif__sparse_start
 #define elastori__topology elastorif__topology
 #define elastori__vchol elastorif__vchol
@@ -301,6 +303,15 @@ typedef struct elastori_allocator {
     void *user;
 } elastori_allocator;
 
+/* Host parallelism, as Box2D v3's enqueueTask / finishTask: the library splits work into
+   independent items and asks the host to run task(begin, end, worker, task_context) over [0,
+   item_count), in ranges of at least min_range items, on workers numbered 0 .. worker_count - 1
+   (a game's job system or a thread pool: examples/thread_pool.h). enqueue returns a handle that
+   finish waits on until every range has run, or NULL after running the whole task itself. */
+typedef void elastori_task_fn(int begin, int end, int worker, void *task_context);
+typedef void *elastori_enqueue_task_fn(elastori_task_fn *task, int item_count, int min_range, void *task_context, void *user_context);
+typedef void elastori_finish_task_fn(void *user_task, void *user_context);
+
 /* Everything needed to build a model. Zero-initialize, then fill what you have: a zero means
    the default. Edges may be named by their two vertices to override what the mesh says. */
 typedef struct elastori_model_desc {
@@ -329,6 +340,12 @@ typedef struct elastori_model_desc {
                                           coords are planar and V <= 128, and with the sparse back-end the
                                           energy's Cholesky (a fraction of the KKT factor) when they are
                                           planar; 1: both always; -1: neither */
+    /* host parallelism: the sparse back-end's factorization and triangular solves, over the two
+       halves of its nested dissection (results within rounding of one worker's: tested) */
+    int worker_count;                  /* 0 or 1: everything on the calling thread; >= 2: both callbacks */
+    elastori_enqueue_task_fn *enqueue_task;
+    elastori_finish_task_fn *finish_task;
+    void *user_task_context;           /* handed to both callbacks */
 } elastori_model_desc;
 
 /* Per-frame settings. Zero-initialize (or pass NULL) for the defaults, given as double / float. */
@@ -550,8 +567,8 @@ typedef int (*elastori_write_fn)(void *user, const char *bytes, size_t len); /* 
 ELASTORI_API elastori_result   elastori_fold_read(const char *text, size_t len, int frame, const elastori_allocator *alloc,
                                                   elastori_fold *fold, elastori_error *err);
 ELASTORI_API void              elastori_fold_free(elastori_fold *fold);
-/* Points desc at the fold's arrays, keeping desc->solver, max_anchors and flat_start as the
-   caller set them (zero-initialize desc first). Edges without edges_elastori:stiffness get
+/* Points desc at the fold's arrays, keeping desc->solver, max_anchors, flat_start and the
+   host parallelism as the caller set them (zero-initialize desc first). Edges without edges_elastori:stiffness get
    crease_stiffness (creases) or bending_stiffness (F, J and the added diagonals). */
 ELASTORI_API elastori_result   elastori_fold_desc(elastori_fold *fold, elastori_real crease_stiffness, elastori_real bending_stiffness,
                                                   elastori_model_desc *desc);
@@ -943,6 +960,13 @@ typedef struct elastori__qr {
 /* The sparse back-end's storage: the symbolic analysis of K = [H C^T; C -eps I] (order,
    pattern, supernodes), laid out once at creation, and its numeric factor with the policy that
    keeps it across steps (see "Sparse back-end"). */
+/* The scratch of the factorization and the solves that a worker owns: one per subtree run in
+   parallel (work[0] is the serial one's, the sparse struct's own arrays). */
+typedef struct elastori__sp_work {
+    int *relpos, *relrow, *head;      /* N, most + 1, nsn: as the sparse struct's */
+    elastori__r *gather, *t;          /* the supernode's gathered rows; the forward solve's top rows (work[1]) */
+} elastori__sp_work;
+
 typedef struct elastori__sparse {
     int valid, fresh, refresh;        /* kept factor: exists / is of the current blocks / refresh next */
     elastori__r waste;                /* refinement steps beyond a fresh factor's since the last refresh */
@@ -962,6 +986,12 @@ typedef struct elastori__sparse {
     elastori__r *Kx, *Lx, *D, *y, *b, *s, *t, *rhs, *full;
     elastori__r *gather;              /* the solves' copy of a supernode's t (its own rows, then S); the factor's update columns */
     elastori__r *save, *g;            /* n each: the eps ladder's fallback step and its normal residual */
+    /* two workers: the supernodes s < top with bin[s] = i are whole subtrees of the supernodal
+       elimination tree, independent of the other bin's; top .. nsn - 1 (columns from top_col on)
+       are the rest, every other supernode's ancestors */
+    int split, top, top_col;
+    unsigned char *bin;
+    elastori__sp_work work[2];
 } elastori__sparse;
 
 /* The matrix-free back-end's storage: the dual (warm start), Krylov vectors over the rows
@@ -1033,6 +1063,10 @@ struct elastori_model {
     elastori__qr qr;         /* dense back-end */
     elastori__sparse sp;     /* sparse back-end */
     elastori__cg cg;         /* matrix-free back-end */
+    int workers;             /* desc.worker_count; with the host's task callbacks */
+    elastori_enqueue_task_fn *enqueue_task;
+    elastori_finish_task_fn *finish_task;
+    void *task_user;
     size_t memory;
     const elastori_allocator *alloc_used;
     elastori_allocator alloc;
@@ -1292,6 +1326,9 @@ static elastori_result elastori__check_desc(const elastori_model_desc *d, elasto
         return elastori__fail(err, ELASTORI_ERROR_INVALID_ARGUMENT, "model: crease/bending stiffness must be finite and >= 0");
     if (!elastori__in_range((int)d->solver, ELASTORI_SOLVER_AUTO, ELASTORI_SOLVER_CG))
         return elastori__fail(err, ELASTORI_ERROR_INVALID_ARGUMENT, "model: unknown solver %d", (int)d->solver);
+    if (d->worker_count < 0 || d->worker_count > 1024 || (d->worker_count >= 2 && (!d->enqueue_task || !d->finish_task)))
+        return elastori__fail(err, ELASTORI_ERROR_INVALID_ARGUMENT,
+                              "model: worker_count = %d needs 0..1024, and enqueue_task and finish_task from 2 on", d->worker_count);
     c->nt = 0; c->nrigid_max = 0;
     for (f = 0; f < d->face_count; ++f) {
         int k = d->face_sizes ? d->face_sizes[f] : 3, a;
@@ -1891,6 +1928,8 @@ static elastori_result elastori__build(const elastori_model_desc *d, elastori_mo
     res = elastori__rest_geometry(m, d, err);
     if (res != ELASTORI_OK) return res;
     elastori__rest_state(m);
+    m->workers = d->worker_count;
+    m->enqueue_task = d->enqueue_task; m->finish_task = d->finish_task; m->task_user = d->user_task_context;
     res = elastori__build_blocks(m, a);
     m->vc_wanted = elastori__vchol_wanted(d);
     if (res == ELASTORI_OK && m->solver == ELASTORI_SOLVER_SPARSE) res = elastori__sparse_analyse(m, a);
@@ -3947,6 +3986,66 @@ static elastori_result elastori__sparse_etree(elastori_model *m, elastori__arena
     return ELASTORI_OK;
 }
 
+/* The split for two workers. Above some node, the supernodal elimination tree is a chain of
+   single children (its roots, a forest's, are the children of a virtual root); the node and
+   that chain are the top (the last supernodes: every other one descends from the node), and
+   the node's children's subtrees are shared out between two bins, the largest first into the
+   lighter (entries of L), each subtree whole: the bins are independent of each other until the
+   top. No split (serial) with one worker, or when one bin would hold less than a tenth. Each bin
+   gets its own scratch: work[1] beside the sparse struct's own arrays, which are work[0]. */
+static elastori_result elastori__sparse_split(elastori_model *m, elastori__arena *a, int most, int widest) {
+    const int nsn = m->sp.nsn;
+    size_t top = a->top;
+    int *sparent, *kids, s, node = -1, nkids, last = -1, i, k;
+    double *cost, load[2] = {0, 0};
+    elastori__sp_work *w0 = &m->sp.work[0], *w1 = &m->sp.work[1];
+    w0->relpos = m->sp.relpos; w0->relrow = m->sp.relrow; w0->head = m->sp.head; w0->gather = m->sp.gather;
+    m->sp.split = 0;
+    if (m->workers < 2 || nsn < 3) return ELASTORI_OK;
+    m->sp.bin = (unsigned char *)elastori__take(a, (size_t)nsn, 1);
+    sparent = (int *)elastori__take_scratch(a, (size_t)nsn, sizeof(int));
+    kids = (int *)elastori__take_scratch(a, (size_t)nsn, sizeof(int));
+    cost = (double *)elastori__take_scratch(a, (size_t)nsn, sizeof(double));
+    if (a->overflow) return ELASTORI_ERROR_BUFFER_TOO_SMALL;
+    for (s = 0; s < nsn; ++s) {
+        int p = m->sp.parent[m->sp.sn[s + 1] - 1];
+        sparent[s] = p < 0 ? -1 : m->sp.sn_of[p];
+        cost[s] = (double)(m->sp.snx[s + 1] - m->sp.snx[s]);
+    }
+    for (s = 0; s < nsn; ++s) if (sparent[s] >= 0) cost[sparent[s]] += cost[s]; /* parents come later: subtree sums */
+    for (;;) { /* down the chain of single children */
+        for (s = 0, nkids = 0; s < nsn; ++s) if (sparent[s] == node) { kids[nkids++] = s; last = s; }
+        if (nkids != 1) break;
+        node = last;
+    }
+    if (nkids < 2) { a->top = top; return ELASTORI_OK; }
+    for (i = 1; i < nkids; ++i) /* the largest subtree first (insertion sort: ties by index) */
+        for (k = i; k > 0 && cost[kids[k]] > cost[kids[k - 1]]; --k) { int t = kids[k]; kids[k] = kids[k - 1]; kids[k - 1] = t; }
+    m->sp.top = node < 0 ? nsn : node;
+    for (s = 0; s < nsn; ++s) m->sp.bin[s] = 2; /* 2: the top */
+    for (i = 0; i < nkids; ++i) {
+        int b = load[1] < load[0];
+        m->sp.bin[kids[i]] = (unsigned char)b;
+        load[b] += cost[kids[i]];
+    }
+    for (s = m->sp.top - 1; s >= 0; --s) if (m->sp.bin[s] == 2) m->sp.bin[s] = m->sp.bin[sparent[s]];
+    a->top = top;
+    if (load[0] < 0.1 * (load[0] + load[1]) || load[1] < 0.1 * (load[0] + load[1])) return ELASTORI_OK;
+    m->sp.top_col = m->sp.top < nsn ? m->sp.sn[m->sp.top] : m->sp.N;
+    w1->relpos = (int *)elastori__take(a, (size_t)m->sp.N, sizeof(int));
+    w1->relrow = (int *)elastori__take(a, (size_t)most + 1, sizeof(int));
+    w1->head = (int *)elastori__take(a, (size_t)nsn, sizeof(int));
+#ifdef ELASTORI__TILE
+    w1->gather = (elastori__r *)elastori__take(a, ((size_t)most + (size_t)widest) * ELASTORI__SN_CHUNK + 1, sizeof(elastori__r));
+#else
+    w1->gather = (elastori__r *)elastori__take(a, (size_t)most + (size_t)widest + 1, sizeof(elastori__r));
+#endif
+    w1->t = (elastori__r *)elastori__take(a, (size_t)m->sp.N, sizeof(elastori__r));
+    if (a->overflow) return ELASTORI_ERROR_BUFFER_TOO_SMALL;
+    m->sp.split = 1;
+    return ELASTORI_OK;
+}
+
 /* supernodes: chains of the elimination tree, relaxed (elastori__mark_supernodes), and
    their block storage */
 static elastori_result elastori__sparse_supernodes(elastori_model *m, elastori__arena *a) {
@@ -3987,8 +4086,8 @@ static elastori_result elastori__sparse_supernodes(elastori_model *m, elastori__
         m->sp.Lx = (elastori__r *)elastori__take(a, blocks + 1, sizeof(elastori__r));
         if (a->overflow) return ELASTORI_ERROR_BUFFER_TOO_SMALL;
         if (elastori__supernode_rows(m) != ELASTORI_OK) return ELASTORI_ERROR_INVALID_MESH;
+        return elastori__sparse_split(m, a, most, widest);
     }
-    return ELASTORI_OK;
 }
 
 /* The symbolic analysis of K = P [I, C^T; C, -eps] P^T, and the solves' vectors. The build's
@@ -4007,6 +4106,7 @@ static elastori_result elastori__sparse_analyse(elastori_model *m, elastori__are
     m->sp.b = (elastori__r *)elastori__take(a, (size_t)N, sizeof(elastori__r));
     m->sp.s = (elastori__r *)elastori__take(a, (size_t)N, sizeof(elastori__r));
     m->sp.t = (elastori__r *)elastori__take(a, (size_t)N, sizeof(elastori__r));
+    m->sp.work[0].t = m->sp.t;
     m->sp.rhs = (elastori__r *)elastori__take(a, (size_t)N, sizeof(elastori__r));
     m->sp.full = (elastori__r *)elastori__take(a, (size_t)N, sizeof(elastori__r));
     m->sp.save = (elastori__r *)elastori__take(a, (size_t)m->n, sizeof(elastori__r));
@@ -4072,12 +4172,13 @@ static void elastori__sparse_values(elastori_model *m, elastori__r eps) {
    G = L(Sd[c0 ..], :) F, F(k, j) = D_k L(Sd[c0 + j], k), in register tiles (the chunk's
    triangle above its diagonal is summed and not used); the others, and descendants too narrow
    for a tile, one column at a time with the axpy batcher. */
-static void elastori__supernode_update(elastori_model *m, int d, int p0, int p1, int j0, elastori__r *b, int ld) {
+static void elastori__supernode_update(const elastori_model *m, const elastori__sp_work *wk, int d, int p0, int p1, int j0, elastori__r *b,
+                                       int ld) {
     const int wd = m->sp.sn[d + 1] - m->sp.sn[d], nsd = m->sp.snr[d + 1] - m->sp.snr[d], ldd = wd + nsd;
-    const int *Sd = m->sp.rows + m->sp.snr[d], *rel = m->sp.relpos;
+    const int *Sd = m->sp.rows + m->sp.snr[d], *rel = wk->relpos;
     const elastori__r *bd = m->sp.Lx + m->sp.snx[d] + wd, *Dd = m->sp.D + m->sp.sn[d];
-    elastori__r *g = m->sp.gather;
-    int c, k, r, *at = m->sp.relrow;
+    elastori__r *g = wk->gather;
+    int c, k, r, *at = wk->relrow;
     for (r = p0; r < nsd; ++r) at[r] = rel[Sd[r]];
 #ifdef ELASTORI__TILE
     if (wd >= 4 && nsd - p0 >= 8) {
@@ -4125,16 +4226,17 @@ static void elastori__supernode_update(elastori_model *m, int d, int p0, int p1,
    waits in the list of the next supernode its rows reach: sp.head / sp.next, from row sp.pos),
    and factored as a dense block column. No pivoting: K_eps is quasi-definite. Returns 0 on a
    zero or non-finite pivot. */
-static int elastori__ldl_factor(elastori_model *m) {
-    const int nsn = m->sp.nsn, *Kp = m->sp.Kp, *Ki = m->sp.Ki;
+/* Supernodes s0 .. s1 - 1 of bin (-1: all of them). */
+static int elastori__factor_supernodes(elastori_model *m, const elastori__sp_work *wk, int bin, int s0, int s1) {
+    const int *Kp = m->sp.Kp, *Ki = m->sp.Ki;
     const elastori__r *Kx = m->sp.Kx;
-    int *head = m->sp.head, *next = m->sp.next, *pos = m->sp.pos, *rel = m->sp.relpos;
+    int *head = wk->head, *next = m->sp.next, *pos = m->sp.pos, *rel = wk->relpos;
     int s, i, q, c, p, d, dn;
-    for (s = 0; s < nsn; ++s) head[s] = -1;
-    for (s = 0; s < nsn; ++s) {
+    for (s = s0; s < s1; ++s) {
         const int j0 = m->sp.sn[s], w = m->sp.sn[s + 1] - j0, ns = m->sp.snr[s + 1] - m->sp.snr[s], ld = w + ns;
         const int *S = m->sp.rows + m->sp.snr[s];
         elastori__r *b = m->sp.Lx + m->sp.snx[s];
+        if (bin >= 0 && m->sp.bin[s] != bin) continue;
         for (i = 0; i < w; ++i) rel[j0 + i] = i;
         for (i = 0; i < ns; ++i) rel[S[i]] = w + i;
         memset(b, 0, (size_t)ld * (size_t)w * sizeof(elastori__r));
@@ -4148,7 +4250,7 @@ static int elastori__ldl_factor(elastori_model *m) {
             int p0 = pos[d], p1 = p0;
             dn = next[d];
             while (p1 < nsd && Sd[p1] < j0 + w) ++p1;
-            elastori__supernode_update(m, d, p0, p1, j0, b, ld);
+            elastori__supernode_update(m, wk, d, p0, p1, j0, b, ld);
             pos[d] = p1;
             if (p1 < nsd) { int t = m->sp.sn_of[Sd[p1]]; next[d] = head[t]; head[t] = d; }
         }
@@ -4173,6 +4275,55 @@ static int elastori__ldl_factor(elastori_model *m) {
     return 1;
 }
 
+/* Runs task over items [0, n): through the host's callbacks with two workers or more, on the
+   calling thread otherwise. */
+static void elastori__run_tasks(const elastori_model *m, elastori_task_fn *task, int n, void *context) {
+    void *handle;
+    if (m->workers < 2) { task(0, n, 0, context); return; }
+    handle = m->enqueue_task(task, n, 1, context, m->task_user);
+    if (handle) m->finish_task(handle, m->task_user);
+}
+
+typedef struct elastori__factor_job {
+    elastori_model *m;
+    const elastori__r *b;   /* the solves: the right-hand side (unpermuted) */
+    int ok[2];
+} elastori__factor_job;
+
+static void elastori__factor_task(int begin, int end, int worker, void *context) {
+    elastori__factor_job *job = (elastori__factor_job *)context;
+    elastori_model *m = job->m;
+    int i;
+    (void)worker; /* the scratch is the subtree's, so the results do not depend on who runs it */
+    for (i = begin; i < end; ++i) job->ok[i] = elastori__factor_supernodes(m, &m->sp.work[i], i, 0, m->sp.top);
+}
+
+/* Both subtrees, then the top. A top supernode's descendants wait in two lists, one from each
+   subtree's worker: the second is appended to the first (a fixed order, whoever finished
+   first). */
+static int elastori__ldl_factor(elastori_model *m) {
+    const int nsn = m->sp.nsn;
+    int s;
+    elastori__factor_job job;
+    if (!m->sp.split) {
+        for (s = 0; s < nsn; ++s) m->sp.head[s] = -1;
+        return elastori__factor_supernodes(m, &m->sp.work[0], -1, 0, nsn);
+    }
+    for (s = 0; s < nsn; ++s) m->sp.work[0].head[s] = m->sp.work[1].head[s] = -1;
+    job.m = m; job.b = NULL; job.ok[0] = job.ok[1] = 0;
+    elastori__run_tasks(m, elastori__factor_task, 2, &job);
+    if (!job.ok[0] || !job.ok[1]) return 0;
+    for (s = m->sp.top; s < nsn; ++s) {
+        int *h0 = m->sp.work[0].head, d = h0[s];
+        if (d < 0) h0[s] = m->sp.work[1].head[s];
+        else {
+            while (m->sp.next[d] >= 0) d = m->sp.next[d];
+            m->sp.next[d] = m->sp.work[1].head[s];
+        }
+    }
+    return elastori__factor_supernodes(m, &m->sp.work[0], -1, m->sp.top, nsn);
+}
+
 /* x = (P K P^T)^-1 applied in the unpermuted numbering: t = P b, L D L^T t' = t, x = P^T t'.
    Supernode by supernode: column q of a supernode's block is its w-1-q triangle entries
    followed by the ns entries for the rows S below. A wider supernode gathers its own t and t
@@ -4182,39 +4333,53 @@ static int elastori__ldl_factor(elastori_model *m) {
    The two triangular solves are most of a sparse frame: Miura 16x16 / 32x32 / 64x64, 0.18 /
    0.95 / 10.4 ms a solve -> 0.11 / 0.56 / 7.6 ms against four columns at a time through an
    index list. */
-static void elastori__ldl_solve(const elastori_model *m, const elastori__r *b, elastori__r *x) {
-    int N = m->sp.N, j, sn, q, i;
-    const elastori__r *D = m->sp.D;
-    elastori__r *t = m->sp.t, *g = m->sp.gather;
-    for (j = 0; j < N; ++j) t[j] = b[m->sp.perm[j]];
-    for (sn = 0; sn < m->sp.nsn; ++sn) {
+/* L y = t over supernodes s0 .. s1 - 1; rows from top_col on are read and written in tt (t
+   itself but for the second subtree's worker, which gathers its updates of the top's rows
+   apart). */
+static void elastori__forward_supernodes(const elastori_model *m, elastori__r *g, int bin, int s0, int s1, elastori__r *t, elastori__r *tt,
+                                         int top_col) {
+    int sn, q, i;
+    for (sn = s0; sn < s1; ++sn) {
         const int j0 = m->sp.sn[sn], w = m->sp.sn[sn + 1] - j0, ns = m->sp.snr[sn + 1] - m->sp.snr[sn], ld = w + ns;
         const int *S = m->sp.rows + m->sp.snr[sn];
         const elastori__r *blk = m->sp.Lx + m->sp.snx[sn];
+        int own = 0; /* rows S[0 .. own) lie below top_col (S ascends) */
+        if (bin >= 0 && m->sp.bin[sn] != bin) continue;
+        while (own < ns && S[own] < top_col) ++own;
         if (w == 1) {
             const elastori__r *l = blk + 1, tj = t[j0];
-            if (tj != 0) for (i = 0; i < ns; ++i) t[S[i]] -= l[i] * tj;
+            if (tj != 0) {
+                for (i = 0; i < own; ++i) t[S[i]] -= l[i] * tj;
+                for (; i < ns; ++i) tt[S[i]] -= l[i] * tj;
+            }
             continue;
         }
         memcpy(g, t + j0, (size_t)w * sizeof(elastori__r));
-        for (i = 0; i < ns; ++i) g[w + i] = t[S[i]];
+        for (i = 0; i < own; ++i) g[w + i] = t[S[i]];
+        for (; i < ns; ++i) g[w + i] = tt[S[i]];
         for (q = 0; q < w; ++q) {
             const elastori__r *l = blk + (size_t)q * (size_t)ld + q + 1, tq = g[q];
             if (tq != 0) elastori__axpy_unrolled(ld - 1 - q, -tq, l, g + q + 1);
         }
         memcpy(t + j0, g, (size_t)w * sizeof(elastori__r));
-        for (i = 0; i < ns; ++i) t[S[i]] = g[w + i];
+        for (i = 0; i < own; ++i) t[S[i]] = g[w + i];
+        for (; i < ns; ++i) tt[S[i]] = g[w + i];
     }
-    for (j = 0; j < N; ++j) t[j] /= D[j];
-    for (sn = m->sp.nsn - 1; sn >= 0; --sn) {
+}
+
+/* L^T y = t over supernodes s1 - 1 down to s0: reads the rows below each (final), writes its own. */
+static void elastori__backward_supernodes(const elastori_model *m, elastori__r *g, int bin, int s0, int s1, elastori__r *t) {
+    int sn, q, i;
+    for (sn = s1 - 1; sn >= s0; --sn) {
         const int j0 = m->sp.sn[sn], w = m->sp.sn[sn + 1] - j0, ns = m->sp.snr[sn + 1] - m->sp.snr[sn], ld = w + ns;
         const int *S = m->sp.rows + m->sp.snr[sn];
         const elastori__r *blk = m->sp.Lx + m->sp.snx[sn];
+        if (bin >= 0 && m->sp.bin[sn] != bin) continue;
         if (w == 1) {
             const elastori__r *l = blk + 1;
-            elastori__r s0 = 0;
-            for (i = 0; i < ns; ++i) s0 += l[i] * t[S[i]];
-            t[j0] -= s0;
+            elastori__r s0v = 0;
+            for (i = 0; i < ns; ++i) s0v += l[i] * t[S[i]];
+            t[j0] -= s0v;
             continue;
         }
         memcpy(g, t + j0, (size_t)w * sizeof(elastori__r));
@@ -4222,6 +4387,46 @@ static void elastori__ldl_solve(const elastori_model *m, const elastori__r *b, e
         /* from the last column down: the rows S are final, and so is the triangle below */
         for (q = w - 1; q >= 0; --q) g[q] -= elastori__dot_unrolled(ld - 1 - q, blk + (size_t)q * (size_t)ld + q + 1, g + q + 1);
         memcpy(t + j0, g, (size_t)w * sizeof(elastori__r));
+    }
+}
+
+static void elastori__forward_task(int begin, int end, int worker, void *context) {
+    const elastori_model *m = ((elastori__factor_job *)context)->m;
+    int i;
+    (void)worker;
+    for (i = begin; i < end; ++i)
+        elastori__forward_supernodes(m, m->sp.work[i].gather, i, 0, m->sp.top, m->sp.t, i ? m->sp.work[1].t : m->sp.t, m->sp.top_col);
+}
+
+static void elastori__backward_task(int begin, int end, int worker, void *context) {
+    const elastori_model *m = ((elastori__factor_job *)context)->m;
+    int i;
+    (void)worker;
+    for (i = begin; i < end; ++i) elastori__backward_supernodes(m, m->sp.work[i].gather, i, 0, m->sp.top, m->sp.t);
+}
+
+static void elastori__ldl_solve(const elastori_model *m, const elastori__r *b, elastori__r *x) {
+    int N = m->sp.N, j;
+    const elastori__r *D = m->sp.D;
+    elastori__r *t = m->sp.t, *g = m->sp.gather;
+    for (j = 0; j < N; ++j) t[j] = b[m->sp.perm[j]];
+    if (!m->sp.split) {
+        elastori__forward_supernodes(m, g, -1, 0, m->sp.nsn, t, t, N);
+        for (j = 0; j < N; ++j) t[j] /= D[j];
+        elastori__backward_supernodes(m, g, -1, 0, m->sp.nsn, t);
+    } else {
+        /* the two subtrees at once (the second one's updates of the top's rows apart, then
+           added), the top alone; backwards the top first */
+        elastori__factor_job job;
+        elastori__r *t1 = m->sp.work[1].t;
+        job.m = (elastori_model *)m; job.b = b;
+        for (j = m->sp.top_col; j < N; ++j) t1[j] = 0;
+        elastori__run_tasks(m, elastori__forward_task, 2, &job);
+        for (j = m->sp.top_col; j < N; ++j) t[j] += t1[j];
+        elastori__forward_supernodes(m, g, -1, m->sp.top, m->sp.nsn, t, t, N);
+        for (j = 0; j < N; ++j) t[j] /= D[j];
+        elastori__backward_supernodes(m, g, -1, m->sp.top, m->sp.nsn, t);
+        elastori__run_tasks(m, elastori__backward_task, 2, &job);
     }
     for (j = 0; j < N; ++j) x[m->sp.perm[j]] = t[j];
 }
@@ -8489,12 +8694,15 @@ ELASTORI_DEF elastori_result elastori_fold_desc(elastori_fold *fold, elastori_re
                                           ? bending_stiffness
                                           : 0;
     {
-        elastori_solver solver = desc->solver; /* the caller's choices that the file does not make */
-        int max_anchors = desc->max_anchors, flat_start = desc->flat_start;
+        elastori_model_desc kept = *desc; /* the caller's choices that the file does not make */
         memset(desc, 0, sizeof *desc);
-        desc->solver = solver;
-        desc->max_anchors = max_anchors;
-        desc->flat_start = flat_start;
+        desc->solver = kept.solver;
+        desc->max_anchors = kept.max_anchors;
+        desc->flat_start = kept.flat_start;
+        desc->worker_count = kept.worker_count;
+        desc->enqueue_task = kept.enqueue_task;
+        desc->finish_task = kept.finish_task;
+        desc->user_task_context = kept.user_task_context;
     }
     desc->vertex_count = fold->vertex_count; desc->dim = 3; desc->coords = fold->coords;
     desc->face_count = fold->face_count; desc->face_sizes = fold->face_sizes; desc->face_vertices = fold->face_vertices;

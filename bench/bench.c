@@ -21,7 +21,8 @@
 
 typedef elastori_real real;
 
-#include "peers/peer_util.h" /* now(), and the FOLD scenes with their supports (shared with the peers) */
+#include "peers/peer_util.h"
+#include "../examples/thread_pool.h" /* the two-worker rows */ /* now(), and the FOLD scenes with their supports (shared with the peers) */
 
 typedef struct run_result {
     int ok;
@@ -39,11 +40,17 @@ typedef struct run_result {
 
 /* A generated scene on six boundary supports (the peers' scene, peer_util.h); sc owns its
    description and is freed by the caller. */
+static tp_pool *g_pool; /* non-NULL: models are made with its workers */
+
 static elastori_model *make_scene(elastori_scene_kind kind, int size, elastori_solver solver, int *sup, peer_scene *sc) {
     elastori_model *m;
     elastori_error err;
     if (!peer_scene_generated(sc, kind, size)) return NULL;
     sc->desc.solver = solver;
+    if (g_pool && g_pool->workers > 1) {
+        sc->desc.worker_count = g_pool->workers;
+        sc->desc.enqueue_task = tp_enqueue; sc->desc.finish_task = tp_finish; sc->desc.user_task_context = g_pool;
+    }
     if (elastori_model_create(&sc->desc, NULL, &m, &err)) { fprintf(stderr, "bench: %s\n", err.message); return NULL; }
     peer_supports(sc, m, sup);
     return m;
@@ -252,13 +259,16 @@ static void write_svg(const char *path, series *s, int ns) {
 
 int main(int argc, char **argv) {
     const char *prec = sizeof(real) == 4 ? "float" : "double";
-    if (argc == 5 && !strcmp(argv[1], "--frames")) { /* bench --frames SIZE dense|sparse|cg FRAMES: the frames only */
+    if ((argc == 5 || argc == 6) && !strcmp(argv[1], "--frames")) { /* bench --frames SIZE dense|sparse|cg FRAMES [WORKERS] */
         run_result r;
+        tp_pool pool;
+        if (argc == 6 && atoi(argv[5]) > 1) { tp_pool_start(&pool, atoi(argv[5])); g_pool = &pool; }
         elastori_solver solver = !strcmp(argv[3], "cg")       ? ELASTORI_SOLVER_CG
                                  : !strcmp(argv[3], "sparse") ? ELASTORI_SOLVER_SPARSE
                                                               : ELASTORI_SOLVER_DENSE;
         run_scene(ELASTORI_SCENE_MIURA, atoi(argv[2]), solver, atoi(argv[4]), 0, &r, NULL);
         printf("%d %.3g %.3g %.3g %.4g\n", r.ok, r.newton, r.factorizations, r.refinements, r.median_ms);
+        if (g_pool) tp_pool_stop(g_pool);
         return r.ok == 1 ? 0 : 1;
     }
     if (argc == 4 && !strcmp(argv[1], "--fold")) { /* bench --fold NAME FRAMES: one crease pattern's drag row */

@@ -9,6 +9,7 @@
    infeasible, 5 non-finite. */
 #define ELASTORI_IMPLEMENTATION
 #include "../elastori.h"
+#include "../examples/thread_pool.h"
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -65,6 +66,7 @@ typedef struct options {
     double fold_step;          /* largest continuation step in percent (0: the library's 5) */
     double crease_k, panel_k;  /* < 0: defaults */
     const char *out, *obj;
+    int threads;               /* --threads: workers of the sparse back-end (1: the calling thread only) */
     elastori_settings settings;
 } options;
 
@@ -79,6 +81,7 @@ static void usage(FILE *f) {
           "OPTIONS: --support I,J,...  --anchor I,J,... (pinned where they are)\n"
           "         --drag I:X,Y,Z (repeatable; a target position)  --frames N (default 10)\n"
           "         --solver dense|sparse|cg (default: sparse; info: dense up to 400 vertices)\n"
+          "         --threads N (the sparse back-end's factorization and solves on N threads; default 1)\n"
           "         --out FILE.fold  --obj FILE.obj  --json (stdout: exactly one JSON object; messages on stderr)\n"
           "         --preconditioner jacobi|factor (with --solver cg: jacobi, the matrix-free back-end (default);\n"
           "           factor, the kept LDL^T factor, which is the sparse back-end)\n"
@@ -181,6 +184,7 @@ static void parse(int argc, char **argv, options *o) {
     int i;
     memset(o, 0, sizeof *o);
     o->frames = 10;
+    o->threads = 1;
     o->fold_percent = -1; o->crease_k = -1; o->panel_k = -1; o->preconditioner = -1;
     if (argc < 2) { usage(stderr); exit(2); }
     o->command = argv[1];
@@ -239,6 +243,7 @@ static void parse(int argc, char **argv, options *o) {
             if (parse_numbers(colon + 1, o->drags[o->ndrags].p, 3, a) != 3) die(a, "expected I:X,Y,Z");
             o->ndrags++;
         } else if (!strcmp(a, "--frames")) o->frames = parse_int(need(argc, argv, &i), a, 0, 10000000);
+        else if (!strcmp(a, "--threads")) o->threads = parse_int(need(argc, argv, &i), a, 1, 64);
         else if (!strcmp(a, "--solver")) {
             const char *v = need(argc, argv, &i);
             if (!strcmp(v, "cg")) o->solver = ELASTORI_SOLVER_CG;
@@ -657,9 +662,15 @@ int main(int argc, char **argv) {
     elastori_info info;
     int f, iterations = 0, fold_short = 0;
     FILE *human = stdout; /* what people read: stderr under --json */
+    tp_pool pool;
     parse(argc, argv, &o);
     memset(&sc, 0, sizeof sc);
     load_scene(&o, &sc);
+    if (tp_pool_start(&pool, o.threads) != 0) die_internal("cannot start the worker threads");
+    if (o.threads > 1) {
+        sc.desc.worker_count = o.threads;
+        sc.desc.enqueue_task = tp_enqueue; sc.desc.finish_task = tp_finish; sc.desc.user_task_context = &pool;
+    }
     m = make_model(&o, &sc);
     memset(&info, 0, sizeof info);
     if (!strcmp(o.command, "info")) {
@@ -684,6 +695,7 @@ int main(int argc, char **argv) {
         }
     }
     elastori_model_destroy(m);
+    tp_pool_stop(&pool);
     elastori_fold_free(&sc.fold);
     free(sc.coords); free(sc.sizes); free(sc.fv); free(sc.targets); free(sc.has_target);
     return exit_code(info.status, fold_short);

@@ -4,6 +4,7 @@
 #define ELASTORI_IMPLEMENTATION
 #include "test_util.h"
 #include "harness.h"
+#include "../examples/thread_pool.h"
 
 HARNESS_STATE
 
@@ -421,6 +422,85 @@ static void test_wide_sheet_rounding_floor(void) {
     scene_free(&s);
 }
 
+/* A host that runs every task itself, its items last to first (enqueue returns NULL): the
+   results must not depend on the order in which the two subtrees are worked. */
+static void *reversed_enqueue(elastori_task_fn *task, int items, int min_range, void *context, void *user) {
+    int i;
+    (void)min_range; (void)user;
+    for (i = items - 1; i >= 0; --i) task(i, i + 1, items - 1 - i, context);
+    return NULL;
+}
+static void never_finish(void *task, void *user) { (void)task; (void)user; }
+
+typedef struct workers_ctx {
+    int workers;
+    tp_pool *pool;
+} workers_ctx;
+
+static void edit_workers(elastori_model_desc *d, void *ctx) {
+    const workers_ctx *w = (const workers_ctx *)ctx;
+    d->solver = ELASTORI_SOLVER_SPARSE;
+    d->worker_count = w->workers;
+    d->enqueue_task = w->pool ? tp_enqueue : reversed_enqueue;
+    d->finish_task = w->pool ? tp_finish : never_finish;
+    d->user_task_context = w->pool;
+}
+
+/* Two workers (the host's callbacks: a pthread pool, and a host that runs the subtrees in
+   reverse order on the calling thread) against one: the factorization and the triangular solves
+   work the nested dissection's two halves at once and add the second half's updates of the top
+   rows after the first's, so the sums change order and the states agree to rounding (bound:
+   TOL_AGREE, as the back-ends' agreement); the two hosts give the same bits. Miura 16x16 on 6
+   supports, 8 dragged frames. */
+static void test_workers_agree(void) {
+    elastori_scene_params p = scene_params(ELASTORI_SCENE_MIURA, 16, 16);
+    tp_pool pool;
+    workers_ctx ctx[3];
+    scene s[3];
+    real *x[3];
+    int sup[6], k, nv = 17 * 17, it[3] = {0, 0, 0};
+    elastori_info info[3];
+    double d_pool, d_rev;
+    CHECK_EQ_INT(tp_pool_start(&pool, 2), 0);
+    ctx[0].workers = 1; ctx[0].pool = NULL;
+    ctx[1].workers = 2; ctx[1].pool = &pool;
+    ctx[2].workers = 2; ctx[2].pool = NULL;
+    for (k = 0; k < 3; ++k) {
+        CHECK(scene_make(&s[k], &p, k ? edit_workers : edit_sparse, k ? &ctx[k] : NULL));
+        grid_supports_even(s[k].m, 16, 16, 6, sup);
+        drag_frames(s[k].m, sup[0], 0, 0, 1.0, 4, &it[k], &info[k]);
+        drag_frames(s[k].m, sup[3], 0.3, 0, -0.5, 4, &it[k], &info[k]);
+        x[k] = (real *)malloc(sizeof(real) * 3 * (size_t)nv);
+        elastori_get_positions(s[k].m, x[k]);
+        CHECK_EQ_INT(info[k].status, ELASTORI_STATUS_CONVERGED);
+    }
+    CHECK_EQ_INT(s[0].m->sp.split, 0);
+    CHECK_EQ_INT(s[1].m->sp.split, 1);
+    d_pool = rel_diff(x[0], x[1], 3 * nv);
+    d_rev = rel_diff(x[1], x[2], 3 * nv);
+    printf("    Miura 16x16, 8 frames: 1 worker %d Newton, 2 workers %d / %d (pool / reversed); positions differ by %.1e (2 workers"
+           " against 1), %.1e (pool against reversed); the top holds supernodes %d .. %d\n",
+           it[0], it[1], it[2], d_pool, d_rev, s[1].m->sp.top, s[1].m->sp.nsn - 1);
+    CHECK_LE(d_pool, TOL_AGREE);
+    CHECK(d_rev == 0);
+    CHECK_EQ_INT(it[1], it[2]);
+    for (k = 0; k < 3; ++k) { scene_free(&s[k]); free(x[k]); }
+    tp_pool_stop(&pool);
+    { /* two workers without the callbacks to run them: refused, naming the field */
+        elastori_model_desc d;
+        elastori_model *m = NULL;
+        elastori_error err;
+        scene bad;
+        CHECK(scene_make(&bad, &p, edit_sparse, NULL));
+        d = bad.desc;
+        d.worker_count = 2;
+        CHECK_EQ_INT(elastori_model_create(&d, NULL, &m, &err), ELASTORI_ERROR_INVALID_ARGUMENT);
+        CHECK(m == NULL);
+        CHECK(strstr(err.message, "worker_count = 2") != NULL);
+        scene_free(&bad);
+    }
+}
+
 /* Two anchors farther apart than the sheet allows, over 27 variants (Miura 3x3 to 5x5, three
    vertex pairs, 1.5 / 2 / 2.5 times their distance): every one reported infeasible, with a
    finite state, in double and in float. Float is the hard case: there the sparse back-end's
@@ -652,6 +732,7 @@ int main(void) {
     RUN(test_rank_agrees_with_dense);
     RUN(test_large_miura);
     RUN(test_wide_sheet_rounding_floor);
+    RUN(test_workers_agree);
     RUN(test_infeasible_anchors_sparse);
     RUN(test_pattern_is_fixed);
     RUN(test_near_singular_drag);
