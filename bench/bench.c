@@ -390,6 +390,43 @@ int main(int argc, char **argv) {
         g_tolerance = 0;
         printf("\nGrowth exponent over these sizes: %.2f.\n", growth(tt, tu, n));
     }
+    /* two workers through the host's task callbacks (examples/thread_pool.h) against one, the
+       runs interleaved so that the machine's drift falls on both */
+    if (sizeof(real) == 8) {
+        int k, setting, w, rep;
+        int wsz[3] = {16, 32, 64};
+        tp_pool pool;
+        printf("\nWorkers: desc.worker_count 2 with examples/thread_pool.h against 1, the sparse back-end, the same scripted drag; "
+               "runs interleaved (1, 2, 1, 2 workers), each run's median frame, the better of a worker count's two runs; the speed-up "
+               "is their ratio:\n\n");
+        printf("| scene | setting | 1 worker ms | 2 workers ms | speed-up | Newton / frame (1, 2) | converged |\n");
+        printf("|---|---|---|---|---|---|---|\n");
+        tp_pool_start(&pool, 2);
+        for (setting = 0; setting < 2; ++setting)
+            for (k = quick ? 1 : 0; k < (quick ? 2 : 3); ++k) {
+                double med[2][2];
+                run_result r[2];
+                fprintf(stderr, "bench (%s): miura %dx%d, 1 and 2 workers...\n", prec, wsz[k], wsz[k]);
+                g_tolerance = setting ? (real)1e-9 : 0;
+                for (rep = 0; rep < 2; ++rep)
+                    for (w = 0; w < 2; ++w) {
+                        g_pool = w ? &pool : NULL;
+                        run_scene(ELASTORI_SCENE_MIURA, wsz[k], ELASTORI_SOLVER_SPARSE, quick ? 5 : (wsz[k] >= 64 ? 12 : 40),
+                                  setting ? (real)1e-6 : 0, &r[w], NULL);
+                        med[w][rep] = r[w].median_ms;
+                    }
+                g_pool = NULL;
+                g_tolerance = 0;
+                {
+                    double m1 = med[0][0] < med[0][1] ? med[0][0] : med[0][1], m2 = med[1][0] < med[1][1] ? med[1][0] : med[1][1];
+                    printf("| miura %dx%d | %s | %.3g | %.3g | %.2f | %.2f, %.2f | %s |\n", wsz[k], wsz[k],
+                           setting ? "tolerance 1e-9, linear 1e-6" : "default", m1, m2, m1 / m2, r[0].newton, r[1].newton,
+                           r[0].ok == 1 && r[1].ok == 1 ? "all" : "not all");
+                }
+                fflush(stdout);
+            }
+        tp_pool_stop(&pool);
+    }
     if (sizeof(real) == 8) {
         const char *files[3] = {"ethsim_herringbone_large", "ethsim_hugehuffman", "origamisim_BoxPleatPyramid"};
         int k;
