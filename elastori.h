@@ -1,4 +1,4 @@
-/* elastori.h - interactive form finding of elastic origami - v0.6.1
+/* elastori.h - interactive form finding of elastic origami - v0.7.0
    Single-file C99 library (libc and libm only; CBLAS optional). MIT licence at the end.
 
    WHAT IT DOES
@@ -88,6 +88,10 @@
      change, so the sheet follows the drag more closely (paper section 6).
 
    REVISION HISTORY
+     0.7.0  host parallelism: desc worker_count, enqueue_task, finish_task, user_task_context (the
+            sparse back-end's factorization and solves on two workers); the equilibrium's
+            rounding floor counts the stored positions' rounding (float frames converge on wide
+            sheets).
      0.6.1  the API tiered, everyday calls first; settings fields grouped by what they govern
             (set them by name); the back-ends behind one table; the matrix-free back-end's
             Krylov vectors in storage of their own (its model 1.6 KiB a vertex instead of 1.4).
@@ -3993,15 +3997,16 @@ static elastori_result elastori__sparse_etree(elastori_model *m, elastori__arena
    lighter (entries of L), each subtree whole: the bins are independent of each other until the
    top. No split (serial) with one worker, or when one bin would hold less than a tenth. Each bin
    gets its own scratch: work[1] beside the sparse struct's own arrays, which are work[0]. */
+#define ELASTORI__SPLIT_MIN_ENTRIES 400000 /* smaller factors are not split: the hand-over costs more than the work shared */
 static elastori_result elastori__sparse_split(elastori_model *m, elastori__arena *a, int most, int widest) {
     const int nsn = m->sp.nsn;
     size_t top = a->top;
-    int *sparent, *kids, s, node = -1, nkids, last = -1, i, k;
-    double *cost, load[2] = {0, 0};
+    int *sparent, *kids, s, node = -1, nkids, last = -1, i;
+    double *cost, load[2] = {0, 0}, total;
     elastori__sp_work *w0 = &m->sp.work[0], *w1 = &m->sp.work[1];
     w0->relpos = m->sp.relpos; w0->relrow = m->sp.relrow; w0->head = m->sp.head; w0->gather = m->sp.gather;
     m->sp.split = 0;
-    if (m->workers < 2 || nsn < 3) return ELASTORI_OK;
+    if (m->workers < 2 || nsn < 3 || m->sp.nnzL < ELASTORI__SPLIT_MIN_ENTRIES) return ELASTORI_OK;
     m->sp.bin = (unsigned char *)elastori__take(a, (size_t)nsn, 1);
     sparent = (int *)elastori__take_scratch(a, (size_t)nsn, sizeof(int));
     kids = (int *)elastori__take_scratch(a, (size_t)nsn, sizeof(int));
@@ -4019,12 +4024,11 @@ static elastori_result elastori__sparse_split(elastori_model *m, elastori__arena
         node = last;
     }
     if (nkids < 2) { a->top = top; return ELASTORI_OK; }
-    for (i = 1; i < nkids; ++i) /* the largest subtree first (insertion sort: ties by index) */
-        for (k = i; k > 0 && cost[kids[k]] > cost[kids[k - 1]]; --k) { int t = kids[k]; kids[k] = kids[k - 1]; kids[k - 1] = t; }
     m->sp.top = node < 0 ? nsn : node;
     for (s = 0; s < nsn; ++s) m->sp.bin[s] = 2; /* 2: the top */
-    for (i = 0; i < nkids; ++i) {
-        int b = load[1] < load[0];
+    for (i = 0, total = 0; i < nkids; ++i) total += cost[kids[i]];
+    for (i = 0; i < nkids; ++i) { /* in the order of the children: the bins' columns in long runs (no cache line shared) */
+        int b = load[0] + cost[kids[i]] / 2 > total / 2;
         m->sp.bin[kids[i]] = (unsigned char)b;
         load[b] += cost[kids[i]];
     }
@@ -4343,9 +4347,10 @@ static void elastori__forward_supernodes(const elastori_model *m, elastori__r *g
         const int j0 = m->sp.sn[sn], w = m->sp.sn[sn + 1] - j0, ns = m->sp.snr[sn + 1] - m->sp.snr[sn], ld = w + ns;
         const int *S = m->sp.rows + m->sp.snr[sn];
         const elastori__r *blk = m->sp.Lx + m->sp.snx[sn];
-        int own = 0; /* rows S[0 .. own) lie below top_col (S ascends) */
+        int own = ns, lo = 0; /* rows S[0 .. own) lie below top_col (S ascends: a binary search) */
         if (bin >= 0 && m->sp.bin[sn] != bin) continue;
-        while (own < ns && S[own] < top_col) ++own;
+        if (tt != t)
+            while (lo < own) { int mid = lo + (own - lo) / 2; if (S[mid] < top_col) lo = mid + 1; else own = mid; }
         if (w == 1) {
             const elastori__r *l = blk + 1, tj = t[j0];
             if (tj != 0) {

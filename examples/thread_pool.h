@@ -10,12 +10,19 @@
 
    enqueue hands the items to the pool's threads one at a time and returns at once; finish lets
    the calling thread take items too and returns when every item has run. One task at a time,
-   which is how elastori uses it. A game's job system plugs in the same way. */
+   which is how elastori uses it. A game's job system plugs in the same way.
+   An idle thread spins for a while (TP_SPIN checks) before it sleeps, and so does finish: a
+   frame hands over tasks every few hundred microseconds, and waking a sleeping thread takes
+   tens of them. (GCC / Clang atomics.) */
 #ifndef ELASTORI_THREAD_POOL_H
 #define ELASTORI_THREAD_POOL_H
 
 #include <pthread.h>
 #include <stdlib.h>
+
+#ifndef TP_SPIN
+#define TP_SPIN 20000
+#endif
 
 typedef struct tp_pool {
     int workers; /* threads, the caller included */
@@ -39,7 +46,7 @@ static void tp_drain(tp_pool *p, int worker) {
         pthread_mutex_unlock(&p->lock);
         p->task(i, i + 1, worker, p->context);
         pthread_mutex_lock(&p->lock);
-        if (--p->pending == 0) pthread_cond_broadcast(&p->done);
+        if (__atomic_sub_fetch(&p->pending, 1, __ATOMIC_ACQ_REL) == 0) pthread_cond_broadcast(&p->done);
     }
 }
 
@@ -49,6 +56,13 @@ static void *tp_thread(void *arg) {
     int seen = 0;
     pthread_mutex_lock(&p->lock);
     for (;;) {
+        int spin;
+        pthread_mutex_unlock(&p->lock);
+        for (spin = 0; spin < TP_SPIN && __atomic_load_n(&p->generation, __ATOMIC_ACQUIRE) == seen &&
+                       !__atomic_load_n(&p->quit, __ATOMIC_ACQUIRE);
+             ++spin) {
+        }
+        pthread_mutex_lock(&p->lock);
         while (!p->quit && p->generation == seen) pthread_cond_wait(&p->work, &p->lock);
         if (p->quit) break;
         seen = p->generation;
@@ -82,7 +96,7 @@ static int tp_pool_start(tp_pool *p, int workers) {
 static void tp_pool_stop(tp_pool *p) {
     int i;
     pthread_mutex_lock(&p->lock);
-    p->quit = 1;
+    __atomic_store_n(&p->quit, 1, __ATOMIC_RELEASE);
     pthread_cond_broadcast(&p->work);
     pthread_mutex_unlock(&p->lock);
     for (i = 1; i < p->workers && p->threads; ++i) pthread_join(p->threads[i - 1], NULL);
@@ -97,8 +111,9 @@ static void *tp_enqueue(elastori_task_fn *task, int item_count, int min_range, v
     (void)min_range; /* items are handed out one at a time */
     pthread_mutex_lock(&p->lock);
     p->task = task; p->context = task_context;
-    p->items = item_count; p->next_item = 0; p->pending = item_count;
-    p->generation++;
+    p->items = item_count; p->next_item = 0;
+    __atomic_store_n(&p->pending, item_count, __ATOMIC_RELEASE);
+    __atomic_store_n(&p->generation, p->generation + 1, __ATOMIC_RELEASE);
     pthread_cond_broadcast(&p->work);
     pthread_mutex_unlock(&p->lock);
     return p;
@@ -107,8 +122,13 @@ static void *tp_enqueue(elastori_task_fn *task, int item_count, int min_range, v
 static void tp_finish(void *user_task, void *user_context) {
     tp_pool *p = (tp_pool *)user_task;
     (void)user_context;
+    int spin;
     pthread_mutex_lock(&p->lock);
     tp_drain(p, 0);
+    pthread_mutex_unlock(&p->lock);
+    for (spin = 0; spin < TP_SPIN && __atomic_load_n(&p->pending, __ATOMIC_ACQUIRE) > 0; ++spin) {
+    }
+    pthread_mutex_lock(&p->lock);
     while (p->pending > 0) pthread_cond_wait(&p->done, &p->lock);
     pthread_mutex_unlock(&p->lock);
 }

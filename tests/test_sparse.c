@@ -450,15 +450,15 @@ static void edit_workers(elastori_model_desc *d, void *ctx) {
    reverse order on the calling thread) against one: the factorization and the triangular solves
    work the nested dissection's two halves at once and add the second half's updates of the top
    rows after the first's, so the sums change order and the states agree to rounding (bound:
-   TOL_AGREE, as the back-ends' agreement); the two hosts give the same bits. Miura 16x16 on 6
-   supports, 8 dragged frames. */
+   TOL_AGREE, as the back-ends' agreement); the two hosts give the same bits. Miura 32x32 on 6
+   supports, 8 dragged frames (a factor large enough to be split). */
 static void test_workers_agree(void) {
-    elastori_scene_params p = scene_params(ELASTORI_SCENE_MIURA, 16, 16);
+    elastori_scene_params p = scene_params(ELASTORI_SCENE_MIURA, 32, 32);
     tp_pool pool;
     workers_ctx ctx[3];
     scene s[3];
     real *x[3];
-    int sup[6], k, nv = 17 * 17, it[3] = {0, 0, 0};
+    int sup[6], k, nv = 33 * 33, it[3] = {0, 0, 0};
     elastori_info info[3];
     double d_pool, d_rev;
     CHECK_EQ_INT(tp_pool_start(&pool, 2), 0);
@@ -467,7 +467,7 @@ static void test_workers_agree(void) {
     ctx[2].workers = 2; ctx[2].pool = NULL;
     for (k = 0; k < 3; ++k) {
         CHECK(scene_make(&s[k], &p, k ? edit_workers : edit_sparse, k ? &ctx[k] : NULL));
-        grid_supports_even(s[k].m, 16, 16, 6, sup);
+        grid_supports_even(s[k].m, 32, 32, 6, sup);
         drag_frames(s[k].m, sup[0], 0, 0, 1.0, 4, &it[k], &info[k]);
         drag_frames(s[k].m, sup[3], 0.3, 0, -0.5, 4, &it[k], &info[k]);
         x[k] = (real *)malloc(sizeof(real) * 3 * (size_t)nv);
@@ -478,7 +478,7 @@ static void test_workers_agree(void) {
     CHECK_EQ_INT(s[1].m->sp.split, 1);
     d_pool = rel_diff(x[0], x[1], 3 * nv);
     d_rev = rel_diff(x[1], x[2], 3 * nv);
-    printf("    Miura 16x16, 8 frames: 1 worker %d Newton, 2 workers %d / %d (pool / reversed); positions differ by %.1e (2 workers"
+    printf("    Miura 32x32, 8 frames: 1 worker %d Newton, 2 workers %d / %d (pool / reversed); positions differ by %.1e (2 workers"
            " against 1), %.1e (pool against reversed); the top holds supernodes %d .. %d\n",
            it[0], it[1], it[2], d_pool, d_rev, s[1].m->sp.top, s[1].m->sp.nsn - 1);
     CHECK_LE(d_pool, TOL_AGREE);
