@@ -4290,7 +4290,8 @@ static void elastori__run_tasks(const elastori_model *m, elastori_task_fn *task,
 
 typedef struct elastori__factor_job {
     elastori_model *m;
-    const elastori__r *b;   /* the solves: the right-hand side (unpermuted) */
+    const elastori__r *b;   /* the solves: the right-hand side (unpermuted); the products: s */
+    elastori__r *out;       /* the products: K0 s */
     int ok[2];
 } elastori__factor_job;
 
@@ -4436,9 +4437,106 @@ static void elastori__ldl_solve(const elastori_model *m, const elastori__r *b, e
     for (j = 0; j < N; ++j) x[m->sp.perm[j]] = t[j];
 }
 
+/* One worker's part of out = K0 s with two workers: the vertices u0 .. u1 - 1 (their
+   equilibrium rows of C x and their coordinates of C^T y, both gathered over the vertex's
+   neighbours and edges: the equilibrium blocks are symmetric pairwise, J_uv = J_vu^T) and the
+   edges e0 .. e1 - 1 (their length rows and force-density entries). Anchors and rigid hinges
+   are added after both parts (elastori__kkt_apply). */
+static void elastori__kkt_apply_part(const elastori_model *m, const elastori__r *s, elastori__r *out, int u0, int u1, int e0, int e1) {
+    const int n = m->n, nv = m->nv;
+    const elastori__r *x = s, *w = s + 3 * nv, *yeq = s + n, *ylen = s + n + 3 * nv;
+    elastori__r *vx = out, *vw = out + 3 * nv, *req = out + n, *rlen = out + n + 3 * nv;
+    int u, e, k, p, q;
+    for (u = u0; u < u1; ++u) {
+        elastori__r c0 = 0, c1 = 0, c2 = 0, t0 = 0, t1 = 0, t2 = 0; /* (C x)_u and (C^T y)_u */
+        for (p = m->nb_start[u]; p < m->nb_start[u + 1]; ++p) {
+            int bk = m->nb_blk[p], v = m->nb[p], live = !m->support[v];
+            const elastori__r *xv = x + 3 * v, *yv = yeq + 3 * v, *blk = m->xblk + 9 * (bk >= 0 ? bk : -1 - bk);
+            elastori__r a00 = blk[0], a01 = blk[1], a02 = blk[2], a10 = blk[3], a11 = blk[4], a12 = blk[5], a20 = blk[6], a21 = blk[7],
+                        a22 = blk[8];
+            if (bk < 0) { /* stored for (v, u): transpose */
+                elastori__r tmp;
+                tmp = a01; a01 = a10; a10 = tmp; tmp = a02; a02 = a20; a20 = tmp; tmp = a12; a12 = a21; a21 = tmp;
+            }
+            c0 += a00 * xv[0] + a01 * xv[1] + a02 * xv[2];
+            c1 += a10 * xv[0] + a11 * xv[1] + a12 * xv[2];
+            c2 += a20 * xv[0] + a21 * xv[1] + a22 * xv[2];
+            if (live) {
+                t0 += a00 * yv[0] + a01 * yv[1] + a02 * yv[2];
+                t1 += a10 * yv[0] + a11 * yv[1] + a12 * yv[2];
+                t2 += a20 * yv[0] + a21 * yv[1] + a22 * yv[2];
+            }
+        }
+        for (q = m->vedge_start[u]; q < m->vedge_start[u + 1]; ++q) {
+            const int ed = m->vedge[q];
+            const elastori__r *dv = m->wvec + 3 * ed, sg = m->edge_v[2 * ed] == u ? 1 : -1, yl = ylen[ed] / m->l0[ed];
+            c0 += sg * dv[0] * w[ed]; c1 += sg * dv[1] * w[ed]; c2 += sg * dv[2] * w[ed];
+            t0 -= sg * dv[0] * yl; t1 -= sg * dv[1] * yl; t2 -= sg * dv[2] * yl;
+        }
+        if (m->support[u]) { req[3 * u] = -yeq[3 * u]; req[3 * u + 1] = -yeq[3 * u + 1]; req[3 * u + 2] = -yeq[3 * u + 2]; }
+        else { req[3 * u] = c0; req[3 * u + 1] = c1; req[3 * u + 2] = c2; }
+        vx[3 * u] = t0 + x[3 * u]; vx[3 * u + 1] = t1 + x[3 * u + 1]; vx[3 * u + 2] = t2 + x[3 * u + 2];
+    }
+    for (e = e0; e < e1; ++e) {
+        const int a = m->edge_v[2 * e], b = m->edge_v[2 * e + 1];
+        const elastori__r *dv = m->wvec + 3 * e;
+        elastori__r sl = 0, sw = 0;
+        for (k = 0; k < 3; ++k) {
+            sl += dv[k] * (x[3 * b + k] - x[3 * a + k]);
+            if (!m->support[a]) sw += dv[k] * yeq[3 * a + k];
+            if (!m->support[b]) sw -= dv[k] * yeq[3 * b + k];
+        }
+        rlen[e] = sl / m->l0[e] - m->soft * w[e];
+        vw[e] = sw - m->soft * ylen[e] + w[e];
+    }
+}
+
+static void elastori__kkt_apply_task(int begin, int end, int worker, void *context) {
+    const elastori__factor_job *job = (const elastori__factor_job *)context;
+    const elastori_model *m = job->m;
+    int i;
+    (void)worker;
+    for (i = begin; i < end; ++i)
+        elastori__kkt_apply_part(m, job->b, job->out, i * m->nv / 2, (i + 1) * m->nv / 2, i * m->ne / 2, (i + 1) * m->ne / 2);
+}
+
+/* The anchors' and rigid hinges' terms of K0 s after the two workers' parts. */
+static void elastori__kkt_apply_rest(const elastori_model *m, const elastori__r *s, elastori__r *out) {
+    const int n = m->n, nv = m->nv;
+    const elastori__r *x = s, *mu = s + 3 * nv + m->ne, *yeq = s + n, *yrig = s + n + elastori__rigid_row0(m);
+    elastori__r *vx = out, *vmu = out + 3 * nv + m->ne, *req = out + n, *rrig = out + n + elastori__rigid_row0(m);
+    int u, i, k, q;
+    for (u = 0; u < nv; ++u) {
+        int row = elastori__anchor_row(m, u);
+        if (m->anchor_of[u] < 0) for (k = 0; k < 3; ++k) out[n + 3 * nv + m->ne + 3 * u + k] = -s[n + 3 * nv + m->ne + 3 * u + k];
+        else for (k = 0; k < 3; ++k) { out[n + row + k] = x[3 * u + k]; vx[3 * u + k] += s[n + row + k]; }
+    }
+    for (i = 0; i < m->nrigid; ++i) {
+        const elastori__hinge *hg = &m->hinge[m->rigid[i]];
+        const elastori__r *g = m->gvec + 12 * i;
+        elastori__r cr = 0, tm = 0;
+        for (q = 0; q < 4; ++q)
+            for (k = 0; k < 3; ++k) {
+                int c = 3 * hg->v[q] + k;
+                if (!m->support[hg->v[q]]) { req[c] += g[3 * q + k] * mu[i]; tm += g[3 * q + k] * yeq[c]; }
+                cr += g[3 * q + k] * x[c];
+                vx[c] += g[3 * q + k] * yrig[i];
+            }
+        rrig[i] = cr;
+        vmu[i] = tm + mu[i];
+    }
+}
+
 /* out = K0 s with K0 the unregularized KKT matrix (inactive rows: -1 on the diagonal). */
 static void elastori__kkt_apply(const elastori_model *m, const elastori__r *s, elastori__r *out) {
     int n = m->n, i;
+    if (m->sp.split) {
+        elastori__factor_job job;
+        job.m = (elastori_model *)m; job.b = s; job.out = out;
+        elastori__run_tasks(m, elastori__kkt_apply_task, 2, &job);
+        elastori__kkt_apply_rest(m, s, out);
+        return;
+    }
     elastori__apply_CT(m, s + n, out);
     for (i = 0; i < n; ++i) out[i] += s[i];
     elastori__apply_C(m, s, out + n);

@@ -437,6 +437,11 @@ typedef struct workers_ctx {
     tp_pool *pool;
 } workers_ctx;
 
+static void edit_workers(elastori_model_desc *d, void *ctx);
+static void edit_workers_rigid(elastori_model_desc *d, void *ctx) {
+    edit_workers(d, ctx);
+    d->diagonal_kind = ELASTORI_EDGE_RIGID;
+}
 static void edit_workers(elastori_model_desc *d, void *ctx) {
     const workers_ctx *w = (const workers_ctx *)ctx;
     d->solver = ELASTORI_SOLVER_SPARSE;
@@ -486,6 +491,36 @@ static void test_workers_agree(void) {
     CHECK_EQ_INT(it[1], it[2]);
     for (k = 0; k < 3; ++k) { scene_free(&s[k]); free(x[k]); }
     tp_pool_stop(&pool);
+    { /* the products with K0 in the two workers' gathered form against the serial one's, with
+         rigid hinges, anchors and supports (their terms are added after the parts) */
+        scene r;
+        workers_ctx rc;
+        int N, i;
+        real *v, *o1, *o2, q[3] = {0.1f, 0.2f, 0.3f};
+        double dmax = 0, smax = 0;
+        rc.workers = 2; rc.pool = NULL;
+        CHECK(scene_make(&r, &p, edit_workers_rigid, &rc));
+        elastori_set_support(r.m, 0, 1);
+        elastori_set_anchor(r.m, 40, q);
+        CHECK_EQ_INT(r.m->sp.split, 1);
+        for (i = 3 * r.m->nv; i < r.m->n; ++i) r.m->z[i] = (real)(0.01 * (i % 13));
+        elastori__jacobian_blocks(r.m, r.m->z);
+        N = r.m->sp.N;
+        v = (real *)malloc(sizeof(real) * (size_t)N);
+        o1 = (real *)malloc(sizeof(real) * (size_t)N);
+        o2 = (real *)malloc(sizeof(real) * (size_t)N);
+        for (i = 0; i < N; ++i) v[i] = (real)sin(1.0 + i);
+        elastori__kkt_apply(r.m, v, o2);
+        r.m->sp.split = 0;
+        elastori__kkt_apply(r.m, v, o1);
+        r.m->sp.split = 1;
+        for (i = 0; i < N; ++i) { if (fabs(o1[i] - o2[i]) > dmax) dmax = fabs(o1[i] - o2[i]); if (fabs(o1[i]) > smax) smax = fabs(o1[i]); }
+        printf("    K0 s, two parts against one (rigid panels, an anchor, a support): %.1e of %.1e\n", dmax, smax);
+        CHECK(smax > 1);
+        CHECK_LE(dmax, smax * (double)ELASTORI__EPS * 100);
+        free(v); free(o1); free(o2);
+        scene_free(&r);
+    }
     { /* two workers without the callbacks to run them: refused, naming the field */
         elastori_model_desc d;
         elastori_model *m = NULL;
