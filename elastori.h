@@ -125,7 +125,7 @@
 #define elastori__cg elastorif__cg
 #define elastori__counts elastorif__counts
 #define elastori__flat_start elastorif__flat_start
-#define elastori__factor_job elastorif__factor_job
+#define elastori__sp_job elastorif__factor_job
 #define elastori__frame elastorif__frame
 #define elastori__half elastorif__half
 #define elastori__hinge elastorif__hinge
@@ -4003,8 +4003,7 @@ static elastori_result elastori__sparse_split(elastori_model *m, elastori__arena
     size_t top = a->top;
     int *sparent, *kids, s, node = -1, nkids, last = -1, i;
     double *cost, load[2] = {0, 0}, total;
-    elastori__sp_work *w0 = &m->sp.work[0], *w1 = &m->sp.work[1];
-    w0->relpos = m->sp.relpos; w0->relrow = m->sp.relrow; w0->head = m->sp.head; w0->gather = m->sp.gather;
+    elastori__sp_work *w1 = &m->sp.work[1];
     m->sp.split = 0;
     if (m->workers < 2 || nsn < 3 || m->sp.nnzL < ELASTORI__SPLIT_MIN_ENTRIES) return ELASTORI_OK;
     m->sp.bin = (unsigned char *)elastori__take(a, (size_t)nsn, 1);
@@ -4110,7 +4109,10 @@ static elastori_result elastori__sparse_analyse(elastori_model *m, elastori__are
     m->sp.b = (elastori__r *)elastori__take(a, (size_t)N, sizeof(elastori__r));
     m->sp.s = (elastori__r *)elastori__take(a, (size_t)N, sizeof(elastori__r));
     m->sp.t = (elastori__r *)elastori__take(a, (size_t)N, sizeof(elastori__r));
-    m->sp.work[0].t = m->sp.t;
+    { /* the serial factorization's and solves' scratch is the first bin's */
+        elastori__sp_work *w0 = &m->sp.work[0];
+        w0->relpos = m->sp.relpos; w0->relrow = m->sp.relrow; w0->head = m->sp.head; w0->gather = m->sp.gather; w0->t = m->sp.t;
+    }
     m->sp.rhs = (elastori__r *)elastori__take(a, (size_t)N, sizeof(elastori__r));
     m->sp.full = (elastori__r *)elastori__take(a, (size_t)N, sizeof(elastori__r));
     m->sp.save = (elastori__r *)elastori__take(a, (size_t)m->n, sizeof(elastori__r));
@@ -4288,15 +4290,17 @@ static void elastori__run_tasks(const elastori_model *m, elastori_task_fn *task,
     if (handle) m->finish_task(handle, m->task_user);
 }
 
-typedef struct elastori__factor_job {
+/* What a task over the two bins works on: the factorization's results (ok), or the products'
+   s and K0 s (the solves work in m->sp.t and need neither). */
+typedef struct elastori__sp_job {
     elastori_model *m;
-    const elastori__r *b;   /* the solves: the right-hand side (unpermuted); the products: s */
-    elastori__r *out;       /* the products: K0 s */
+    const elastori__r *s;
+    elastori__r *out;
     int ok[2];
-} elastori__factor_job;
+} elastori__sp_job;
 
 static void elastori__factor_task(int begin, int end, int worker, void *context) {
-    elastori__factor_job *job = (elastori__factor_job *)context;
+    elastori__sp_job *job = (elastori__sp_job *)context;
     elastori_model *m = job->m;
     int i;
     (void)worker; /* the scratch is the subtree's, so the results do not depend on who runs it */
@@ -4309,13 +4313,13 @@ static void elastori__factor_task(int begin, int end, int worker, void *context)
 static int elastori__ldl_factor(elastori_model *m) {
     const int nsn = m->sp.nsn;
     int s;
-    elastori__factor_job job;
+    elastori__sp_job job;
     if (!m->sp.split) {
         for (s = 0; s < nsn; ++s) m->sp.head[s] = -1;
         return elastori__factor_supernodes(m, &m->sp.work[0], -1, 0, nsn);
     }
     for (s = 0; s < nsn; ++s) m->sp.work[0].head[s] = m->sp.work[1].head[s] = -1;
-    job.m = m; job.b = NULL; job.ok[0] = job.ok[1] = 0;
+    job.m = m; job.s = NULL; job.out = NULL; job.ok[0] = job.ok[1] = 0;
     elastori__run_tasks(m, elastori__factor_task, 2, &job);
     if (!job.ok[0] || !job.ok[1]) return 0;
     for (s = m->sp.top; s < nsn; ++s) {
@@ -4397,7 +4401,7 @@ static void elastori__backward_supernodes(const elastori_model *m, elastori__r *
 }
 
 static void elastori__forward_task(int begin, int end, int worker, void *context) {
-    const elastori_model *m = ((elastori__factor_job *)context)->m;
+    const elastori_model *m = ((elastori__sp_job *)context)->m;
     int i;
     (void)worker;
     for (i = begin; i < end; ++i)
@@ -4405,7 +4409,7 @@ static void elastori__forward_task(int begin, int end, int worker, void *context
 }
 
 static void elastori__backward_task(int begin, int end, int worker, void *context) {
-    const elastori_model *m = ((elastori__factor_job *)context)->m;
+    const elastori_model *m = ((elastori__sp_job *)context)->m;
     int i;
     (void)worker;
     for (i = begin; i < end; ++i) elastori__backward_supernodes(m, m->sp.work[i].gather, i, 0, m->sp.top, m->sp.t);
@@ -4423,9 +4427,9 @@ static void elastori__ldl_solve(const elastori_model *m, const elastori__r *b, e
     } else {
         /* the two subtrees at once (the second one's updates of the top's rows apart, then
            added), the top alone; backwards the top first */
-        elastori__factor_job job;
+        elastori__sp_job job;
         elastori__r *t1 = m->sp.work[1].t;
-        job.m = (elastori_model *)m; job.b = b;
+        job.m = (elastori_model *)m; job.s = NULL; job.out = NULL;
         for (j = m->sp.top_col; j < N; ++j) t1[j] = 0;
         elastori__run_tasks(m, elastori__forward_task, 2, &job);
         for (j = m->sp.top_col; j < N; ++j) t[j] += t1[j];
@@ -4492,12 +4496,12 @@ static void elastori__kkt_apply_part(const elastori_model *m, const elastori__r 
 }
 
 static void elastori__kkt_apply_task(int begin, int end, int worker, void *context) {
-    const elastori__factor_job *job = (const elastori__factor_job *)context;
+    const elastori__sp_job *job = (const elastori__sp_job *)context;
     const elastori_model *m = job->m;
     int i;
     (void)worker;
     for (i = begin; i < end; ++i)
-        elastori__kkt_apply_part(m, job->b, job->out, i * m->nv / 2, (i + 1) * m->nv / 2, i * m->ne / 2, (i + 1) * m->ne / 2);
+        elastori__kkt_apply_part(m, job->s, job->out, i * m->nv / 2, (i + 1) * m->nv / 2, i * m->ne / 2, (i + 1) * m->ne / 2);
 }
 
 /* The anchors' and rigid hinges' terms of K0 s after the two workers' parts. */
@@ -4531,8 +4535,8 @@ static void elastori__kkt_apply_rest(const elastori_model *m, const elastori__r 
 static void elastori__kkt_apply(const elastori_model *m, const elastori__r *s, elastori__r *out) {
     int n = m->n, i;
     if (m->sp.split) {
-        elastori__factor_job job;
-        job.m = (elastori_model *)m; job.b = s; job.out = out;
+        elastori__sp_job job;
+        job.m = (elastori_model *)m; job.s = s; job.out = out;
         elastori__run_tasks(m, elastori__kkt_apply_task, 2, &job);
         elastori__kkt_apply_rest(m, s, out);
         return;

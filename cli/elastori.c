@@ -409,14 +409,19 @@ static void read_fold_file(const options *o, scene *sc) {
     sc->fold_file = 1;
 }
 
+/* The options every scene's desc takes: rigid panels, the back-end, room for the anchors. */
+static void apply_desc_options(const options *o, elastori_model_desc *desc) {
+    if (o->rigid_panels) desc->diagonal_kind = ELASTORI_EDGE_RIGID;
+    desc->solver = o->solver;
+    desc->max_anchors = o->nanchors > 16 ? o->nanchors : 0;
+}
+
 static void generate_scene(const elastori_scene_params *p, const options *o, scene *sc) {
     elastori_error err;
     if (elastori_scene_generate(p, sc->coords, sc->sizes, sc->fv, &sc->desc, &err) != ELASTORI_OK) die("SCENE", err.message);
     if (o->crease_k >= 0 || o->fold_percent >= 0) sc->desc.crease_stiffness = (elastori_real)(o->crease_k >= 0 ? o->crease_k : 1);
     if (o->panel_k > 0) sc->desc.bending_stiffness = (elastori_real)o->panel_k;
-    if (o->rigid_panels) sc->desc.diagonal_kind = ELASTORI_EDGE_RIGID;
-    sc->desc.solver = o->solver;
-    sc->desc.max_anchors = o->nanchors > 16 ? o->nanchors : 0;
+    apply_desc_options(o, &sc->desc);
 }
 
 /* A Miura-ori folded from flat: its targets are the rigid fold angles of the generated
@@ -451,11 +456,8 @@ static void load_scene(options *o, scene *sc) {
        info's rank by the dense one where it is affordable, the exact reference */
     if (!o->solver_set)
         o->solver = !strcmp(o->command, "info") && sc->nv <= DENSE_RANK_MAX_VERTICES ? ELASTORI_SOLVER_DENSE : ELASTORI_SOLVER_SPARSE;
-    if (o->fold_path) {
-        if (o->rigid_panels) sc->desc.diagonal_kind = ELASTORI_EDGE_RIGID;
-        sc->desc.solver = o->solver;
-        sc->desc.max_anchors = o->nanchors > 16 ? o->nanchors : 0;
-    } else {
+    if (o->fold_path) apply_desc_options(o, &sc->desc);
+    else {
         generate_scene(&o->scene, o, sc);
         if (o->fold_percent >= 0 && o->scene.kind == ELASTORI_SCENE_MIURA) miura_targets(o, sc);
     }
