@@ -189,7 +189,9 @@ $(B)/bench_blas: bench/bench.c examples/thread_pool.h $(HDR) | $(B)
 # for callgrind: valgrind does not decode the AVX-512 that -march=native emits on this machine
 $(B)/bench_count: bench/bench.c examples/thread_pool.h $(HDR) | $(B)
 	$(CC) -std=c99 -Wall -Wextra -pedantic -Werror -Wno-unused-function -O2 -DNDEBUG $< -o $@ $(LDLIBS) -lpthread
-BENCH_BINS = $(B)/bench $(B)/bench_float $(B)/bench_count
+$(B)/bench_count_float: bench/bench.c examples/thread_pool.h $(HDR) | $(B)
+	$(CC) -std=c99 -Wall -Wextra -pedantic -Werror -Wno-unused-function -O2 -DNDEBUG -DELASTORI_FLOAT $< -o $@ $(LDLIBS) -lpthread
+BENCH_BINS = $(B)/bench $(B)/bench_float $(B)/bench_count $(B)/bench_count_float
 ifeq ($(HAVE_BLAS),yes)
 BENCH_BINS += $(B)/bench_blas
 endif

@@ -4556,11 +4556,14 @@ static elastori__r elastori__kkt_tol(elastori__r tol) { return tol > 256 * ELAST
    state, at a rate set by how far the state has moved. It stops when the update of the
    unknowns is below tol of their size, or stagnates. On an inconsistent b (contradicting
    constraints) the unknowns still converge to the minimum-norm least-squares step while the
-   row part grows along the null space of C^T; the loop watches the unknowns only. b must not
-   be sp.b or sp.y. Returns the steps taken; sp.last_ratio is the last relative update (or the
-   error left it implies). */
+   row part grows along the null space of C^T; the loop watches the unknowns only. Asked for
+   more than rounding allows (tol below elastori__kkt_tol's floor), it stops once the update is
+   within 100 times the floor (where callers count a solve as converged) and a step no longer
+   halves it: the last digits cost a step each, or never come (float at Miura 64x64 stalled at
+   1e-4 against the floor 3e-5 after 11 steps a solve). b must not be sp.b or sp.y. Returns the
+   steps taken; sp.last_ratio is the last relative update (or the error left it implies). */
 static int elastori__kkt_solve(elastori_model *m, const elastori__r *b, elastori__r *s, elastori__r tol) {
-    int N = m->sp.N, n = m->n, it, i;
+    int N = m->sp.N, n = m->n, at_floor = !(tol > elastori__kkt_tol(tol)), it, i;
     elastori__r *res = m->sp.b, *delta = m->sp.y, prev = 1, ratio = 0;
     tol = elastori__kkt_tol(tol);
     memset(s, 0, (size_t)N * sizeof(elastori__r));
@@ -4576,6 +4579,7 @@ static int elastori__kkt_solve(elastori_model *m, const elastori__r *b, elastori
            the first step the error left is about ratio rho / (1 - rho), rho = ratio / prev the
            observed contraction: with rho ~ 0.1 one step earlier than ratio itself says. */
         if (!(ratio > tol) || (it >= 3 && !(ratio < prev * (elastori__r)0.9))) break;
+        if (at_floor && it >= 2 && ratio <= 100 * tol && !(ratio < prev * (elastori__r)0.5)) break;
         if (it >= 2 && ratio < prev * (elastori__r)0.5) {
             elastori__r left = ratio * (ratio / prev) / (1 - ratio / prev);
             if (!(left > tol)) { ratio = left; break; } /* sp.last_ratio: the error left */
@@ -4588,7 +4592,6 @@ static int elastori__kkt_solve(elastori_model *m, const elastori__r *b, elastori
     for (i = 0; i < N; ++i) if (!elastori__finite(s[i])) s[i] = 0;
     return it;
 }
-
 
 /* ---------------------------------------------------------------------------------------- */
 /* Sparse back-end: the energy's Newton step (block Cholesky on the vertex graph)             */

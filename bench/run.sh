@@ -22,18 +22,21 @@ echo
 echo "## Instructions per frame (valgrind --tool=callgrind)"
 echo
 if command -v valgrind >/dev/null 2>&1 && [ -x "./$B/bench_count" ]; then
-    echo "The same scripted drag, double, built with -O2 for generic x86-64 (valgrind does not decode the AVX-512 that"
+    echo "The same scripted drag, double (and float where marked), built with -O2 for generic x86-64 (valgrind does not decode the AVX-512 that"
     echo "-march=native emits here); instructions counted inside the timed frames only (\`--toggle-collect=timed_step\`),"
     echo "3 frames after the warm-up, per frame. These repeat exactly from run to run, unlike the times."
     echo
     echo "| scene | back-end | instructions per frame |"
     echo "|---|---|---|"
-    for cfg in "4 dense" "8 dense" "4 sparse" "8 sparse" "16 sparse" "32 sparse" "64 sparse" "4 cg" "8 cg"; do
+    for cfg in "4 dense" "8 dense" "4 sparse" "8 sparse" "16 sparse" "32 sparse" "64 sparse" "4 cg" "8 cg" \
+               "4 sparse float" "16 sparse float" "32 sparse float"; do
         set -- $cfg
-        out="./$B/callgrind.$1.$2"
-        if valgrind --tool=callgrind --callgrind-out-file="$out" --toggle-collect=timed_step "./$B/bench_count" --frames "$1" "$2" 3 >/dev/null 2>&1; then
+        bin=bench_count; label=$2
+        if [ "$3" = float ]; then bin=bench_count_float; label="$2, float"; fi
+        out="./$B/callgrind.$1.$2${3:+.$3}"
+        if valgrind --tool=callgrind --callgrind-out-file="$out" --toggle-collect=timed_step "./$B/$bin" --frames "$1" "$2" 3 >/dev/null 2>&1; then
             ir=$(sed -n 's/^summary: //p' "$out")
-            echo "| miura ${1}x${1} | $2 | $(awk -v ir="$ir" 'BEGIN { printf "%.4g", ir / 3 }') |"
-        else echo "| miura ${1}x${1} | $2 | (the run failed) |"; fi
+            echo "| miura ${1}x${1} | $label | $(awk -v ir="$ir" 'BEGIN { printf "%.4g", ir / 3 }') |"
+        else echo "| miura ${1}x${1} | $label | (the run failed) |"; fi
     done
 else echo "(not measured: valgrind absent, apt-get install valgrind)"; fi
