@@ -1,4 +1,4 @@
-/* elastori.h - interactive form finding of elastic origami - v0.7.0
+/* elastori.h - interactive form finding of elastic origami - v0.7.1
    Single-file C99 library (libc and libm only; CBLAS optional). MIT licence at the end.
 
    WHAT IT DOES
@@ -88,6 +88,8 @@
      change, so the sheet follows the drag more closely (paper section 6).
 
    REVISION HISTORY
+     0.7.1  sparse solves asked for more than rounding allows stop at the floor (float frames
+            a half to a third of the refinement steps, faster than double at every size).
      0.7.0  host parallelism: desc worker_count, enqueue_task, finish_task, user_task_context (the
             sparse back-end's factorization and solves on two workers); the equilibrium's
             rounding floor counts the stored positions' rounding (float frames converge on wide
