@@ -362,6 +362,8 @@ window.elastoriDemo = {
   script: () => script.join('\n') + '\n',
   dragMax: () => dragMax,
   tolerance: () => lib.web_info(11),
+  foldAngles: () => Array.from(f64(lib.web_fold_angles(), model.ne)),        // degrees, model edge order
+  edgeKinds: () => Array.from({ length: model.ne }, (_, e) => model.edges[3 * e + 2]), // KIND values
 };
 
 loadLibrary().then(() => {

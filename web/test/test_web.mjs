@@ -198,6 +198,33 @@ async function main() {
     skipped++;
     console.log(`skip: the hypar (no ${hyparFile || 'FOLD_DIR'})`);
   }
+  // 6. a box pleat: every crease's target is +-180 degrees and the targets close at every
+  // vertex, so 100 % is a rigid state (the fully folded, flat-folded pyramid), built directly
+  const boxFile = foldDir && path.join(foldDir, 'origamisim_BoxPleatPyramid.fold');
+  if (boxFile && fs.existsSync(boxFile)) {
+    await page.setInputFiles('#file', boxFile);
+    await page.waitForFunction(() => window.elastoriDemo.vertexCount() === 2704, null, { timeout: 60000 });
+    await page.$eval('#percent', (e) => { e.value = '100'; e.dispatchEvent(new Event('input')); });
+    await page.click('#foldbtn');
+    const reached = await shownNumber(page, '#reached');
+    const residual = await shownNumber(page, '#residual'), tolerance = await shownNumber(page, '#tolerance');
+    check('the box pleat folds to 100 %', Math.abs(reached - 100) < 1e-9, `reached ${reached} %`);
+    check('in equilibrium: the residual under the tolerance', residual <= tolerance, `residual ${residual}, tolerance ${tolerance}`);
+    const angles = await page.evaluate(() => window.elastoriDemo.foldAngles());
+    const kinds = await page.evaluate(() => window.elastoriDemo.edgeKinds());
+    let creases = 0, mountains = 0, worst = 0;
+    angles.forEach((a, e) => {
+      if (kinds[e] !== 2) return;
+      creases++;
+      if (a < 0) mountains++;
+      worst = Math.max(worst, 180 - Math.abs(a));
+    });
+    check('every crease within 0.1 degree of +-180, half of them mountains', creases === 3264 && mountains === 1632 && worst < 0.1,
+          `${creases} creases, ${mountains} mountains, worst ${worst.toExponential(2)} degrees from +-180`);
+  } else {
+    skipped++;
+    console.log(`skip: the box pleat (no ${boxFile || 'FOLD_DIR'})`);
+  }
   check('no script error on the page', errors.length === 0, errors.join('; '));
   await browser.close();
   server.close();
