@@ -4561,9 +4561,9 @@ static elastori__r elastori__kkt_tol(elastori__r tol) { return tol > 256 * ELAST
    row part grows along the null space of C^T; the loop watches the unknowns only. Asked for
    more than rounding allows (tol below elastori__kkt_tol's floor), it stops once the update is
    within 100 times the floor (where callers count a solve as converged) and a step no longer
-   halves it: the last digits cost a step each, or never come (float at Miura 64x64 stalled at
-   1e-4 against the floor 3e-5 after 11 steps a solve). b must not be sp.b or sp.y. Returns the
-   steps taken; sp.last_ratio is the last relative update (or the error left it implies). */
+   halves it: near the floor each further digit costs a step, or never comes (float, whose
+   eps of 1e-5 makes K_eps's condition 1e5). b must not be sp.b or sp.y. Returns the steps
+   taken; sp.last_ratio is the last relative update (or the error left it implies). */
 static int elastori__kkt_solve(elastori_model *m, const elastori__r *b, elastori__r *s, elastori__r tol) {
     int N = m->sp.N, n = m->n, at_floor = !(tol > elastori__kkt_tol(tol)), it, i;
     elastori__r *res = m->sp.b, *delta = m->sp.y, prev = 1, ratio = 0;
