@@ -54,6 +54,27 @@ async function shownSupports(page) {
 const shownNumber = (page, id) => page.$eval(id, (e) => Number(e.textContent.replace(/[^0-9eE.+-]/g, '')));
 
 // compares the page (full-precision arrays and the table it shows) with the native replay
+// Loads a crease pattern of FOLD_DIR into the page, moves the slider to percent and folds; hands
+// what the page shows to checks(), or counts a skip when the file is absent.
+async function foldFromFile(page, name, vertices, percent, checks) {
+  const file = foldDir && path.join(foldDir, name);
+  if (!file || !fs.existsSync(file)) {
+    skipped++;
+    console.log(`skip: ${name} (no ${file || 'FOLD_DIR'})`);
+    return;
+  }
+  await page.setInputFiles('#file', file);
+  await page.waitForFunction((nv) => window.elastoriDemo.vertexCount() === nv, vertices, { timeout: 60000 });
+  await page.$eval('#percent', (e, p) => { e.value = String(p); e.dispatchEvent(new Event('input')); }, percent);
+  await page.click('#foldbtn');
+  await checks({
+    reached: await shownNumber(page, '#reached'),
+    residual: await shownNumber(page, '#residual'),
+    tolerance: await shownNumber(page, '#tolerance'),
+    status: await page.textContent('#status'),
+  });
+}
+
 async function compareWithReplay(page, label, { dir = undefined, rel = 1e-9, supports = true } = {}) {
   const script = await page.evaluate(() => window.elastoriDemo.script());
   const native = runReplay(script, dir);
@@ -161,55 +182,29 @@ async function main() {
   }
   // 4. a pattern that is no rigid origami (its targets close at none of its vertices): the
   // waterbomb tessellation folds from flat to 50 % by energy descent, in exact equilibrium
-  const bombFile = foldDir && path.join(foldDir, 'ethsim_waterbomb.fold');
-  if (bombFile && fs.existsSync(bombFile)) {
-    await page.setInputFiles('#file', bombFile);
-    await page.waitForFunction(() => window.elastoriDemo.vertexCount() === 81, null, { timeout: 20000 });
-    await page.$eval('#percent', (e) => { e.value = '50'; e.dispatchEvent(new Event('input')); });
-    await page.click('#foldbtn');
-    const reached = await shownNumber(page, '#reached');
-    const residual = await shownNumber(page, '#residual'), tolerance = await shownNumber(page, '#tolerance');
-    check('the waterbomb (not rigidly foldable) folds to 50 %', Math.abs(reached - 50) < 1e-9, `reached ${reached} %`);
-    check('in equilibrium: the residual under the tolerance', residual <= tolerance, `residual ${residual}, tolerance ${tolerance}`);
+  await foldFromFile(page, 'ethsim_waterbomb.fold', 81, 50, async (f) => {
+    check('the waterbomb (not rigidly foldable) folds to 50 %', Math.abs(f.reached - 50) < 1e-9, `reached ${f.reached} %`);
+    check('in equilibrium: the residual under the tolerance', f.residual <= f.tolerance,
+          `residual ${f.residual}, tolerance ${f.tolerance}`);
     const bp = await page.evaluate(() => window.elastoriDemo.positions());
     check('the waterbomb left its plane', maxAbs(bp.filter((_, i) => i % 3 === 2)) > 0.01);
-  } else {
-    skipped++;
-    console.log(`skip: the non-rigid fold (no ${bombFile || 'FOLD_DIR'})`);
-  }
+  });
   // 5. the pleated hypar (not rigidly foldable; slivers in its outer ring) folds from the exact
   // flat sheet through the second-order start: 50 %, status converged (its equilibrium
   // residual stops at the rounding floor of its forces, near 1e-11, above the 1e-12 tolerance)
-  const hyparFile = foldDir && path.join(foldDir, 'ethsim_hypar.fold');
-  if (hyparFile && fs.existsSync(hyparFile)) {
-    await page.setInputFiles('#file', hyparFile);
-    await page.waitForFunction(() => window.elastoriDemo.vertexCount() === 64, null, { timeout: 20000 });
-    await page.$eval('#percent', (e) => { e.value = '50'; e.dispatchEvent(new Event('input')); });
-    await page.click('#foldbtn');
-    const reached = await shownNumber(page, '#reached');
-    const residual = await shownNumber(page, '#residual');
-    const status = await page.textContent('#status');
-    check('the pleated hypar folds from flat to 50 %', Math.abs(reached - 50) < 1e-9, `reached ${reached} %`);
-    check('in equilibrium: status converged, residual near its rounding floor', status.startsWith('converged') && residual <= 1e-10,
-          `status ${status}, residual ${residual}`);
+  await foldFromFile(page, 'ethsim_hypar.fold', 64, 50, async (f) => {
+    check('the pleated hypar folds from flat to 50 %', Math.abs(f.reached - 50) < 1e-9, `reached ${f.reached} %`);
+    check('in equilibrium: status converged, residual near its rounding floor', f.status.startsWith('converged') && f.residual <= 1e-10,
+          `status ${f.status}, residual ${f.residual}`);
     const hp = await page.evaluate(() => window.elastoriDemo.positions());
     check('the hypar left its plane', maxAbs(hp.filter((_, i) => i % 3 === 2)) > 0.01);
-  } else {
-    skipped++;
-    console.log(`skip: the hypar (no ${hyparFile || 'FOLD_DIR'})`);
-  }
+  });
   // 6. a box pleat: every crease's target is +-180 degrees and the targets close at every
   // vertex, so 100 % is a rigid state (the fully folded, flat-folded pyramid), built directly
-  const boxFile = foldDir && path.join(foldDir, 'origamisim_BoxPleatPyramid.fold');
-  if (boxFile && fs.existsSync(boxFile)) {
-    await page.setInputFiles('#file', boxFile);
-    await page.waitForFunction(() => window.elastoriDemo.vertexCount() === 2704, null, { timeout: 60000 });
-    await page.$eval('#percent', (e) => { e.value = '100'; e.dispatchEvent(new Event('input')); });
-    await page.click('#foldbtn');
-    const reached = await shownNumber(page, '#reached');
-    const residual = await shownNumber(page, '#residual'), tolerance = await shownNumber(page, '#tolerance');
-    check('the box pleat folds to 100 %', Math.abs(reached - 100) < 1e-9, `reached ${reached} %`);
-    check('in equilibrium: the residual under the tolerance', residual <= tolerance, `residual ${residual}, tolerance ${tolerance}`);
+  await foldFromFile(page, 'origamisim_BoxPleatPyramid.fold', 2704, 100, async (f) => {
+    check('the box pleat folds to 100 %', Math.abs(f.reached - 100) < 1e-9, `reached ${f.reached} %`);
+    check('in equilibrium: the residual under the tolerance', f.residual <= f.tolerance,
+          `residual ${f.residual}, tolerance ${f.tolerance}`);
     const angles = await page.evaluate(() => window.elastoriDemo.foldAngles());
     const kinds = await page.evaluate(() => window.elastoriDemo.edgeKinds());
     let creases = 0, mountains = 0, worst = 0;
@@ -221,10 +216,7 @@ async function main() {
     });
     check('every crease within 0.1 degree of +-180, half of them mountains', creases === 3264 && mountains === 1632 && worst < 0.1,
           `${creases} creases, ${mountains} mountains, worst ${worst.toExponential(2)} degrees from +-180`);
-  } else {
-    skipped++;
-    console.log(`skip: the box pleat (no ${boxFile || 'FOLD_DIR'})`);
-  }
+  });
   check('no script error on the page', errors.length === 0, errors.join('; '));
   await browser.close();
   server.close();
