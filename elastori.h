@@ -127,7 +127,7 @@
 #define elastori__cg elastorif__cg
 #define elastori__counts elastorif__counts
 #define elastori__flat_start elastorif__flat_start
-#define elastori__sp_job elastorif__factor_job
+#define elastori__sp_job elastorif__sp_job
 #define elastori__frame elastorif__frame
 #define elastori__half elastorif__half
 #define elastori__hinge elastorif__hinge
@@ -4553,6 +4553,10 @@ static void elastori__kkt_apply(const elastori_model *m, const elastori__r *s, e
 /* The accuracy a sparse solve is asked for: tol, but not below the rounding floor. */
 static elastori__r elastori__kkt_tol(elastori__r tol) { return tol > 256 * ELASTORI__EPS ? tol : 256 * ELASTORI__EPS; }
 
+/* A solve whose last update is within this factor of its tolerance counts as converged: the
+   refinement's floor stop and the callers' test of a solve stopped short (elastori__kkt_stalled). */
+#define ELASTORI__SHORT_FACTOR 100
+
 /* Solves K0 s = b by iterative refinement with the kept factor of K_eps. With a fresh factor
    it converges at a rate of about eps / sigma_min(C)^2 per step; with a factor of an earlier
    state, at a rate set by how far the state has moved. It stops when the update of the
@@ -4560,8 +4564,8 @@ static elastori__r elastori__kkt_tol(elastori__r tol) { return tol > 256 * ELAST
    constraints) the unknowns still converge to the minimum-norm least-squares step while the
    row part grows along the null space of C^T; the loop watches the unknowns only. Asked for
    more than rounding allows (tol below elastori__kkt_tol's floor), it stops once the update is
-   within 100 times the floor (where callers count a solve as converged) and a step no longer
-   halves it: near the floor each further digit costs a step, or never comes (float, whose
+   within ELASTORI__SHORT_FACTOR of the floor (where callers count a solve as converged) and a
+   step no longer halves it: near the floor each further digit costs a step, or never comes (float, whose
    eps of 1e-5 makes K_eps's condition 1e5). b must not be sp.b or sp.y. Returns the steps
    taken; sp.last_ratio is the last relative update (or the error left it implies). */
 static int elastori__kkt_solve(elastori_model *m, const elastori__r *b, elastori__r *s, elastori__r tol) {
@@ -4581,7 +4585,7 @@ static int elastori__kkt_solve(elastori_model *m, const elastori__r *b, elastori
            the first step the error left is about ratio rho / (1 - rho), rho = ratio / prev the
            observed contraction: with rho ~ 0.1 one step earlier than ratio itself says. */
         if (!(ratio > tol) || (it >= 3 && !(ratio < prev * (elastori__r)0.9))) break;
-        if (at_floor && it >= 2 && ratio <= 100 * tol && !(ratio < prev * (elastori__r)0.5)) break;
+        if (at_floor && it >= 2 && ratio <= ELASTORI__SHORT_FACTOR * tol && !(ratio < prev * (elastori__r)0.5)) break;
         if (it >= 2 && ratio < prev * (elastori__r)0.5) {
             elastori__r left = ratio * (ratio / prev) / (1 - ratio / prev);
             if (!(left > tol)) { ratio = left; break; } /* sp.last_ratio: the error left */
@@ -5164,9 +5168,9 @@ static int elastori__sparse_factor(elastori_model *m, const elastori__r *z, elas
     return -1;
 }
 
-/* A solve stopped short of tol (by a factor of 100). */
+/* A solve stopped short of tol (by more than ELASTORI__SHORT_FACTOR). */
 static int elastori__kkt_stalled(const elastori_model *m, elastori__r tol) {
-    return !(m->sp.last_ratio <= 100 * elastori__kkt_tol(tol));
+    return !(m->sp.last_ratio <= ELASTORI__SHORT_FACTOR * elastori__kkt_tol(tol));
 }
 
 /* Lowers eps while a solve with a fresh factor stalls. */

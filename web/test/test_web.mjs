@@ -53,7 +53,6 @@ async function shownSupports(page) {
 }
 const shownNumber = (page, id) => page.$eval(id, (e) => Number(e.textContent.replace(/[^0-9eE.+-]/g, '')));
 
-// compares the page (full-precision arrays and the table it shows) with the native replay
 // Loads a crease pattern of FOLD_DIR into the page, moves the slider to percent and folds; hands
 // what the page shows to checks(), or counts a skip when the file is absent.
 async function foldFromFile(page, name, vertices, percent, checks) {
@@ -75,6 +74,7 @@ async function foldFromFile(page, name, vertices, percent, checks) {
   });
 }
 
+// compares the page (full-precision arrays and the table it shows) with the native replay
 async function compareWithReplay(page, label, { dir = undefined, rel = 1e-9, supports = true } = {}) {
   const script = await page.evaluate(() => window.elastoriDemo.script());
   const native = runReplay(script, dir);
@@ -208,8 +208,9 @@ async function main() {
     const angles = await page.evaluate(() => window.elastoriDemo.foldAngles());
     const kinds = await page.evaluate(() => window.elastoriDemo.edgeKinds());
     let creases = 0, mountains = 0, worst = 0;
+    const CREASE = 2; // KIND.CREASE of web/app.js
     angles.forEach((a, e) => {
-      if (kinds[e] !== 2) return;
+      if (kinds[e] !== CREASE) return;
       creases++;
       if (a < 0) mountains++;
       worst = Math.max(worst, 180 - Math.abs(a));
