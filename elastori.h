@@ -388,9 +388,9 @@ typedef struct elastori_settings {
                                           moving more than max_step); 1: t = 1, the literal eq. 17 step (one
                                           dragged vertex then moves about 1/V of the drag a frame) */
     /* what a frame reports */
-    int stability;                     /* 0; 1: each converged frame also counts info.negative_curvature (dense
-                                          back-end; one symmetric factorization of 3V rows; elastori_actuate
-                                          counts it at its end whatever this says) */
+    int stability;                     /* 0; 1: each converged frame also counts info.negative_curvature (as
+                                          elastori_stability; elastori_actuate counts it after every
+                                          continuation step whatever this says) */
 } elastori_settings;
 
 typedef struct elastori_info {
@@ -409,7 +409,7 @@ typedef struct elastori_info {
     elastori_real drag_projected;       /* norm of the projected step t d taken (same units) */
     int negative_curvature;             /* directions in which the energy curves down on the constraint
                                            set at the final state (supports held): 0 a stable equilibrium;
-                                           -1 unknown (not asked for, or not the dense back-end) */
+                                           -1 unknown (not asked for, or the back-end cannot tell) */
 } elastori_info;
 
 typedef struct elastori_model elastori_model;
@@ -536,9 +536,11 @@ ELASTORI_API elastori_result   elastori_rank(elastori_model *m, const elastori_s
 /* Directions of negative curvature of the energy on the constraint set at the current state
    (supports held where they are): 0 for a stable equilibrium, -1 at a flat or flat-folded
    state (every hinge at 0 or 180 degrees: there the lengths hold the out-of-plane motion at
-   second order only, and this first-order count cannot decide). Dense back-end only (one
-   symmetric factorization of 3 V rows); the others return ELASTORI_ERROR_INVALID_ARGUMENT:
-   build a dense model of the same mesh, elastori_set_z it. */
+   second order only, and this first-order count cannot decide). Dense back-end: one symmetric
+   factorization of 3 V rows. Sparse: one factorization of the energy's block matrix on the
+   vertex graph, where it is reserved (a flat sheet at creation, desc flat_start; every support
+   anchored), else -1. The matrix-free back-end returns ELASTORI_ERROR_INVALID_ARGUMENT: build a
+   dense model of the same mesh, elastori_set_z it and set its rest angles. */
 ELASTORI_API elastori_result   elastori_stability(elastori_model *m, const elastori_settings *s, int *negative);
 
 /* ======================================================================================== */
@@ -4734,6 +4736,29 @@ static int elastori__chol3(elastori__r *d) {
     return 1;
 }
 
+/* d = L diag(sign) L^T in place (L lower with a positive diagonal; sign[i] = +-1), without
+   pivoting; the count of negative signs, or -1 when a pivot is within zero_tol of 0 (its sign
+   is rounding). */
+static int elastori__signed_chol3(elastori__r *d, elastori__r *sign, elastori__r zero_tol) {
+    elastori__r l[9] = {0, 0, 0, 0, 0, 0, 0, 0, 0};
+    int i, j, k, neg = 0;
+    for (j = 0; j < 3; ++j) {
+        elastori__r t = d[4 * j];
+        for (k = 0; k < j; ++k) t -= sign[k] * l[3 * j + k] * l[3 * j + k];
+        if (!(ELASTORI_FABS(t) > zero_tol)) return -1;
+        sign[j] = t > 0 ? 1 : -1;
+        neg += t < 0;
+        l[4 * j] = ELASTORI_SQRT(ELASTORI_FABS(t));
+        for (i = j + 1; i < 3; ++i) {
+            elastori__r u = d[3 * i + j];
+            for (k = 0; k < j; ++k) u -= sign[k] * l[3 * i + k] * l[3 * j + k];
+            l[3 * i + j] = u / (sign[j] * l[4 * j]);
+        }
+    }
+    memcpy(d, l, sizeof l);
+    return neg;
+}
+
 /* y = L^-1 x for the 3 columns of x (L lower, 3 x 3) */
 static void elastori__lower_solve3(const elastori__r *L, const elastori__r *x, elastori__r *y) {
     int j;
@@ -4746,10 +4771,12 @@ static void elastori__lower_solve3(const elastori__r *L, const elastori__r *x, e
 
 /* Up-looking block Cholesky S = L L^T in the analysed order (row k: a sparse triangular solve
    with the rows above it over its pattern, then the diagonal block's factor). 0 if S is not
-   positive definite. */
-static int elastori__vchol_factor(elastori_model *m) {
+   positive definite. With sign (3 V), S = L diag(sign) L^T instead, the same solve with the
+   signs carried (L(k, i) = y^T diag(sign_i), D_k = S_kk - sum_i y^T diag(sign_i) y): the count
+   of negative signs, S's inertia by Sylvester's law, or -1 at a pivot within zero_tol of 0. */
+static int elastori__vchol_factor_signed(elastori_model *m, elastori__r *sign, elastori__r zero_tol) {
     elastori__vchol *c = &m->vc;
-    int V = m->nv, k, p, q, j, l, top;
+    int V = m->nv, k, p, q, j, l, top, neg = 0;
     for (k = 0; k < V; ++k) { c->flag[k] = -1; c->next[k] = c->Lp[k]; }
     memset(c->acc, 0, (size_t)9 * (size_t)V * sizeof(elastori__r));
     for (k = 0; k < V; ++k) {
@@ -4778,18 +4805,34 @@ static int elastori__vchol_factor(elastori_model *m) {
                 for (j = 0; j < 3; ++j)
                     for (l = 0; l < 3; ++l) t[3 * j + l] -= Lq[3 * j] * y[l] + Lq[3 * j + 1] * y[3 + l] + Lq[3 * j + 2] * y[6 + l];
             }
-            for (j = 0; j < 3; ++j)
-                for (l = 0; l < 3; ++l) d[3 * j + l] -= y[j] * y[l] + y[3 + j] * y[3 + l] + y[6 + j] * y[6 + l];
             q = c->next[i]++;
             c->Li[q] = k;
-            lk = c->Lx + 9 * (size_t)q; /* L(k, i) = y^T */
-            for (j = 0; j < 3; ++j) for (l = 0; l < 3; ++l) lk[3 * j + l] = y[3 * l + j];
+            lk = c->Lx + 9 * (size_t)q; /* L(k, i) = y^T (diag(sign_i)) */
+            if (!sign) {
+                for (j = 0; j < 3; ++j)
+                    for (l = 0; l < 3; ++l) d[3 * j + l] -= y[j] * y[l] + y[3 + j] * y[3 + l] + y[6 + j] * y[6 + l];
+                for (j = 0; j < 3; ++j) for (l = 0; l < 3; ++l) lk[3 * j + l] = y[3 * l + j];
+            } else {
+                const elastori__r *si = sign + 3 * i;
+                for (j = 0; j < 3; ++j)
+                    for (l = 0; l < 3; ++l)
+                        d[3 * j + l] -= si[0] * y[j] * y[l] + si[1] * y[3 + j] * y[3 + l] + si[2] * y[6 + j] * y[6 + l];
+                for (j = 0; j < 3; ++j) for (l = 0; l < 3; ++l) lk[3 * j + l] = si[l] * y[3 * l + j];
+            }
         }
-        if (!elastori__chol3(d)) return 0;
+        if (!sign) {
+            if (!elastori__chol3(d)) return 0;
+        } else {
+            int nk = elastori__signed_chol3(d, sign + 3 * k, zero_tol);
+            if (nk < 0) return -1;
+            neg += nk;
+        }
         memcpy(c->D + 9 * k, d, sizeof d);
     }
-    return 1;
+    return sign ? neg : 1;
 }
+
+static int elastori__vchol_factor(elastori_model *m) { return elastori__vchol_factor_signed(m, NULL, 0); }
 
 /* b = S^-1 b, b in the elimination order (3 per vertex) */
 static void elastori__vchol_solve(const elastori_model *m, elastori__r *b) {
@@ -5516,6 +5559,66 @@ static int elastori__dense_negative_curvature(elastori_model *m) {
     return elastori__negative_pivots(m->qr.CT, 3 * m->nv, 1e3f * ELASTORI__EPS * kappa);
 }
 
+/* Holds coordinate k of vertex u in S (its row and column become the identity's). */
+static void elastori__vchol_hold(elastori_model *m, int u, int k) {
+    elastori__r *S = m->vc.S;
+    int p, l;
+    for (p = m->nb_start[u]; p < m->nb_start[u + 1]; ++p) {
+        elastori__r *t = S + 9 * elastori__block_index(m, m->nb[p], u);
+        for (l = 0; l < 3; ++l) { S[9 * p + 3 * k + l] = 0; t[3 * l + k] = 0; }
+    }
+    S[9 * m->nb_start[u] + 4 * k] = 1;
+}
+
+static int elastori__largest_axis(const elastori__r *v) {
+    int k = ELASTORI_FABS(v[0]) >= ELASTORI_FABS(v[1]) ? 0 : 1;
+    return ELASTORI_FABS(v[2]) > ELASTORI_FABS(v[k]) ? 2 : k;
+}
+
+/* A free sheet's rigid motions, zeros of S that rounding would give either sign, taken out by
+   holding six coordinates of the largest triangle (a, b, c): a's three, the two of b off the
+   largest axis of b - a (the rotations but the one about ab), the one of c along the largest
+   axis of the normal (that one). At an equilibrium a rigid motion does not change the energy's
+   second variation, so S's inertia on the rest is the manifold's. */
+static void elastori__vchol_hold_rigid_motions(elastori_model *m) {
+    elastori__r best = -1, e[3], f[3], nrm[3];
+    int t, t0 = 0, k, a, b, c;
+    for (t = 0; t < m->nt; ++t) {
+        const int *v = m->tri + 3 * t;
+        elastori__sub(e, m->z + 3 * v[1], m->z + 3 * v[0]);
+        elastori__sub(f, m->z + 3 * v[2], m->z + 3 * v[0]);
+        elastori__cross(nrm, e, f);
+        if (elastori__norm3(nrm) > best) { best = elastori__norm3(nrm); t0 = t; }
+    }
+    a = m->tri[3 * t0]; b = m->tri[3 * t0 + 1]; c = m->tri[3 * t0 + 2];
+    elastori__sub(e, m->z + 3 * b, m->z + 3 * a);
+    elastori__sub(f, m->z + 3 * c, m->z + 3 * a);
+    elastori__cross(nrm, e, f);
+    for (k = 0; k < 3; ++k) elastori__vchol_hold(m, a, k);
+    for (k = 0; k < 3; ++k) if (k != elastori__largest_axis(e)) elastori__vchol_hold(m, b, k);
+    elastori__vchol_hold(m, c, elastori__largest_axis(nrm));
+}
+
+/* The dense count's, from the inertia of the energy's S (elastori__vchol_assemble) with the
+   bars and rigid hinges as stiff as the dense count makes them (the penalty's negative
+   eigenvalues are then those of the energy on the constraint set). -1 where S is not built,
+   while bars are soft, or at a planar state. */
+static int elastori__sparse_negative_curvature(elastori_model *m) {
+    elastori__r kappa = m->scale;
+    int u, k;
+    if (!elastori__vchol_usable(m) || m->soft > 0 || elastori__is_planar(m)) return -1;
+    elastori__jacobian_blocks(m, m->z);
+    for (u = 0; u < m->nv; ++u)
+        for (k = 0; k < 3; ++k)
+            if (!m->support[u] && ELASTORI_FABS(elastori__block_entry(m, m->nb_start[u], k, k)) > kappa)
+                kappa = ELASTORI_FABS(elastori__block_entry(m, m->nb_start[u], k, k));
+    kappa *= ELASTORI__STIFF_CONSTRAINTS;
+    elastori__vchol_assemble(m, 1 / kappa, 0);
+    if (m->nsupports == 0) elastori__vchol_hold_rigid_motions(m);
+    m->factor_count++;
+    return elastori__vchol_factor_signed(m, m->vc.b, (elastori__r)1e3 * ELASTORI__EPS * kappa);
+}
+
 /* ---------------------------------------------------------------------------------------- */
 /* Residual norms in the units of elastori_info                                              */
 /* ---------------------------------------------------------------------------------------- */
@@ -5728,8 +5831,8 @@ static const elastori__backend elastori__backends[4] = {
     {NULL, NULL, NULL, NULL, NULL, NULL, NULL, ELASTORI_STATUS_STALLED},
     {elastori__dense_factor, elastori__dense_project_step, elastori__dense_min_norm_step, elastori__dense_factor_at,
      elastori__dense_rank_ladder, elastori__dense_contradiction_holds, elastori__dense_negative_curvature, ELASTORI_STATUS_STALLED},
-    {elastori__sparse_factor, elastori__sparse_project, elastori__sparse_min_norm, elastori__sparse_rank_at, NULL, NULL, NULL,
-     ELASTORI_STATUS_STALLED},
+    {elastori__sparse_factor, elastori__sparse_project, elastori__sparse_min_norm, elastori__sparse_rank_at, NULL, NULL,
+     elastori__sparse_negative_curvature, ELASTORI_STATUS_STALLED},
     {elastori__cg_factor, elastori__cg_project_step, elastori__cg_min_norm, NULL, NULL, NULL, NULL, ELASTORI_STATUS_MAX_ITERATIONS},
 };
 
@@ -6089,7 +6192,8 @@ ELASTORI_DEF elastori_result elastori_stability(elastori_model *m, const elastor
     s = elastori__settings(settings);
     elastori__apply_scale(m, s.force_density_scale);
     if (!elastori__backend_of(m)->negative_curvature)
-        return elastori__model_fail(m, ELASTORI_ERROR_INVALID_ARGUMENT, "stability: only the dense back-end counts the negative curvature");
+        return elastori__model_fail(m, ELASTORI_ERROR_INVALID_ARGUMENT,
+                                    "stability: the matrix-free back-end does not count the negative curvature");
     *negative = elastori__negative_curvature(m);
     return ELASTORI_OK;
 }
@@ -6417,15 +6521,15 @@ static void elastori__qr_transpose_solve(const elastori__r *A, int nx, int rank,
 }
 
 /* The sheet's unit normal (the triangles' area vectors summed) and an in-plane basis. */
-static int elastori__sheet_plane(const elastori_model *m, elastori__r *nrm, elastori__r *e1, elastori__r *e2) {
+static int elastori__sheet_plane(const elastori_model *m, const elastori__r *z, elastori__r *nrm, elastori__r *e1, elastori__r *e2) {
     elastori__r ax[3] = {0, 0, 0}, nn;
     int t, k;
     nrm[0] = nrm[1] = nrm[2] = 0;
     for (t = 0; t < m->nt; ++t) {
         elastori__r u[3], v[3], c[3];
-        const elastori__r *a = m->z + 3 * m->tri[3 * t];
-        elastori__sub(u, m->z + 3 * m->tri[3 * t + 1], a);
-        elastori__sub(v, m->z + 3 * m->tri[3 * t + 2], a);
+        const elastori__r *a = z + 3 * m->tri[3 * t];
+        elastori__sub(u, z + 3 * m->tri[3 * t + 1], a);
+        elastori__sub(v, z + 3 * m->tri[3 * t + 2], a);
         elastori__cross(c, u, v);
         for (k = 0; k < 3; ++k) nrm[k] += c[k];
     }
@@ -6473,7 +6577,7 @@ static int elastori__flat_start_setup(elastori_model *m, elastori__flat_start *f
     for (i = 0; i < m->nh; ++i)
         if (ELASTORI_FABS(m->rho[i]) > (elastori__r)1e-6) return 0;
     elastori__flat_start_layout(m, fs);
-    if (!elastori__sheet_plane(m, fs->nrm, fs->e1, fs->e2)) return 0;
+    if (!elastori__sheet_plane(m, m->z, fs->nrm, fs->e1, fs->e2)) return 0;
     fs->held = 0;
     for (u = 0; u < m->nv; ++u) {
         if ((m->support[u] != 0) != (m->anchor_of[u] >= 0)) return 0;
@@ -7324,7 +7428,7 @@ static elastori_status elastori__sparse_second_order_start(elastori_model *m, co
     ss.s = m->vc.rho; ss.d = m->vc.keep + m->n; ss.wx = m->vc.acc_rows; ss.keep = m->r; ss.P2 = m->r_trial; ss.b = m->vc.hb;
     elastori__release_supports(m, 1);
     for (u = 0; u < m->nv; ++u) if ((m->support[u] != 0) != (m->anchor_of[u] >= 0)) ok = 0;
-    ok = ok && elastori__sheet_plane(m, ss.nrm, ss.e1, ss.e2);
+    ok = ok && elastori__sheet_plane(m, m->z, ss.nrm, ss.e1, ss.e2);
     if (ok) {
         for (i = 0; i < m->nactive + m->nrigid; ++i) {
             int h = i < m->nactive ? m->active[i] : m->rigid[i - m->nactive];
@@ -7570,6 +7674,26 @@ static elastori__r elastori__largest_turn(const elastori_model *m, const elastor
     return big;
 }
 
+/* The guess for the step after the one that left the flat sheet (z_prev flat, z_keep the first
+   state, g the ratio of the new percentage's distance from flat to the first's): the second-order
+   start's expansion, out of the plane by g, in the plane by g^2 (the lengths' second-order
+   terms), force densities and the rest by g. The secant, linear in everything, errs by the step's
+   size in the plane (hyparsix: from its guess the step failed twice, 180 Newton iterations; from
+   this one it converges at once). */
+static void elastori__predict_off_flat(elastori_model *m, elastori__r g) {
+    elastori__r nrm[3], e1[3], e2[3], in_plane = g * g;
+    int v, k, i;
+    if (!elastori__sheet_plane(m, m->z_prev, nrm, e1, e2)) { nrm[0] = nrm[1] = nrm[2] = 0; in_plane = g; } /* no plane: the secant */
+    for (v = 0; v < m->nv; ++v) {
+        elastori__r d[3], out;
+        elastori__sub(d, m->z_keep + 3 * v, m->z_prev + 3 * v);
+        out = elastori__dot(d, nrm);
+        for (k = 0; k < 3; ++k) m->z[3 * v + k] = m->z_prev[3 * v + k] + in_plane * (d[k] - out * nrm[k]) + g * out * nrm[k];
+    }
+    for (i = 3 * m->nv; i < m->n; ++i) m->z[i] = m->z_prev[i] + g * (m->z_keep[i] - m->z_prev[i]);
+    elastori__accept_angles(m);
+}
+
 #define ELASTORI__JUMP_SLACK 0.35f /* radians (20 degrees) a step may turn a hinge beyond twice its rest angle's change */
 
 ELASTORI_DEF elastori_result elastori_actuate(elastori_model *m, const elastori_real *target_deg, const unsigned char *has_target,
@@ -7578,7 +7702,8 @@ ELASTORI_DEF elastori_result elastori_actuate(elastori_model *m, const elastori_
     elastori__r p = from_percent, prev_p = 0, step, maxstep = max_step_percent > 0 ? max_step_percent : 5, dir;
     elastori_settings s;
     elastori_info local;
-    int e, i, factors0, have_prev = 0;
+    int e, i, factors0, have_prev = 0, left_flat = 0; /* left_flat: z_prev is the flat sheet */
+    int kept_negative = -1; /* negative curvature of the state kept (-1: the back-end cannot tell) */
     elastori_result res;
     if (!m || !target_deg)
         return m ? elastori__model_fail(m, ELASTORI_ERROR_INVALID_ARGUMENT, "actuate: target_deg is NULL")
@@ -7617,9 +7742,12 @@ ELASTORI_DEF elastori_result elastori_actuate(elastori_model *m, const elastori_
     }
     while ((to_percent - p) * dir > 0) {
         elastori__r next = p + dir * step;
+        int from_flat = elastori__is_flat(m);
         if ((to_percent - next) * dir < 0) next = to_percent;
         elastori__set_rest_fraction(m, target_deg, has_target, next);
-        if (have_prev) { /* secant predictor along the path */
+        if (have_prev && left_flat) {
+            elastori__predict_off_flat(m, (next - prev_p) / (p - prev_p));
+        } else if (have_prev) { /* secant predictor along the path */
             elastori__r f = (next - p) / (p - prev_p);
             for (i = 0; i < m->n; ++i) m->z[i] = m->z_keep[i] + f * (m->z_keep[i] - m->z_prev[i]);
             elastori__accept_angles(m);
@@ -7636,6 +7764,13 @@ ELASTORI_DEF elastori_result elastori_actuate(elastori_model *m, const elastori_
             if (elastori__largest_turn(m, m->z_keep) > 2 * moved + ELASTORI__JUMP_SLACK) {
                 info->status = ELASTORI_STATUS_STALLED; /* undone below: a smaller step, or none */
                 have_prev = 0;
+            } else {
+                /* from a stable state to an unstable one: past a bifurcation onto another branch
+                   (the dense waterbomb at 45 -> 50 %) unless a smaller step stays stable; at the
+                   smallest step the stable branch has ended (a limit point) and the fold goes on */
+                int negative = elastori__negative_curvature(m);
+                if (kept_negative == 0 && negative > 0 && step / 2 >= maxstep / 64) info->status = ELASTORI_STATUS_STALLED;
+                else kept_negative = negative;
             }
         }
         ELASTORI__TRACE(("actuate %.4g -> %.4g: %s, %d Newton iterations so far, %d factorizations\n", (double)p, (double)next,
@@ -7644,6 +7779,7 @@ ELASTORI_DEF elastori_result elastori_actuate(elastori_model *m, const elastori_
             memcpy(m->z_prev, m->z_keep, (size_t)m->n * sizeof(elastori__r));
             prev_p = p;
             have_prev = 1;
+            left_flat = from_flat;
             p = next;
             memcpy(m->z_keep, m->z, (size_t)m->n * sizeof(elastori__r));
             if (reached_percent) *reached_percent = p;

@@ -344,16 +344,23 @@ static void print_info_json(const elastori_info *info, int frames, int iteration
 }
 
 /* The negative-curvature count of the state (0: stable) from a dense model of the same mesh
-   when m's back-end does not count it, up to DENSE_RANK_MAX_VERTICES; -1 if unknown. */
+   and rest angles when m's back-end does not count it, up to DENSE_RANK_MAX_VERTICES; -1 if
+   unknown. */
 static int negative_curvature(elastori_model *m, const elastori_model_desc *desc, const elastori_settings *s, int known) {
     elastori_model_desc d = *desc;
     elastori_model *twin;
     elastori_real *z;
-    int neg = -1, v;
+    int neg = -1, v, e;
     if (known >= 0 || elastori_vertex_count(m) > DENSE_RANK_MAX_VERTICES) return known;
     d.solver = ELASTORI_SOLVER_DENSE;
     d.max_anchors = desc->max_anchors;
     if (elastori_model_create(&d, NULL, &twin, NULL) != ELASTORI_OK) return -1;
+    for (e = 0; e < elastori_edge_count(m); ++e) { /* a fold has moved them from the desc's */
+        elastori_edge_kind kind;
+        elastori_real rest;
+        elastori_edge_info(m, e, NULL, NULL, &kind, NULL, &rest);
+        if (kind != ELASTORI_EDGE_BOUNDARY) elastori_set_rest_angle(twin, e, rest);
+    }
     z = (elastori_real *)malloc(sizeof *z * (size_t)elastori_unknown_count(m));
     if (z) {
         elastori_real *x = (elastori_real *)malloc(sizeof *x * 3 * (size_t)elastori_vertex_count(m));

@@ -746,6 +746,68 @@ static void test_sparse_fold_solvers_agree(void) {
     }
 }
 
+/* The sparse back-end's stability count (the inertia of the energy's S, factored with signs)
+   against the dense one (Bunch-Kaufman on H + kappa J^T J): on a flat Miura 12x12 folded to
+   50 % (a free sheet: its rigid motions held by six coordinates), and with every crease's rest
+   angle reversed and a corner triangle anchored, a state whose energy curves down along the
+   Miura's mechanism (not an equilibrium; the count is the second variation's on the constraint
+   set all the same). */
+static void set_rests_like(elastori_model *to, const elastori_model *from, real sign) {
+    int e;
+    for (e = 0; e < elastori_edge_count(from); ++e) {
+        elastori_edge_kind kind = ELASTORI_EDGE_DEFAULT;
+        real rest = 0;
+        elastori_edge_info(from, e, NULL, NULL, &kind, NULL, &rest);
+        if (kind != ELASTORI_EDGE_BOUNDARY) elastori_set_rest_angle(to, e, kind == ELASTORI_EDGE_CREASE ? sign * rest : rest);
+    }
+}
+static void test_sparse_stability_count(void) {
+    static const fold_desc_edit with_cholesky = {ELASTORI_SOLVER_SPARSE, 0}, dense = {ELASTORI_SOLVER_DENSE, -1};
+    scene folded, sc, sd;
+    elastori_scene_params p = scene_params(ELASTORI_SCENE_MIURA, 12, 12);
+    elastori_info info;
+    real reached = -1, *targets, *z, *x;
+    int k, ns = -2, nd = -2, corner[3];
+    p.tilt_deg = 45;
+    scene_make(&folded, &p, NULL, NULL);
+    targets = (real *)malloc(sizeof(real) * (size_t)elastori_edge_count(folded.m));
+    elastori_get_fold_angles(folded.m, targets);
+    p.flat = 1;
+    scene_make(&sc, &p, edit_fold_desc, (void *)&with_cholesky);
+    scene_make(&sd, &p, edit_fold_desc, (void *)&dense);
+    CHECK_EQ_INT(elastori_actuate(sc.m, targets, NULL, 0, 50, 0, NULL, &reached, &info), ELASTORI_OK);
+    CHECK_EQ_INT(info.status, ELASTORI_STATUS_CONVERGED);
+    z = (real *)malloc(sizeof(real) * (size_t)elastori_unknown_count(sc.m));
+    x = (real *)malloc(sizeof(real) * 3 * (size_t)elastori_vertex_count(sc.m));
+    elastori_get_z(sc.m, z);
+    CHECK_EQ_INT(elastori_set_z(sd.m, z), ELASTORI_OK);
+    set_rests_like(sd.m, sc.m, 1);
+    CHECK_EQ_INT(elastori_stability(sd.m, NULL, &nd), ELASTORI_OK);
+    CHECK_EQ_INT(elastori_stability(sc.m, NULL, &ns), ELASTORI_OK);
+    CHECK_EQ_INT(info.negative_curvature, nd); /* the fold's own count, from the sparse factor */
+    CHECK_EQ_INT(ns, nd);
+    CHECK_EQ_INT(nd, 0);
+    printf("    Miura 12x12 folded to 50%%: %d directions of negative curvature, sparse and dense\n", ns);
+    set_rests_like(sc.m, sc.m, -1);
+    set_rests_like(sd.m, sc.m, 1);
+    elastori_get_positions(sc.m, x);
+    memcpy(corner, elastori_triangles(sc.m), sizeof corner);
+    for (k = 0; k < 3; ++k) {
+        CHECK_EQ_INT(elastori_set_support(sc.m, corner[k], 1), ELASTORI_OK);
+        CHECK_EQ_INT(elastori_set_anchor(sc.m, corner[k], x + 3 * corner[k]), ELASTORI_OK);
+        CHECK_EQ_INT(elastori_set_support(sd.m, corner[k], 1), ELASTORI_OK);
+        CHECK_EQ_INT(elastori_set_anchor(sd.m, corner[k], x + 3 * corner[k]), ELASTORI_OK);
+    }
+    ns = nd = -2;
+    CHECK_EQ_INT(elastori_stability(sd.m, NULL, &nd), ELASTORI_OK);
+    CHECK_EQ_INT(elastori_stability(sc.m, NULL, &ns), ELASTORI_OK);
+    CHECK_EQ_INT(ns, nd);
+    CHECK(nd >= 1);
+    printf("    the same state, rest angles reversed, a corner anchored: %d directions, sparse and dense\n", ns);
+    free(targets); free(z); free(x);
+    scene_free(&folded); scene_free(&sc); scene_free(&sd);
+}
+
 /* The second-order start in its two forms: dense (the self-stress basis N from a pivoted QR,
    y alone as unknowns) and sparse ((u, y) per vertex, the E length rows as constraints, the
    vertex-graph Cholesky), on the 29-vertex hypar from flat to 25, 50 and 100 %: the same
@@ -1185,6 +1247,7 @@ int main(void) {
     RUN(test_hypar_from_flat);
     RUN(test_hypar_flat_drag);
     RUN(test_sparse_fold_solvers_agree);
+    RUN(test_sparse_stability_count);
     RUN(test_sparse_second_order_start);
     RUN(test_shared_flat_folds);
     RUN(test_target_closure);
