@@ -982,6 +982,7 @@ typedef struct elastori__sparse {
     elastori__r refresh_cost;         /* a factorization's cost in refinement steps (estimated) */
     elastori__r last_ratio;
     elastori__r eps;                  /* regularization of the kept factor (0: the default) */
+    int slow;                         /* a fresh solve was slow at the default eps: the top rung is 100 times lower */
     int N, nnzL;                      /* nnzL: entries of L below the diagonal */
     int *perm, *pinv, *Kp, *Ki, *map, *parent, *Lnz;
     /* supernodes: columns sn[s] .. sn[s+1]-1 (w of them) share the rows below them,
@@ -5147,8 +5148,15 @@ static elastori__r elastori__cg_lsqr(elastori_model *m, const elastori__r *rhs, 
    default tolerances 23.9 -> 16.4 steps, mean 18.9-23.6 -> 16.8-18.2 ms; 64x64 unchanged (no
    refresh pays within 24 frames). */
 #define ELASTORI__EASY_STEPS 3 /* a fresh solve this quick lets eps climb back a rung */
+/* A fresh factor's refinement contracts by about eps / sigma_min^2 a step: one slower than this
+   at the default eps makes the model's eps a hundred times smaller from then on, its highest
+   rung (Miura 64x64: 11 steps to 1e-12 at 1e-8, 0.05 a step; after it 3). */
+#define ELASTORI__SLOW_RATE 0.03f
 
 static elastori__r elastori__kkt_eps(const elastori_model *m) { return m->sp.eps > 0 ? m->sp.eps : ELASTORI__KKT_EPS; }
+static elastori__r elastori__kkt_top_eps(const elastori_model *m) {
+    return m->sp.slow ? ELASTORI__KKT_EPS * (elastori__r)1e-2 : ELASTORI__KKT_EPS;
+}
 
 /* The rank of C by inertia: the eigenvalues of [delta I, (D C)^T; D C, delta I] are delta +-
    sigma_i(D C) (and delta), so its negative pivots in an LDL^T count the singular values of the
@@ -5246,9 +5254,14 @@ static int elastori__kkt_solve_kept(elastori_model *m, const elastori__r *b, ela
     if (lower_eps && elastori__kkt_stalled(m, tol)) total += (it = elastori__kkt_lower_eps(m, b, s, tol));
     if (it > 1 && m->sp.last_ratio > 0 && m->sp.last_ratio < 1)
         m->sp.fresh_rate = ELASTORI_LOG(m->sp.last_ratio) / (elastori__r)(it - 1); /* the first step sets the scale */
-    if (it <= ELASTORI__EASY_STEPS && m->sp.eps > 0 && m->sp.eps < ELASTORI__KKT_EPS) {
+    if (it <= ELASTORI__EASY_STEPS && m->sp.eps > 0 && m->sp.eps < elastori__kkt_top_eps(m)) {
         m->sp.eps *= 100; /* for the next refresh */
         if (!(m->sp.eps < ELASTORI__KKT_EPS)) m->sp.eps = 0;
+    } else if (!m->sp.slow && it > 2 && m->sp.fresh && !elastori__kkt_stalled(m, tol) &&
+               m->sp.fresh_rate > ELASTORI_LOG((elastori__r)ELASTORI__SLOW_RATE) && !(elastori__kkt_eps(m) < ELASTORI__KKT_EPS)) {
+        m->sp.slow = 1;
+        m->sp.eps = elastori__kkt_top_eps(m);
+        m->sp.refresh = 1;
     }
     return total;
 }

@@ -26,7 +26,7 @@ typedef elastori_real real;
 
 typedef struct run_result {
     int ok;
-    double median_ms, p95_ms;
+    double median_ms, p95_ms, mean_ms;
     double newton, factorizations, refinements; /* per frame */
     double eq, len;                              /* worst over the timed frames */
     size_t memory;
@@ -98,6 +98,7 @@ static void scripted_drag(elastori_model *m, const int *sup, double unit, const 
         out->converged += info.status == ELASTORI_STATUS_CONVERGED;
     }
     out->ok = out->converged == frames ? 1 : -1;
+    for (f = 0; f < frames; ++f) out->mean_ms += times[f] / frames;
     out->newton /= frames; out->factorizations /= frames; out->refinements /= frames;
     qsort(times, (size_t)frames, sizeof(double), cmp);
     out->median_ms = times[frames / 2];
@@ -267,7 +268,7 @@ int main(int argc, char **argv) {
                                  : !strcmp(argv[3], "sparse") ? ELASTORI_SOLVER_SPARSE
                                                               : ELASTORI_SOLVER_DENSE;
         run_scene(ELASTORI_SCENE_MIURA, atoi(argv[2]), solver, atoi(argv[4]), 0, &r, NULL);
-        printf("%d %.3g %.3g %.3g %.4g\n", r.ok, r.newton, r.factorizations, r.refinements, r.median_ms);
+        printf("%d %.3g %.3g %.3g %.4g %.4g\n", r.ok, r.newton, r.factorizations, r.refinements, r.median_ms, r.mean_ms);
         if (g_pool) tp_pool_stop(g_pool);
         return r.ok == 1 ? 0 : 1;
     }
