@@ -5150,8 +5150,15 @@ static elastori__r elastori__cg_lsqr(elastori_model *m, const elastori__r *rhs, 
 #define ELASTORI__EASY_STEPS 3 /* a fresh solve this quick lets eps climb back a rung */
 /* A fresh factor's refinement contracts by about eps / sigma_min^2 a step: one slower than this
    at the default eps makes the model's eps a hundred times smaller from then on, its highest
-   rung (Miura 64x64: 11 steps to 1e-12 at 1e-8, 0.05 a step; after it 3). */
+   rung (Miura 64x64: 11 steps to 1e-12 at 1e-8, 0.05 a step; after it 3). Not in float, whose
+   ladder has one rung below the default: there a contradiction's least-squares step loses the
+   accuracy its report needs (an infeasible anchor test then ends unfinished). */
 #define ELASTORI__SLOW_RATE 0.03f
+#ifdef ELASTORI_FLOAT
+#define ELASTORI__SLOW_RULE 0
+#else
+#define ELASTORI__SLOW_RULE 1
+#endif
 
 static elastori__r elastori__kkt_eps(const elastori_model *m) { return m->sp.eps > 0 ? m->sp.eps : ELASTORI__KKT_EPS; }
 static elastori__r elastori__kkt_top_eps(const elastori_model *m) {
@@ -5257,7 +5264,7 @@ static int elastori__kkt_solve_kept(elastori_model *m, const elastori__r *b, ela
     if (it <= ELASTORI__EASY_STEPS && m->sp.eps > 0 && m->sp.eps < elastori__kkt_top_eps(m)) {
         m->sp.eps *= 100; /* for the next refresh */
         if (!(m->sp.eps < ELASTORI__KKT_EPS)) m->sp.eps = 0;
-    } else if (!m->sp.slow && it > 2 && m->sp.fresh && !elastori__kkt_stalled(m, tol) &&
+    } else if (ELASTORI__SLOW_RULE && !m->sp.slow && it > 2 && m->sp.fresh && !elastori__kkt_stalled(m, tol) &&
                m->sp.fresh_rate > ELASTORI_LOG((elastori__r)ELASTORI__SLOW_RATE) && !(elastori__kkt_eps(m) < ELASTORI__KKT_EPS)) {
         m->sp.slow = 1;
         m->sp.eps = elastori__kkt_top_eps(m);

@@ -804,6 +804,22 @@ static void test_sparse_stability_count(void) {
     CHECK_EQ_INT(ns, nd);
     CHECK(nd >= 1);
     printf("    the same state, rest angles reversed, a corner anchored: %d directions, sparse and dense\n", ns);
+    { /* where the back-end cannot tell: a sparse model without the energy's factor says -1; the matrix-free one refuses */
+        static const fold_desc_edit kkt_only = {ELASTORI_SOLVER_SPARSE, -1}, krylov = {ELASTORI_SOLVER_CG, -1};
+        scene sk, sg;
+        scene_make(&sk, &p, edit_fold_desc, (void *)&kkt_only);
+        scene_make(&sg, &p, edit_fold_desc, (void *)&krylov);
+        CHECK(sk.m->vc.S == NULL);
+        CHECK_EQ_INT(elastori_set_z(sk.m, z), ELASTORI_OK);
+        set_rests_like(sk.m, sc.m, 1);
+        ns = -2;
+        CHECK_EQ_INT(elastori_stability(sk.m, NULL, &ns), ELASTORI_OK);
+        CHECK_EQ_INT(ns, -1);
+        CHECK_EQ_INT(elastori_set_z(sg.m, z), ELASTORI_OK);
+        CHECK_EQ_INT(elastori_stability(sg.m, NULL, &ns), ELASTORI_ERROR_INVALID_ARGUMENT);
+        CHECK(strstr(elastori_model_error(sg.m), "matrix-free") != NULL);
+        scene_free(&sk); scene_free(&sg);
+    }
     free(targets); free(z); free(x);
     scene_free(&folded); scene_free(&sc); scene_free(&sd);
 }
