@@ -4777,6 +4777,8 @@ static void elastori__lower_solve3(const elastori__r *L, const elastori__r *x, e
    of negative signs, S's inertia by Sylvester's law, or -1 at a pivot within zero_tol of 0. */
 static int elastori__vchol_factor_signed(elastori_model *m, elastori__r *sign, elastori__r zero_tol) {
     elastori__vchol *c = &m->vc;
+    static const elastori__r ones[3] = {1, 1, 1}; /* the signs of a Cholesky factor */
+    const elastori__r *si;
     int V = m->nv, k, p, q, j, l, top, neg = 0;
     for (k = 0; k < V; ++k) { c->flag[k] = -1; c->next[k] = c->Lp[k]; }
     memset(c->acc, 0, (size_t)9 * (size_t)V * sizeof(elastori__r));
@@ -4808,18 +4810,11 @@ static int elastori__vchol_factor_signed(elastori_model *m, elastori__r *sign, e
             }
             q = c->next[i]++;
             c->Li[q] = k;
-            lk = c->Lx + 9 * (size_t)q; /* L(k, i) = y^T (diag(sign_i)) */
-            if (!sign) {
-                for (j = 0; j < 3; ++j)
-                    for (l = 0; l < 3; ++l) d[3 * j + l] -= y[j] * y[l] + y[3 + j] * y[3 + l] + y[6 + j] * y[6 + l];
-                for (j = 0; j < 3; ++j) for (l = 0; l < 3; ++l) lk[3 * j + l] = y[3 * l + j];
-            } else {
-                const elastori__r *si = sign + 3 * i;
-                for (j = 0; j < 3; ++j)
-                    for (l = 0; l < 3; ++l)
-                        d[3 * j + l] -= si[0] * y[j] * y[l] + si[1] * y[3 + j] * y[3 + l] + si[2] * y[6 + j] * y[6 + l];
-                for (j = 0; j < 3; ++j) for (l = 0; l < 3; ++l) lk[3 * j + l] = si[l] * y[3 * l + j];
-            }
+            lk = c->Lx + 9 * (size_t)q; /* L(k, i) = y^T diag(sign_i) */
+            si = sign ? sign + 3 * i : ones;
+            for (j = 0; j < 3; ++j)
+                for (l = 0; l < 3; ++l) d[3 * j + l] -= si[0] * y[j] * y[l] + si[1] * y[3 + j] * y[3 + l] + si[2] * y[6 + j] * y[6 + l];
+            for (j = 0; j < 3; ++j) for (l = 0; l < 3; ++l) lk[3 * j + l] = si[l] * y[3 * l + j];
         }
         if (!sign) {
             if (!elastori__chol3(d)) return 0;

@@ -683,6 +683,16 @@ static void edit_fold_desc(elastori_model_desc *d, void *ctx) {
     d->flat_start = e->flat_start;
     d->crease_stiffness = 1; /* (the sparse pattern holds the hinges that have a stiffness at creation) */
 }
+/* to's rest angles from's (creases' times sign) */
+static void set_rests_like(elastori_model *to, const elastori_model *from, real sign) {
+    int e;
+    for (e = 0; e < elastori_edge_count(from); ++e) {
+        elastori_edge_kind kind = ELASTORI_EDGE_DEFAULT;
+        real rest = 0;
+        elastori_edge_info(from, e, NULL, NULL, &kind, NULL, &rest);
+        if (kind != ELASTORI_EDGE_BOUNDARY) elastori_set_rest_angle(to, e, kind == ELASTORI_EDGE_CREASE ? sign * rest : rest);
+    }
+}
 static void test_sparse_fold_solvers_agree(void) {
     static const double percents[2] = {25, 50};
     static const fold_desc_edit with_cholesky = {ELASTORI_SOLVER_SPARSE, 0}, with_kkt = {ELASTORI_SOLVER_SPARSE, -1},
@@ -731,11 +741,7 @@ static void test_sparse_fold_solvers_agree(void) {
         x = (real *)malloc(sizeof(real) * (size_t)elastori_unknown_count(sc.m));
         elastori_get_z(sc.m, x); /* positions and force densities: the Hessian's w terms */
         CHECK_EQ_INT(elastori_set_z(sd.m, x), ELASTORI_OK);
-        for (e = 0; e < ne; ++e) {
-            real rest = 0;
-            elastori_edge_info(sc.m, e, NULL, NULL, NULL, NULL, &rest);
-            elastori_set_rest_angle(sd.m, e, rest);
-        }
+        set_rests_like(sd.m, sc.m, 1);
         CHECK_EQ_INT(elastori_stability(sd.m, NULL, &neg), ELASTORI_OK);
         CHECK_EQ_INT(neg, 0);
         printf("    flat Miura 12x12 to %.0f%%: Cholesky path %d Newton / %d factorizations, KKT path %d / %d; angles within %.1e "
@@ -752,15 +758,6 @@ static void test_sparse_fold_solvers_agree(void) {
    angle reversed and a corner triangle anchored, a state whose energy curves down along the
    Miura's mechanism (not an equilibrium; the count is the second variation's on the constraint
    set all the same). */
-static void set_rests_like(elastori_model *to, const elastori_model *from, real sign) {
-    int e;
-    for (e = 0; e < elastori_edge_count(from); ++e) {
-        elastori_edge_kind kind = ELASTORI_EDGE_DEFAULT;
-        real rest = 0;
-        elastori_edge_info(from, e, NULL, NULL, &kind, NULL, &rest);
-        if (kind != ELASTORI_EDGE_BOUNDARY) elastori_set_rest_angle(to, e, kind == ELASTORI_EDGE_CREASE ? sign * rest : rest);
-    }
-}
 static void test_sparse_stability_count(void) {
     static const fold_desc_edit with_cholesky = {ELASTORI_SOLVER_SPARSE, 0}, dense = {ELASTORI_SOLVER_DENSE, -1};
     scene folded, sc, sd;
