@@ -6008,7 +6008,7 @@ static elastori_status elastori__correct(elastori_model *m, const elastori_setti
         /* the residual is (almost) orthogonal to the range of C: a least-squares stationary
            point, not a solution. The constraints contradict each other. */
         if (elastori__contradiction(m, incons, 0, info, s)) return ELASTORI_STATUS_INFEASIBLE;
-        if (quarter >= 2) {
+        if (quarter) {
             /* Newton at a singular root (below): the doubled step removes the halving error
                along the null direction; kept only if it beats the plain step */
             elastori__r plain;
@@ -6037,11 +6037,13 @@ static elastori_status elastori__correct(elastori_model *m, const elastori_setti
             if (elastori__contradiction(m, incons, 1, info, s)) return ELASTORI_STATUS_INFEASIBLE;
             return elastori__backend_of(m)->short_solve;
         }
-        /* full steps that cut the residual to a quarter, twice running: Newton at a singular
-           root (C singular at the solution, as on a sheet that stays flat in places), where the
-           error along the null direction halves each step and |r| goes as its square */
+        /* a full step that cut the residual to a quarter: Newton at a singular root (C singular
+           at the solution, as on a sheet that stays flat in places), where the error along the
+           null direction halves each step and |r| goes as its square. The next step tries the
+           doubled step (flat-sheet drags: 3 Newton iterations a frame instead of the 4 taken
+           when it waited for a second such step) */
         ratio = trial_norm / rnorm;
-        quarter = t == 1 && ratio > (elastori__r)0.15 && ratio < (elastori__r)0.35 ? quarter + 1 : 0;
+        quarter = t == 1 && ratio > (elastori__r)0.15 && ratio < (elastori__r)0.35;
         memcpy(m->z, m->z_trial, (size_t)n * sizeof(elastori__r));
         memcpy(m->r, m->r_trial, (size_t)rows * sizeof(elastori__r));
         elastori__accept_angles(m);
