@@ -983,6 +983,8 @@ typedef struct elastori__sparse {
     elastori__r last_ratio;
     elastori__r eps;                  /* regularization of the kept factor (0: the default) */
     int slow;                         /* a fresh solve was slow at the default eps: the top rung is 100 times lower */
+    const elastori__r *scale;         /* NULL, or the equilibrated Newton's column (n) and row scales: C is diag(rows)
+                                         C diag(cols) in the factor and the products (elastori__sparse_equilibrated_step) */
     int N, nnzL;                      /* nnzL: entries of L below the diagonal */
     int *perm, *pinv, *Kp, *Ki, *map, *parent, *Lnz;
     /* supernodes: columns sn[s] .. sn[s+1]-1 (w of them) share the rows below them,
@@ -4536,9 +4538,22 @@ static void elastori__kkt_apply_rest(const elastori_model *m, const elastori__r 
     }
 }
 
+/* K0 s of the scaled C (sp.scale). Scratch: sp.t (free between the solves' triangular sweeps). */
+static void elastori__kkt_apply_scaled(const elastori_model *m, const elastori__r *s, elastori__r *out) {
+    int n = m->n, N = m->sp.N, i;
+    const elastori__r *d = m->sp.scale;
+    elastori__r *t = m->sp.t;
+    for (i = 0; i < N; ++i) t[i] = d[i] * s[i];
+    elastori__apply_CT(m, t + n, out);
+    for (i = 0; i < n; ++i) out[i] = s[i] + d[i] * out[i];
+    elastori__apply_C(m, t, out + n);
+    for (i = n; i < N; ++i) out[i] = elastori__row_active(m, i - n) ? d[i] * out[i] : -s[i];
+}
+
 /* out = K0 s with K0 the unregularized KKT matrix (inactive rows: -1 on the diagonal). */
 static void elastori__kkt_apply(const elastori_model *m, const elastori__r *s, elastori__r *out) {
     int n = m->n, i;
+    if (m->sp.scale) { elastori__kkt_apply_scaled(m, s, out); return; }
     if (m->sp.split) {
         elastori__sp_job job;
         job.m = (elastori_model *)m; job.s = s; job.out = out;
@@ -5975,6 +5990,17 @@ static elastori__r elastori__newton_forcing(const elastori_info *info, const ela
     return eta > s->linear_tolerance ? eta : s->linear_tolerance;
 }
 
+/* Steps that cut |r| to a quarter before the doubled step is tried (below). One in double
+   (flat-sheet drags: 3 Newton iterations a frame instead of 4 with two); two in float, whose
+   rounding makes one ratio weak evidence (with one, a flat Miura 10x10 drag built with
+   -march=native ended a frame on a state whose equilibrium, 6.9e-5, only the rounding floor's
+   test accepted, where two reach 2.2e-6). */
+#ifdef ELASTORI_FLOAT
+#define ELASTORI__QUARTERS 2
+#else
+#define ELASTORI__QUARTERS 1
+#endif
+
 /* Newton-Raphson with minimum-norm least-squares steps and a backtracking safeguard.
    Returns the status; iterations and factorizations are added to info. */
 static elastori_status elastori__correct(elastori_model *m, const elastori_settings *s, elastori_info *info) {
@@ -6008,7 +6034,7 @@ static elastori_status elastori__correct(elastori_model *m, const elastori_setti
         /* the residual is (almost) orthogonal to the range of C: a least-squares stationary
            point, not a solution. The constraints contradict each other. */
         if (elastori__contradiction(m, incons, 0, info, s)) return ELASTORI_STATUS_INFEASIBLE;
-        if (quarter) {
+        if (quarter >= ELASTORI__QUARTERS) {
             /* Newton at a singular root (below): the doubled step removes the halving error
                along the null direction; kept only if it beats the plain step */
             elastori__r plain;
@@ -6037,13 +6063,12 @@ static elastori_status elastori__correct(elastori_model *m, const elastori_setti
             if (elastori__contradiction(m, incons, 1, info, s)) return ELASTORI_STATUS_INFEASIBLE;
             return elastori__backend_of(m)->short_solve;
         }
-        /* a full step that cut the residual to a quarter: Newton at a singular root (C singular
+        /* full steps that cut the residual to a quarter: Newton at a singular root (C singular
            at the solution, as on a sheet that stays flat in places), where the error along the
-           null direction halves each step and |r| goes as its square. The next step tries the
-           doubled step (flat-sheet drags: 3 Newton iterations a frame instead of the 4 taken
-           when it waited for a second such step) */
+           null direction halves each step and |r| goes as its square. After ELASTORI__QUARTERS
+           of them in a row the next step tries the doubled step. */
         ratio = trial_norm / rnorm;
-        quarter = t == 1 && ratio > (elastori__r)0.15 && ratio < (elastori__r)0.35;
+        quarter = t == 1 && ratio > (elastori__r)0.15 && ratio < (elastori__r)0.35 ? quarter + 1 : 0;
         memcpy(m->z, m->z_trial, (size_t)n * sizeof(elastori__r));
         memcpy(m->r, m->r_trial, (size_t)rows * sizeof(elastori__r));
         elastori__accept_angles(m);
@@ -6964,6 +6989,63 @@ static elastori__r elastori__flat_start_residual(elastori_model *m, elastori__fl
     return elastori__vnorm(fs->kr, rows);
 }
 
+/* The equilibrated Newton's step on the sparse back-end: Ruiz's scaling computed on C's entries
+   where the KKT matrix holds them (each of its off-diagonal entries is one of C's), the scaled
+   matrix factored in the kept factor's pattern and the minimum-norm step of diag(dr) C diag(dc)
+   w = -diag(dr) r found by refinement, whose products are scaled the same way (sp.scale, the
+   scales dc then dr). A factor of the KKT's size in place of the dense pivoted QR of C. */
+static void elastori__sparse_equilibrate(elastori_model *m, elastori__r *d, elastori__r *big) {
+    int n = m->n, N = m->sp.N, sweep, side, k, p, i;
+    elastori__sparse_values(m, 1);
+    for (i = 0; i < N; ++i) d[i] = 1;
+    for (sweep = 0; sweep < ELASTORI__EQUILIBRATION_SWEEPS; ++sweep)
+        for (side = 0; side < 2; ++side) { /* the rows' largest entries, then the columns' */
+            memset(big, 0, (size_t)N * sizeof(elastori__r));
+            for (k = 0; k < N; ++k)
+                for (p = m->sp.Kp[k] + 1; p < m->sp.Kp[k + 1]; ++p) {
+                    int a = m->sp.perm[k], b = m->sp.perm[m->sp.Ki[p]], at = (a >= n) == (side == 0) ? a : b;
+                    elastori__r v = ELASTORI_FABS(m->sp.Kx[p]) * d[a] * d[b];
+                    if (v > big[at]) big[at] = v;
+                }
+            for (i = side ? 0 : n; i < (side ? n : N); ++i) if (big[i] > 0) d[i] /= ELASTORI_SQRT(big[i]);
+        }
+}
+
+/* |diag(dr) r| at z (r in the full row numbering, into out; scratch r_trial) */
+static elastori__r elastori__sparse_scaled_residual(elastori_model *m, const elastori__r *z, elastori__r *out) {
+    int i, mr = elastori__full_rows(m);
+    elastori__residual_at(m, z, m->r_trial, m->d0);
+    elastori__rows_to_full(m, m->r_trial, out);
+    for (i = 0; i < mr; ++i) out[i] *= m->sp.scale[m->n + i];
+    return elastori__vnorm(out, mr);
+}
+
+/* The step into m->dz; returns the scaled |r| at the state, or -1 when a factorization fails.
+   A refinement that stalls with a fresh factor lowers eps, as elastori__kkt_lower_eps does. */
+static elastori__r elastori__sparse_equilibrated_step(elastori_model *m, const elastori_settings *st, elastori_info *info) {
+    int n = m->n, N = m->sp.N, i, k, p;
+    elastori__r *d = m->sp.full, *b = m->sp.rhs, rn, eps = elastori__kkt_eps(m), tol = elastori__newton_forcing(info, st);
+    elastori__jacobian_blocks(m, m->z);
+    elastori__sparse_equilibrate(m, d, m->sp.b);
+    m->sp.scale = d;
+    rn = elastori__sparse_scaled_residual(m, m->z, b + n);
+    for (i = 0; i < n; ++i) b[i] = 0;
+    for (i = n; i < N; ++i) b[i] = -b[i];
+    for (;;) {
+        elastori__sparse_values(m, eps);
+        for (k = 0; k < N; ++k)
+            for (p = m->sp.Kp[k] + 1; p < m->sp.Kp[k + 1]; ++p) m->sp.Kx[p] *= d[m->sp.perm[k]] * d[m->sp.perm[m->sp.Ki[p]]];
+        m->factor_count++;
+        m->sp.valid = 0; /* not the model's factor */
+        if (!elastori__ldl_factor(m)) return -1;
+        info->refinements += elastori__kkt_solve(m, b, m->sp.s, tol);
+        if (!elastori__kkt_stalled(m, tol) || !(eps > ELASTORI__KKT_EPS_MIN)) break;
+        eps *= (elastori__r)1e-2;
+    }
+    for (i = 0; i < n; ++i) m->dz[i] = d[i] * m->sp.s[i];
+    return rn;
+}
+
 /* Newton on the exact model with a dense, equilibrated C (in the start's scratch). From the
    second-order start, in its scaling: positions in the frame (e1, e2, n), in-plane in units of
    sc^2 and normal in units of sc (sc the largest rest angle), equilibrium rows' normal part
@@ -6971,14 +7053,43 @@ static elastori__r elastori__flat_start_residual(elastori_model *m, elastori__fl
    expansion's regular Jacobian as sc -> 0, where C itself has singular values of order sc^2.
    Then Ruiz's equilibration, so that the rank decision compares directions, not the units of
    stiff slivers. (sc = 1 with the coordinate axes as the frame: only the equilibration.)
-   Converged as elastori__converged says. */
+   Converged as elastori__converged says. fs NULL: the sparse back-end's step (sc 1). */
+/* The dense step (fs: the start's scratch) into m->dz; returns the scaled |r| at the state. */
+static elastori__r elastori__dense_equilibrated_step(elastori_model *m, elastori__flat_start *fs, elastori__r sc,
+                                                    const elastori_settings *st, elastori_info *info) {
+    int rows = elastori__rows(m), n = m->n, u, i, j, k;
+    elastori__r rn;
+    elastori__jacobian_blocks(m, m->z);
+    elastori__dense_from_blocks(m, fs->K, fs->row_of);
+    for (j = 0; j < rows; ++j) /* columns: positions to the start's frame and units */
+        for (u = 0; u < m->nv; ++u) {
+            elastori__r *c = fs->K + (size_t)j * (size_t)n + 3 * (size_t)u, v[3];
+            v[0] = c[0]; v[1] = c[1]; v[2] = c[2];
+            c[0] = elastori__dot(v, fs->e1) * sc * sc; c[1] = elastori__dot(v, fs->e2) * sc * sc; c[2] = elastori__dot(v, fs->nrm) * sc;
+        }
+    elastori__flat_start_scale_rows(m, fs, sc, fs->K, (size_t)n, n);
+    elastori__equilibrate(fs->K, n, rows, fs->kdr, fs->kdc);
+    rn = elastori__flat_start_residual(m, fs, m->z, sc);
+    info->rank = elastori__pivoted_qr(fs->K, n, rows, st->rank_tolerance, fs->ktau, fs->kperm, fs->kwork, fs->knorm);
+    info->nullity = n - info->rank;
+    m->factor_count++;
+    for (i = 0; i < rows; ++i) fs->kr[i] = -fs->kr[i];
+    elastori__qr_transpose_solve(fs->K, n, info->rank, fs->ktau, fs->kperm, fs->kr, fs->kd);
+    for (i = 0; i < n; ++i) fs->kd[i] *= fs->kdc[i];
+    for (u = 0; u < m->nv; ++u) { /* back to the model's frame and units */
+        elastori__r a = fs->kd[3 * u] * sc * sc, b = fs->kd[3 * u + 1] * sc * sc, c = fs->kd[3 * u + 2] * sc;
+        for (k = 0; k < 3; ++k) m->dz[3 * u + k] = a * fs->e1[k] + b * fs->e2[k] + c * fs->nrm[k];
+    }
+    for (i = 3 * m->nv; i < n; ++i) m->dz[i] = fs->kd[i];
+    return rn;
+}
+
 static elastori_status elastori__equilibrated_newton(elastori_model *m, elastori__flat_start *fs, elastori__r sc,
                                                      const elastori_settings *st, elastori_info *info) {
-    int rows = elastori__rows(m), n = m->n, it, u, i, j, k, rank, r = 0, slow = 0;
-    elastori__r rn;
-    for (u = 0; u < m->nv; ++u) { fs->row_of[u] = m->support[u] ? -1 : r; if (!m->support[u]) r += 3; }
+    int rows = elastori__rows(m), n = m->n, it, u, i, r = 0, slow = 0;
+    if (fs) for (u = 0; u < m->nv; ++u) { fs->row_of[u] = m->support[u] ? -1 : r; if (!m->support[u]) r += 3; }
     for (it = 0;; ++it) {
-        elastori__r t = 1, trial = 0;
+        elastori__r t = 1, trial = 0, rn;
         int tries;
         elastori__residual_at(m, m->z, m->r, m->d0);
         if (!elastori__all_finite(m->r, rows)) return ELASTORI_STATUS_NON_FINITE;
@@ -6989,37 +7100,17 @@ static elastori_status elastori__equilibrated_newton(elastori_model *m, elastori
         if (it >= st->max_newton || (slow >= 3 && !(info->equilibrium_residual <= ELASTORI_SQRT(st->tolerance) &&
                                                     info->length_residual <= ELASTORI_SQRT(st->tolerance))))
             return it >= st->max_newton ? ELASTORI_STATUS_MAX_NEWTON : ELASTORI_STATUS_STALLED;
-        elastori__jacobian_blocks(m, m->z);
-        elastori__dense_from_blocks(m, fs->K, fs->row_of);
-        for (j = 0; j < rows; ++j) /* columns: positions to the start's frame and units */
-            for (u = 0; u < m->nv; ++u) {
-                elastori__r *c = fs->K + (size_t)j * (size_t)n + 3 * (size_t)u, v[3];
-                v[0] = c[0]; v[1] = c[1]; v[2] = c[2];
-                c[0] = elastori__dot(v, fs->e1) * sc * sc; c[1] = elastori__dot(v, fs->e2) * sc * sc; c[2] = elastori__dot(v, fs->nrm) * sc;
-            }
-        elastori__flat_start_scale_rows(m, fs, sc, fs->K, (size_t)n, n);
-        elastori__equilibrate(fs->K, n, rows, fs->kdr, fs->kdc);
-        rn = elastori__flat_start_residual(m, fs, m->z, sc);
-        rank = elastori__pivoted_qr(fs->K, n, rows, st->rank_tolerance, fs->ktau, fs->kperm, fs->kwork, fs->knorm);
-        info->rank = rank; info->nullity = n - rank;
+        rn = fs ? elastori__dense_equilibrated_step(m, fs, sc, st, info) : elastori__sparse_equilibrated_step(m, st, info);
         info->newton_iterations++;
-        m->factor_count++;
-        for (i = 0; i < rows; ++i) fs->kr[i] = -fs->kr[i];
-        elastori__qr_transpose_solve(fs->K, n, rank, fs->ktau, fs->kperm, fs->kr, fs->kd);
-        for (i = 0; i < n; ++i) fs->kd[i] *= fs->kdc[i];
-        for (u = 0; u < m->nv; ++u) { /* back to the model's frame and units */
-            elastori__r a = fs->kd[3 * u] * sc * sc, b = fs->kd[3 * u + 1] * sc * sc, c = fs->kd[3 * u + 2] * sc;
-            for (k = 0; k < 3; ++k) m->dz[3 * u + k] = a * fs->e1[k] + b * fs->e2[k] + c * fs->nrm[k];
-        }
-        for (i = 3 * m->nv; i < n; ++i) m->dz[i] = fs->kd[i];
+        if (!(rn >= 0)) return ELASTORI_STATUS_STALLED;
         if (!elastori__all_finite(m->dz, n)) return ELASTORI_STATUS_NON_FINITE;
         for (tries = 0; tries < 12; ++tries, t /= 2) {
             for (i = 0; i < n; ++i) m->z_trial[i] = m->z[i] + t * m->dz[i];
-            trial = elastori__flat_start_residual(m, fs, m->z_trial, sc);
+            trial = fs ? elastori__flat_start_residual(m, fs, m->z_trial, sc) : elastori__sparse_scaled_residual(m, m->z_trial, m->sp.b);
             if (trial < rn) break;
         }
-        ELASTORI__TRACE(
-            ("    equilibrated newton %d: |r| %.3e -> %.3e, t %.3g, rank %d\n", it, (double)rn, (double)trial, (double)t, rank));
+        ELASTORI__TRACE(("    equilibrated newton %d: |r| %.3e -> %.3e, t %.3g, rank %d\n", it, (double)rn, (double)trial, (double)t,
+                         fs ? info->rank : -1));
         if (!(trial < rn)) return ELASTORI_STATUS_STALLED;
         slow = trial > (elastori__r)0.5 * rn ? slow + 1 : 0;
         memcpy(m->z, m->z_trial, (size_t)n * sizeof(elastori__r));
@@ -7065,19 +7156,29 @@ static elastori_status elastori__second_order_start(elastori_model *m, const ela
 }
 
 /* The equilibrated Newton (elastori__equilibrated_newton) in the coordinate axes from the current
-   state; when it neither converges nor overflows, that state is put back. */
+   state; when it neither converges nor overflows, that state is put back. The sparse back-end's
+   own step in double; in float the dense one (with the sparse step, whose refinement works
+   against eps = 1e-5, a flat Miura 10x10 drag built with -march=native converged in 3 of 6
+   frames, with the dense QR in 6). */
+#ifdef ELASTORI_FLOAT
+#define ELASTORI__SPARSE_EQUILIBRATED 0
+#else
+#define ELASTORI__SPARSE_EQUILIBRATED 1
+#endif
 static elastori_status elastori__try_equilibrated(elastori_model *m, const elastori_settings *s, elastori_info *info) {
     elastori__flat_start fs;
     elastori_status st;
-    int k;
+    int k, sparse = ELASTORI__SPARSE_EQUILIBRATED && m->solver == ELASTORI_SOLVER_SPARSE;
+    elastori__r *keep = sparse ? m->sp.save : elastori__flat_start_keep(m, 1); /* (z_backup is the frame's undo) */
     elastori__flat_start_layout(m, &fs);
     for (k = 0; k < 3; ++k) fs.e1[k] = fs.e2[k] = fs.nrm[k] = 0;
     fs.e1[0] = fs.e2[1] = fs.nrm[2] = 1;
-    memcpy(elastori__flat_start_keep(m, 1), m->z, (size_t)m->n * sizeof(elastori__r)); /* (z_backup is the frame's undo) */
-    st = elastori__equilibrated_newton(m, &fs, 1, s, info);
+    memcpy(keep, m->z, (size_t)m->n * sizeof(elastori__r));
+    st = elastori__equilibrated_newton(m, sparse ? NULL : &fs, 1, s, info);
+    m->sp.scale = NULL;
     ELASTORI__TRACE(("  equilibrated: %s\n", elastori_status_string(st)));
     if (st != ELASTORI_STATUS_CONVERGED && st != ELASTORI_STATUS_NON_FINITE) {
-        memcpy(m->z, elastori__flat_start_keep(m, 1), (size_t)m->n * sizeof(elastori__r));
+        memcpy(m->z, keep, (size_t)m->n * sizeof(elastori__r));
         elastori__accept_angles(m);
     }
     elastori__drop_kept_factor(m);

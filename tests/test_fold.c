@@ -670,6 +670,55 @@ static void test_hypar_from_flat(void) {
     }
 }
 
+/* The equilibrated Newton (the continuation's fallback where Newton on the raw C converges only
+   linearly: ethsim_hyparsix), on the sparse back-end (Ruiz's scaling applied to C in the KKT
+   matrix, the step by refinement) against the dense one (pivoted QR of the scaled dense C):
+   the hypar folded to 20 % on the sparse back-end, its state given to both with the rest angles
+   of 25 %. Both converge to an equilibrium within the tolerance, on the same state (fold angles
+   within 1e-6 degrees; float 1e-1), in Newton iterations within one of each other (the same
+   scaled steps, each converging quadratically). */
+static void test_equilibrated_newton_back_ends_agree(void) {
+    real targets[128], ad[128], as[128], reached = -1, *z;
+    elastori_model *md = hypar_model(ELASTORI_SOLVER_DENSE, targets), *ms = hypar_model(ELASTORI_SOLVER_SPARSE, targets);
+    elastori_settings s = elastori__settings(NULL);
+    elastori_info id, is;
+    elastori_status std, sts;
+    double worst = 0;
+    int e, ne;
+    CHECK(md && ms);
+    if (!md || !ms) return;
+    ne = elastori_edge_count(md);
+    CHECK_EQ_INT(elastori_actuate(ms, targets, NULL, 0, 20, 0, NULL, &reached, &is), ELASTORI_OK);
+    CHECK_NEAR(reached, 20, 0);
+    z = (real *)malloc(sizeof(real) * (size_t)elastori_unknown_count(ms));
+    elastori_get_z(ms, z);
+    CHECK_EQ_INT(elastori_set_z(md, z), ELASTORI_OK);
+    for (e = 0; e < ne; ++e) {
+        elastori_set_rest_angle(md, e, targets[e] * (real)0.25);
+        elastori_set_rest_angle(ms, e, targets[e] * (real)0.25);
+    }
+    elastori__apply_scale(md, s.force_density_scale);
+    elastori__apply_scale(ms, s.force_density_scale);
+    memset(&id, 0, sizeof id);
+    memset(&is, 0, sizeof is);
+    std = elastori__try_equilibrated(md, &s, &id);
+    sts = elastori__try_equilibrated(ms, &s, &is);
+    CHECK_EQ_INT(std, ELASTORI_STATUS_CONVERGED);
+    CHECK_EQ_INT(sts, ELASTORI_STATUS_CONVERGED);
+    CHECK_LE(is.equilibrium_residual, TOL);
+    CHECK_LE(is.length_residual, TOL);
+    CHECK_LE(abs(is.newton_iterations - id.newton_iterations), 1);
+    elastori_get_fold_angles(md, ad);
+    elastori_get_fold_angles(ms, as);
+    for (e = 0; e < ne; ++e) if (fabs((double)(as[e] - ad[e])) > worst) worst = fabs((double)(as[e] - ad[e]));
+    CHECK_LE(worst, sizeof(real) == 4 ? 1e-1 : 1e-6);
+    printf("    hypar 20 -> 25 %%: dense %d Newton iterations, sparse %d (%d refinement steps), equilibrium %.1e, angles within %.1e "
+           "degrees\n", id.newton_iterations, is.newton_iterations, is.refinements, (double)is.equilibrium_residual, worst);
+    free(z);
+    elastori_model_destroy(md);
+    elastori_model_destroy(ms);
+}
+
 /* The sparse back-end's folding solver (the energy's Cholesky on the vertex graph, reserved for
    flat sheets) against the minimum-norm KKT path it replaces there (flat_start -1 reserves
    neither it nor the dense start): a flat Miura-ori 12x12 (169 vertices: above the dense
@@ -1258,6 +1307,7 @@ int main(void) {
     RUN(test_actuation);
     RUN(test_fold_from_flat);
     RUN(test_hypar_from_flat);
+    RUN(test_equilibrated_newton_back_ends_agree);
     RUN(test_hypar_flat_drag);
     RUN(test_sparse_fold_solvers_agree);
     RUN(test_sparse_stability_count);
