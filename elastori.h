@@ -1,4 +1,4 @@
-/* elastori.h - interactive form finding of elastic origami - v0.7.1
+/* elastori.h - interactive form finding of elastic origami - v0.7.2
    Single-file C99 library (libc and libm only; CBLAS optional). MIT licence at the end.
 
    WHAT IT DOES
@@ -88,6 +88,10 @@
      change, so the sheet follows the drag more closely (paper section 6).
 
    REVISION HISTORY
+     0.7.2  the sparse back-end counts negative curvature (elastori_stability, info and the fold's
+            check of each continuation step); the step after the flat start predicted from the
+            second-order shape; the equilibrated Newton sparse on the sparse back-end; Newton's
+            doubled step after one quarter-cutting step (double; float after two).
      0.7.1  sparse solves asked for more than rounding allows stop at the floor (float frames
             a half to a third of the refinement steps, faster than double at every size).
      0.7.0  host parallelism: desc worker_count, enqueue_task, finish_task, user_task_context (the
