@@ -11,9 +11,11 @@
    enqueue hands the items to the pool's threads one at a time and returns at once; finish lets
    the calling thread take items too and returns when every item has run. One task at a time,
    which is how elastori uses it. A game's job system plugs in the same way.
-   An idle thread spins for a while (TP_SPIN checks) before it sleeps, and so does finish: a
-   frame hands over tasks every few hundred microseconds, and waking a sleeping thread takes
-   tens of them. (GCC / Clang atomics.) */
+   An idle thread spins for a while (TP_SPIN checks, about half a millisecond on the bench
+   machine) before it sleeps, and so does finish: a frame hands over tasks every few hundred
+   microseconds, and waking a sleeping thread takes tens of them (with 2e4 checks, 5 us, the
+   workers fell asleep between a frame's tasks: bench/HISTORY-2026-12-22.md). (GCC / Clang
+   atomics.) */
 #ifndef ELASTORI_THREAD_POOL_H
 #define ELASTORI_THREAD_POOL_H
 
@@ -21,7 +23,7 @@
 #include <stdlib.h>
 
 #ifndef TP_SPIN
-#define TP_SPIN 20000
+#define TP_SPIN 2000000
 #endif
 
 typedef struct tp_pool {
