@@ -4180,6 +4180,9 @@ static void elastori__sparse_values(elastori_model *m, elastori__r eps) {
         for (q = 0; q < 4; ++q)
             for (k = 0; k < 3; ++k, ++slot) Kx[map[slot]] = g[3 * q + k];
     }
+    if (m->sp.scale) /* the equilibrated Newton's diag(rows) C diag(cols): every off-diagonal entry is one of C's */
+        for (k = 0; k < N; ++k)
+            for (p = m->sp.Kp[k] + 1; p < m->sp.Kp[k + 1]; ++p) Kx[p] *= m->sp.scale[m->sp.perm[k]] * m->sp.scale[m->sp.perm[m->sp.Ki[p]]];
 }
 
 /* Adds to the block of supernode s (b, ld rows) the updates of descendant d whose rows
@@ -7000,6 +7003,7 @@ static elastori__r elastori__flat_start_residual(elastori_model *m, elastori__fl
    scales dc then dr). A factor of the KKT's size in place of the dense pivoted QR of C. */
 static void elastori__sparse_equilibrate(elastori_model *m, elastori__r *d, elastori__r *big) {
     int n = m->n, N = m->sp.N, sweep, side, k, p, i;
+    m->sp.scale = NULL; /* C's own entries (d may be the last step's scales) */
     elastori__sparse_values(m, 1);
     for (i = 0; i < N; ++i) d[i] = 1;
     for (sweep = 0; sweep < ELASTORI__EQUILIBRATION_SWEEPS; ++sweep)
@@ -7027,7 +7031,7 @@ static elastori__r elastori__sparse_scaled_residual(elastori_model *m, const ela
 /* The step into m->dz; returns the scaled |r| at the state, or -1 when a factorization fails.
    A refinement that stalls with a fresh factor lowers eps, as elastori__kkt_lower_eps does. */
 static elastori__r elastori__sparse_equilibrated_step(elastori_model *m, const elastori_settings *st, elastori_info *info) {
-    int n = m->n, N = m->sp.N, i, k, p;
+    int n = m->n, N = m->sp.N, i;
     elastori__r *d = m->sp.full, *b = m->sp.rhs, rn, eps = elastori__kkt_eps(m), tol = elastori__newton_forcing(info, st);
     elastori__jacobian_blocks(m, m->z);
     elastori__sparse_equilibrate(m, d, m->sp.b);
@@ -7036,9 +7040,7 @@ static elastori__r elastori__sparse_equilibrated_step(elastori_model *m, const e
     for (i = 0; i < n; ++i) b[i] = 0;
     for (i = n; i < N; ++i) b[i] = -b[i];
     for (;;) {
-        elastori__sparse_values(m, eps);
-        for (k = 0; k < N; ++k)
-            for (p = m->sp.Kp[k] + 1; p < m->sp.Kp[k + 1]; ++p) m->sp.Kx[p] *= d[m->sp.perm[k]] * d[m->sp.perm[m->sp.Ki[p]]];
+        elastori__sparse_values(m, eps); /* scaled: sp.scale is set */
         m->factor_count++;
         m->sp.valid = 0; /* not the model's factor */
         if (!elastori__ldl_factor(m)) return -1;
@@ -7050,14 +7052,6 @@ static elastori__r elastori__sparse_equilibrated_step(elastori_model *m, const e
     return rn;
 }
 
-/* Newton on the exact model with a dense, equilibrated C (in the start's scratch). From the
-   second-order start, in its scaling: positions in the frame (e1, e2, n), in-plane in units of
-   sc^2 and normal in units of sc (sc the largest rest angle), equilibrium rows' normal part
-   over sc, lengths over sc^2: the orders of the expansion, so that the scaled C tends to the
-   expansion's regular Jacobian as sc -> 0, where C itself has singular values of order sc^2.
-   Then Ruiz's equilibration, so that the rank decision compares directions, not the units of
-   stiff slivers. (sc = 1 with the coordinate axes as the frame: only the equilibration.)
-   Converged as elastori__converged says. fs NULL: the sparse back-end's step (sc 1). */
 /* The dense step (fs: the start's scratch) into m->dz; returns the scaled |r| at the state. */
 static elastori__r elastori__dense_equilibrated_step(elastori_model *m, elastori__flat_start *fs, elastori__r sc,
                                                     const elastori_settings *st, elastori_info *info) {
@@ -7088,6 +7082,14 @@ static elastori__r elastori__dense_equilibrated_step(elastori_model *m, elastori
     return rn;
 }
 
+/* Newton on the exact model with a dense, equilibrated C (in the start's scratch). From the
+   second-order start, in its scaling: positions in the frame (e1, e2, n), in-plane in units of
+   sc^2 and normal in units of sc (sc the largest rest angle), equilibrium rows' normal part
+   over sc, lengths over sc^2: the orders of the expansion, so that the scaled C tends to the
+   expansion's regular Jacobian as sc -> 0, where C itself has singular values of order sc^2.
+   Then Ruiz's equilibration, so that the rank decision compares directions, not the units of
+   stiff slivers. (sc = 1 with the coordinate axes as the frame: only the equilibration.)
+   Converged as elastori__converged says. fs NULL: the sparse back-end's step (sc 1). */
 static elastori_status elastori__equilibrated_newton(elastori_model *m, elastori__flat_start *fs, elastori__r sc,
                                                      const elastori_settings *st, elastori_info *info) {
     int rows = elastori__rows(m), n = m->n, it, u, i, r = 0, slow = 0;
