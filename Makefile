@@ -232,7 +232,7 @@ HAVE_MUMPS := $(shell test -f /usr/include/dmumps_c.h && test -f /usr/include/mu
 bench-kkt: | $(B)
 	@if [ "$(HAVE_MUMPS)" = yes ] && [ "$(HAVE_SPQR)" = yes ]; then \
 	  $(CC) -std=c99 $(BENCHFLAGS) -Wno-unused-function -DFOLD_DIR='"$(FOLD_DIR)"' -I/usr/include/suitesparse -I/usr/include/mumps_seq \
-	      bench/peers/kkt_peer.c -o $(B)/kkt_peer -ldmumps_seq -lmumps_common_seq -lmpiseq_seq -lpord_seq -lcholmod -lsuitesparseconfig $(LDLIBS) && \
+	      bench/peers/kkt_peer.c -o $(B)/kkt_peer -ldmumps_seq -lmumps_common_seq -lmpiseq_seq -lpord_seq -lcholmod -lsuitesparseconfig -lopenblas -lpthread $(LDLIBS) && \
 	  { echo "# The KKT factorization against MUMPS and CHOLMOD"; echo; \
 	    echo "Made by \`make bench-kkt\` on $$(date -u '+%Y-%m-%d %H:%M UTC'), one thread (OPENBLAS_NUM_THREADS=1), $$(grep -m1 'model name' /proc/cpuinfo | sed 's/.*: //'); the method is described in bench/peers/kkt_peer.c."; echo; \
 	    OPENBLAS_NUM_THREADS=1 OMP_NUM_THREADS=1 ./$(B)/kkt_peer; } > $(B)/KKT.md && cp $(B)/KKT.md bench/KKT.md && cat bench/KKT.md; \

@@ -10,7 +10,11 @@
    Each factorization is timed after its symbolic analysis (median of FACTOR_RUNS), each solve
    with one right-hand side (median of SOLVE_RUNS); fill is the entries of L with its diagonal
    (MUMPS: INFOG(29), the factor's entries); the residual |K x - b| / |b| shows that every solver
-   solved the same system. Run by `make bench-peers` with OPENBLAS_NUM_THREADS=1. */
+   solved the same system. Run by `make bench-kkt` with OPENBLAS_NUM_THREADS=1.
+   A second table gives each side two threads: elastori two workers through the desc's task
+   callbacks (examples/thread_pool.h), MUMPS two OpenBLAS threads (openblas_set_num_threads;
+   Debian's sequential MUMPS is built without OpenMP, so its dense frontal BLAS is where a
+   second thread can work), both beside their one-thread figures from the same run. */
 #define _POSIX_C_SOURCE 200809L /* clock_gettime */
 #define ELASTORI_IMPLEMENTATION
 #include "../../elastori.h"
@@ -19,6 +23,9 @@
 #include <string.h>
 #include <dmumps_c.h>
 #include <cholmod.h>
+#include "../../examples/thread_pool.h"
+
+void openblas_set_num_threads(int threads); /* OpenBLAS's own call (MUMPS's BLAS) */
 
 #ifndef FOLD_DIR
 #define FOLD_DIR "../shared/fold"
@@ -251,6 +258,59 @@ static void bench_scene(peer_scene *sc) {
     elastori_model_destroy(m);
 }
 
+/* The two-thread table: elastori with one and two workers (a model made with the pool's
+   callbacks: the factor and the solves split over the elimination tree's two subtrees when the
+   factor is large enough to pay for it), MUMPS in its fastest order of the one-thread table with
+   one and two BLAS threads; the last column: time over elastori's with two workers. */
+static void bench_scene_threads(peer_scene *sc, tp_pool *pool) {
+    elastori_model *m[2];
+    elastori_error err;
+    kkt k;
+    result ours[2], r[2];
+    double *b, best = 0;
+    int sup[6], i, w, order = 1;
+    double unit = 1;
+    const char *orders[3] = {"elastori's", "AMD", "METIS"};
+    const int mumps_order[3] = {1, 0, 5};
+    sc->desc.solver = ELASTORI_SOLVER_SPARSE;
+    sc->desc.flat_start = -1;
+    for (w = 0; w < 2; ++w) {
+        sc->desc.worker_count = w ? pool->workers : 1;
+        sc->desc.enqueue_task = w ? tp_enqueue : NULL;
+        sc->desc.finish_task = w ? tp_finish : NULL;
+        sc->desc.user_task_context = w ? pool : NULL;
+        if (elastori_model_create(&sc->desc, NULL, &m[w], &err) != ELASTORI_OK) {
+            printf("| %s | (refused: %s) |\n", sc->label, err.message);
+            if (w) elastori_model_destroy(m[0]);
+            return;
+        }
+        unit = peer_supports(sc, m[w], sup);
+        peer_generic_state(m[w], sup, unit, 3);
+    }
+    kkt_of_model(m[0], &k);
+    b = (double *)malloc(sizeof(double) * (size_t)k.N);
+    for (i = 0; i < k.N; ++i) b[i] = 1 + (double)(i % 7) / 7;
+    for (w = 0; w < 2; ++w) run_elastori(m[w], &k, b, &ours[w]);
+    openblas_set_num_threads(1);
+    for (i = 0; i < 3; ++i) { /* the fastest order with one thread */
+        run_mumps(&k, b, mumps_order[i], &r[0]);
+        if (r[0].ok && (best == 0 || r[0].factor_ms + r[0].solve_ms < best)) { best = r[0].factor_ms + r[0].solve_ms; order = i; }
+    }
+    run_mumps(&k, b, mumps_order[order], &r[0]);
+    openblas_set_num_threads(2);
+    run_mumps(&k, b, mumps_order[order], &r[1]);
+    openblas_set_num_threads(1);
+    print_row(sc->label, k.N, m[1]->sp.split ? "elastori, 2 workers" : "elastori, 2 workers (not split)", orders[0], &ours[1], &ours[1]);
+    print_row(sc->label, k.N, "elastori, 1 worker", orders[0], &ours[0], &ours[1]);
+    print_row(sc->label, k.N, "MUMPS, 2 BLAS threads", orders[order], &r[1], &ours[1]);
+    print_row(sc->label, k.N, "MUMPS, 1 BLAS thread", orders[order], &r[0], &ours[1]);
+    fflush(stdout);
+    free(b);
+    kkt_free(&k);
+    elastori_model_destroy(m[0]);
+    elastori_model_destroy(m[1]);
+}
+
 int main(int argc, char **argv) {
     const int sizes[3] = {16, 32, 64};
     peer_scene sc;
@@ -269,5 +329,22 @@ int main(int argc, char **argv) {
     if (peer_scene_fold(&sc, FOLD_DIR, "origamisim_BoxPleatPyramid")) bench_scene(&sc);
     else printf("\n%s\n", sc.why);
     peer_scene_free(&sc);
+    {
+        tp_pool pool;
+        tp_pool_start(&pool, 2);
+        printf("\nTwo threads on each side: elastori's factor and solve with two workers (desc.worker_count 2, examples/thread_pool.h),"
+               " MUMPS with two OpenBLAS threads in its fastest order above (the sequential library's only threads); each beside"
+               " its one-thread figure from this run; the last column: time over elastori's with two workers (factor / solve).\n\n");
+        printf("| scene | rows of K | solver | order | fill | factor ms | solve ms | residual | over elastori, 2 workers |\n");
+        printf("|---|---|---|---|---|---|---|---|---|\n");
+        for (i = 0; i < 3; ++i) {
+            if (argc > 1 && sizes[i] > 32) continue;
+            if (peer_scene_generated(&sc, ELASTORI_SCENE_MIURA, sizes[i])) bench_scene_threads(&sc, &pool);
+            peer_scene_free(&sc);
+        }
+        if (peer_scene_fold(&sc, FOLD_DIR, "origamisim_BoxPleatPyramid")) bench_scene_threads(&sc, &pool);
+        peer_scene_free(&sc);
+        tp_pool_stop(&pool);
+    }
     return 0;
 }
