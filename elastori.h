@@ -1057,6 +1057,8 @@ struct elastori_model {
     int solver;
     int factor_count;                  /* numeric factorizations so far (both back-ends) */
     int solve_stalled;                  /* the last minimum-norm solve stopped short of its tolerance */
+    int took_doubled;                   /* the last correction took the doubled step (a singular root) */
+    int singular_drag;                  /* so did the last drag's: the sparse eps stays low (elastori__kkt_solve_kept) */
     elastori__r proven_share;           /* sparse: a proven lower bound of the last solve's |r + C dz| / |r| */
     elastori__r prox;                   /* descent: delta added to the Hessian's diagonal in C (0: the true C) */
     elastori__r prox_next;              /* descent: the delta of its next step */
@@ -5142,7 +5144,12 @@ static elastori__r elastori__cg_lsqr(elastori_model *m, const elastori__r *rhs, 
    converging. Then eps is lowered, a factor of 100 at a time down to ELASTORI__KKT_EPS_MIN (a
    smaller eps makes refinement faster but least-squares solves on inconsistent rows less
    accurate, by about machine epsilon / eps times cond(C)), and raised back one rung at a time
-   while fresh solves converge in a few steps. */
+   while fresh solves converge in a few steps, except while drags go from a singular root to a
+   singular root (the last drag's correction took the doubled step, a flat sheet's): there every
+   frame needs the low eps again, and each rung climbed costs a factorization to come back down
+   (herringbone_large 5.2 -> 4.0 factorizations a frame, bench/HISTORY-2026-12-22.md). Not in
+   float, where a frame that keeps eps at the bottom rung (1e-7, K_eps's condition 1e7 in float)
+   loses the accuracy to converge (the flat Miura 10x10 drag: 5 of 6 frames). */
 #ifdef ELASTORI_FLOAT
 #define ELASTORI__KKT_EPS 1e-5f
 #define ELASTORI__KKT_EPS_MIN 1e-7f
@@ -5173,8 +5180,10 @@ static elastori__r elastori__cg_lsqr(elastori_model *m, const elastori__r *rhs, 
 #define ELASTORI__SLOW_RATE 0.03f
 #ifdef ELASTORI_FLOAT
 #define ELASTORI__SLOW_RULE 0
+#define ELASTORI__HOLD_LOW_EPS 0
 #else
 #define ELASTORI__SLOW_RULE 1
+#define ELASTORI__HOLD_LOW_EPS 1
 #endif
 
 static elastori__r elastori__kkt_eps(const elastori_model *m) { return m->sp.eps > 0 ? m->sp.eps : ELASTORI__KKT_EPS; }
@@ -5278,7 +5287,8 @@ static int elastori__kkt_solve_kept(elastori_model *m, const elastori__r *b, ela
     if (lower_eps && elastori__kkt_stalled(m, tol)) total += (it = elastori__kkt_lower_eps(m, b, s, tol));
     if (it > 1 && m->sp.last_ratio > 0 && m->sp.last_ratio < 1)
         m->sp.fresh_rate = ELASTORI_LOG(m->sp.last_ratio) / (elastori__r)(it - 1); /* the first step sets the scale */
-    if (it <= ELASTORI__EASY_STEPS && m->sp.eps > 0 && m->sp.eps < elastori__kkt_top_eps(m)) {
+    if (it <= ELASTORI__EASY_STEPS && m->sp.eps > 0 && m->sp.eps < elastori__kkt_top_eps(m) &&
+        !(ELASTORI__HOLD_LOW_EPS && m->singular_drag)) {
         m->sp.eps *= 100; /* for the next refresh */
         if (!(m->sp.eps < ELASTORI__KKT_EPS)) m->sp.eps = 0;
     } else if (ELASTORI__SLOW_RULE && !m->sp.slow && it > 2 && m->sp.fresh && !elastori__kkt_stalled(m, tol) &&
@@ -6014,6 +6024,7 @@ static elastori_status elastori__correct(elastori_model *m, const elastori_setti
     elastori__r *F = m->d0; /* scratch of >= 3 nv: the drag vector is not needed any more */
     int it, rows = elastori__rows(m), n = m->n, quarter = 0;
     elastori__r rnorm, incons = 0, ratio;
+    m->took_doubled = 0;
     elastori__residual_at(m, m->z, m->r, F);
     for (it = 0;; ++it) {
         elastori__r trial_norm = 0, t = 1;
@@ -6076,6 +6087,7 @@ static elastori_status elastori__correct(elastori_model *m, const elastori_setti
            of them in a row the next step tries the doubled step. */
         ratio = trial_norm / rnorm;
         quarter = t == 1 && ratio > (elastori__r)0.15 && ratio < (elastori__r)0.35 ? quarter + 1 : 0;
+        m->took_doubled |= t == 2;
         memcpy(m->z, m->z_trial, (size_t)n * sizeof(elastori__r));
         memcpy(m->r, m->r_trial, (size_t)rows * sizeof(elastori__r));
         elastori__accept_angles(m);
@@ -6131,6 +6143,7 @@ static elastori_status elastori__drag_and_correct(elastori_model *m, const elast
     if (!elastori__all_finite(m->z, n)) return ELASTORI_STATUS_NON_FINITE;
     {
         elastori_status st = elastori__correct(m, s, info), st2;
+        m->singular_drag = m->took_doubled;
         if (!elastori__unfinished(st) || !m->fs || m->clock) return st;
         st2 = elastori__try_equilibrated(m, s, info);
         if (st2 == ELASTORI_STATUS_CONVERGED || st2 == ELASTORI_STATUS_NON_FINITE) return st2;
@@ -7846,6 +7859,7 @@ ELASTORI_DEF elastori_result elastori_actuate(elastori_model *m, const elastori_
     elastori__apply_scale(m, s.force_density_scale);
     m->cg.iterations_cap = s.max_iterations;
     m->clock = NULL;
+    m->singular_drag = 0; /* folding leaves the state's singular roots */
     factors0 = m->factor_count;
     dir = to_percent >= from_percent ? 1 : -1;
     step = maxstep;
@@ -8046,6 +8060,7 @@ ELASTORI_DEF elastori_result elastori_set_positions(elastori_model *m, const ela
         if (!elastori__finite(xyz[i]))
             return elastori__model_fail(m, ELASTORI_ERROR_NON_FINITE, "set_positions: vertex %d is not finite", i / 3);
     for (i = 0; i < 3 * m->nv; ++i) m->z[i] = (xyz[i] - m->origin[i % 3]) / m->lbar;
+    m->singular_drag = 0;
     elastori__accept_angles(m);
     return ELASTORI_OK;
 }
