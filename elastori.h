@@ -985,6 +985,7 @@ typedef struct elastori__sparse {
     elastori__r fresh_rate;           /* log of a fresh factor's contraction per step (last fresh solve) */
     elastori__r refresh_cost;         /* a factorization's cost in refinement steps (estimated) */
     elastori__r last_ratio;
+    elastori__r floor, floor_eps;     /* the last fresh solve that stalled: its last relative update and its eps (0: none yet) */
     elastori__r eps;                  /* regularization of the kept factor (0: the default) */
     int slow;                         /* a fresh solve was slow at the default eps: the top rung is 100 times lower */
     const elastori__r *scale;         /* NULL, or the equilibrated Newton's column (n) and row scales: C is diag(rows)
@@ -5275,7 +5276,12 @@ static int elastori__kkt_lower_eps(elastori_model *m, const elastori__r *b, elas
 static int elastori__kkt_solve_kept(elastori_model *m, const elastori__r *b, elastori__r *s, elastori__r tol, int lower_eps) {
     int it = elastori__kkt_solve(m, b, s, tol), total = it;
     if (!m->sp.fresh) {
-        if (!elastori__kkt_stalled(m, tol)) {
+        /* on singular-root drags a stale solve that stalls no higher than twice where the last
+           stalled fresh one did, at the same eps, is at the rounding floor of that eps: a refresh
+           would not lower it (herringbone_large: 4 -> 2 factorizations a frame) */
+        int at_floor = ELASTORI__HOLD_LOW_EPS && m->singular_drag && m->sp.floor > 0 && m->sp.floor_eps == elastori__kkt_eps(m) &&
+                       m->sp.last_ratio <= 2 * m->sp.floor;
+        if (!elastori__kkt_stalled(m, tol) || at_floor) {
             elastori__r fresh = 1 + (m->sp.fresh_rate < 0 ? ELASTORI_LOG(elastori__kkt_tol(tol)) / m->sp.fresh_rate : 0);
             if ((elastori__r)it > fresh) m->sp.waste += (elastori__r)it - fresh;
             if (m->sp.waste > m->sp.refresh_cost) m->sp.refresh = 1;
@@ -5285,6 +5291,10 @@ static int elastori__kkt_solve_kept(elastori_model *m, const elastori__r *b, ela
         total += (it = elastori__kkt_solve(m, b, s, tol));
     }
     if (lower_eps && elastori__kkt_stalled(m, tol)) total += (it = elastori__kkt_lower_eps(m, b, s, tol));
+    if (elastori__kkt_stalled(m, tol)) {
+        m->sp.floor = m->sp.last_ratio;
+        m->sp.floor_eps = elastori__kkt_eps(m);
+    }
     if (it > 1 && m->sp.last_ratio > 0 && m->sp.last_ratio < 1)
         m->sp.fresh_rate = ELASTORI_LOG(m->sp.last_ratio) / (elastori__r)(it - 1); /* the first step sets the scale */
     if (it <= ELASTORI__EASY_STEPS && m->sp.eps > 0 && m->sp.eps < elastori__kkt_top_eps(m) &&
