@@ -1059,7 +1059,7 @@ struct elastori_model {
     int factor_count;                  /* numeric factorizations so far (both back-ends) */
     int solve_stalled;                  /* the last minimum-norm solve stopped short of its tolerance */
     int took_doubled;                   /* the last correction took the doubled step (a singular root) */
-    int singular_drag;                  /* so did the last drag's: the sparse eps stays low (elastori__kkt_solve_kept) */
+    int singular_drag;                  /* so did the last drag's: the sparse solves follow ELASTORI__SINGULAR_DRAG_RULES */
     elastori__r proven_share;           /* sparse: a proven lower bound of the last solve's |r + C dz| / |r| */
     elastori__r prox;                   /* descent: delta added to the Hessian's diagonal in C (0: the true C) */
     elastori__r prox_next;              /* descent: the delta of its next step */
@@ -4585,6 +4585,22 @@ static elastori__r elastori__kkt_tol(elastori__r tol) { return tol > 256 * ELAST
    refinement's floor stop and the callers' test of a solve stopped short (elastori__kkt_stalled). */
 #define ELASTORI__SHORT_FACTOR 100
 
+/* Drags from a singular root to a singular root (a flat sheet's: the last drag's correction
+   took the doubled step, m->singular_drag) solve by their own rules, in double only (float's
+   bottom rung of eps leaves K_eps a condition of 1e7, too little room for them): eps stays at
+   its bottom rung, where every such frame needs it; a stale solve that stalls where the last
+   stalled fresh one did is kept, as a refresh would not go lower (both in
+   elastori__kkt_solve_kept); and a solve that contracts slowly (a few singular values of C with
+   sigma^2 below eps) stops once its relative update is below ELASTORI__SINGULAR_CUT: at such a
+   root Newton cuts |r| to a quarter a step whatever the step's accuracy, and the doubled step
+   needs it to three digits. Measured in bench/HISTORY-2026-12-22.md (session 19). */
+#ifdef ELASTORI_FLOAT
+#define ELASTORI__SINGULAR_DRAG_RULES 0
+#else
+#define ELASTORI__SINGULAR_DRAG_RULES 1
+#endif
+#define ELASTORI__SINGULAR_CUT 1e-3f
+
 /* Solves K0 s = b by iterative refinement with the kept factor of K_eps. With a fresh factor
    it converges at a rate of about eps / sigma_min(C)^2 per step; with a factor of an earlier
    state, at a rate set by how far the state has moved. It stops when the update of the
@@ -4614,6 +4630,9 @@ static int elastori__kkt_solve(elastori_model *m, const elastori__r *b, elastori
            observed contraction: with rho ~ 0.1 one step earlier than ratio itself says. */
         if (!(ratio > tol) || (it >= 3 && !(ratio < prev * (elastori__r)0.9))) break;
         if (at_floor && it >= 2 && ratio <= ELASTORI__SHORT_FACTOR * tol && !(ratio < prev * (elastori__r)0.5)) break;
+        if (ELASTORI__SINGULAR_DRAG_RULES && m->singular_drag && it >= 4 && ratio < (elastori__r)ELASTORI__SINGULAR_CUT &&
+            !(ratio < prev * (elastori__r)0.7))
+            break;
         if (it >= 2 && ratio < prev * (elastori__r)0.5) {
             elastori__r left = ratio * (ratio / prev) / (1 - ratio / prev);
             if (!(left > tol)) { ratio = left; break; } /* sp.last_ratio: the error left */
@@ -5145,12 +5164,8 @@ static elastori__r elastori__cg_lsqr(elastori_model *m, const elastori__r *rhs, 
    converging. Then eps is lowered, a factor of 100 at a time down to ELASTORI__KKT_EPS_MIN (a
    smaller eps makes refinement faster but least-squares solves on inconsistent rows less
    accurate, by about machine epsilon / eps times cond(C)), and raised back one rung at a time
-   while fresh solves converge in a few steps, except while drags go from a singular root to a
-   singular root (the last drag's correction took the doubled step, a flat sheet's): there every
-   frame needs the low eps again, and each rung climbed costs a factorization to come back down
-   (herringbone_large 5.2 -> 4.0 factorizations a frame, bench/HISTORY-2026-12-22.md). Not in
-   float, where a frame that keeps eps at the bottom rung (1e-7, K_eps's condition 1e7 in float)
-   loses the accuracy to converge (the flat Miura 10x10 drag: 5 of 6 frames). */
+   while fresh solves converge in a few steps (but on singular-root drags: see
+   ELASTORI__SINGULAR_DRAG_RULES). */
 #ifdef ELASTORI_FLOAT
 #define ELASTORI__KKT_EPS 1e-5f
 #define ELASTORI__KKT_EPS_MIN 1e-7f
@@ -5181,10 +5196,8 @@ static elastori__r elastori__cg_lsqr(elastori_model *m, const elastori__r *rhs, 
 #define ELASTORI__SLOW_RATE 0.03f
 #ifdef ELASTORI_FLOAT
 #define ELASTORI__SLOW_RULE 0
-#define ELASTORI__HOLD_LOW_EPS 0
 #else
 #define ELASTORI__SLOW_RULE 1
-#define ELASTORI__HOLD_LOW_EPS 1
 #endif
 
 static elastori__r elastori__kkt_eps(const elastori_model *m) { return m->sp.eps > 0 ? m->sp.eps : ELASTORI__KKT_EPS; }
@@ -5276,10 +5289,9 @@ static int elastori__kkt_lower_eps(elastori_model *m, const elastori__r *b, elas
 static int elastori__kkt_solve_kept(elastori_model *m, const elastori__r *b, elastori__r *s, elastori__r tol, int lower_eps) {
     int it = elastori__kkt_solve(m, b, s, tol), total = it;
     if (!m->sp.fresh) {
-        /* on singular-root drags a stale solve that stalls no higher than twice where the last
-           stalled fresh one did, at the same eps, is at the rounding floor of that eps: a refresh
-           would not lower it (herringbone_large: 4 -> 2 factorizations a frame) */
-        int at_floor = ELASTORI__HOLD_LOW_EPS && m->singular_drag && m->sp.floor > 0 && m->sp.floor_eps == elastori__kkt_eps(m) &&
+        /* a singular-root drag's stale solve stalled no higher than twice where the last stalled
+           fresh one did, at the same eps: a refresh would not lower it */
+        int at_floor = ELASTORI__SINGULAR_DRAG_RULES && m->singular_drag && m->sp.floor > 0 && m->sp.floor_eps == elastori__kkt_eps(m) &&
                        m->sp.last_ratio <= 2 * m->sp.floor;
         if (!elastori__kkt_stalled(m, tol) || at_floor) {
             elastori__r fresh = 1 + (m->sp.fresh_rate < 0 ? ELASTORI_LOG(elastori__kkt_tol(tol)) / m->sp.fresh_rate : 0);
@@ -5298,7 +5310,7 @@ static int elastori__kkt_solve_kept(elastori_model *m, const elastori__r *b, ela
     if (it > 1 && m->sp.last_ratio > 0 && m->sp.last_ratio < 1)
         m->sp.fresh_rate = ELASTORI_LOG(m->sp.last_ratio) / (elastori__r)(it - 1); /* the first step sets the scale */
     if (it <= ELASTORI__EASY_STEPS && m->sp.eps > 0 && m->sp.eps < elastori__kkt_top_eps(m) &&
-        !(ELASTORI__HOLD_LOW_EPS && m->singular_drag)) {
+        !(ELASTORI__SINGULAR_DRAG_RULES && m->singular_drag)) {
         m->sp.eps *= 100; /* for the next refresh */
         if (!(m->sp.eps < ELASTORI__KKT_EPS)) m->sp.eps = 0;
     } else if (ELASTORI__SLOW_RULE && !m->sp.slow && it > 2 && m->sp.fresh && !elastori__kkt_stalled(m, tol) &&

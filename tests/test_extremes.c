@@ -125,8 +125,9 @@ static void test_flat_sheet(void) {
    each step: the residual falls by a quarter a step (flat Miura 10x10, supports 0 and 2 raised
    0.2: 17 Newton iterations in the first frame). The doubled step, tried after the first such
    step (float: the second), removes that error; measured in double 6 iterations in the first
-   frame on both back-ends, 21 (dense) and 26 (sparse) in the six. Asserted: every frame
-   converges, the first within 8, the six within 30 (five a frame). */
+   frame on both back-ends, 21 (dense) and 27 (sparse) in the six (-march=native: the sparse
+   8 and 27). Asserted: every frame converges, the first within 8, the six within 30 (five a
+   frame). */
 static void edit_sparse_only(elastori_model_desc *d, void *ctx) { (void)ctx; d->solver = ELASTORI_SOLVER_SPARSE; }
 static void test_singular_root_drag(void) {
     int k;
