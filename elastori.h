@@ -1,4 +1,4 @@
-/* elastori.h - interactive form finding of elastic origami - v0.7.2
+/* elastori.h - interactive form finding of elastic origami - v0.7.3
    Single-file C99 library (libc and libm only; CBLAS optional). MIT licence at the end.
 
    WHAT IT DOES
@@ -88,6 +88,9 @@
      change, so the sheet follows the drag more closely (paper section 6).
 
    REVISION HISTORY
+     0.7.3  drags from a singular root to a singular root (a flat sheet's) solve by their own
+            sparse rules: eps held at its bottom rung, a stale solve kept at the fresh one's
+            floor, slow solves stopped at 1e-3 (flat-sheet drags about twice as fast).
      0.7.2  the sparse back-end counts negative curvature (elastori_stability, info and the fold's
             check of each continuation step); the step after the flat start predicted from the
             second-order shape; the equilibrated Newton sparse on the sparse back-end; Newton's
