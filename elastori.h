@@ -4603,6 +4603,7 @@ static elastori__r elastori__kkt_tol(elastori__r tol) { return tol > 256 * ELAST
 #define ELASTORI__SINGULAR_DRAG_RULES 1
 #endif
 #define ELASTORI__SINGULAR_CUT 1e-3f
+static int elastori__singular_drag(const elastori_model *m) { return ELASTORI__SINGULAR_DRAG_RULES && m->singular_drag; }
 
 /* Solves K0 s = b by iterative refinement with the kept factor of K_eps. With a fresh factor
    it converges at a rate of about eps / sigma_min(C)^2 per step; with a factor of an earlier
@@ -4633,8 +4634,7 @@ static int elastori__kkt_solve(elastori_model *m, const elastori__r *b, elastori
            observed contraction: with rho ~ 0.1 one step earlier than ratio itself says. */
         if (!(ratio > tol) || (it >= 3 && !(ratio < prev * (elastori__r)0.9))) break;
         if (at_floor && it >= 2 && ratio <= ELASTORI__SHORT_FACTOR * tol && !(ratio < prev * (elastori__r)0.5)) break;
-        if (ELASTORI__SINGULAR_DRAG_RULES && m->singular_drag && it >= 4 && ratio < (elastori__r)ELASTORI__SINGULAR_CUT &&
-            !(ratio < prev * (elastori__r)0.7))
+        if (elastori__singular_drag(m) && it >= 4 && ratio < (elastori__r)ELASTORI__SINGULAR_CUT && !(ratio < prev * (elastori__r)0.7))
             break;
         if (it >= 2 && ratio < prev * (elastori__r)0.5) {
             elastori__r left = ratio * (ratio / prev) / (1 - ratio / prev);
@@ -5294,7 +5294,7 @@ static int elastori__kkt_solve_kept(elastori_model *m, const elastori__r *b, ela
     if (!m->sp.fresh) {
         /* a singular-root drag's stale solve stalled no higher than twice where the last stalled
            fresh one did, at the same eps: a refresh would not lower it */
-        int at_floor = ELASTORI__SINGULAR_DRAG_RULES && m->singular_drag && m->sp.floor > 0 && m->sp.floor_eps == elastori__kkt_eps(m) &&
+        int at_floor = elastori__singular_drag(m) && m->sp.floor > 0 && m->sp.floor_eps == elastori__kkt_eps(m) &&
                        m->sp.last_ratio <= 2 * m->sp.floor;
         if (!elastori__kkt_stalled(m, tol) || at_floor) {
             elastori__r fresh = 1 + (m->sp.fresh_rate < 0 ? ELASTORI_LOG(elastori__kkt_tol(tol)) / m->sp.fresh_rate : 0);
@@ -5312,8 +5312,7 @@ static int elastori__kkt_solve_kept(elastori_model *m, const elastori__r *b, ela
     }
     if (it > 1 && m->sp.last_ratio > 0 && m->sp.last_ratio < 1)
         m->sp.fresh_rate = ELASTORI_LOG(m->sp.last_ratio) / (elastori__r)(it - 1); /* the first step sets the scale */
-    if (it <= ELASTORI__EASY_STEPS && m->sp.eps > 0 && m->sp.eps < elastori__kkt_top_eps(m) &&
-        !(ELASTORI__SINGULAR_DRAG_RULES && m->singular_drag)) {
+    if (it <= ELASTORI__EASY_STEPS && m->sp.eps > 0 && m->sp.eps < elastori__kkt_top_eps(m) && !elastori__singular_drag(m)) {
         m->sp.eps *= 100; /* for the next refresh */
         if (!(m->sp.eps < ELASTORI__KKT_EPS)) m->sp.eps = 0;
     } else if (ELASTORI__SLOW_RULE && !m->sp.slow && it > 2 && m->sp.fresh && !elastori__kkt_stalled(m, tol) &&

@@ -223,28 +223,46 @@ static void run_cholmod(const kkt *k, const double *b, int order, result *out) {
     free(perm);
 }
 
-static void bench_scene(peer_scene *sc) {
+/* The scene's sparse model at the peers' generic state, its workers from pool (NULL: one); NULL
+   (said in the table) when the model is refused. */
+static elastori_model *scene_model(peer_scene *sc, tp_pool *pool) {
     elastori_model *m;
     elastori_error err;
+    int sup[6];
+    sc->desc.solver = ELASTORI_SOLVER_SPARSE;
+    sc->desc.flat_start = -1;
+    sc->desc.worker_count = pool ? pool->workers : 1;
+    sc->desc.enqueue_task = pool ? tp_enqueue : NULL;
+    sc->desc.finish_task = pool ? tp_finish : NULL;
+    sc->desc.user_task_context = pool;
+    if (elastori_model_create(&sc->desc, NULL, &m, &err) != ELASTORI_OK) {
+        printf("| %s | (refused: %s) |\n", sc->label, err.message);
+        return NULL;
+    }
+    peer_generic_state(m, sup, peer_supports(sc, m, sup), 3);
+    return m;
+}
+
+/* the right-hand side every solver solves with */
+static double *kkt_rhs(const kkt *k) {
+    double *b = (double *)malloc(sizeof(double) * (size_t)k->N);
+    int i;
+    for (i = 0; i < k->N; ++i) b[i] = 1 + (double)(i % 7) / 7;
+    return b;
+}
+
+static void bench_scene(peer_scene *sc) {
+    elastori_model *m = scene_model(sc, NULL);
     kkt k;
     result ours, r;
     double *b;
-    int sup[6], i;
-    double unit;
+    int i;
     const char *orders[3] = {"elastori's", "AMD", "METIS"};
     const int mumps_order[3] = {1, 0, 5}, cholmod_order[3] = {CHOLMOD_GIVEN, CHOLMOD_AMD, CHOLMOD_METIS};
-    sc->desc.solver = ELASTORI_SOLVER_SPARSE;
-    sc->desc.flat_start = -1;
-    if (elastori_model_create(&sc->desc, NULL, &m, &err) != ELASTORI_OK) {
-        printf("| %s | (refused: %s) |\n", sc->label, err.message);
-        return;
-    }
-    unit = peer_supports(sc, m, sup);
-    peer_generic_state(m, sup, unit, 3);
+    if (!m) return;
     kkt_of_model(m, &k);
     if (k.N <= 0) { printf("| %s | (no KKT matrix) |\n", sc->label); elastori_model_destroy(m); return; }
-    b = (double *)malloc(sizeof(double) * (size_t)k.N);
-    for (i = 0; i < k.N; ++i) b[i] = 1 + (double)(i % 7) / 7;
+    b = kkt_rhs(&k);
     run_elastori(m, &k, b, &ours);
     print_row(sc->label, k.N, "elastori", orders[0], &ours, &ours);
     for (i = 0; i < 3; ++i) { run_mumps(&k, b, mumps_order[i], &r); print_row(sc->label, k.N, "MUMPS", orders[i], &r, &ours); }
@@ -264,32 +282,16 @@ static void bench_scene(peer_scene *sc) {
    one and two BLAS threads; the last column: time over elastori's with two workers. */
 static void bench_scene_threads(peer_scene *sc, tp_pool *pool) {
     elastori_model *m[2];
-    elastori_error err;
     kkt k;
     result ours[2], r[2];
     double *b, best = 0;
-    int sup[6], i, w, order = 1;
-    double unit = 1;
+    int i, w, order = 1;
     const char *orders[3] = {"elastori's", "AMD", "METIS"};
     const int mumps_order[3] = {1, 0, 5};
-    sc->desc.solver = ELASTORI_SOLVER_SPARSE;
-    sc->desc.flat_start = -1;
-    for (w = 0; w < 2; ++w) {
-        sc->desc.worker_count = w ? pool->workers : 1;
-        sc->desc.enqueue_task = w ? tp_enqueue : NULL;
-        sc->desc.finish_task = w ? tp_finish : NULL;
-        sc->desc.user_task_context = w ? pool : NULL;
-        if (elastori_model_create(&sc->desc, NULL, &m[w], &err) != ELASTORI_OK) {
-            printf("| %s | (refused: %s) |\n", sc->label, err.message);
-            if (w) elastori_model_destroy(m[0]);
-            return;
-        }
-        unit = peer_supports(sc, m[w], sup);
-        peer_generic_state(m[w], sup, unit, 3);
-    }
+    if (!(m[0] = scene_model(sc, NULL))) return;
+    if (!(m[1] = scene_model(sc, pool))) { elastori_model_destroy(m[0]); return; }
     kkt_of_model(m[0], &k);
-    b = (double *)malloc(sizeof(double) * (size_t)k.N);
-    for (i = 0; i < k.N; ++i) b[i] = 1 + (double)(i % 7) / 7;
+    b = kkt_rhs(&k);
     for (w = 0; w < 2; ++w) run_elastori(m[w], &k, b, &ours[w]);
     openblas_set_num_threads(1);
     for (i = 0; i < 3; ++i) { /* the fastest order with one thread */
