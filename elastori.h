@@ -1063,6 +1063,7 @@ struct elastori_model {
     int solve_stalled;                  /* the last minimum-norm solve stopped short of its tolerance */
     int took_doubled;                   /* the last correction took the doubled step (a singular root) */
     int singular_drag;                  /* so did the last drag's: the sparse solves follow ELASTORI__SINGULAR_DRAG_RULES */
+    int flat_drag;                      /* a drag's correction near flat: sparse steps take the flat filter */
     elastori__r proven_share;           /* sparse: a proven lower bound of the last solve's |r + C dz| / |r| */
     elastori__r prox;                   /* descent: delta added to the Hessian's diagonal in C (0: the true C) */
     elastori__r prox_next;              /* descent: the delta of its next step */
@@ -5312,7 +5313,9 @@ static int elastori__kkt_solve_kept(elastori_model *m, const elastori__r *b, ela
     }
     if (it > 1 && m->sp.last_ratio > 0 && m->sp.last_ratio < 1)
         m->sp.fresh_rate = ELASTORI_LOG(m->sp.last_ratio) / (elastori__r)(it - 1); /* the first step sets the scale */
-    if (it <= ELASTORI__EASY_STEPS && m->sp.eps > 0 && m->sp.eps < elastori__kkt_top_eps(m) && !elastori__singular_drag(m)) {
+    /* a singular drag keeps eps down (rule 1), unless it is a flat drag, whose filter works above the bottom rung */
+    if (it <= ELASTORI__EASY_STEPS && m->sp.eps > 0 && m->sp.eps < elastori__kkt_top_eps(m) &&
+        (!elastori__singular_drag(m) || m->flat_drag)) {
         m->sp.eps *= 100; /* for the next refresh */
         if (!(m->sp.eps < ELASTORI__KKT_EPS)) m->sp.eps = 0;
     } else if (ELASTORI__SLOW_RULE && !m->sp.slow && it > 2 && m->sp.fresh && !elastori__kkt_stalled(m, tol) &&
@@ -5380,6 +5383,80 @@ static elastori__r elastori__sparse_contradiction_share(elastori_model *m, const
     return a > b ? a : b;
 }
 
+/* Every hinge, creases included, within sin lim of flat (or of flat-folded). */
+static int elastori__near_flat(const elastori_model *m, elastori__r lim) {
+    int h;
+    for (h = 0; h < m->nh; ++h)
+        if (ELASTORI_FABS(ELASTORI_SIN(elastori__fold_angle(m->z, m->hinge[h].v, 0))) > lim) return 0;
+    return 1;
+}
+
+/* A drag whose frame starts with every hinge within ELASTORI__FLAT_SIN of flat takes the flat
+   filter below in each of its correction's steps (one decision a frame: the frame's steps make
+   one rank decision). Only then: on a folded sheet the smallest well-resolved singular values
+   are of the order of sqrt(eps) and the filter would trim them too (and the sparse back-end
+   would no longer agree with the dense one). Double only: float's rungs (1e-5, 1e-7) allow a
+   decision at 3e-3 only, which measured no gain. Folds (elastori_actuate) and the public
+   solves do not take it. */
+#ifdef ELASTORI_FLOAT
+#define ELASTORI__FLAT_FILTER 0
+#else
+#define ELASTORI__FLAT_FILTER 1
+#endif
+#define ELASTORI__FLAT_SIN 0.1f
+static int elastori__flat_filter_wanted(const elastori_model *m) {
+    return ELASTORI__FLAT_FILTER && m->solver == ELASTORI_SOLVER_SPARSE && elastori__near_flat(m, ELASTORI__FLAT_SIN);
+}
+
+/* The rank decision of a flat sheet's steps. Refinement resolves a component of C's singular
+   value sigma at a rate of eps / (sigma^2 + eps) a step: one with sigma^2 below eps it leaves
+   part done, a little more each step. A flat sheet has a hundred and more such values (its
+   flexes), so each Newton step moves the state along them by amounts no equation asked for,
+   and a few frames later the state has no clean rank left and Newton stalls where the dense
+   back-end converges in three iterations (bench/HISTORY-2026-12-25.md). Removing the step's
+   part along the near-null space, dz -= eps (C^T C + eps I)^-1 dz (the unknown part of
+   K_eps^-1 [dz; 0], one solve with the kept factor), is the rank decision at sqrt(eps) that
+   the dense back-end makes at rank_tolerance. Where the filtered step would leave more than
+   ELASTORI__FILTER_LEFT of |r|, the step needs some of those directions: eps goes down a rung
+   (a finer decision) and the step is solved again, but not to the bottom rung, where no step
+   is filtered: the near-null part a step needs there is the approach to a singular root along
+   its null direction, which Newton needs whole. Returns |r + C dz|. */
+#define ELASTORI__FILTER_LEFT 1e-2f
+static elastori__r elastori__sparse_flat_filter(elastori_model *m, const elastori__r *full, elastori__r *dz, elastori__r tol,
+                                                elastori_info *info) {
+    int n = m->n, mr = elastori__full_rows(m), i;
+    elastori__r *Cdz = m->sp.t, *kept = m->sp.save, rn = elastori__vnorm(full, mr), on;
+    for (;;) {
+        elastori__r onf;
+        elastori__apply_C(m, dz, Cdz);
+        for (i = 0; i < mr; ++i) Cdz[i] += full[i];
+        on = elastori__vnorm(Cdz, mr);
+        if (!(elastori__kkt_eps(m) > 10 * ELASTORI__KKT_EPS_MIN)) return on;
+        memset(m->sp.rhs, 0, (size_t)m->sp.N * sizeof(elastori__r));
+        memcpy(m->sp.rhs, dz, (size_t)n * sizeof(elastori__r));
+        elastori__ldl_solve(m, m->sp.rhs, m->sp.s);
+        for (i = 0; i < n; ++i) kept[i] = dz[i] - m->sp.s[i];
+        elastori__apply_C(m, kept, Cdz);
+        for (i = 0; i < mr; ++i) Cdz[i] += full[i];
+        onf = elastori__vnorm(Cdz, mr);
+        if (info) info->refinements++;
+        ELASTORI__TRACE(("    flat filter: |r + C dz| / |r| %.3e filtered, %.3e whole, eps %.1e\n", (double)(onf / rn),
+                         (double)(on / rn), (double)elastori__kkt_eps(m)));
+        if (onf <= ELASTORI__FILTER_LEFT * rn) {
+            memcpy(dz, kept, (size_t)n * sizeof(elastori__r));
+            return onf;
+        }
+        if (!(elastori__kkt_eps(m) * (elastori__r)1e-2 > 10 * ELASTORI__KKT_EPS_MIN)) return on;
+        m->sp.eps = elastori__kkt_eps(m) * (elastori__r)1e-2;
+        if (!elastori__sparse_refactor(m)) return on;
+        memset(m->sp.rhs, 0, (size_t)n * sizeof(elastori__r));
+        for (i = 0; i < mr; ++i) m->sp.rhs[n + i] = -full[i];
+        i = elastori__kkt_solve(m, m->sp.rhs, m->sp.s, tol);
+        if (info) info->refinements += i;
+        memcpy(dz, m->sp.s, (size_t)n * sizeof(elastori__r));
+    }
+}
+
 /* dz = -C+ rhs (rhs in the compact row order): the unknown part of K0 [dz; y] = [0; -rhs],
    to a relative accuracy tol (a Newton step's forcing term). Returns |rhs + C dz| / |rhs|. */
 static elastori__r elastori__sparse_min_norm(elastori_model *m, elastori__r *rhs, elastori__r *dz, elastori__r tol, elastori__r ls_tol,
@@ -5434,6 +5511,7 @@ static elastori__r elastori__sparse_min_norm(elastori_model *m, elastori__r *rhs
         for (i = 0; i < n; ++i) dz[i] += m->sp.s[i];
         if (info) info->refinements++;
     }
+    if (m->flat_drag) on = elastori__sparse_flat_filter(m, full, dz, tol, info);
     /* trustworthy when dz satisfies the normal equations C^T (C dz + r) = 0 (consistent or
        not) to about sqrt(tol) of |C^T r| */
     {
@@ -6152,6 +6230,7 @@ static elastori_status elastori__drag_and_correct(elastori_model *m, const elast
     int n = m->n, i;
     elastori__r share = s->max_step / (elastori__r)s->sub_steps;
     elastori__r dnorm = drag ? elastori__drag_vector(m, share, m->d0) : 0;
+    int flat = elastori__flat_filter_wanted(m); /* decided where the frame starts */
     if (dnorm > 0) {
         elastori__r t;
         info->rank = elastori__factor(m, m->z, s->rank_tolerance);
@@ -6166,7 +6245,10 @@ static elastori_status elastori__drag_and_correct(elastori_model *m, const elast
     }
     if (!elastori__all_finite(m->z, n)) return ELASTORI_STATUS_NON_FINITE;
     {
-        elastori_status st = elastori__correct(m, s, info), st2;
+        elastori_status st, st2;
+        m->flat_drag = flat;
+        st = elastori__correct(m, s, info);
+        m->flat_drag = 0;
         m->singular_drag = m->took_doubled;
         if (!elastori__unfinished(st) || !m->fs || m->clock) return st;
         st2 = elastori__try_equilibrated(m, s, info);

@@ -165,6 +165,58 @@ static void test_singular_root_drag(void) {
     }
 }
 
+/* A flat Miura-ori dragged by small steps with the sparse back-end: each of 12 frames moves
+   support #0 by `step` along a circle of radius 1 and raises support #3 by 0.6 step. Before the
+   flat filter (elastori__sparse_flat_filter) the sparse steps drifted along the sheet's flexes
+   and 0-7 of 12 frames converged (10x10) and none at 16x16; the dense back-end converges all
+   12 at 10x10 in 79 (0.02) and 45 (0.05) Newton iterations. Measured with the filter: every
+   frame, 37 / 38 (10x10) and 41 (16x16, 0.02) Newton iterations in 12 frames. Float (no filter)
+   converges the 10x10 drags as it did; its 16x16 drags stop short (1 and 2 of 12 frames), an
+   open limit of float. */
+static void flat_small_drag(int n, real step) {
+    scene s;
+    elastori_scene_params p = scene_params(ELASTORI_SCENE_MIURA, n, n);
+    int sup[6], f, converged = 0, total = 0;
+    elastori_info info;
+    real *x, c0[3];
+    char name[64];
+    p.flat = 1;
+    CHECK(scene_make(&s, &p, edit_sparse_only, NULL));
+    grid_supports_even(s.m, n, n, 6, sup);
+    x = (real *)malloc(sizeof(real) * 3 * (size_t)s.nv);
+    elastori_get_positions(s.m, x);
+    c0[0] = x[3 * sup[0]]; c0[1] = x[3 * sup[0] + 1]; c0[2] = x[3 * sup[0] + 2];
+    for (f = 0; f < 12; ++f) {
+        real t[3], a = (real)(f + 1) * step;
+        elastori_get_positions(s.m, x);
+        t[0] = c0[0] + (1 - (real)cos(a)); t[1] = c0[1] + (real)sin(a); t[2] = c0[2];
+        elastori_set_drag(s.m, sup[0], t);
+        t[0] = x[3 * sup[3]]; t[1] = x[3 * sup[3] + 1]; t[2] = x[3 * sup[3] + 2] + (real)0.6 * step;
+        elastori_set_drag(s.m, sup[3], t);
+        CHECK_EQ_INT(elastori_step(s.m, NULL, &info), ELASTORI_OK);
+        converged += info.status == ELASTORI_STATUS_CONVERGED;
+        total += info.newton_iterations;
+    }
+    printf("    flat Miura %dx%d dragged by %.2f a frame (sparse): %d of 12 frames converged, %d Newton iterations\n", n, n, (double)step,
+           converged, total);
+    CHECK_EQ_INT(converged, 12);
+    CHECK_LE(total, 6 * 12); /* the dense back-end's 79 and 45 at 10x10 */
+    snprintf(name, sizeof name, "flat Miura %dx%d, small drags (sparse)", n, n);
+    check_honest(s.m, &info, name);
+    free(x);
+    scene_free(&s);
+}
+
+static void test_flat_small_drags(void) {
+    flat_small_drag(10, (real)0.02);
+    flat_small_drag(10, (real)0.05);
+#ifdef ELASTORI_FLOAT
+    printf("    flat Miura 16x16 by 0.02: not run in float (its frames stop short: an open limit)\n");
+#else
+    flat_small_drag(16, (real)0.02);
+#endif
+}
+
 /* sliver triangles: a flat strip of quads of aspect 1e-3 and 1e-6 (height / edge) split into
    slivers, one end pinned, the other lifted. Measured: neither converges in 6 frames (the
    flat strip is also a bifurcation point); the status says so and the state stays finite. The
@@ -357,6 +409,7 @@ int main(void) {
     RUN(test_near_flat_folded);
     RUN(test_flat_sheet);
     RUN(test_singular_root_drag);
+    RUN(test_flat_small_drags);
     RUN(test_slivers);
     RUN(test_far_drag);
     RUN(test_support_counts);
