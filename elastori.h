@@ -5313,9 +5313,7 @@ static int elastori__kkt_solve_kept(elastori_model *m, const elastori__r *b, ela
     }
     if (it > 1 && m->sp.last_ratio > 0 && m->sp.last_ratio < 1)
         m->sp.fresh_rate = ELASTORI_LOG(m->sp.last_ratio) / (elastori__r)(it - 1); /* the first step sets the scale */
-    /* a singular drag keeps eps down (rule 1), unless it is a flat drag, whose filter works above the bottom rung */
-    if (it <= ELASTORI__EASY_STEPS && m->sp.eps > 0 && m->sp.eps < elastori__kkt_top_eps(m) &&
-        (!elastori__singular_drag(m) || m->flat_drag)) {
+    if (it <= ELASTORI__EASY_STEPS && m->sp.eps > 0 && m->sp.eps < elastori__kkt_top_eps(m) && !elastori__singular_drag(m)) {
         m->sp.eps *= 100; /* for the next refresh */
         if (!(m->sp.eps < ELASTORI__KKT_EPS)) m->sp.eps = 0;
     } else if (ELASTORI__SLOW_RULE && !m->sp.slow && it > 2 && m->sp.fresh && !elastori__kkt_stalled(m, tol) &&

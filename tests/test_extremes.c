@@ -170,7 +170,7 @@ static void test_singular_root_drag(void) {
    flat filter (elastori__sparse_flat_filter) the sparse steps drifted along the sheet's flexes
    and 0-7 of 12 frames converged (10x10) and none at 16x16; the dense back-end converges all
    12 at 10x10 in 79 (0.02) and 45 (0.05) Newton iterations. Measured with the filter: every
-   frame, 37 / 38 (10x10) and 41 (16x16, 0.02) Newton iterations in 12 frames. Float (no filter)
+   frame, 37 / 38 (10x10) and 56 (16x16, 0.02) Newton iterations in 12 frames. Float (no filter)
    converges the 10x10 drags as it did; its 16x16 drags stop short (1 and 2 of 12 frames), an
    open limit of float. */
 static void flat_small_drag(int n, real step) {
