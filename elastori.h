@@ -5434,8 +5434,8 @@ static elastori__r elastori__sparse_flat_filter(elastori_model *m, const elastor
         if (!(elastori__kkt_eps(m) > 10 * ELASTORI__KKT_EPS_MIN)) return on;
         memset(m->sp.rhs, 0, (size_t)m->sp.N * sizeof(elastori__r));
         memcpy(m->sp.rhs, dz, (size_t)n * sizeof(elastori__r));
-        elastori__ldl_solve(m, m->sp.rhs, m->sp.s);
-        for (i = 0; i < n; ++i) kept[i] = dz[i] - m->sp.s[i];
+        elastori__ldl_solve(m, m->sp.rhs, m->sp.b); /* not in sp.s: its row part is the contradiction certificate */
+        for (i = 0; i < n; ++i) kept[i] = dz[i] - m->sp.b[i];
         elastori__apply_C(m, kept, Cdz);
         for (i = 0; i < mr; ++i) Cdz[i] += full[i];
         onf = elastori__vnorm(Cdz, mr);
