@@ -5327,11 +5327,17 @@ static int elastori__kkt_solve_kept(elastori_model *m, const elastori__r *b, ela
     return total;
 }
 
-/* |C^T (C dz + rhs)|: how well dz solves the least-squares problem (rhs in full rows). */
-static elastori__r elastori__normal_residual(elastori_model *m, const elastori__r *rhs, const elastori__r *dz) {
+/* sp.t = rhs + C dz (rhs in full rows); returns its norm, how much of rhs the step dz leaves. */
+static elastori__r elastori__step_residual(elastori_model *m, const elastori__r *rhs, const elastori__r *dz) {
     int i, mr = elastori__full_rows(m);
     elastori__apply_C(m, dz, m->sp.t);
     for (i = 0; i < mr; ++i) m->sp.t[i] += rhs[i];
+    return elastori__vnorm(m->sp.t, mr);
+}
+
+/* |C^T (C dz + rhs)|: how well dz solves the least-squares problem (rhs in full rows). */
+static elastori__r elastori__normal_residual(elastori_model *m, const elastori__r *rhs, const elastori__r *dz) {
+    (void)elastori__step_residual(m, rhs, dz);
     elastori__apply_CT(m, m->sp.t, m->sp.g);
     return elastori__vnorm(m->sp.g, m->n);
 }
@@ -5420,25 +5426,20 @@ static int elastori__flat_filter_wanted(const elastori_model *m) {
    ELASTORI__FILTER_LEFT of |r|, the step needs some of those directions: eps goes down a rung
    (a finer decision) and the step is solved again, but not to the bottom rung, where no step
    is filtered: the near-null part a step needs there is the approach to a singular root along
-   its null direction, which Newton needs whole. Returns |r + C dz|. */
+   its null direction, which Newton needs whole. on is |r + C dz| of the dz given; returns that
+   of the dz left. */
 #define ELASTORI__FILTER_LEFT 1e-2f
-static elastori__r elastori__sparse_flat_filter(elastori_model *m, const elastori__r *full, elastori__r *dz, elastori__r tol,
-                                                elastori_info *info) {
-    int n = m->n, mr = elastori__full_rows(m), i;
-    elastori__r *Cdz = m->sp.t, *kept = m->sp.save, rn = elastori__vnorm(full, mr), on;
-    for (;;) {
+static elastori__r elastori__sparse_flat_filter(elastori_model *m, const elastori__r *full, elastori__r *dz, elastori__r on,
+                                                elastori__r tol, elastori_info *info) {
+    int n = m->n, mr = elastori__full_rows(m), i, it;
+    elastori__r *kept = m->sp.save, rn = elastori__vnorm(full, mr);
+    while (elastori__kkt_eps(m) > 10 * ELASTORI__KKT_EPS_MIN) {
         elastori__r onf;
-        elastori__apply_C(m, dz, Cdz);
-        for (i = 0; i < mr; ++i) Cdz[i] += full[i];
-        on = elastori__vnorm(Cdz, mr);
-        if (!(elastori__kkt_eps(m) > 10 * ELASTORI__KKT_EPS_MIN)) return on;
         memset(m->sp.rhs, 0, (size_t)m->sp.N * sizeof(elastori__r));
         memcpy(m->sp.rhs, dz, (size_t)n * sizeof(elastori__r));
         elastori__ldl_solve(m, m->sp.rhs, m->sp.b); /* not in sp.s: its row part is the contradiction certificate */
         for (i = 0; i < n; ++i) kept[i] = dz[i] - m->sp.b[i];
-        elastori__apply_C(m, kept, Cdz);
-        for (i = 0; i < mr; ++i) Cdz[i] += full[i];
-        onf = elastori__vnorm(Cdz, mr);
+        onf = elastori__step_residual(m, full, kept);
         if (info) info->refinements++;
         ELASTORI__TRACE(("    flat filter: |r + C dz| / |r| %.3e filtered, %.3e whole, eps %.1e\n", (double)(onf / rn),
                          (double)(on / rn), (double)elastori__kkt_eps(m)));
@@ -5446,15 +5447,17 @@ static elastori__r elastori__sparse_flat_filter(elastori_model *m, const elastor
             memcpy(dz, kept, (size_t)n * sizeof(elastori__r));
             return onf;
         }
-        if (!(elastori__kkt_eps(m) * (elastori__r)1e-2 > 10 * ELASTORI__KKT_EPS_MIN)) return on;
+        if (!(elastori__kkt_eps(m) * (elastori__r)1e-2 > 10 * ELASTORI__KKT_EPS_MIN)) break;
         m->sp.eps = elastori__kkt_eps(m) * (elastori__r)1e-2;
-        if (!elastori__sparse_refactor(m)) return on;
+        if (!elastori__sparse_refactor(m)) break;
         memset(m->sp.rhs, 0, (size_t)n * sizeof(elastori__r));
         for (i = 0; i < mr; ++i) m->sp.rhs[n + i] = -full[i];
-        i = elastori__kkt_solve(m, m->sp.rhs, m->sp.s, tol);
-        if (info) info->refinements += i;
+        it = elastori__kkt_solve(m, m->sp.rhs, m->sp.s, tol);
+        if (info) info->refinements += it;
         memcpy(dz, m->sp.s, (size_t)n * sizeof(elastori__r));
+        on = elastori__step_residual(m, full, dz);
     }
+    return on;
 }
 
 /* dz = -C+ rhs (rhs in the compact row order): the unknown part of K0 [dz; y] = [0; -rhs],
@@ -5489,18 +5492,14 @@ static elastori__r elastori__sparse_min_norm(elastori_model *m, elastori__r *rhs
     if (!m->sp.fresh) {
         /* a stale factor that leaves most of the residual unexplained: refresh before the caller
            takes the step for a contradiction */
-        elastori__apply_C(m, dz, Cdz);
-        for (i = 0; i < mr; ++i) Cdz[i] += full[i];
-        if (elastori__vnorm(Cdz, mr) > (elastori__r)0.5 * rn && elastori__sparse_refactor(m)) {
+        if (elastori__step_residual(m, full, dz) > (elastori__r)0.5 * rn && elastori__sparse_refactor(m)) {
             it = elastori__kkt_solve(m, m->sp.rhs, m->sp.s, tol);
             if (info) info->refinements += it;
             memcpy(dz, m->sp.s, (size_t)n * sizeof(elastori__r));
         }
     }
     for (it = 0;; ++it) {
-        elastori__apply_C(m, dz, Cdz);
-        for (i = 0; i < mr; ++i) Cdz[i] += full[i];
-        on = elastori__vnorm(Cdz, mr);
+        on = elastori__step_residual(m, full, dz); /* r + C dz in Cdz */
         /* An inconsistent right-hand side (contradicting constraints) leaves rounding from the
            refinement's growing row part in dz. Polish with iterated Tikhonov steps, which keep
            no row part: p = (C^T C + eps I)^-1 C^T (-(r + C dz)), from K_eps [p; q] = [0; -(r + C dz)]. */
@@ -5511,7 +5510,7 @@ static elastori__r elastori__sparse_min_norm(elastori_model *m, elastori__r *rhs
         for (i = 0; i < n; ++i) dz[i] += m->sp.s[i];
         if (info) info->refinements++;
     }
-    if (m->flat_drag) on = elastori__sparse_flat_filter(m, full, dz, tol, info);
+    if (m->flat_drag) on = elastori__sparse_flat_filter(m, full, dz, on, tol, info);
     /* trustworthy when dz satisfies the normal equations C^T (C dz + r) = 0 (consistent or
        not) to about sqrt(tol) of |C^T r| */
     {
