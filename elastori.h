@@ -133,6 +133,7 @@
 #define elastori__arena elastorif__arena
 #define elastori__axpy_batch elastorif__axpy_batch
 #define elastori__backend elastorif__backend
+#define elastori__blocks_job elastorif__blocks_job
 #define elastori__cg elastorif__cg
 #define elastori__counts elastorif__counts
 #define elastori__flat_start elastorif__flat_start
@@ -1056,6 +1057,7 @@ struct elastori_model {
     int *edge_blk, *hinge_blk; /* stored blocks: (u,u), (v,v), (u,v) of each edge; the 10 pairs a <= b of each hinge
                                   (NULL for the matrix-free back-end, which looks them up) */
     elastori__r *xblk, *wvec, *gvec;
+    elastori__r *xblk_part;  /* two workers (a split factor): the second half of the hinges' blocks (elastori__jacobian_blocks) */
     /* workspace */
     elastori__r *z_backup, *z_keep, *z_trial, *r, *r_trial, *dz, *d0;
     elastori__r *z_prev;     /* actuation: the state one continuation step back (its secant predictor) */
@@ -2608,23 +2610,12 @@ static elastori_result elastori__build_blocks(elastori_model *m, elastori__arena
 static void elastori__shift_hessian(elastori_model *m);
 
 /* Evaluates every block of C at state z. */
-static void elastori__jacobian_blocks(elastori_model *m, const elastori__r *z) {
-    const elastori__r *x = z, *w = z + 3 * m->nv, *mu = z + 3 * m->nv + m->ne;
-    int e, i, k, a, b, p, q, slot;
-    memset(m->xblk, 0, (size_t)9 * (size_t)m->nblk * sizeof(elastori__r));
-    /* axial terms: F_u += w (x_v - x_u), F_v -= w (x_v - x_u) (eq. 16) */
-    for (e = 0; e < m->ne; ++e) {
-        int look[3];
-        const int *bk = m->edge_blk ? m->edge_blk + 3 * e : look;
-        if (!m->edge_blk) elastori__edge_blocks(m, e, look);
-        elastori__sub(m->wvec + 3 * e, x + 3 * m->edge_v[2 * e + 1], x + 3 * m->edge_v[2 * e]);
-        for (k = 0; k < 3; ++k) {
-            m->xblk[9 * bk[0] + 4 * k] -= w[e]; m->xblk[9 * bk[1] + 4 * k] -= w[e];
-            m->xblk[9 * bk[2] + 4 * k] += w[e];
-        }
-    }
-    /* hinges: F += M g, dF/dx = dM/dx g^T + M H; dM/dx = -s k c g for springs, dF/dmu = g */
-    for (i = 0; i < m->nactive + m->nrigid; ++i) {
+/* The hinges' terms of dF/dx for hinges i0 .. i1 - 1 (of active, then rigid), added into the
+   blocks blk: F += M g, dF/dx = dM/dx g^T + M H; dM/dx = -s k c g for springs, dF/dmu = g. */
+static void elastori__hinge_blocks(elastori_model *m, const elastori__r *z, int i0, int i1, elastori__r *blocks) {
+    const elastori__r *x = z, *mu = z + 3 * m->nv + m->ne;
+    int i, a, b, p, q, slot;
+    for (i = i0; i < i1; ++i) {
         int h = i < m->nactive ? m->active[i] : m->rigid[i - m->nactive];
         const elastori__hinge *hg = &m->hinge[h];
         elastori__r g[12], H[144], rho = elastori__fold_angle(x, hg->v, m->rho[h]), M, dM;
@@ -2639,7 +2630,7 @@ static void elastori__jacobian_blocks(elastori_model *m, const elastori__r *z) {
         for (a = 0, slot = 10 * h; a < 4; ++a)
             for (b = a; b < 4; ++b, ++slot) {
                 /* rows of the lower-numbered vertex; (b, a) too if a wing meets itself */
-                elastori__r *blk = m->xblk + 9 * (m->hinge_blk ? m->hinge_blk[slot] : elastori__stored_block(m, hg->v[a], hg->v[b]));
+                elastori__r *blk = blocks + 9 * (m->hinge_blk ? m->hinge_blk[slot] : elastori__stored_block(m, hg->v[a], hg->v[b]));
                 int r = hg->v[a] <= hg->v[b] ? a : b, c = r == a ? b : a, twice = a != b && hg->v[a] == hg->v[b];
                 for (p = 0; p < 3; ++p)
                     for (q = 0; q < 3; ++q) {
@@ -2647,6 +2638,53 @@ static void elastori__jacobian_blocks(elastori_model *m, const elastori__r *z) {
                         if (twice) blk[3 * p + q] += dM * g[3 * c + p] * g[3 * r + q] + M * H[(3 * c + p) * 12 + 3 * r + q];
                     }
             }
+    }
+}
+
+static void elastori__run_tasks(const elastori_model *m, elastori_task_fn *task, int n, void *context);
+
+typedef struct elastori__blocks_job {
+    elastori_model *m;
+    const elastori__r *z;
+} elastori__blocks_job;
+
+/* Two workers' halves of the hinges: the first into the blocks, the second into blocks of its
+   own (xblk_part), added after both have run (so results differ from one worker's by rounding). */
+static void elastori__hinge_blocks_task(int begin, int end, int worker, void *context) {
+    const elastori__blocks_job *job = (const elastori__blocks_job *)context;
+    elastori_model *m = job->m;
+    int i, nh = m->nactive + m->nrigid;
+    (void)worker;
+    for (i = begin; i < end; ++i) {
+        if (i == 0) { elastori__hinge_blocks(m, job->z, 0, nh / 2, m->xblk); continue; }
+        memset(m->xblk_part, 0, (size_t)9 * (size_t)m->nblk * sizeof(elastori__r));
+        elastori__hinge_blocks(m, job->z, nh / 2, nh, m->xblk_part);
+    }
+}
+
+static void elastori__jacobian_blocks(elastori_model *m, const elastori__r *z) {
+    const elastori__r *x = z, *w = z + 3 * m->nv;
+    int e, k;
+    memset(m->xblk, 0, (size_t)9 * (size_t)m->nblk * sizeof(elastori__r));
+    /* axial terms: F_u += w (x_v - x_u), F_v -= w (x_v - x_u) (eq. 16) */
+    for (e = 0; e < m->ne; ++e) {
+        int look[3];
+        const int *bk = m->edge_blk ? m->edge_blk + 3 * e : look;
+        if (!m->edge_blk) elastori__edge_blocks(m, e, look);
+        elastori__sub(m->wvec + 3 * e, x + 3 * m->edge_v[2 * e + 1], x + 3 * m->edge_v[2 * e]);
+        for (k = 0; k < 3; ++k) {
+            m->xblk[9 * bk[0] + 4 * k] -= w[e]; m->xblk[9 * bk[1] + 4 * k] -= w[e];
+            m->xblk[9 * bk[2] + 4 * k] += w[e];
+        }
+    }
+    if (m->xblk_part && m->workers >= 2) {
+        elastori__blocks_job job;
+        size_t j, nb = (size_t)9 * (size_t)m->nblk;
+        job.m = m; job.z = z;
+        elastori__run_tasks(m, elastori__hinge_blocks_task, 2, &job);
+        for (j = 0; j < nb; ++j) m->xblk[j] += m->xblk_part[j];
+    } else {
+        elastori__hinge_blocks(m, z, 0, m->nactive + m->nrigid, m->xblk);
     }
     if (m->prox != 0) elastori__shift_hessian(m);
 }
@@ -4064,6 +4102,7 @@ static elastori_result elastori__sparse_split(elastori_model *m, elastori__arena
     w1->gather = (elastori__r *)elastori__take(a, (size_t)most + (size_t)widest + 1, sizeof(elastori__r));
 #endif
     w1->t = (elastori__r *)elastori__take(a, (size_t)m->sp.N, sizeof(elastori__r));
+    m->xblk_part = (elastori__r *)elastori__take(a, (size_t)9 * (size_t)m->nblk, sizeof(elastori__r));
     if (a->overflow) return ELASTORI_ERROR_BUFFER_TOO_SMALL;
     m->sp.split = 1;
     return ELASTORI_OK;
