@@ -138,6 +138,7 @@
 #define elastori__counts elastorif__counts
 #define elastori__flat_start elastorif__flat_start
 #define elastori__sp_job elastorif__sp_job
+#define elastori__forces_job elastorif__forces_job
 #define elastori__frame elastorif__frame
 #define elastori__half elastorif__half
 #define elastori__hinge elastorif__hinge
@@ -1013,6 +1014,7 @@ typedef struct elastori__sparse {
        are the rest, every other supernode's ancestors */
     int split, top, top_col;
     unsigned char *bin;
+    elastori__r *top_part;            /* two workers: the second bin's updates of the top's blocks (elastori__top_updates) */
     elastori__sp_work work[2];
 } elastori__sparse;
 
@@ -1058,6 +1060,7 @@ struct elastori_model {
                                   (NULL for the matrix-free back-end, which looks them up) */
     elastori__r *xblk, *wvec, *gvec;
     elastori__r *xblk_part;  /* two workers (a split factor): the second half of the hinges' blocks (elastori__jacobian_blocks) */
+    elastori__r *F_part;     /* two workers: the second half of the hinges' forces (elastori__forces) */
     /* workspace */
     elastori__r *z_backup, *z_keep, *z_trial, *r, *r_trial, *dz, *d0;
     elastori__r *z_prev;     /* actuation: the state one continuation step back (its secant predictor) */
@@ -2383,9 +2386,50 @@ static void elastori__hinge_derivatives(const elastori__r *x, const int *v, elas
 
 /* Net internal force F_u of every vertex (3 nv), in internal units, from state z. Also
    refreshes the tracked angles of the active hinges into rho_out (may alias m->rho). */
+/* The hinges' forces for hinges i0 .. i1 - 1 (of active, then rigid), added into F: M g, with
+   M = -s k c (rho - rho0) for springs and mu for rigid hinges. */
+static void elastori__hinge_forces(const elastori_model *m, const elastori__r *z, elastori__r scale, int i0, int i1, elastori__r *F,
+                                   elastori__r *rho_out) {
+    const elastori__r *x = z, *mu = z + 3 * m->nv + m->ne;
+    int i, j, k;
+    for (i = i0; i < i1; ++i) {
+        int h = i < m->nactive ? m->active[i] : m->rigid[i - m->nactive];
+        const elastori__hinge *hg = &m->hinge[h];
+        elastori__r g[12], rho = elastori__fold_angle(x, hg->v, m->rho[h]), M;
+        if (i < m->nactive) M = -scale * (m->edge_k[hg->edge] / m->kref) * hg->c * (rho - m->edge_rest[hg->edge]);
+        else M = mu[i - m->nactive];
+        if (rho_out) rho_out[h] = rho;
+        elastori__hinge_derivatives(x, hg->v, g, NULL);
+        for (j = 0; j < 4; ++j)
+            for (k = 0; k < 3; ++k) F[3 * hg->v[j] + k] += M * g[3 * j + k];
+    }
+}
+
+typedef struct elastori__forces_job {
+    const elastori_model *m;
+    const elastori__r *z;
+    elastori__r scale, *F, *rho_out;
+} elastori__forces_job;
+
+static void elastori__run_tasks(const elastori_model *m, elastori_task_fn *task, int n, void *context);
+
+/* Two workers' halves of the hinges, as in elastori__hinge_blocks_task: the second into F_part. */
+static void elastori__hinge_forces_task(int begin, int end, int worker, void *context) {
+    const elastori__forces_job *job = (const elastori__forces_job *)context;
+    const elastori_model *m = job->m;
+    int i, nh = m->nactive + m->nrigid;
+    (void)worker;
+    for (i = begin; i < end; ++i) {
+        if (i == 0) { elastori__hinge_forces(m, job->z, job->scale, 0, nh / 2, job->F, job->rho_out); continue; }
+        memset(m->F_part, 0, (size_t)3 * (size_t)m->nv * sizeof(elastori__r));
+        elastori__hinge_forces(m, job->z, job->scale, nh / 2, nh, m->F_part, job->rho_out);
+    }
+}
+
+/* F = the internal forces at z (3 nv): the bars' w (x_v - x_u) and the hinges' (eq. 16). */
 static void elastori__forces(const elastori_model *m, const elastori__r *z, elastori__r scale, elastori__r *F, elastori__r *rho_out) {
-    const elastori__r *x = z, *w = z + 3 * m->nv, *mu = z + 3 * m->nv + m->ne;
-    int e, i, k;
+    const elastori__r *x = z, *w = z + 3 * m->nv;
+    int e, k;
     memset(F, 0, (size_t)3 * (size_t)m->nv * sizeof(elastori__r));
     for (e = 0; e < m->ne; ++e) {
         int u = m->edge_v[2 * e], v = m->edge_v[2 * e + 1];
@@ -2393,17 +2437,14 @@ static void elastori__forces(const elastori_model *m, const elastori__r *z, elas
         elastori__sub(dv, x + 3 * v, x + 3 * u);
         for (k = 0; k < 3; ++k) { F[3 * u + k] += w[e] * dv[k]; F[3 * v + k] -= w[e] * dv[k]; }
     }
-    for (i = 0; i < m->nactive + m->nrigid; ++i) {
-        int h = i < m->nactive ? m->active[i] : m->rigid[i - m->nactive];
-        const elastori__hinge *hg = &m->hinge[h];
-        elastori__r g[12], rho = elastori__fold_angle(x, hg->v, m->rho[h]), M;
-        int j;
-        if (i < m->nactive) M = -scale * (m->edge_k[hg->edge] / m->kref) * hg->c * (rho - m->edge_rest[hg->edge]);
-        else M = mu[i - m->nactive];
-        if (rho_out) rho_out[h] = rho;
-        elastori__hinge_derivatives(x, hg->v, g, NULL);
-        for (j = 0; j < 4; ++j)
-            for (k = 0; k < 3; ++k) F[3 * hg->v[j] + k] += M * g[3 * j + k];
+    if (m->F_part && m->workers >= 2) {
+        elastori__forces_job job;
+        int i;
+        job.m = m; job.z = z; job.scale = scale; job.F = F; job.rho_out = rho_out;
+        elastori__run_tasks(m, elastori__hinge_forces_task, 2, &job);
+        for (i = 0; i < 3 * m->nv; ++i) F[i] += m->F_part[i];
+    } else {
+        elastori__hinge_forces(m, z, scale, 0, m->nactive + m->nrigid, F, rho_out);
     }
 }
 
@@ -2640,8 +2681,6 @@ static void elastori__hinge_blocks(elastori_model *m, const elastori__r *z, int 
             }
     }
 }
-
-static void elastori__run_tasks(const elastori_model *m, elastori_task_fn *task, int n, void *context);
 
 typedef struct elastori__blocks_job {
     elastori_model *m;
@@ -4103,6 +4142,8 @@ static elastori_result elastori__sparse_split(elastori_model *m, elastori__arena
 #endif
     w1->t = (elastori__r *)elastori__take(a, (size_t)m->sp.N, sizeof(elastori__r));
     m->xblk_part = (elastori__r *)elastori__take(a, (size_t)9 * (size_t)m->nblk, sizeof(elastori__r));
+    m->F_part = (elastori__r *)elastori__take(a, (size_t)3 * (size_t)m->nv, sizeof(elastori__r));
+    m->sp.top_part = (elastori__r *)elastori__take(a, m->sp.snx[nsn] - m->sp.snx[m->sp.top] + 1, sizeof(elastori__r));
     if (a->overflow) return ELASTORI_ERROR_BUFFER_TOO_SMALL;
     m->sp.split = 1;
     return ELASTORI_OK;
@@ -4296,7 +4337,7 @@ static void elastori__supernode_update(const elastori_model *m, const elastori__
    zero or non-finite pivot. */
 /* Supernodes s0 .. s1 - 1 of bin (-1: all of them). */
 static int elastori__factor_supernodes(elastori_model *m, const elastori__sp_work *wk, int bin, int s0, int s1) {
-    const int *Kp = m->sp.Kp, *Ki = m->sp.Ki;
+    const int pre_updated = m->sp.split && bin < 0 && s0 == m->sp.top, *Kp = m->sp.Kp, *Ki = m->sp.Ki;
     const elastori__r *Kx = m->sp.Kx;
     int *head = wk->head, *next = m->sp.next, *pos = m->sp.pos, *rel = wk->relpos;
     int s, i, q, c, p, d, dn;
@@ -4307,11 +4348,17 @@ static int elastori__factor_supernodes(elastori_model *m, const elastori__sp_wor
         if (bin >= 0 && m->sp.bin[s] != bin) continue;
         for (i = 0; i < w; ++i) rel[j0 + i] = i;
         for (i = 0; i < ns; ++i) rel[S[i]] = w + i;
-        memset(b, 0, (size_t)ld * (size_t)w * sizeof(elastori__r));
+        if (pre_updated) { /* the bins' updates are in b (the first's) and top_part (the second's) */
+            const elastori__r *part = m->sp.top_part + (m->sp.snx[s] - m->sp.snx[m->sp.top]);
+            size_t k, len = (size_t)ld * (size_t)w;
+            for (k = 0; k < len; ++k) b[k] += part[k];
+        } else {
+            memset(b, 0, (size_t)ld * (size_t)w * sizeof(elastori__r));
+        }
         for (q = 0; q < w; ++q) {
             elastori__r *col = b + (size_t)q * (size_t)ld;
-            col[q] = Kx[Kp[j0 + q]];
-            for (p = Kp[j0 + q] + 1; p < Kp[j0 + q + 1]; ++p) col[rel[Ki[p]]] = Kx[p];
+            col[q] += Kx[Kp[j0 + q]];
+            for (p = Kp[j0 + q] + 1; p < Kp[j0 + q + 1]; ++p) col[rel[Ki[p]]] += Kx[p];
         }
         for (d = head[s]; d >= 0; d = dn) {
             const int nsd = m->sp.snr[d + 1] - m->sp.snr[d], *Sd = m->sp.rows + m->sp.snr[d];
@@ -4369,9 +4416,41 @@ static void elastori__factor_task(int begin, int end, int worker, void *context)
     for (i = begin; i < end; ++i) job->ok[i] = elastori__factor_supernodes(m, &m->sp.work[i], i, 0, m->sp.top);
 }
 
-/* Both subtrees, then the top. A top supernode's descendants wait in two lists, one from each
-   subtree's worker: the second is appended to the first (a fixed order, whoever finished
-   first). */
+/* A bin's descendants' updates of every top supernode, into blocks (the top's part of Lx for
+   the first bin, top_part for the second), once both bins are factored: they read the bins'
+   columns only, so the two bins' run at once. The top's factorization then adds the second's to
+   the first's and its own entries of K (elastori__factor_supernodes). */
+static void elastori__top_updates(elastori_model *m, const elastori__sp_work *wk, elastori__r *blocks) {
+    int *head = wk->head, *next = m->sp.next, *pos = m->sp.pos, *rel = wk->relpos;
+    const size_t base = m->sp.snx[m->sp.top];
+    int s, i, d, dn;
+    memset(blocks, 0, (m->sp.snx[m->sp.nsn] - base) * sizeof(elastori__r));
+    for (s = m->sp.top; s < m->sp.nsn; ++s) {
+        const int j0 = m->sp.sn[s], w = m->sp.sn[s + 1] - j0, ns = m->sp.snr[s + 1] - m->sp.snr[s];
+        const int *S = m->sp.rows + m->sp.snr[s];
+        for (i = 0; i < w; ++i) rel[j0 + i] = i;
+        for (i = 0; i < ns; ++i) rel[S[i]] = w + i;
+        for (d = head[s]; d >= 0; d = dn) { /* as in elastori__factor_supernodes: d moves on to the next top supernode it reaches */
+            const int nsd = m->sp.snr[d + 1] - m->sp.snr[d], *Sd = m->sp.rows + m->sp.snr[d];
+            int p0 = pos[d], p1 = p0;
+            dn = next[d];
+            while (p1 < nsd && Sd[p1] < j0 + w) ++p1;
+            elastori__supernode_update(m, wk, d, p0, p1, j0, blocks + (m->sp.snx[s] - base), w + ns);
+            pos[d] = p1;
+            if (p1 < nsd) { int t = m->sp.sn_of[Sd[p1]]; next[d] = head[t]; head[t] = d; }
+        }
+        head[s] = -1; /* the top's own descendants come next, in the factorization */
+    }
+}
+
+static void elastori__top_updates_task(int begin, int end, int worker, void *context) {
+    elastori_model *m = ((elastori__sp_job *)context)->m;
+    int i;
+    (void)worker;
+    for (i = begin; i < end; ++i) elastori__top_updates(m, &m->sp.work[i], i ? m->sp.top_part : m->sp.Lx + m->sp.snx[m->sp.top]);
+}
+
+/* Both subtrees, then their updates of the top (both at once), then the top. */
 static int elastori__ldl_factor(elastori_model *m) {
     const int nsn = m->sp.nsn;
     int s;
@@ -4384,14 +4463,7 @@ static int elastori__ldl_factor(elastori_model *m) {
     job.m = m; job.s = NULL; job.out = NULL; job.ok[0] = job.ok[1] = 0;
     elastori__run_tasks(m, elastori__factor_task, 2, &job);
     if (!job.ok[0] || !job.ok[1]) return 0;
-    for (s = m->sp.top; s < nsn; ++s) {
-        int *h0 = m->sp.work[0].head, d = h0[s];
-        if (d < 0) h0[s] = m->sp.work[1].head[s];
-        else {
-            while (m->sp.next[d] >= 0) d = m->sp.next[d];
-            m->sp.next[d] = m->sp.work[1].head[s];
-        }
-    }
+    elastori__run_tasks(m, elastori__top_updates_task, 2, &job);
     return elastori__factor_supernodes(m, &m->sp.work[0], -1, m->sp.top, nsn);
 }
 
