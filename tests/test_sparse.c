@@ -518,6 +518,34 @@ static void test_workers_agree(void) {
         printf("    K0 s, two parts against one (rigid panels, an anchor, a support): %.1e of %.1e\n", dmax, smax);
         CHECK(smax > 1);
         CHECK_LE(dmax, smax * (double)ELASTORI__EPS * 100);
+        { /* the Jacobian's blocks and the forces with the hinges in two halves against one pass */
+            size_t nb = (size_t)9 * (size_t)r.m->nblk, j;
+            int nf = 3 * r.m->nv;
+            real *b2 = (real *)malloc(sizeof(real) * nb), *f1 = (real *)malloc(sizeof(real) * (size_t)nf);
+            real *f2 = (real *)malloc(sizeof(real) * (size_t)nf), *keep;
+            double bd = 0, bs = 0, fd = 0, fs = 0;
+            elastori__jacobian_blocks(r.m, r.m->z);
+            memcpy(b2, r.m->xblk, sizeof(real) * nb);
+            elastori__forces(r.m, r.m->z, r.m->scale, f2, NULL);
+            keep = r.m->xblk_part; r.m->xblk_part = NULL;
+            elastori__jacobian_blocks(r.m, r.m->z);
+            r.m->xblk_part = keep;
+            keep = r.m->F_part; r.m->F_part = NULL;
+            elastori__forces(r.m, r.m->z, r.m->scale, f1, NULL);
+            r.m->F_part = keep;
+            for (j = 0; j < nb; ++j) {
+                if (fabs(b2[j] - r.m->xblk[j]) > bd) bd = fabs(b2[j] - r.m->xblk[j]);
+                if (fabs(b2[j]) > bs) bs = fabs(b2[j]);
+            }
+            for (i = 0; i < nf; ++i) { if (fabs(f2[i] - f1[i]) > fd) fd = fabs(f2[i] - f1[i]); if (fabs(f1[i]) > fs) fs = fabs(f1[i]); }
+            printf("    hinge terms, two halves against one pass: blocks %.1e of %.1e, forces %.1e of %.1e (%d rigid hinges)\n", bd, bs, fd,
+                   fs, r.m->nrigid);
+            CHECK(r.m->nrigid > 0);
+            CHECK(bs > 0 && fs > 0);
+            CHECK_LE(bd, bs * (double)ELASTORI__EPS * 100);
+            CHECK_LE(fd, fs * (double)ELASTORI__EPS * 1000);
+            free(b2); free(f1); free(f2);
+        }
         free(v); free(o1); free(o2);
         scene_free(&r);
     }
