@@ -2386,8 +2386,6 @@ static void elastori__hinge_derivatives(const elastori__r *x, const int *v, elas
 /* Residual: equilibrium of non-support vertices (eq. 8), lengths (eq. 10), anchors, rigid    */
 /* ---------------------------------------------------------------------------------------- */
 
-/* Net internal force F_u of every vertex (3 nv), in internal units, from state z. Also
-   refreshes the tracked angles of the active hinges into rho_out (may alias m->rho). */
 /* The hinges' forces for hinges i0 .. i1 - 1 (of active, then rigid), added into F: M g, with
    M = -s k c (rho - rho0) for springs and mu for rigid hinges. */
 static void elastori__hinge_forces(const elastori_model *m, const elastori__r *z, elastori__r scale, int i0, int i1, elastori__r *F,
@@ -2428,7 +2426,9 @@ static void elastori__hinge_forces_task(int begin, int end, int worker, void *co
     }
 }
 
-/* F = the internal forces at z (3 nv): the bars' w (x_v - x_u) and the hinges' (eq. 16). */
+/* Net internal force F_u of every vertex (3 nv), in internal units, from state z: the bars'
+   w (x_v - x_u) and the hinges' (eq. 16). Also refreshes the tracked angles of the active
+   hinges into rho_out (may alias m->rho). */
 static void elastori__forces(const elastori_model *m, const elastori__r *z, elastori__r scale, elastori__r *F, elastori__r *rho_out) {
     const elastori__r *x = z, *w = z + 3 * m->nv;
     int e, k;
@@ -2439,7 +2439,7 @@ static void elastori__forces(const elastori_model *m, const elastori__r *z, elas
         elastori__sub(dv, x + 3 * v, x + 3 * u);
         for (k = 0; k < 3; ++k) { F[3 * u + k] += w[e] * dv[k]; F[3 * v + k] -= w[e] * dv[k]; }
     }
-    if (m->F_part && m->workers >= 2) {
+    if (m->F_part) { /* reserved with a split only: two workers */
         elastori__forces_job job;
         int i;
         job.m = m; job.z = z; job.scale = scale; job.F = F; job.rho_out = rho_out;
@@ -2718,7 +2718,7 @@ static void elastori__jacobian_blocks(elastori_model *m, const elastori__r *z) {
             m->xblk[9 * bk[2] + 4 * k] += w[e];
         }
     }
-    if (m->xblk_part && m->workers >= 2) {
+    if (m->xblk_part) { /* reserved with a split only: two workers */
         elastori__blocks_job job;
         size_t j, nb = (size_t)9 * (size_t)m->nblk;
         job.m = m; job.z = z;
@@ -4332,6 +4332,22 @@ static void elastori__supernode_update(const elastori_model *m, const elastori__
     }
 }
 
+/* Adds to supernode s's block b (its relpos set) the updates of every descendant waiting in
+   s's list (wk->head), each moving on to the list of the next supernode its rows reach. */
+static void elastori__apply_descendants(elastori_model *m, const elastori__sp_work *wk, int s, elastori__r *b) {
+    const int j0 = m->sp.sn[s], w = m->sp.sn[s + 1] - j0, ld = w + m->sp.snr[s + 1] - m->sp.snr[s];
+    int *head = wk->head, *next = m->sp.next, *pos = m->sp.pos, d, dn;
+    for (d = head[s]; d >= 0; d = dn) {
+        const int nsd = m->sp.snr[d + 1] - m->sp.snr[d], *Sd = m->sp.rows + m->sp.snr[d];
+        int p0 = pos[d], p1 = p0;
+        dn = next[d];
+        while (p1 < nsd && Sd[p1] < j0 + w) ++p1;
+        elastori__supernode_update(m, wk, d, p0, p1, j0, b, ld);
+        pos[d] = p1;
+        if (p1 < nsd) { int t = m->sp.sn_of[Sd[p1]]; next[d] = head[t]; head[t] = d; }
+    }
+}
+
 /* Supernodal left-looking LDL^T of P K_eps P^T: supernode by supernode, the block column is
    assembled from K, updated by every descendant whose rows reach into it (each descendant
    waits in the list of the next supernode its rows reach: sp.head / sp.next, from row sp.pos),
@@ -4342,7 +4358,7 @@ static int elastori__factor_supernodes(elastori_model *m, const elastori__sp_wor
     const int pre_updated = m->sp.split && bin < 0 && s0 == m->sp.top, *Kp = m->sp.Kp, *Ki = m->sp.Ki;
     const elastori__r *Kx = m->sp.Kx;
     int *head = wk->head, *next = m->sp.next, *pos = m->sp.pos, *rel = wk->relpos;
-    int s, i, q, c, p, d, dn;
+    int s, i, q, c, p;
     for (s = s0; s < s1; ++s) {
         const int j0 = m->sp.sn[s], w = m->sp.sn[s + 1] - j0, ns = m->sp.snr[s + 1] - m->sp.snr[s], ld = w + ns;
         const int *S = m->sp.rows + m->sp.snr[s];
@@ -4362,15 +4378,7 @@ static int elastori__factor_supernodes(elastori_model *m, const elastori__sp_wor
             col[q] += Kx[Kp[j0 + q]];
             for (p = Kp[j0 + q] + 1; p < Kp[j0 + q + 1]; ++p) col[rel[Ki[p]]] += Kx[p];
         }
-        for (d = head[s]; d >= 0; d = dn) {
-            const int nsd = m->sp.snr[d + 1] - m->sp.snr[d], *Sd = m->sp.rows + m->sp.snr[d];
-            int p0 = pos[d], p1 = p0;
-            dn = next[d];
-            while (p1 < nsd && Sd[p1] < j0 + w) ++p1;
-            elastori__supernode_update(m, wk, d, p0, p1, j0, b, ld);
-            pos[d] = p1;
-            if (p1 < nsd) { int t = m->sp.sn_of[Sd[p1]]; next[d] = head[t]; head[t] = d; }
-        }
+        elastori__apply_descendants(m, wk, s, b);
         /* the block column itself, left-looking: column q gets its earlier columns' updates */
         for (q = 0; q < w; ++q) {
             elastori__r *col = b + (size_t)q * (size_t)ld, dq;
@@ -4423,24 +4431,16 @@ static void elastori__factor_task(int begin, int end, int worker, void *context)
    columns only, so the two bins' run at once. The top's factorization then adds the second's to
    the first's and its own entries of K (elastori__factor_supernodes). */
 static void elastori__top_updates(elastori_model *m, const elastori__sp_work *wk, elastori__r *blocks) {
-    int *head = wk->head, *next = m->sp.next, *pos = m->sp.pos, *rel = wk->relpos;
+    int *head = wk->head, *rel = wk->relpos;
     const size_t base = m->sp.snx[m->sp.top];
-    int s, i, d, dn;
+    int s, i;
     memset(blocks, 0, (m->sp.snx[m->sp.nsn] - base) * sizeof(elastori__r));
     for (s = m->sp.top; s < m->sp.nsn; ++s) {
         const int j0 = m->sp.sn[s], w = m->sp.sn[s + 1] - j0, ns = m->sp.snr[s + 1] - m->sp.snr[s];
         const int *S = m->sp.rows + m->sp.snr[s];
         for (i = 0; i < w; ++i) rel[j0 + i] = i;
         for (i = 0; i < ns; ++i) rel[S[i]] = w + i;
-        for (d = head[s]; d >= 0; d = dn) { /* as in elastori__factor_supernodes: d moves on to the next top supernode it reaches */
-            const int nsd = m->sp.snr[d + 1] - m->sp.snr[d], *Sd = m->sp.rows + m->sp.snr[d];
-            int p0 = pos[d], p1 = p0;
-            dn = next[d];
-            while (p1 < nsd && Sd[p1] < j0 + w) ++p1;
-            elastori__supernode_update(m, wk, d, p0, p1, j0, blocks + (m->sp.snx[s] - base), w + ns);
-            pos[d] = p1;
-            if (p1 < nsd) { int t = m->sp.sn_of[Sd[p1]]; next[d] = head[t]; head[t] = d; }
-        }
+        elastori__apply_descendants(m, wk, s, blocks + (m->sp.snx[s] - base));
         head[s] = -1; /* the top's own descendants come next, in the factorization */
     }
 }
