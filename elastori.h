@@ -951,25 +951,6 @@ typedef struct elastori__hinge {
     elastori__r c;   /* l / hbar at rest: moment = -k c (rho - rho0) */
 } elastori__hinge;
 
-/* The folding solver's Cholesky factor of the energy's Hessian on the vertex graph (sparse
-   back-end, flat sheets; see "Sparse back-end: the energy's Newton step"). Blocks are 3 x 3,
-   row-major; vertex k of the elimination order is order[k]. */
-typedef struct elastori__vchol {
-    int *order, *pinv;       /* V: the vertices in elimination order (nested dissection), its inverse */
-    int *parent;             /* V: elimination tree */
-    int *Lp, *Li;            /* the blocks of L below the diagonal, by block column: V + 1 starts, block rows */
-    int *next, *flag, *stack; /* V each: the factorization's fill positions, marks and row pattern */
-    elastori__r *Lx, *D;     /* 9 per block of L; 9 per vertex: the diagonal blocks' Cholesky factors */
-    elastori__r *S;          /* 9 per neighbour entry (nb): the block (row u, column nb[p]) of S */
-    elastori__r *acc;        /* 9 V: a row's accumulator */
-    elastori__r *b;          /* 3 V: right-hand side and solution */
-    elastori__r *rho, *rfull, *acc_rows, *dz; /* full rows (3), n: refinement's residual, the step's, the pins'
-                                                 coupling, a correction */
-    elastori__r *hb;         /* 4 per hinge: the sparse second-order start's hinge gradients along the normal */
-    elastori__r *keep;       /* 2 n: the flat state and the sparse start's equilibrium (elastori__descend) */
-    int nblocks;
-} elastori__vchol;
-
 /* The dense back-end's storage: C^T and its column-pivoted QR (see "Dense back-end"). */
 typedef struct elastori__qr {
     elastori__r *CT;         /* n x m_max, C transposed, column-major; factored in place */
@@ -1015,10 +996,27 @@ typedef struct elastori__sparse {
        elimination tree, independent of the other bin's; top .. nsn - 1 (columns from top_col on)
        are the rest, every other supernode's ancestors */
     int split, top, top_col;
+    int positive;                     /* pivots must be positive (a Cholesky: the inertia test); otherwise */
+    elastori__r zero_tol;             /* nonzero: more than zero_tol in magnitude */
     unsigned char *bin;
     elastori__r *top_part;            /* two workers: the second bin's updates of the top's blocks (elastori__top_updates) */
     elastori__sp_work work[2];
 } elastori__sparse;
+
+/* The folding solver's factor of the energy's Hessian S on the vertex graph (sparse back-end,
+   flat sheets; see "Sparse back-end: the energy's Newton step"): S = L D L^T by the KKT
+   factor's supernodal code, over the scalar unknowns 3 k + i (coordinate i of vertex order[k],
+   the elimination order), with positive pivots required (the inertia test) or counted. */
+typedef struct elastori__vchol {
+    int *order, *pinv;       /* V: the vertices in elimination order (nested dissection), its inverse */
+    elastori__sparse sp;     /* S's pattern (lower triangle, column by column), supernodes and factor; N = 3 V */
+    elastori__r *S;          /* 9 per neighbour entry (nb): the block (row u, column nb[p]) of S */
+    elastori__r *b;          /* 3 V: right-hand side and solution */
+    elastori__r *rho, *rfull, *acc_rows, *dz; /* full rows (3), n: refinement's residual, the step's, the pins'
+                                                 coupling, a correction */
+    elastori__r *hb;         /* 4 per hinge: the sparse second-order start's hinge gradients along the normal */
+    elastori__r *keep;       /* 2 n: the flat state and the sparse start's equilibrium (elastori__descend) */
+} elastori__vchol;
 
 /* The matrix-free back-end's storage: the dual (warm start), Krylov vectors over the rows
    (y, r, p, q) and the unknowns (v, w, t), the row scaling 1 / |row of C|. */
@@ -3905,19 +3903,19 @@ static void elastori__place_entry(void *ctx, int r, int c, int slot) {
    stores (k - 1's missing rows) stay a small share of it: up to 80% for blocks of at most 4
    columns, 10% up to 16, 5% beyond (shares as CHOLMOD's relaxed amalgamation uses). Zeros stay
    exact zeros in the factorization. Marks the first column of each supernode in start[]. */
-static void elastori__mark_supernodes(const elastori_model *m, int *start) {
+static void elastori__mark_supernodes(const elastori__sparse *sp, int *start) {
     double actual = 0;
     int k, j0 = 0;
-    for (k = 0; k < m->sp.N; ++k) {
+    for (k = 0; k < sp->N; ++k) {
         int join = 0;
-        if (k > 0 && m->sp.parent[k - 1] == k) {
-            double w = (double)(k - j0 + 1), stored = w * (w + 1) / 2 + w * (double)m->sp.Lnz[k],
-                   zeros = stored - (actual + m->sp.Lnz[k] + 1);
+        if (k > 0 && sp->parent[k - 1] == k) {
+            double w = (double)(k - j0 + 1), stored = w * (w + 1) / 2 + w * (double)sp->Lnz[k],
+                   zeros = stored - (actual + sp->Lnz[k] + 1);
             join = zeros <= (w <= 4 ? 0.8 : w <= 16 ? 0.1 : 0.05) * stored;
         }
         if (!join) { j0 = k; actual = 0; }
         start[k] = !join;
-        actual += (double)m->sp.Lnz[k] + 1;
+        actual += (double)sp->Lnz[k] + 1;
     }
 }
 
@@ -3925,30 +3923,30 @@ static void elastori__mark_supernodes(const elastori_model *m, int *start) {
    its children's rows, below its last column. A child is a supernode whose first row lies in
    this one. Sorted, so that a descendant's rows that fall in one supernode's columns are
    contiguous. */
-static elastori_result elastori__supernode_rows(elastori_model *m) {
-    int s, j, p, c, *flag = m->sp.relpos, *child = m->sp.head, *sibling = m->sp.next;
-    for (j = 0; j < m->sp.N; ++j) flag[j] = -1;
-    for (s = 0; s < m->sp.nsn; ++s) child[s] = -1;
-    for (s = 0; s < m->sp.nsn; ++s) {
-        int j1 = m->sp.sn[s + 1], ns = m->sp.snr[s + 1] - m->sp.snr[s], cnt = 0;
-        int *S = m->sp.rows + m->sp.snr[s];
-        for (j = m->sp.sn[s]; j < j1; ++j)
-            for (p = m->sp.Kp[j] + 1; p < m->sp.Kp[j + 1]; ++p) {
-                int r = m->sp.Ki[p];
+static elastori_result elastori__supernode_rows(elastori__sparse *sp) {
+    int s, j, p, c, *flag = sp->relpos, *child = sp->head, *sibling = sp->next;
+    for (j = 0; j < sp->N; ++j) flag[j] = -1;
+    for (s = 0; s < sp->nsn; ++s) child[s] = -1;
+    for (s = 0; s < sp->nsn; ++s) {
+        int j1 = sp->sn[s + 1], ns = sp->snr[s + 1] - sp->snr[s], cnt = 0;
+        int *S = sp->rows + sp->snr[s];
+        for (j = sp->sn[s]; j < j1; ++j)
+            for (p = sp->Kp[j] + 1; p < sp->Kp[j + 1]; ++p) {
+                int r = sp->Ki[p];
                 if (r < j1 || flag[r] == s) continue;
                 if (cnt == ns) return ELASTORI_ERROR_INVALID_MESH; /* cannot happen: the counts bound it */
                 flag[r] = s; S[cnt++] = r;
             }
         for (c = child[s]; c >= 0; c = sibling[c])
-            for (p = m->sp.snr[c]; p < m->sp.snr[c + 1]; ++p) {
-                int r = m->sp.rows[p];
+            for (p = sp->snr[c]; p < sp->snr[c + 1]; ++p) {
+                int r = sp->rows[p];
                 if (r < j1 || flag[r] == s) continue;
                 if (cnt == ns) return ELASTORI_ERROR_INVALID_MESH;
                 flag[r] = s; S[cnt++] = r;
             }
         if (cnt != ns) return ELASTORI_ERROR_INVALID_MESH;
         elastori__sort_along(S, cnt, NULL, 0);
-        if (ns > 0) { int up = m->sp.sn_of[S[0]]; sibling[s] = child[up]; child[up] = s; }
+        if (ns > 0) { int up = sp->sn_of[S[0]]; sibling[s] = child[up]; child[up] = s; }
     }
     return ELASTORI_OK;
 }
@@ -4036,54 +4034,54 @@ static elastori_result elastori__sparse_pattern(elastori_model *m, elastori__are
 
 /* elimination tree and the number of entries in each column of L, from the upper triangle
    (column k's rows above k), transposed into scratch for the purpose */
-static elastori_result elastori__sparse_etree(elastori_model *m, elastori__arena *a) {
-    int N = m->sp.N, k, p, *up, *ui;
+static elastori_result elastori__sparse_etree(elastori__sparse *sp, elastori__arena *a) {
+    int N = sp->N, k, p, *up, *ui;
     size_t top_upper;
-    m->sp.parent = (int *)elastori__take(a, (size_t)N, sizeof(int));
-    m->sp.Lnz = (int *)elastori__take(a, (size_t)N, sizeof(int));
-    m->sp.relpos = (int *)elastori__take(a, (size_t)N, sizeof(int));
-    m->sp.sn_of = (int *)elastori__take(a, (size_t)N, sizeof(int));
+    sp->parent = (int *)elastori__take(a, (size_t)N, sizeof(int));
+    sp->Lnz = (int *)elastori__take(a, (size_t)N, sizeof(int));
+    sp->relpos = (int *)elastori__take(a, (size_t)N, sizeof(int));
+    sp->sn_of = (int *)elastori__take(a, (size_t)N, sizeof(int));
     top_upper = a->top;
     up = (int *)elastori__take_scratch(a, (size_t)N + 1, sizeof(int));
-    ui = (int *)elastori__take_scratch(a, (size_t)m->sp.Kp[N], sizeof(int));
+    ui = (int *)elastori__take_scratch(a, (size_t)sp->Kp[N], sizeof(int));
     if (a->overflow) return ELASTORI_ERROR_BUFFER_TOO_SMALL;
     {
-        int *next = m->sp.relpos;
+        int *next = sp->relpos;
         for (k = 0; k <= N; ++k) up[k] = 0;
-        for (k = 0; k < N; ++k) for (p = m->sp.Kp[k] + 1; p < m->sp.Kp[k + 1]; ++p) up[m->sp.Ki[p] + 1]++;
+        for (k = 0; k < N; ++k) for (p = sp->Kp[k] + 1; p < sp->Kp[k + 1]; ++p) up[sp->Ki[p] + 1]++;
         for (k = 0; k < N; ++k) { up[k + 1] += up[k]; next[k] = up[k]; }
         for (k = 0; k < N; ++k)
-            for (p = m->sp.Kp[k] + 1; p < m->sp.Kp[k + 1]; ++p) ui[next[m->sp.Ki[p]]++] = k;
+            for (p = sp->Kp[k] + 1; p < sp->Kp[k + 1]; ++p) ui[next[sp->Ki[p]]++] = k;
     }
     {
-        int *flag = m->sp.relpos;
+        int *flag = sp->relpos;
         int total = 0;
         for (k = 0; k < N; ++k) {
-            m->sp.parent[k] = -1; flag[k] = k; m->sp.Lnz[k] = 0;
+            sp->parent[k] = -1; flag[k] = k; sp->Lnz[k] = 0;
             for (p = up[k]; p < up[k + 1]; ++p) {
                 int r = ui[p];
-                for (; flag[r] != k; r = m->sp.parent[r]) {
-                    if (m->sp.parent[r] == -1) m->sp.parent[r] = k;
-                    m->sp.Lnz[r]++;
+                for (; flag[r] != k; r = sp->parent[r]) {
+                    if (sp->parent[r] == -1) sp->parent[r] = k;
+                    sp->Lnz[r]++;
                     flag[r] = k;
                 }
             }
         }
         a->top = top_upper; /* the upper triangle is no longer needed */
         for (k = 0; k < N; ++k) {
-            if (m->sp.Lnz[k] > 0x7fffffff - total) return ELASTORI_ERROR_INVALID_MESH; /* beyond int indices */
-            total += m->sp.Lnz[k];
+            if (sp->Lnz[k] > 0x7fffffff - total) return ELASTORI_ERROR_INVALID_MESH; /* beyond int indices */
+            total += sp->Lnz[k];
         }
-        m->sp.nnzL = total;
+        sp->nnzL = total;
         /* a factorization: sum over columns of Lnz^2 / 2 multiply-adds; a refinement step: about
            2 nnz(L) + 2 nnz(K). The factorization's dense kernels run about twice as fast per
            operation as the memory-bound solves (measured: Miura 16x16 / 32x32 / 64x64, 1.8 / 14 /
            100 ms a factorization against 0.07 / 0.31 / 4.7 ms a solve). */
         {
             double fl = 0;
-            for (k = 0; k < N; ++k) fl += 0.5 * (double)m->sp.Lnz[k] * (double)m->sp.Lnz[k];
-            m->sp.refresh_cost = (elastori__r)(fl / (2.0 * ((double)total + (double)m->sp.Kp[N]) + 1.0) / 2.0);
-            if (m->sp.refresh_cost < 1) m->sp.refresh_cost = 1;
+            for (k = 0; k < N; ++k) fl += 0.5 * (double)sp->Lnz[k] * (double)sp->Lnz[k];
+            sp->refresh_cost = (elastori__r)(fl / (2.0 * ((double)total + (double)sp->Kp[N]) + 1.0) / 2.0);
+            if (sp->refresh_cost < 1) sp->refresh_cost = 1;
         }
     }
     return ELASTORI_OK;
@@ -4153,46 +4151,53 @@ static elastori_result elastori__sparse_split(elastori_model *m, elastori__arena
 
 /* supernodes: chains of the elimination tree, relaxed (elastori__mark_supernodes), and
    their block storage */
-static elastori_result elastori__sparse_supernodes(elastori_model *m, elastori__arena *a) {
-    int N = m->sp.N, k;
+static elastori_result elastori__supernode_layout(elastori__sparse *sp, elastori__arena *a, int *most_out, int *widest_out) {
+    int N = sp->N, k;
     {
         int s, nsn = 0, most = 0, widest = 0;
         size_t blocks = 0;
-        elastori__mark_supernodes(m, m->sp.sn_of);
-        for (k = 0; k < N; ++k) nsn += m->sp.sn_of[k];
-        m->sp.nsn = nsn;
-        m->sp.sn = (int *)elastori__take(a, (size_t)nsn + 1, sizeof(int));
-        m->sp.snr = (int *)elastori__take(a, (size_t)nsn + 1, sizeof(int));
-        m->sp.snx = (size_t *)elastori__take(a, (size_t)nsn + 1, sizeof(size_t));
-        m->sp.head = (int *)elastori__take(a, (size_t)nsn, sizeof(int));
-        m->sp.next = (int *)elastori__take(a, (size_t)nsn, sizeof(int));
-        m->sp.pos = (int *)elastori__take(a, (size_t)nsn, sizeof(int));
+        elastori__mark_supernodes(sp, sp->sn_of);
+        for (k = 0; k < N; ++k) nsn += sp->sn_of[k];
+        sp->nsn = nsn;
+        sp->sn = (int *)elastori__take(a, (size_t)nsn + 1, sizeof(int));
+        sp->snr = (int *)elastori__take(a, (size_t)nsn + 1, sizeof(int));
+        sp->snx = (size_t *)elastori__take(a, (size_t)nsn + 1, sizeof(size_t));
+        sp->head = (int *)elastori__take(a, (size_t)nsn, sizeof(int));
+        sp->next = (int *)elastori__take(a, (size_t)nsn, sizeof(int));
+        sp->pos = (int *)elastori__take(a, (size_t)nsn, sizeof(int));
         if (a->overflow) return ELASTORI_ERROR_BUFFER_TOO_SMALL;
-        for (k = 0, s = 0; k < N; ++k) if (m->sp.sn_of[k]) m->sp.sn[s++] = k;
-        m->sp.sn[nsn] = N;
-        m->sp.snr[0] = 0;
-        m->sp.snx[0] = 0;
+        for (k = 0, s = 0; k < N; ++k) if (sp->sn_of[k]) sp->sn[s++] = k;
+        sp->sn[nsn] = N;
+        sp->snr[0] = 0;
+        sp->snx[0] = 0;
         for (s = 0; s < nsn; ++s) {
-            int j0 = m->sp.sn[s], w = m->sp.sn[s + 1] - j0, ns = m->sp.Lnz[j0 + w - 1];
-            for (k = j0; k < j0 + w; ++k) m->sp.sn_of[k] = s;
-            m->sp.snr[s + 1] = m->sp.snr[s] + ns;
-            m->sp.snx[s + 1] = m->sp.snx[s] + (size_t)(w + ns) * (size_t)w;
+            int j0 = sp->sn[s], w = sp->sn[s + 1] - j0, ns = sp->Lnz[j0 + w - 1];
+            for (k = j0; k < j0 + w; ++k) sp->sn_of[k] = s;
+            sp->snr[s + 1] = sp->snr[s] + ns;
+            sp->snx[s + 1] = sp->snx[s] + (size_t)(w + ns) * (size_t)w;
             if (ns > most) most = ns;
             if (w > widest) widest = w;
         }
-        blocks = m->sp.snx[nsn];
-        m->sp.rows = (int *)elastori__take(a, (size_t)m->sp.snr[nsn] + 1, sizeof(int));
+        blocks = sp->snx[nsn];
+        sp->rows = (int *)elastori__take(a, (size_t)sp->snr[nsn] + 1, sizeof(int));
 #ifdef ELASTORI__TILE /* the tiled descendant updates: a block of ELASTORI__SN_CHUNK columns and its factors */
-        m->sp.gather = (elastori__r *)elastori__take(a, ((size_t)most + (size_t)widest) * ELASTORI__SN_CHUNK + 1, sizeof(elastori__r));
+        sp->gather = (elastori__r *)elastori__take(a, ((size_t)most + (size_t)widest) * ELASTORI__SN_CHUNK + 1, sizeof(elastori__r));
 #else
-        m->sp.gather = (elastori__r *)elastori__take(a, (size_t)most + (size_t)widest + 1, sizeof(elastori__r));
+        sp->gather = (elastori__r *)elastori__take(a, (size_t)most + (size_t)widest + 1, sizeof(elastori__r));
 #endif
-        m->sp.relrow = (int *)elastori__take(a, (size_t)most + 1, sizeof(int));
-        m->sp.Lx = (elastori__r *)elastori__take(a, blocks + 1, sizeof(elastori__r));
+        sp->relrow = (int *)elastori__take(a, (size_t)most + 1, sizeof(int));
+        sp->Lx = (elastori__r *)elastori__take(a, blocks + 1, sizeof(elastori__r));
         if (a->overflow) return ELASTORI_ERROR_BUFFER_TOO_SMALL;
-        if (elastori__supernode_rows(m) != ELASTORI_OK) return ELASTORI_ERROR_INVALID_MESH;
-        return elastori__sparse_split(m, a, most, widest);
+        if (elastori__supernode_rows(sp) != ELASTORI_OK) return ELASTORI_ERROR_INVALID_MESH;
+        *most_out = most; *widest_out = widest;
+        return ELASTORI_OK;
     }
+}
+
+static elastori_result elastori__sparse_supernodes(elastori_model *m, elastori__arena *a) {
+    int most = 0, widest = 0;
+    elastori_result res = elastori__supernode_layout(&m->sp, a, &most, &widest);
+    return res != ELASTORI_OK ? res : elastori__sparse_split(m, a, most, widest);
 }
 
 /* The symbolic analysis of K = P [I, C^T; C, -eps] P^T, and the solves' vectors. The build's
@@ -4204,7 +4209,7 @@ static elastori_result elastori__sparse_analyse(elastori_model *m, elastori__are
     m->sp.N = N;
     if ((res = elastori__sparse_order(m, a)) != ELASTORI_OK) return res;
     if ((res = elastori__sparse_pattern(m, a)) != ELASTORI_OK) return res;
-    if ((res = elastori__sparse_etree(m, a)) != ELASTORI_OK) return res;
+    if ((res = elastori__sparse_etree(&m->sp, a)) != ELASTORI_OK) return res;
     if ((res = elastori__sparse_supernodes(m, a)) != ELASTORI_OK) return res;
     m->sp.D = (elastori__r *)elastori__take(a, (size_t)N, sizeof(elastori__r));
     m->sp.y = (elastori__r *)elastori__take(a, (size_t)N, sizeof(elastori__r));
@@ -4283,11 +4288,11 @@ static void elastori__sparse_values(elastori_model *m, elastori__r eps) {
    G = L(Sd[c0 ..], :) F, F(k, j) = D_k L(Sd[c0 + j], k), in register tiles (the chunk's
    triangle above its diagonal is summed and not used); the others, and descendants too narrow
    for a tile, one column at a time with the axpy batcher. */
-static void elastori__supernode_update(const elastori_model *m, const elastori__sp_work *wk, int d, int p0, int p1, int j0, elastori__r *b,
-                                       int ld) {
-    const int wd = m->sp.sn[d + 1] - m->sp.sn[d], nsd = m->sp.snr[d + 1] - m->sp.snr[d], ldd = wd + nsd;
-    const int *Sd = m->sp.rows + m->sp.snr[d], *rel = wk->relpos;
-    const elastori__r *bd = m->sp.Lx + m->sp.snx[d] + wd, *Dd = m->sp.D + m->sp.sn[d];
+static void elastori__supernode_update(const elastori__sparse *sp, const elastori__sp_work *wk, int d, int p0, int p1, int j0,
+                                       elastori__r *b, int ld) {
+    const int wd = sp->sn[d + 1] - sp->sn[d], nsd = sp->snr[d + 1] - sp->snr[d], ldd = wd + nsd;
+    const int *Sd = sp->rows + sp->snr[d], *rel = wk->relpos;
+    const elastori__r *bd = sp->Lx + sp->snx[d] + wd, *Dd = sp->D + sp->sn[d];
     elastori__r *g = wk->gather;
     int c, k, r, *at = wk->relrow;
     for (r = p0; r < nsd; ++r) at[r] = rel[Sd[r]];
@@ -4334,40 +4339,42 @@ static void elastori__supernode_update(const elastori_model *m, const elastori__
 
 /* Adds to supernode s's block b (its relpos set) the updates of every descendant waiting in
    s's list (wk->head), each moving on to the list of the next supernode its rows reach. */
-static void elastori__apply_descendants(elastori_model *m, const elastori__sp_work *wk, int s, elastori__r *b) {
-    const int j0 = m->sp.sn[s], w = m->sp.sn[s + 1] - j0, ld = w + m->sp.snr[s + 1] - m->sp.snr[s];
-    int *head = wk->head, *next = m->sp.next, *pos = m->sp.pos, d, dn;
+static void elastori__apply_descendants(elastori__sparse *sp, const elastori__sp_work *wk, int s, elastori__r *b) {
+    const int j0 = sp->sn[s], w = sp->sn[s + 1] - j0, ld = w + sp->snr[s + 1] - sp->snr[s];
+    int *head = wk->head, *next = sp->next, *pos = sp->pos, d, dn;
     for (d = head[s]; d >= 0; d = dn) {
-        const int nsd = m->sp.snr[d + 1] - m->sp.snr[d], *Sd = m->sp.rows + m->sp.snr[d];
+        const int nsd = sp->snr[d + 1] - sp->snr[d], *Sd = sp->rows + sp->snr[d];
         int p0 = pos[d], p1 = p0;
         dn = next[d];
         while (p1 < nsd && Sd[p1] < j0 + w) ++p1;
-        elastori__supernode_update(m, wk, d, p0, p1, j0, b, ld);
+        elastori__supernode_update(sp, wk, d, p0, p1, j0, b, ld);
         pos[d] = p1;
-        if (p1 < nsd) { int t = m->sp.sn_of[Sd[p1]]; next[d] = head[t]; head[t] = d; }
+        if (p1 < nsd) { int t = sp->sn_of[Sd[p1]]; next[d] = head[t]; head[t] = d; }
     }
 }
 
-/* Supernodal left-looking LDL^T of P K_eps P^T: supernode by supernode, the block column is
-   assembled from K, updated by every descendant whose rows reach into it (each descendant
-   waits in the list of the next supernode its rows reach: sp.head / sp.next, from row sp.pos),
-   and factored as a dense block column. No pivoting: K_eps is quasi-definite. Returns 0 on a
-   zero or non-finite pivot. */
+/* Supernodal left-looking LDL^T of P K_eps P^T (and of the energy's S, elastori__vchol_factor):
+   supernode by supernode, the block column is assembled from K, updated by every descendant
+   whose rows reach into it (each descendant waits in the list of the next supernode its rows
+   reach: sp->head / sp->next, from row sp->pos), and factored as a dense block column. No
+   pivoting: K_eps is quasi-definite, S positive definite when it factors. Returns 0 on a
+   non-finite pivot, or one that sp->positive (not positive) or sp->zero_tol (not beyond it in
+   magnitude; 0: zero) refuses. */
 /* Supernodes s0 .. s1 - 1 of bin (-1: all of them). */
-static int elastori__factor_supernodes(elastori_model *m, const elastori__sp_work *wk, int bin, int s0, int s1) {
-    const int pre_updated = m->sp.split && bin < 0 && s0 == m->sp.top, *Kp = m->sp.Kp, *Ki = m->sp.Ki;
-    const elastori__r *Kx = m->sp.Kx;
-    int *head = wk->head, *next = m->sp.next, *pos = m->sp.pos, *rel = wk->relpos;
+static int elastori__factor_supernodes(elastori__sparse *sp, const elastori__sp_work *wk, int bin, int s0, int s1) {
+    const int pre_updated = sp->split && bin < 0 && s0 == sp->top, *Kp = sp->Kp, *Ki = sp->Ki;
+    const elastori__r *Kx = sp->Kx;
+    int *head = wk->head, *next = sp->next, *pos = sp->pos, *rel = wk->relpos;
     int s, i, q, c, p;
     for (s = s0; s < s1; ++s) {
-        const int j0 = m->sp.sn[s], w = m->sp.sn[s + 1] - j0, ns = m->sp.snr[s + 1] - m->sp.snr[s], ld = w + ns;
-        const int *S = m->sp.rows + m->sp.snr[s];
-        elastori__r *b = m->sp.Lx + m->sp.snx[s];
-        if (bin >= 0 && m->sp.bin[s] != bin) continue;
+        const int j0 = sp->sn[s], w = sp->sn[s + 1] - j0, ns = sp->snr[s + 1] - sp->snr[s], ld = w + ns;
+        const int *S = sp->rows + sp->snr[s];
+        elastori__r *b = sp->Lx + sp->snx[s];
+        if (bin >= 0 && sp->bin[s] != bin) continue;
         for (i = 0; i < w; ++i) rel[j0 + i] = i;
         for (i = 0; i < ns; ++i) rel[S[i]] = w + i;
         if (pre_updated) { /* the bins' updates are in b (the first's) and top_part (the second's) */
-            const elastori__r *part = m->sp.top_part + (m->sp.snx[s] - m->sp.snx[m->sp.top]);
+            const elastori__r *part = sp->top_part + (sp->snx[s] - sp->snx[sp->top]);
             size_t k, len = (size_t)ld * (size_t)w;
             for (k = 0; k < len; ++k) b[k] += part[k];
         } else {
@@ -4378,24 +4385,24 @@ static int elastori__factor_supernodes(elastori_model *m, const elastori__sp_wor
             col[q] += Kx[Kp[j0 + q]];
             for (p = Kp[j0 + q] + 1; p < Kp[j0 + q + 1]; ++p) col[rel[Ki[p]]] += Kx[p];
         }
-        elastori__apply_descendants(m, wk, s, b);
+        elastori__apply_descendants(sp, wk, s, b);
         /* the block column itself, left-looking: column q gets its earlier columns' updates */
         for (q = 0; q < w; ++q) {
             elastori__r *col = b + (size_t)q * (size_t)ld, dq;
             elastori__axpy_batch bt;
             bt.n = 0;
             for (c = 0; c < q; ++c) {
-                const elastori__r *lc = b + (size_t)c * (size_t)ld, f = m->sp.D[j0 + c] * lc[q];
+                const elastori__r *lc = b + (size_t)c * (size_t)ld, f = sp->D[j0 + c] * lc[q];
                 if (f != 0) elastori__batch_add(&bt, ld - q, -f, lc + q, col + q);
             }
             elastori__batch_flush(&bt, ld - q, col + q);
             dq = col[q];
-            if (!(dq != 0) || !elastori__finite(dq)) return 0;
-            m->sp.D[j0 + q] = dq;
+            if ((sp->positive ? !(dq > 0) : !(ELASTORI_FABS(dq) > sp->zero_tol)) || !elastori__finite(dq)) return 0;
+            sp->D[j0 + q] = dq;
             for (i = q + 1; i < ld; ++i) col[i] /= dq;
         }
         pos[s] = 0;
-        if (ns > 0) { int t = m->sp.sn_of[S[0]]; next[s] = head[t]; head[t] = s; }
+        if (ns > 0) { int t = sp->sn_of[S[0]]; next[s] = head[t]; head[t] = s; }
     }
     return 1;
 }
@@ -4423,24 +4430,24 @@ static void elastori__factor_task(int begin, int end, int worker, void *context)
     elastori_model *m = job->m;
     int i;
     (void)worker; /* the scratch is the subtree's, so the results do not depend on who runs it */
-    for (i = begin; i < end; ++i) job->ok[i] = elastori__factor_supernodes(m, &m->sp.work[i], i, 0, m->sp.top);
+    for (i = begin; i < end; ++i) job->ok[i] = elastori__factor_supernodes(&m->sp, &m->sp.work[i], i, 0, m->sp.top);
 }
 
 /* A bin's descendants' updates of every top supernode, into blocks (the top's part of Lx for
    the first bin, top_part for the second), once both bins are factored: they read the bins'
    columns only, so the two bins' run at once. The top's factorization then adds the second's to
    the first's and its own entries of K (elastori__factor_supernodes). */
-static void elastori__top_updates(elastori_model *m, const elastori__sp_work *wk, elastori__r *blocks) {
+static void elastori__top_updates(elastori__sparse *sp, const elastori__sp_work *wk, elastori__r *blocks) {
     int *head = wk->head, *rel = wk->relpos;
-    const size_t base = m->sp.snx[m->sp.top];
+    const size_t base = sp->snx[sp->top];
     int s, i;
-    memset(blocks, 0, (m->sp.snx[m->sp.nsn] - base) * sizeof(elastori__r));
-    for (s = m->sp.top; s < m->sp.nsn; ++s) {
-        const int j0 = m->sp.sn[s], w = m->sp.sn[s + 1] - j0, ns = m->sp.snr[s + 1] - m->sp.snr[s];
-        const int *S = m->sp.rows + m->sp.snr[s];
+    memset(blocks, 0, (sp->snx[sp->nsn] - base) * sizeof(elastori__r));
+    for (s = sp->top; s < sp->nsn; ++s) {
+        const int j0 = sp->sn[s], w = sp->sn[s + 1] - j0, ns = sp->snr[s + 1] - sp->snr[s];
+        const int *S = sp->rows + sp->snr[s];
         for (i = 0; i < w; ++i) rel[j0 + i] = i;
         for (i = 0; i < ns; ++i) rel[S[i]] = w + i;
-        elastori__apply_descendants(m, wk, s, blocks + (m->sp.snx[s] - base));
+        elastori__apply_descendants(sp, wk, s, blocks + (sp->snx[s] - base));
         head[s] = -1; /* the top's own descendants come next, in the factorization */
     }
 }
@@ -4449,7 +4456,7 @@ static void elastori__top_updates_task(int begin, int end, int worker, void *con
     elastori_model *m = ((elastori__sp_job *)context)->m;
     int i;
     (void)worker;
-    for (i = begin; i < end; ++i) elastori__top_updates(m, &m->sp.work[i], i ? m->sp.top_part : m->sp.Lx + m->sp.snx[m->sp.top]);
+    for (i = begin; i < end; ++i) elastori__top_updates(&m->sp, &m->sp.work[i], i ? m->sp.top_part : m->sp.Lx + m->sp.snx[m->sp.top]);
 }
 
 /* Both subtrees, then their updates of the top (both at once), then the top. */
@@ -4459,14 +4466,14 @@ static int elastori__ldl_factor(elastori_model *m) {
     elastori__sp_job job;
     if (!m->sp.split) {
         for (s = 0; s < nsn; ++s) m->sp.head[s] = -1;
-        return elastori__factor_supernodes(m, &m->sp.work[0], -1, 0, nsn);
+        return elastori__factor_supernodes(&m->sp, &m->sp.work[0], -1, 0, nsn);
     }
     for (s = 0; s < nsn; ++s) m->sp.work[0].head[s] = m->sp.work[1].head[s] = -1;
     job.m = m; job.s = NULL; job.out = NULL; job.ok[0] = job.ok[1] = 0;
     elastori__run_tasks(m, elastori__factor_task, 2, &job);
     if (!job.ok[0] || !job.ok[1]) return 0;
     elastori__run_tasks(m, elastori__top_updates_task, 2, &job);
-    return elastori__factor_supernodes(m, &m->sp.work[0], -1, m->sp.top, nsn);
+    return elastori__factor_supernodes(&m->sp, &m->sp.work[0], -1, m->sp.top, nsn);
 }
 
 /* x = (P K P^T)^-1 applied in the unpermuted numbering: t = P b, L D L^T t' = t, x = P^T t'.
@@ -4481,15 +4488,15 @@ static int elastori__ldl_factor(elastori_model *m) {
 /* L y = t over supernodes s0 .. s1 - 1; rows from top_col on are read and written in tt (t
    itself but for the second subtree's worker, which gathers its updates of the top's rows
    apart). */
-static void elastori__forward_supernodes(const elastori_model *m, elastori__r *g, int bin, int s0, int s1, elastori__r *t, elastori__r *tt,
-                                         int top_col) {
+static void elastori__forward_supernodes(const elastori__sparse *sp, elastori__r *g, int bin, int s0, int s1, elastori__r *t,
+                                         elastori__r *tt, int top_col) {
     int sn, q, i;
     for (sn = s0; sn < s1; ++sn) {
-        const int j0 = m->sp.sn[sn], w = m->sp.sn[sn + 1] - j0, ns = m->sp.snr[sn + 1] - m->sp.snr[sn], ld = w + ns;
-        const int *S = m->sp.rows + m->sp.snr[sn];
-        const elastori__r *blk = m->sp.Lx + m->sp.snx[sn];
+        const int j0 = sp->sn[sn], w = sp->sn[sn + 1] - j0, ns = sp->snr[sn + 1] - sp->snr[sn], ld = w + ns;
+        const int *S = sp->rows + sp->snr[sn];
+        const elastori__r *blk = sp->Lx + sp->snx[sn];
         int own = ns, lo = 0; /* rows S[0 .. own) lie below top_col (S ascends: a binary search) */
-        if (bin >= 0 && m->sp.bin[sn] != bin) continue;
+        if (bin >= 0 && sp->bin[sn] != bin) continue;
         if (tt != t)
             while (lo < own) { int mid = lo + (own - lo) / 2; if (S[mid] < top_col) lo = mid + 1; else own = mid; }
         if (w == 1) {
@@ -4514,13 +4521,13 @@ static void elastori__forward_supernodes(const elastori_model *m, elastori__r *g
 }
 
 /* L^T y = t over supernodes s1 - 1 down to s0: reads the rows below each (final), writes its own. */
-static void elastori__backward_supernodes(const elastori_model *m, elastori__r *g, int bin, int s0, int s1, elastori__r *t) {
+static void elastori__backward_supernodes(const elastori__sparse *sp, elastori__r *g, int bin, int s0, int s1, elastori__r *t) {
     int sn, q, i;
     for (sn = s1 - 1; sn >= s0; --sn) {
-        const int j0 = m->sp.sn[sn], w = m->sp.sn[sn + 1] - j0, ns = m->sp.snr[sn + 1] - m->sp.snr[sn], ld = w + ns;
-        const int *S = m->sp.rows + m->sp.snr[sn];
-        const elastori__r *blk = m->sp.Lx + m->sp.snx[sn];
-        if (bin >= 0 && m->sp.bin[sn] != bin) continue;
+        const int j0 = sp->sn[sn], w = sp->sn[sn + 1] - j0, ns = sp->snr[sn + 1] - sp->snr[sn], ld = w + ns;
+        const int *S = sp->rows + sp->snr[sn];
+        const elastori__r *blk = sp->Lx + sp->snx[sn];
+        if (bin >= 0 && sp->bin[sn] != bin) continue;
         if (w == 1) {
             const elastori__r *l = blk + 1;
             elastori__r s0v = 0;
@@ -4541,14 +4548,14 @@ static void elastori__forward_task(int begin, int end, int worker, void *context
     int i;
     (void)worker;
     for (i = begin; i < end; ++i)
-        elastori__forward_supernodes(m, m->sp.work[i].gather, i, 0, m->sp.top, m->sp.t, i ? m->sp.work[1].t : m->sp.t, m->sp.top_col);
+        elastori__forward_supernodes(&m->sp, m->sp.work[i].gather, i, 0, m->sp.top, m->sp.t, i ? m->sp.work[1].t : m->sp.t, m->sp.top_col);
 }
 
 static void elastori__backward_task(int begin, int end, int worker, void *context) {
     const elastori_model *m = ((elastori__sp_job *)context)->m;
     int i;
     (void)worker;
-    for (i = begin; i < end; ++i) elastori__backward_supernodes(m, m->sp.work[i].gather, i, 0, m->sp.top, m->sp.t);
+    for (i = begin; i < end; ++i) elastori__backward_supernodes(&m->sp, m->sp.work[i].gather, i, 0, m->sp.top, m->sp.t);
 }
 
 static void elastori__ldl_solve(const elastori_model *m, const elastori__r *b, elastori__r *x) {
@@ -4557,9 +4564,9 @@ static void elastori__ldl_solve(const elastori_model *m, const elastori__r *b, e
     elastori__r *t = m->sp.t, *g = m->sp.gather;
     for (j = 0; j < N; ++j) t[j] = b[m->sp.perm[j]];
     if (!m->sp.split) {
-        elastori__forward_supernodes(m, g, -1, 0, m->sp.nsn, t, t, N);
+        elastori__forward_supernodes(&m->sp, g, -1, 0, m->sp.nsn, t, t, N);
         for (j = 0; j < N; ++j) t[j] /= D[j];
-        elastori__backward_supernodes(m, g, -1, 0, m->sp.nsn, t);
+        elastori__backward_supernodes(&m->sp, g, -1, 0, m->sp.nsn, t);
     } else {
         /* the two subtrees at once (the second one's updates of the top's rows apart, then
            added), the top alone; backwards the top first */
@@ -4569,9 +4576,9 @@ static void elastori__ldl_solve(const elastori_model *m, const elastori__r *b, e
         for (j = m->sp.top_col; j < N; ++j) t1[j] = 0;
         elastori__run_tasks(m, elastori__forward_task, 2, &job);
         for (j = m->sp.top_col; j < N; ++j) t[j] += t1[j];
-        elastori__forward_supernodes(m, g, -1, m->sp.top, m->sp.nsn, t, t, N);
+        elastori__forward_supernodes(&m->sp, g, -1, m->sp.top, m->sp.nsn, t, t, N);
         for (j = 0; j < N; ++j) t[j] /= D[j];
-        elastori__backward_supernodes(m, g, -1, m->sp.top, m->sp.nsn, t);
+        elastori__backward_supernodes(&m->sp, g, -1, m->sp.top, m->sp.nsn, t);
         elastori__run_tasks(m, elastori__backward_task, 2, &job);
     }
     for (j = 0; j < N; ++j) x[m->sp.perm[j]] = t[j];
@@ -4766,7 +4773,7 @@ static int elastori__kkt_solve(elastori_model *m, const elastori__r *b, elastori
 }
 
 /* ---------------------------------------------------------------------------------------- */
-/* Sparse back-end: the energy's Newton step (block Cholesky on the vertex graph)             */
+/* Sparse back-end: the energy's Newton step (LDL^T of the energy's matrix on the vertex graph) */
 /*   Folding descends the bending energy (elastori__descend), where C is square: its Newton   */
 /*   step solves C dz = rho, that is A dx + B_w dw + B_mu dmu = rho_eq (A = dF/dx, B_w =       */
 /*   -l0 G^T with G the length rows' gradients), G dx - soft dw = rho_len, dx_u = rho_anc on   */
@@ -4793,44 +4800,68 @@ static int elastori__kkt_solve(elastori_model *m, const elastori__r *b, elastori
 
 /* Symbolic analysis in the given vertex order: elimination tree, and the blocks of each column
    of L (the walk up the tree from each earlier neighbour of k visits row k's pattern). */
-static elastori_result elastori__vchol_analyse(elastori_model *m, elastori__arena *a, const int *order) {
-    elastori__vchol *c = &m->vc;
-    int V = m->nv, k, p, total = 0;
-    c->order = (int *)elastori__take(a, (size_t)V, sizeof(int));
-    c->pinv = (int *)elastori__take(a, (size_t)V, sizeof(int));
-    c->parent = (int *)elastori__take(a, (size_t)V, sizeof(int));
-    c->Lp = (int *)elastori__take(a, (size_t)V + 1, sizeof(int));
-    c->next = (int *)elastori__take(a, (size_t)V, sizeof(int));
-    c->flag = (int *)elastori__take(a, (size_t)V, sizeof(int));
-    c->stack = (int *)elastori__take(a, (size_t)V, sizeof(int));
-    if (a->overflow) return ELASTORI_ERROR_BUFFER_TOO_SMALL;
-    for (k = 0; k < V; ++k) { c->order[k] = order[k]; c->pinv[order[k]] = k; }
-    for (k = 0; k < V; ++k) {
-        int u = c->order[k];
-        c->parent[k] = -1; c->flag[k] = k; c->next[k] = 0;
-        for (p = m->nb_start[u]; p < m->nb_start[u + 1]; ++p) {
-            int r = c->pinv[m->nb[p]];
-            if (r >= k) continue;
-            for (; c->flag[r] != k; r = c->parent[r]) {
-                if (c->parent[r] == -1) c->parent[r] = k;
-                c->next[r]++;
-                c->flag[r] = k;
+/* S's lower triangle in the elimination order, column by column with the diagonal first, as
+   the supernodal factorization reads it: entry (3 pinv[v] + l, 3 k + i) is entry (i, l) of S's
+   block (u, v), u = order[k] (S is symmetric). Writes the row indices or the values, whichever
+   is given; returns the entry count. */
+static int elastori__vchol_columns(const elastori_model *m, int *Ki, elastori__r *Kx) {
+    const elastori__vchol *c = &m->vc;
+    int k, i, l, p, at = 0;
+    for (k = 0; k < m->nv; ++k) {
+        const int u = c->order[k];
+        const elastori__r *d = c->S ? c->S + 9 * (size_t)m->nb_start[u] : NULL;
+        for (i = 0; i < 3; ++i) {
+            for (l = i; l < 3; ++l, ++at) {
+                if (Ki) Ki[at] = 3 * k + l;
+                if (Kx) Kx[at] = d[3 * l + i];
+            }
+            for (p = m->nb_start[u] + 1; p < m->nb_start[u + 1]; ++p) {
+                const int r = c->pinv[m->nb[p]];
+                if (r < k) continue;
+                for (l = 0; l < 3; ++l, ++at) {
+                    if (Ki) Ki[at] = 3 * r + l;
+                    if (Kx) Kx[at] = c->S[9 * (size_t)p + 3 * (size_t)i + (size_t)l];
+                }
             }
         }
     }
-    c->Lp[0] = 0;
+    return at;
+}
+
+/* The energy factor's symbolic analysis in the KKT factor's vertex order: S's pattern, its
+   elimination tree and supernodes (the KKT factor's code), and the solves' vectors. */
+static elastori_result elastori__vchol_analyse(elastori_model *m, elastori__arena *a, const int *order) {
+    elastori__vchol *c = &m->vc;
+    elastori__sparse *sp = &c->sp;
+    int V = m->nv, N = 3 * V, k, p, most = 0, widest = 0, nent;
+    elastori_result res;
+    c->order = (int *)elastori__take(a, (size_t)V, sizeof(int));
+    c->pinv = (int *)elastori__take(a, (size_t)V, sizeof(int));
+    if (a->overflow) return ELASTORI_ERROR_BUFFER_TOO_SMALL;
+    for (k = 0; k < V; ++k) { c->order[k] = order[k]; c->pinv[order[k]] = k; }
+    c->S = NULL;
+    memset(sp, 0, sizeof *sp);
+    sp->N = N;
+    sp->positive = 1;
+    nent = elastori__vchol_columns(m, NULL, NULL);
+    sp->Kp = (int *)elastori__take(a, (size_t)N + 1, sizeof(int));
+    sp->Ki = (int *)elastori__take(a, (size_t)nent, sizeof(int));
+    sp->Kx = (elastori__r *)elastori__take(a, (size_t)nent, sizeof(elastori__r));
+    if (a->overflow) return ELASTORI_ERROR_BUFFER_TOO_SMALL;
+    sp->Kp[0] = 0;
     for (k = 0; k < V; ++k) {
-        if (c->next[k] > 0x7fffffff / 9 - total) return ELASTORI_ERROR_INVALID_MESH;
-        total += c->next[k];
-        c->Lp[k + 1] = total;
+        int u = c->order[k], up = 0, i;
+        for (p = m->nb_start[u] + 1; p < m->nb_start[u + 1]; ++p) up += c->pinv[m->nb[p]] > k;
+        for (i = 0; i < 3; ++i) sp->Kp[3 * k + i + 1] = sp->Kp[3 * k + i] + 3 - i + 3 * up;
     }
-    c->nblocks = total;
-    c->Li = (int *)elastori__take(a, (size_t)total + 1, sizeof(int));
-    c->Lx = (elastori__r *)elastori__take(a, (size_t)9 * (size_t)total + 1, sizeof(elastori__r));
-    c->D = (elastori__r *)elastori__take(a, (size_t)9 * (size_t)V, sizeof(elastori__r));
+    elastori__vchol_columns(m, sp->Ki, NULL);
+    if ((res = elastori__sparse_etree(sp, a)) != ELASTORI_OK) return res;
+    if ((res = elastori__supernode_layout(sp, a, &most, &widest)) != ELASTORI_OK) return res;
+    sp->D = (elastori__r *)elastori__take(a, (size_t)N, sizeof(elastori__r));
+    sp->work[0].relpos = sp->relpos; sp->work[0].relrow = sp->relrow; sp->work[0].head = sp->head;
+    sp->work[0].gather = sp->gather;
     c->S = (elastori__r *)elastori__take(a, (size_t)9 * (size_t)m->nnb, sizeof(elastori__r));
-    c->acc = (elastori__r *)elastori__take(a, (size_t)9 * (size_t)V, sizeof(elastori__r));
-    c->b = (elastori__r *)elastori__take(a, (size_t)3 * (size_t)V, sizeof(elastori__r));
+    c->b = (elastori__r *)elastori__take(a, (size_t)N, sizeof(elastori__r));
     c->rho = (elastori__r *)elastori__take(a, (size_t)elastori__full_rows(m), sizeof(elastori__r));
     c->rfull = (elastori__r *)elastori__take(a, (size_t)elastori__full_rows(m), sizeof(elastori__r));
     c->acc_rows = (elastori__r *)elastori__take(a, (size_t)elastori__full_rows(m), sizeof(elastori__r));
@@ -4884,144 +4915,37 @@ static void elastori__vchol_assemble(elastori_model *m, elastori__r reg, elastor
         if (!m->support[u]) for (k = 0; k < 3; ++k) S[9 * m->nb_start[u] + 4 * k] += delta;
 }
 
-/* The lower Cholesky factor of the symmetric 3 x 3 block d, in place; 0 if it is not
-   positive definite. */
-static int elastori__chol3(elastori__r *d) {
-    elastori__r l00, l10, l20, l11, l21, l22, t;
-    if (!(d[0] > 0)) return 0;
-    l00 = ELASTORI_SQRT(d[0]); l10 = d[3] / l00; l20 = d[6] / l00;
-    t = d[4] - l10 * l10;
-    if (!(t > 0)) return 0;
-    l11 = ELASTORI_SQRT(t); l21 = (d[7] - l20 * l10) / l11;
-    t = d[8] - l20 * l20 - l21 * l21;
-    if (!(t > 0)) return 0;
-    l22 = ELASTORI_SQRT(t);
-    d[0] = l00; d[1] = 0; d[2] = 0; d[3] = l10; d[4] = l11; d[5] = 0; d[6] = l20; d[7] = l21; d[8] = l22;
-    return 1;
+/* S = L D L^T: S's values (elastori__vchol_columns) factored by the KKT factor's supernodal
+   code with positive pivots required; 0 when S is not positive definite. */
+static int elastori__vchol_factor(elastori_model *m) {
+    elastori__sparse *sp = &m->vc.sp;
+    int s;
+    elastori__vchol_columns(m, NULL, sp->Kx);
+    for (s = 0; s < sp->nsn; ++s) sp->head[s] = -1;
+    return elastori__factor_supernodes(sp, &sp->work[0], -1, 0, sp->nsn);
 }
 
-/* d = L diag(sign) L^T in place (L lower with a positive diagonal; sign[i] = +-1), without
-   pivoting; the count of negative signs, or -1 when a pivot is within zero_tol of 0 (its sign
-   is rounding). */
-static int elastori__signed_chol3(elastori__r *d, elastori__r *sign, elastori__r zero_tol) {
-    elastori__r l[9] = {0, 0, 0, 0, 0, 0, 0, 0, 0};
-    int i, j, k, neg = 0;
-    for (j = 0; j < 3; ++j) {
-        elastori__r t = d[4 * j];
-        for (k = 0; k < j; ++k) t -= sign[k] * l[3 * j + k] * l[3 * j + k];
-        if (!(ELASTORI_FABS(t) > zero_tol)) return -1;
-        sign[j] = t > 0 ? 1 : -1;
-        neg += t < 0;
-        l[4 * j] = ELASTORI_SQRT(ELASTORI_FABS(t));
-        for (i = j + 1; i < 3; ++i) {
-            elastori__r u = d[3 * i + j];
-            for (k = 0; k < j; ++k) u -= sign[k] * l[3 * i + k] * l[3 * j + k];
-            l[3 * i + j] = u / (sign[j] * l[4 * j]);
-        }
-    }
-    memcpy(d, l, sizeof l);
+/* S's inertia: the count of negative pivots of S = L D L^T (Sylvester's law), or -1 at a pivot
+   within zero_tol of 0 (its sign is rounding). */
+static int elastori__vchol_negative_pivots(elastori_model *m, elastori__r zero_tol) {
+    elastori__sparse *sp = &m->vc.sp;
+    int j, neg = 0, ok;
+    sp->positive = 0;
+    sp->zero_tol = zero_tol;
+    ok = elastori__vchol_factor(m);
+    sp->positive = 1;
+    if (!ok) return -1;
+    for (j = 0; j < sp->N; ++j) neg += sp->D[j] < 0;
     return neg;
 }
 
-/* y = L^-1 x for the 3 columns of x (L lower, 3 x 3) */
-static void elastori__lower_solve3(const elastori__r *L, const elastori__r *x, elastori__r *y) {
-    int j;
-    for (j = 0; j < 3; ++j) {
-        elastori__r y0 = x[j] / L[0], y1 = (x[3 + j] - L[3] * y0) / L[4];
-        y[j] = y0; y[3 + j] = y1;
-        y[6 + j] = (x[6 + j] - L[6] * y0 - L[7] * y1) / L[8];
-    }
-}
-
-/* Up-looking block Cholesky S = L L^T in the analysed order (row k: a sparse triangular solve
-   with the rows above it over its pattern, then the diagonal block's factor). 0 if S is not
-   positive definite. With sign (3 V), S = L diag(sign) L^T instead, the same solve with the
-   signs carried (L(k, i) = y^T diag(sign_i), D_k = S_kk - sum_i y^T diag(sign_i) y): the count
-   of negative signs, S's inertia by Sylvester's law, or -1 at a pivot within zero_tol of 0. */
-static int elastori__vchol_factor_signed(elastori_model *m, elastori__r *sign, elastori__r zero_tol) {
-    elastori__vchol *c = &m->vc;
-    static const elastori__r ones[3] = {1, 1, 1}; /* the signs of a Cholesky factor */
-    const elastori__r *si;
-    int V = m->nv, k, p, q, j, l, top, neg = 0;
-    for (k = 0; k < V; ++k) { c->flag[k] = -1; c->next[k] = c->Lp[k]; }
-    memset(c->acc, 0, (size_t)9 * (size_t)V * sizeof(elastori__r));
-    for (k = 0; k < V; ++k) {
-        int u = c->order[k];
-        elastori__r d[9];
-        top = V;
-        c->flag[k] = k;
-        for (p = m->nb_start[u]; p < m->nb_start[u + 1]; ++p) {
-            int r = c->pinv[m->nb[p]], len = 0;
-            const elastori__r *s = c->S + 9 * p; /* block (u, nb[p]); column k holds its transpose */
-            if (r > k) continue;
-            if (r == k) { memcpy(d, s, sizeof d); continue; }
-            for (j = 0; j < 3; ++j) for (l = 0; l < 3; ++l) c->acc[9 * r + 3 * j + l] = s[3 * l + j];
-            for (; c->flag[r] != k; r = c->parent[r]) { c->stack[len++] = r; c->flag[r] = k; }
-            while (len > 0) c->stack[--top] = c->stack[--len];
-        }
-        for (; top < V; ++top) {
-            int i = c->stack[top];
-            elastori__r *x = c->acc + 9 * i, y[9], *lk;
-            elastori__lower_solve3(c->D + 9 * i, x, y);
-            memset(x, 0, 9 * sizeof(elastori__r));
-            for (q = c->Lp[i]; q < c->next[i]; ++q) { /* acc(row) -= L(row, i) y */
-                const elastori__r *L = c->Lx + 9 * (size_t)q;
-                elastori__r *t = c->acc + 9 * c->Li[q], Lq[9];
-                memcpy(Lq, L, sizeof Lq); /* read L once: the compiler cannot know that t does not alias it */
-                for (j = 0; j < 3; ++j)
-                    for (l = 0; l < 3; ++l) t[3 * j + l] -= Lq[3 * j] * y[l] + Lq[3 * j + 1] * y[3 + l] + Lq[3 * j + 2] * y[6 + l];
-            }
-            q = c->next[i]++;
-            c->Li[q] = k;
-            lk = c->Lx + 9 * (size_t)q; /* L(k, i) = y^T diag(sign_i) */
-            si = sign ? sign + 3 * i : ones;
-            for (j = 0; j < 3; ++j)
-                for (l = 0; l < 3; ++l) d[3 * j + l] -= si[0] * y[j] * y[l] + si[1] * y[3 + j] * y[3 + l] + si[2] * y[6 + j] * y[6 + l];
-            for (j = 0; j < 3; ++j) for (l = 0; l < 3; ++l) lk[3 * j + l] = si[l] * y[3 * l + j];
-        }
-        if (!sign) {
-            if (!elastori__chol3(d)) return 0;
-        } else {
-            int nk = elastori__signed_chol3(d, sign + 3 * k, zero_tol);
-            if (nk < 0) return -1;
-            neg += nk;
-        }
-        memcpy(c->D + 9 * k, d, sizeof d);
-    }
-    return sign ? neg : 1;
-}
-
-static int elastori__vchol_factor(elastori_model *m) { return elastori__vchol_factor_signed(m, NULL, 0); }
-
 /* b = S^-1 b, b in the elimination order (3 per vertex) */
 static void elastori__vchol_solve(const elastori_model *m, elastori__r *b) {
-    const elastori__vchol *c = &m->vc;
-    int V = m->nv, k, q;
-    for (k = 0; k < V; ++k) {
-        const elastori__r *D = c->D + 9 * k;
-        elastori__r *bk = b + 3 * k, b0, b1, b2;
-        b0 = bk[0] / D[0]; b1 = (bk[1] - D[3] * b0) / D[4]; b2 = (bk[2] - D[6] * b0 - D[7] * b1) / D[8];
-        bk[0] = b0; bk[1] = b1; bk[2] = b2;
-        for (q = c->Lp[k]; q < c->Lp[k + 1]; ++q) {
-            const elastori__r *L = c->Lx + 9 * (size_t)q;
-            elastori__r *t = b + 3 * c->Li[q];
-            t[0] -= L[0] * b0 + L[1] * b1 + L[2] * b2;
-            t[1] -= L[3] * b0 + L[4] * b1 + L[5] * b2;
-            t[2] -= L[6] * b0 + L[7] * b1 + L[8] * b2;
-        }
-    }
-    for (k = V - 1; k >= 0; --k) {
-        const elastori__r *D = c->D + 9 * k;
-        elastori__r *bk = b + 3 * k, b0 = bk[0], b1 = bk[1], b2 = bk[2];
-        for (q = c->Lp[k]; q < c->Lp[k + 1]; ++q) {
-            const elastori__r *L = c->Lx + 9 * (size_t)q, *t = b + 3 * c->Li[q];
-            b0 -= L[0] * t[0] + L[3] * t[1] + L[6] * t[2];
-            b1 -= L[1] * t[0] + L[4] * t[1] + L[7] * t[2];
-            b2 -= L[2] * t[0] + L[5] * t[1] + L[8] * t[2];
-        }
-        b2 /= D[8]; b1 = (b1 - D[7] * b2) / D[4]; b0 = (b0 - D[3] * b1 - D[6] * b2) / D[0];
-        bk[0] = b0; bk[1] = b1; bk[2] = b2;
-    }
+    const elastori__sparse *sp = &m->vc.sp;
+    int j;
+    elastori__forward_supernodes(sp, sp->gather, -1, 0, sp->nsn, b, b, sp->N);
+    for (j = 0; j < sp->N; ++j) b[j] /= sp->D[j];
+    elastori__backward_supernodes(sp, sp->gather, -1, 0, sp->nsn, b);
 }
 
 /* dz with the regularized rows: C_reg dz = rho (full rows), through the factor of S. The pins'
@@ -5877,7 +5801,7 @@ static int elastori__sparse_negative_curvature(elastori_model *m) {
     elastori__vchol_assemble(m, 1 / kappa, 0);
     if (m->nsupports == 0) elastori__vchol_hold_rigid_motions(m);
     m->factor_count++;
-    return elastori__vchol_factor_signed(m, m->vc.b, (elastori__r)1e3 * ELASTORI__EPS * kappa);
+    return elastori__vchol_negative_pivots(m, (elastori__r)1e3 * ELASTORI__EPS * kappa);
 }
 
 /* ---------------------------------------------------------------------------------------- */
@@ -7701,7 +7625,7 @@ static int elastori__sparse_start_kkt(elastori_model *m, elastori__sparse_start 
 }
 
 /* Minimizes the augmented Lagrangian for the current multipliers and mu from ss->X, until a
-   step is below tol relative to X: Newton with the block Cholesky of the Hessian shifted until
+   step is below tol relative to X: Newton with the energy's factor of the Hessian shifted until
    it factors, and an Armijo search. */
 static void elastori__sparse_start_inner(elastori_model *m, elastori__sparse_start *ss, elastori__r mu, elastori__r tol) {
     int it, i, n3 = ss->nx;

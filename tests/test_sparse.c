@@ -353,9 +353,9 @@ static void test_energy_cholesky(void) {
         CHECK(elastori__energy_step(s.m, r, dz, (elastori__r)1e-12, elastori__rigid_shift(s.m), NULL) < 0);
         s.m->prox = 0;
         s.m->soft = 0;
-        printf("    %s %dx%d%s: %d blocks in L; |C dz + r| / |r| %.1e (exact rows), %.1e (soft bars); |S x - b| / (|b| + |S||x|) %.1e\n",
+        printf("    %s %dx%d%s: %d entries in L; |C dz + r| / |r| %.1e (exact rows), %.1e (soft bars); |S x - b| / (|b| + |S||x|) %.1e\n",
                cases[c].kind == ELASTORI_SCENE_MIURA ? "Miura" : "eggbox", cases[c].m, cases[c].n, cases[c].rigid ? " rigid panels" : "",
-               s.m->vc.nblocks, e_exact, e_soft, sxb);
+               s.m->vc.sp.nnzL, e_exact, e_soft, sxb);
         free(pos); free(r); free(full); free(cdz); free(dz); free(b); free(x);
         scene_free(&s);
     }
