@@ -1009,7 +1009,7 @@ typedef struct elastori__sparse {
    the elimination order), with positive pivots required (the inertia test) or counted. */
 typedef struct elastori__vchol {
     int *order, *pinv;       /* V: the vertices in elimination order (nested dissection), its inverse */
-    elastori__sparse sp;     /* S's pattern (lower triangle, column by column), supernodes and factor; N = 3 V */
+    elastori__sparse *sp;    /* S's pattern (lower triangle, column by column), supernodes and factor; N = 3 V */
     elastori__r *S;          /* 9 per neighbour entry (nb): the block (row u, column nb[p]) of S */
     elastori__r *b;          /* 3 V: right-hand side and solution */
     elastori__r *rho, *rfull, *acc_rows, *dz; /* full rows (3), n: refinement's residual, the step's, the pins'
@@ -4832,11 +4832,12 @@ static int elastori__vchol_columns(const elastori_model *m, int *Ki, elastori__r
    elimination tree and supernodes (the KKT factor's code), and the solves' vectors. */
 static elastori_result elastori__vchol_analyse(elastori_model *m, elastori__arena *a, const int *order) {
     elastori__vchol *c = &m->vc;
-    elastori__sparse *sp = &c->sp;
+    elastori__sparse *sp;
     int V = m->nv, N = 3 * V, k, p, most = 0, widest = 0, nent;
     elastori_result res;
     c->order = (int *)elastori__take(a, (size_t)V, sizeof(int));
     c->pinv = (int *)elastori__take(a, (size_t)V, sizeof(int));
+    c->sp = sp = (elastori__sparse *)elastori__take(a, 1, sizeof(elastori__sparse));
     if (a->overflow) return ELASTORI_ERROR_BUFFER_TOO_SMALL;
     for (k = 0; k < V; ++k) { c->order[k] = order[k]; c->pinv[order[k]] = k; }
     c->S = NULL;
@@ -4918,7 +4919,7 @@ static void elastori__vchol_assemble(elastori_model *m, elastori__r reg, elastor
 /* S = L D L^T: S's values (elastori__vchol_columns) factored by the KKT factor's supernodal
    code with positive pivots required; 0 when S is not positive definite. */
 static int elastori__vchol_factor(elastori_model *m) {
-    elastori__sparse *sp = &m->vc.sp;
+    elastori__sparse *sp = m->vc.sp;
     int s;
     elastori__vchol_columns(m, NULL, sp->Kx);
     for (s = 0; s < sp->nsn; ++s) sp->head[s] = -1;
@@ -4928,7 +4929,7 @@ static int elastori__vchol_factor(elastori_model *m) {
 /* S's inertia: the count of negative pivots of S = L D L^T (Sylvester's law), or -1 at a pivot
    within zero_tol of 0 (its sign is rounding). */
 static int elastori__vchol_negative_pivots(elastori_model *m, elastori__r zero_tol) {
-    elastori__sparse *sp = &m->vc.sp;
+    elastori__sparse *sp = m->vc.sp;
     int j, neg = 0, ok;
     sp->positive = 0;
     sp->zero_tol = zero_tol;
@@ -4941,7 +4942,7 @@ static int elastori__vchol_negative_pivots(elastori_model *m, elastori__r zero_t
 
 /* b = S^-1 b, b in the elimination order (3 per vertex) */
 static void elastori__vchol_solve(const elastori_model *m, elastori__r *b) {
-    const elastori__sparse *sp = &m->vc.sp;
+    const elastori__sparse *sp = m->vc.sp;
     int j;
     elastori__forward_supernodes(sp, sp->gather, -1, 0, sp->nsn, b, b, sp->N);
     for (j = 0; j < sp->N; ++j) b[j] /= sp->D[j];

@@ -355,7 +355,7 @@ static void test_energy_cholesky(void) {
         s.m->soft = 0;
         printf("    %s %dx%d%s: %d entries in L; |C dz + r| / |r| %.1e (exact rows), %.1e (soft bars); |S x - b| / (|b| + |S||x|) %.1e\n",
                cases[c].kind == ELASTORI_SCENE_MIURA ? "Miura" : "eggbox", cases[c].m, cases[c].n, cases[c].rigid ? " rigid panels" : "",
-               s.m->vc.sp.nnzL, e_exact, e_soft, sxb);
+               s.m->vc.sp->nnzL, e_exact, e_soft, sxb);
         free(pos); free(r); free(full); free(cdz); free(dz); free(b); free(x);
         scene_free(&s);
     }
