@@ -873,8 +873,15 @@ static void test_sparse_stability_count(void) {
 /* The second-order start in its two forms: dense (the self-stress basis N from a pivoted QR,
    y alone as unknowns) and sparse ((u, y) per vertex, the E length rows as constraints, the
    vertex-graph Cholesky), on the 29-vertex hypar from flat to 25, 50 and 100 %: the same
-   equilibrium (fold angles within 1e-6 degrees), every crease on its side. The sparse model
-   is made to take the sparse form by dropping its dense scratch (an internal field). */
+   equilibrium up to the pattern's symmetry (the quarter turn maps the crease pattern onto
+   itself and a saddle onto its mirror, equally low: which of the two a start picks is
+   rounding's choice), so the same fold angles as a set (sorted, within 1e-6 degrees) and the
+   same bending energy (1e-9 relative); every crease on its side. The sparse model is made to
+   take the sparse form by dropping its dense scratch (an internal field). */
+static int compare_reals(const void *a, const void *b) {
+    real x = *(const real *)a, y = *(const real *)b;
+    return x < y ? -1 : x > y;
+}
 static void test_sparse_second_order_start(void) {
     static const double percents[3] = {25, 50, 100};
     real targets[128], ad[128], as[128];
@@ -883,7 +890,7 @@ static void test_sparse_second_order_start(void) {
         elastori_model *md = hypar_model(ELASTORI_SOLVER_DENSE, targets), *ms = hypar_model(ELASTORI_SOLVER_SPARSE, targets);
         elastori_info id, is;
         real reached = -1;
-        double worst = 0;
+        double worst = 0, energy_d, energy_s;
         int e, ne, wrong = 0;
         CHECK(md && ms);
         if (!md || !ms) return;
@@ -899,14 +906,18 @@ static void test_sparse_second_order_start(void) {
         CHECK_LE(is.length_residual, TOL);
         elastori_get_fold_angles(md, ad);
         elastori_get_fold_angles(ms, as);
-        for (e = 0; e < ne; ++e) {
-            if (fabs((double)(as[e] - ad[e])) > worst) worst = fabs((double)(as[e] - ad[e]));
-            if (targets[e] != 0 && targets[e] * as[e] <= 0) wrong++;
-        }
+        for (e = 0; e < ne; ++e) if (targets[e] != 0 && targets[e] * as[e] <= 0) wrong++;
+        qsort(ad, (size_t)ne, sizeof(real), compare_reals);
+        qsort(as, (size_t)ne, sizeof(real), compare_reals);
+        for (e = 0; e < ne; ++e) if (fabs((double)(as[e] - ad[e])) > worst) worst = fabs((double)(as[e] - ad[e]));
+        energy_d = (double)elastori_bending_energy(md);
+        energy_s = (double)elastori_bending_energy(ms);
         CHECK_EQ_INT(wrong, 0);
         CHECK_LE(worst, sizeof(real) == 4 ? 1e-1 : 1e-6);
-        printf("    hypar to %.0f%%: sparse start %d Newton / %d factorizations, dense start %d / %d; angles within %.1e degrees\n",
-               percents[k], is.newton_iterations, is.factorizations, id.newton_iterations, id.factorizations, worst);
+        CHECK_LE(fabs(energy_s - energy_d), (sizeof(real) == 4 ? 1e-3 : 1e-9) * energy_d);
+        printf("    hypar to %.0f%%: sparse start %d Newton / %d factorizations, dense start %d / %d; sorted angles within %.1e degrees, "
+               "energies %.9g / %.9g\n",
+               percents[k], is.newton_iterations, is.factorizations, id.newton_iterations, id.factorizations, worst, energy_s, energy_d);
         elastori_model_destroy(md);
         elastori_model_destroy(ms);
     }
