@@ -628,7 +628,7 @@ static void write_outputs(elastori_model *m, const options *o, FILE *human) {
     } else if (o->out) {
         errno = 0;
         if (!(fp = fopen(o->out, "wb"))) die_file("--out", o->out, "open for writing");
-        if (elastori_fold_write(m, write_file, fp, "elastori 0.7.5") != ELASTORI_OK || fclose(fp) != 0) die_file("--out", o->out, "write");
+        if (elastori_fold_write(m, write_file, fp, "elastori 0.7.6") != ELASTORI_OK || fclose(fp) != 0) die_file("--out", o->out, "write");
     }
     if (o->obj) {
         errno = 0;
