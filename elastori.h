@@ -4800,18 +4800,16 @@ static int elastori__kkt_solve(elastori_model *m, const elastori__r *b, elastori
 #define ELASTORI__KAPPA_REG 1e10
 #endif
 
-/* Symbolic analysis in the given vertex order: elimination tree, and the blocks of each column
-   of L (the walk up the tree from each earlier neighbour of k visits row k's pattern). */
 /* S's lower triangle in the elimination order, column by column with the diagonal first, as
    the supernodal factorization reads it: entry (3 pinv[v] + l, 3 k + i) is entry (i, l) of S's
    block (u, v), u = order[k] (S is symmetric). Writes the row indices or the values, whichever
-   is given; returns the entry count. */
-static int elastori__vchol_columns(const elastori_model *m, int *Ki, elastori__r *Kx) {
+   is given. */
+static void elastori__vchol_columns(const elastori_model *m, int *Ki, elastori__r *Kx) {
     const elastori__vchol *c = &m->vc;
     int k, i, l, p, at = 0;
     for (k = 0; k < m->nv; ++k) {
         const int u = c->order[k];
-        const elastori__r *d = c->S ? c->S + 9 * (size_t)m->nb_start[u] : NULL;
+        const elastori__r *d = c->S + 9 * (size_t)m->nb_start[u];
         for (i = 0; i < 3; ++i) {
             for (l = i; l < 3; ++l, ++at) {
                 if (Ki) Ki[at] = 3 * k + l;
@@ -4827,7 +4825,6 @@ static int elastori__vchol_columns(const elastori_model *m, int *Ki, elastori__r
             }
         }
     }
-    return at;
 }
 
 /* The energy factor's symbolic analysis in the KKT factor's vertex order: S's pattern, its
@@ -4835,35 +4832,34 @@ static int elastori__vchol_columns(const elastori_model *m, int *Ki, elastori__r
 static elastori_result elastori__vchol_analyse(elastori_model *m, elastori__arena *a, const int *order) {
     elastori__vchol *c = &m->vc;
     elastori__sparse *sp;
-    int V = m->nv, N = 3 * V, k, p, most = 0, widest = 0, nent;
+    int V = m->nv, N = 3 * V, k, p, most = 0, widest = 0;
     elastori_result res;
     c->order = (int *)elastori__take(a, (size_t)V, sizeof(int));
     c->pinv = (int *)elastori__take(a, (size_t)V, sizeof(int));
     c->sp = sp = (elastori__sparse *)elastori__take(a, 1, sizeof(elastori__sparse));
+    c->S = (elastori__r *)elastori__take(a, (size_t)9 * (size_t)m->nnb, sizeof(elastori__r));
     if (a->overflow) return ELASTORI_ERROR_BUFFER_TOO_SMALL;
     for (k = 0; k < V; ++k) { c->order[k] = order[k]; c->pinv[order[k]] = k; }
-    c->S = NULL;
     memset(sp, 0, sizeof *sp);
     sp->N = N;
     sp->positive = 1;
-    nent = elastori__vchol_columns(m, NULL, NULL);
     sp->Kp = (int *)elastori__take(a, (size_t)N + 1, sizeof(int));
-    sp->Ki = (int *)elastori__take(a, (size_t)nent, sizeof(int));
-    sp->Kx = (elastori__r *)elastori__take(a, (size_t)nent, sizeof(elastori__r));
     if (a->overflow) return ELASTORI_ERROR_BUFFER_TOO_SMALL;
     sp->Kp[0] = 0;
-    for (k = 0; k < V; ++k) {
+    for (k = 0; k < V; ++k) { /* column 3 k + i: its vertex's rows from i on, 3 for each later neighbour */
         int u = c->order[k], up = 0, i;
         for (p = m->nb_start[u] + 1; p < m->nb_start[u + 1]; ++p) up += c->pinv[m->nb[p]] > k;
         for (i = 0; i < 3; ++i) sp->Kp[3 * k + i + 1] = sp->Kp[3 * k + i] + 3 - i + 3 * up;
     }
+    sp->Ki = (int *)elastori__take(a, (size_t)sp->Kp[N], sizeof(int));
+    sp->Kx = (elastori__r *)elastori__take(a, (size_t)sp->Kp[N], sizeof(elastori__r));
+    if (a->overflow) return ELASTORI_ERROR_BUFFER_TOO_SMALL;
     elastori__vchol_columns(m, sp->Ki, NULL);
     if ((res = elastori__sparse_etree(sp, a)) != ELASTORI_OK) return res;
     if ((res = elastori__supernode_layout(sp, a, &most, &widest)) != ELASTORI_OK) return res;
     sp->D = (elastori__r *)elastori__take(a, (size_t)N, sizeof(elastori__r));
     sp->work[0].relpos = sp->relpos; sp->work[0].relrow = sp->relrow; sp->work[0].head = sp->head;
     sp->work[0].gather = sp->gather;
-    c->S = (elastori__r *)elastori__take(a, (size_t)9 * (size_t)m->nnb, sizeof(elastori__r));
     c->b = (elastori__r *)elastori__take(a, (size_t)N, sizeof(elastori__r));
     c->rho = (elastori__r *)elastori__take(a, (size_t)elastori__full_rows(m), sizeof(elastori__r));
     c->rfull = (elastori__r *)elastori__take(a, (size_t)elastori__full_rows(m), sizeof(elastori__r));
